@@ -1,0 +1,153 @@
+"""Hertz contact of two crossed cylinders: paper Eqs. (1)-(2) and the linearised stiffness.
+
+Conventions (see PAPER_NOTES 2-4):
+
+* alpha is the angle between the axes of two neighbouring cylinders, in (0, 90] degrees.
+* The contact ellipse has semi-major axis r1 and semi-minor axis r2. The paper's
+  approximation reads ``r2/r1 = ((1 + cos a)/(1 - cos a))^(-2/3)`` (the text prints r1/r2,
+  a misprint: that ratio would exceed one's reciprocal and make the eccentricity imaginary).
+  The exact ratio solves Johnson's equation B/A = [(r1/r2)^2 E(e) - K(e)] / [K(e) - E(e)]
+  with A = (1 - cos a)/(2R), B = (1 + cos a)/(2R) (Johnson, *Contact Mechanics*, Sec. 4.2).
+* K and E take the parameter m = e^2 (SciPy's convention), not the modulus e.
+
+Numerics: both brackets of Eq. (2) vanish like m as alpha -> 90 deg, so evaluating them as
+printed loses every digit there. With Carlson's symmetric integral R_D they factor exactly:
+
+    (r1/r2)^2 E - K = (m/3) R_D(0, 1, 1-m),      K - E = (m/3) R_D(0, 1-m, 1),
+
+so the curly bracket of Eq. (2) equals (4/(3 pi)) sqrt(R_D(0,1,1-m) R_D(0,1-m,1)), which is
+finite and smooth at m = 0, where it equals 1: beta(90 deg) is the Hertz sphere value
+2E sqrt(R) / (3 (1 - nu^2)). The same factorisation turns Johnson's equation into
+B/A = R_D(0,1,1-m) / R_D(0,1-m,1), solved by a bracketing root finder.
+"""
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+from scipy.special import ellipk, elliprd
+
+from .params import Material
+
+Eccentricity = Literal["approx", "exact"]
+ECCENTRICITY_MODELS: tuple[str, ...] = ("approx", "exact")
+
+
+def check_angle(alpha_deg: float, *, key: str = "contact angle") -> float:
+    """Return alpha as float or raise: the model holds for alpha in (0, 90] degrees only."""
+    a = float(alpha_deg)
+    if not (math.isfinite(a) and 0.0 < a <= 90.0):
+        raise ValueError(
+            f"{key} must lie in (0, 90] degrees (0 is a line contact, where the point-contact "
+            f"law of Eq. (2) diverges; angles beyond 90 repeat by symmetry), got {alpha_deg!r}"
+        )
+    return a
+
+
+def curvature_ratio(alpha_deg: float) -> float:
+    """B/A = (1 + cos a)/(1 - cos a) >= 1, the ratio of principal relative curvatures."""
+    c = math.cos(math.radians(check_angle(alpha_deg)))
+    return (1.0 + c) / (1.0 - c)
+
+
+def eccentricity_parameter(alpha_deg: float, model: Eccentricity = "approx") -> float:
+    """Squared eccentricity m = e^2 = 1 - (r2/r1)^2 of the contact ellipse.
+
+    ``approx``: the paper's r2/r1 = (B/A)^(-2/3) (PAPER_NOTES 2), evaluated with log1p/expm1
+    so that m keeps full relative precision as alpha -> 90 deg.
+    ``exact``: the root of Johnson's equation B/A = R_D(0,1,1-m) / R_D(0,1-m,1).
+    """
+    a = check_angle(alpha_deg)
+    c = math.cos(math.radians(a))
+    if a == 90.0 or c <= 0.0:
+        return 0.0
+    # log(B/A) = log1p(c) - log1p(-c), accurate for small c
+    log_ratio = math.log1p(c) - math.log1p(-c)
+    if model == "approx":
+        return -math.expm1(-(4.0 / 3.0) * log_ratio)
+    if model == "exact":
+        target = math.exp(log_ratio)
+
+        def residual(m: float) -> float:
+            return float(elliprd(0.0, 1.0, 1.0 - m) / elliprd(0.0, 1.0 - m, 1.0)) - target
+
+        # residual(0) = 1 - target < 0, residual -> +inf as m -> 1: a bracket always exists.
+        hi = 1.0 - 1e-16
+        if residual(hi) <= 0.0:
+            return hi
+        return brentq(residual, 0.0, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+    raise ValueError(f"eccentricity model must be one of {ECCENTRICITY_MODELS}, got {model!r}")
+
+
+def axis_ratio(alpha_deg: float, model: Eccentricity = "approx") -> float:
+    """r1/r2 >= 1, semi-major over semi-minor axis of the contact ellipse."""
+    return 1.0 / math.sqrt(1.0 - eccentricity_parameter(alpha_deg, model))
+
+
+def hertz_beta(alpha_deg: float, material: Material, model: Eccentricity = "approx") -> float:
+    """Hertz coefficient beta(alpha) of Eq. (2), in N/m^1.5, so that F = beta z^(3/2) (Eq. 1).
+
+    beta = 2E/(3(1-nu^2)) sqrt(R / sin a) [2K/pi]^(-3/2)
+           { 4/(pi m) sqrt([(r1/r2)^2 E - K][K - E]) }^(1/2)
+    evaluated in the cancellation-free Carlson form of the module docstring.
+    """
+    a = check_angle(alpha_deg)
+    m = eccentricity_parameter(a, model)
+    sin_a = 1.0 if a == 90.0 else math.sin(math.radians(a))
+    brace = 4.0 / (3.0 * math.pi) * math.sqrt(
+        float(elliprd(0.0, 1.0, 1.0 - m)) * float(elliprd(0.0, 1.0 - m, 1.0))
+    )
+    k_term = (2.0 / math.pi * float(ellipk(m))) ** -1.5
+    return material.hertz_prefactor * math.sqrt(material.radius / sin_a) * k_term * math.sqrt(brace)
+
+
+def hertz_beta_sphere(material: Material) -> float:
+    """beta at alpha = 90 deg: Hertz sphere-on-flat with radius R (PAPER_NOTES 4)."""
+    return material.hertz_prefactor * math.sqrt(material.radius)
+
+
+def static_overlap(beta: ArrayLike, precompression_N: float) -> NDArray[np.float64]:
+    """Static overlap delta = (F0 / beta)^(2/3) from F0 = beta delta^(3/2) (Eq. 1), in m."""
+    _check_force(precompression_N)
+    return (precompression_N / np.asarray(beta, dtype=float)) ** (2.0 / 3.0)
+
+
+def linear_stiffness(beta: ArrayLike, precompression_N: float) -> NDArray[np.float64]:
+    """Linearised contact stiffness k = dF/dz at z = delta, in N/m (text after Eq. 5).
+
+    k = 3/2 beta delta^(1/2) = 3/2 beta^(2/3) F0^(1/3). The paper prints beta^(1/2); that is a
+    misprint (PAPER_NOTES 1): it is not even dimensionally consistent.
+    """
+    _check_force(precompression_N)
+    return 1.5 * np.asarray(beta, dtype=float) ** (2.0 / 3.0) * precompression_N ** (1.0 / 3.0)
+
+
+def contact_law_table(alphas_deg: ArrayLike, material: Material, precompression_N: float,
+                      model: Eccentricity = "approx") -> dict[str, NDArray[np.float64]]:
+    """Columns of ``results/tables/contact_law.csv``: beta and k for each alpha, both models.
+
+    Keys: alpha_deg, beta (the chosen ``model``), k_N_per_m, axis_ratio (r1/r2, approx),
+    eccentricity (approx), axis_ratio_exact, eccentricity_exact, beta_exact, beta_approx,
+    beta_rel_diff (exact/approx - 1).
+    """
+    alphas = np.asarray(alphas_deg, dtype=float)
+    out: dict[str, NDArray[np.float64]] = {"alpha_deg": alphas}
+    for tag in ECCENTRICITY_MODELS:
+        m = np.array([eccentricity_parameter(a, tag) for a in alphas])  # type: ignore[arg-type]
+        out[f"beta_{tag}"] = np.array([hertz_beta(a, material, tag) for a in alphas])  # type: ignore[arg-type]
+        out[f"axis_ratio_{tag}"] = 1.0 / np.sqrt(1.0 - m)
+        out[f"eccentricity_{tag}"] = np.sqrt(m)
+    out["beta"] = out[f"beta_{model}"]
+    out["k_N_per_m"] = linear_stiffness(out["beta"], precompression_N)
+    out["axis_ratio"] = out[f"axis_ratio_{model}"]
+    out["eccentricity"] = out[f"eccentricity_{model}"]
+    out["beta_rel_diff"] = out["beta_exact"] / out["beta_approx"] - 1.0
+    return out
+
+
+def _check_force(precompression_N: float) -> None:
+    if not (math.isfinite(precompression_N) and precompression_N > 0):
+        raise ValueError(f"precompression_N must be positive and finite, got {precompression_N!r}")
