@@ -1,0 +1,255 @@
+"""One figure style for the paper's figures (Figs. 1e, 2, 3, 4; Fig. 5 uses the same helpers).
+
+Agg backend (no display), paper-size figures (J. Appl. Phys. columns: 3.37 in single, 6.69 in
+double), one colour map per kind of quantity, and every saved file stamped with the config hash
+and package version (PNG tEXt chunks; PDF Subject/Keywords/Creator), so a figure can always be
+traced to what made it. Helpers draw on an ``Axes`` and return the artist; they never read files.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+from . import __version__  # noqa: E402
+
+SINGLE_COLUMN_IN = 3.37
+DOUBLE_COLUMN_IN = 6.69
+
+#: colour maps by quantity: PSD maps (log scale) and |velocity| space-time maps
+CMAP_PSD = "viridis"
+CMAP_VELOCITY = "inferno"
+#: line colours: simulation, experiment, analytic band edges, chain's chosen angles
+COLORS = {"sim": "#1b6ca8", "exp": "#e07b00", "edge": "black", "marker": "#c0142b",
+          "acoustic": "#1b6ca8", "optical": "#c0142b", "region": "white"}
+
+STYLE: dict[str, Any] = {
+    "font.size": 8,
+    "axes.labelsize": 8,
+    "axes.titlesize": 8,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "legend.fontsize": 7,
+    "legend.frameon": False,
+    "axes.linewidth": 0.6,
+    "lines.linewidth": 1.2,
+    "lines.markersize": 4,
+    "xtick.direction": "out",
+    "ytick.direction": "out",
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "figure.dpi": 150,
+    "savefig.dpi": 300,
+    "savefig.bbox": "tight",
+    "savefig.pad_inches": 0.02,
+    "image.cmap": CMAP_PSD,
+    "pdf.fonttype": 42,
+    "svg.hashsalt": "granular-wsl",
+}
+plt.rcParams.update(STYLE)
+
+
+def figure(ncols: int = 1, nrows: int = 1, *, width: str | float = "single", aspect: float = 0.75,
+           **subplot_kw: Any) -> tuple[Figure, Any]:
+    """New figure with constrained layout; width ``single``/``double`` column or inches,
+    height = aspect * width."""
+    w = {"single": SINGLE_COLUMN_IN, "double": DOUBLE_COLUMN_IN}.get(width, width) if isinstance(width, str) else float(width)
+    if isinstance(w, str):
+        raise ValueError(f"figure width must be 'single', 'double' or inches, got {width!r}")
+    fig, axes = plt.subplots(nrows, ncols, figsize=(w, aspect * w), layout="constrained", **subplot_kw)
+    return fig, axes
+
+
+def panel_label(ax: Axes, text: str) -> None:
+    """Bold (a), (b), ... in the top-left corner, outside the axes."""
+    ax.text(-0.02, 1.02, f"({text})", transform=ax.transAxes, ha="right", va="bottom",
+            fontweight="bold", fontsize=9)
+
+
+def colorbar(fig: Figure, mappable: Any, ax: Axes | Sequence[Axes], label: str) -> Any:
+    cb = fig.colorbar(mappable, ax=ax, pad=0.02, fraction=0.05, aspect=25)
+    cb.set_label(label)
+    cb.outline.set_linewidth(0.5)
+    return cb
+
+
+def metadata(provenance: Mapping[str, str], title: str) -> tuple[dict[str, str], dict[str, str | None]]:
+    """(PNG metadata, PDF metadata) carrying ``config_hash`` and ``package_version``."""
+    h = str(provenance.get("config_hash", "unknown"))
+    v = str(provenance.get("package_version", __version__))
+    stamp = f"config_hash={h}; package_version={v}"
+    png = {"Title": title, "Software": f"granular-wsl {v}", "Description": stamp,
+           "config_hash": h, "package_version": v}
+    pdf: dict[str, str | None] = {"Title": title, "Subject": stamp, "Keywords": stamp,
+                                  "Creator": f"granular-wsl {v}", "CreationDate": None}
+    return png, pdf
+
+
+def save(fig: Figure, paths: Iterable[str | os.PathLike[str]], provenance: Mapping[str, str],
+         title: str) -> list[Path]:
+    """Save ``fig`` to each path (format from the suffix: .png or .pdf) with provenance metadata,
+    atomically (temp file + rename), then close it."""
+    png_meta, pdf_meta = metadata(provenance, title)
+    out = []
+    for p in paths:
+        path = Path(p)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fmt = path.suffix.lstrip(".").lower()
+        if fmt not in ("png", "pdf"):
+            raise ValueError(f"figure path {path} must end in .png or .pdf")
+        tmp = path.with_name(f".{path.name}.part")
+        fig.savefig(tmp, format=fmt, metadata=png_meta if fmt == "png" else pdf_meta)
+        os.replace(tmp, path)
+        out.append(path)
+    plt.close(fig)
+    return out
+
+
+def read_png_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
+    """Text chunks of a PNG (to check the provenance stamp)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return dict(im.text)  # type: ignore[attr-defined]
+
+
+# ------------------------------------------------------------------------------ panels
+
+
+def contact_law(ax: Axes, alpha_deg: NDArray[np.float64], beta: NDArray[np.float64],
+                chain_alpha_deg: NDArray[np.float64], chain_beta: NDArray[np.float64]) -> None:
+    """Fig. 1e: beta(alpha) over (0, 90] deg, the chain's distinct angles as red dots."""
+    ax.plot(alpha_deg, beta / 1e9, color="black", lw=1.0, label=r"Eq. (2)")
+    a, i = np.unique(np.round(chain_alpha_deg, 6), return_index=True)
+    ax.plot(a, chain_beta[i] / 1e9, "o", color=COLORS["marker"], ms=4, label="chain angles", zorder=3)
+    for ai, bi in zip(a, chain_beta[i]):
+        ax.annotate(f"{ai:g}°", (ai, bi / 1e9), textcoords="offset points", xytext=(4, 3), fontsize=6,
+                    color=COLORS["marker"])
+    ax.set_xlim(0, 90)
+    ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
+    ax.set_xlabel(r"contact angle $\alpha$ (deg)")
+    ax.set_ylabel(r"$\beta$ (10$^9$ N/m$^{3/2}$)")
+    ax.legend(loc="upper right")
+
+
+def dimer_dispersion(ax: Axes, q: NDArray[np.float64], acoustic_hz: NDArray[np.float64],
+                     optical_hz: NDArray[np.float64], edges_hz: tuple[float, float, float]) -> None:
+    """Fig. 2a: acoustic and optical bands of a dimer vs reduced wavenumber q a / pi,
+    band edges f_a, f_b, f_c of Eq. (6) dotted and labelled."""
+    x = q / np.pi
+    ax.plot(x, acoustic_hz / 1e3, color=COLORS["acoustic"], label="acoustic")
+    ax.plot(x, optical_hz / 1e3, color=COLORS["optical"], label="optical")
+    for f, name in zip(edges_hz, (r"$f_a$", r"$f_b$", r"$f_c$")):
+        ax.axhline(f / 1e3, color="0.5", lw=0.6, ls=":")
+        ax.text(1.01, f / 1e3, name, transform=ax.get_yaxis_transform(), va="center", fontsize=7)
+    ax.axhspan(edges_hz[0] / 1e3, edges_hz[1] / 1e3, color="0.92", lw=0, zorder=0)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, edges_hz[2] / 1e3 * 1.1)
+    ax.set_xlabel(r"wavenumber $qa/\pi$")
+    ax.set_ylabel("frequency (kHz)")
+    ax.legend(loc="center left")
+
+
+def band_edges_along_chain(ax: Axes, particle: NDArray[np.float64], f_a_hz: NDArray[np.float64],
+                           f_b_hz: NDArray[np.float64], f_c_hz: NDArray[np.float64]) -> None:
+    """Fig. 2b: local band edges (Eq. 6) vs the particle at the centre of each dimer cell; the
+    optical band [f_b, f_c] shaded (it tilts where k_h is graded), acoustic band below f_a."""
+    ax.fill_between(particle, f_b_hz / 1e3, f_c_hz / 1e3, step="mid", color=COLORS["optical"], alpha=0.25,
+                    lw=0, label="optical band")
+    ax.fill_between(particle, 0, f_a_hz / 1e3, step="mid", color=COLORS["acoustic"], alpha=0.2, lw=0,
+                    label="acoustic band")
+    for f, name in ((f_a_hz, r"$f_a$"), (f_b_hz, r"$f_b$"), (f_c_hz, r"$f_c$")):
+        ax.step(particle, f / 1e3, where="mid", color="black", lw=0.8, ls="--")
+        ax.text(particle[-1] + 0.6, f[-1] / 1e3, name, va="center", fontsize=7)
+    ax.set_xlim(particle[0] - 0.5, particle[-1] + 0.5)
+    ax.set_ylim(0, float(np.max(f_c_hz)) / 1e3 * 1.08)
+    ax.set_xlabel("particle (dimer cell centre)")
+    ax.set_ylabel("frequency (kHz)")
+    ax.legend(loc="lower right")
+
+
+def log_norm(*arrays: NDArray[np.float64], decades: float = 6.0) -> LogNorm:
+    """Shared log colour scale: the top ``decades`` decades below the largest value of any array."""
+    top = max(float(np.nanmax(a)) for a in arrays)
+    return LogNorm(vmin=top * 10.0 ** (-decades), vmax=top)
+
+
+def psd_map(ax: Axes, freq_hz: NDArray[np.float64], psd: NDArray[np.float64], norm: Normalize,
+            f_range_hz: tuple[float, float] | None = None,
+            edges: Mapping[str, NDArray[np.float64]] | None = None,
+            peaks: Sequence[tuple[str, float, float]] = ()) -> Any:
+    """Figs. 3a-b: PSD (N x F) as a particle x frequency map, log colour scale ``norm``.
+
+    ``edges``: center_particle, f_a_hz, f_b_hz, f_c_hz (analytic local band edges, dashed black);
+    ``peaks``: (label, frequency Hz, centre particle) for the WSL annotations.
+    """
+    n = psd.shape[0]
+    sel = slice(None)
+    if f_range_hz is not None:
+        sel = (freq_hz >= f_range_hz[0]) & (freq_hz <= f_range_hz[1])
+    f = freq_hz[sel] / 1e3
+    z = np.clip(psd[:, sel], norm.vmin, None)
+    mesh = ax.pcolormesh(np.arange(1, n + 1), f, z.T, norm=norm, cmap=CMAP_PSD, shading="nearest",
+                         rasterized=True)
+    if edges is not None:
+        x = np.asarray(edges["center_particle"])
+        for key in ("f_a_hz", "f_b_hz", "f_c_hz"):
+            ax.plot(x, np.asarray(edges[key]) / 1e3, color=COLORS["edge"], ls="--", lw=0.8)
+    for label, fp, centre in peaks:
+        ax.annotate(label, (centre, fp / 1e3), xytext=(centre + 3.0, fp / 1e3), fontsize=7, color="white",
+                    va="center", arrowprops={"arrowstyle": "-", "color": "white", "lw": 0.6})
+    ax.set_xlim(0.5, n + 0.5)
+    if f_range_hz is not None:
+        ax.set_ylim(f_range_hz[0] / 1e3, f_range_hz[1] / 1e3)
+    ax.set_xlabel("particle")
+    ax.set_ylabel("frequency (kHz)")
+    return mesh
+
+
+def mode_shapes(ax: Axes, sim_amp: NDArray[np.float64], exp_amp: NDArray[np.float64] | None,
+                title: str, peak_particles: Sequence[int] = ()) -> None:
+    """Figs. 3c-d: |amplitude| (normalised) along the chain, simulation vs experiment."""
+    x = np.arange(1, sim_amp.size + 1)
+    for p in peak_particles:
+        ax.axvspan(p - 0.5, p + 0.5, color="0.9", lw=0, zorder=0)
+    ax.plot(x, sim_amp, "-o", color=COLORS["sim"], ms=3, label="simulation")
+    if exp_amp is not None:
+        ax.plot(x, exp_amp, "--s", color=COLORS["exp"], ms=3, mfc="none", label="experiment")
+    ax.set_xlim(0.5, sim_amp.size + 0.5)
+    ax.set_ylim(0, 1.08)
+    ax.set_xlabel("particle")
+    ax.set_ylabel("|amplitude| (normalised)")
+    ax.set_title(title, loc="right", pad=2)
+    ax.legend(loc="upper right")
+
+
+def spacetime(ax: Axes, t_s: NDArray[np.float64], v: NDArray[np.float64], norm: Normalize,
+              region: tuple[int, int] | None = None, t_max_s: float | None = None) -> Any:
+    """Figs. 4a-d: |v| (n_t x N) as a time x particle map; ``region`` = (first, last) particle of
+    the localisation, bounded by dashed lines."""
+    keep = slice(None) if t_max_s is None else t_s <= t_max_s
+    t = t_s[keep] * 1e3
+    a = np.abs(v[keep])
+    stride = max(1, a.shape[0] // 2000)  # >= 2000 columns is beyond any printed resolution
+    n = v.shape[1]
+    mesh = ax.pcolormesh(t[::stride], np.arange(1, n + 1), a[::stride].T, norm=norm, cmap=CMAP_VELOCITY,
+                         shading="nearest", rasterized=True)
+    if region is not None:
+        for y in (region[0] - 0.5, region[1] + 0.5):
+            ax.axhline(y, color=COLORS["region"], ls="--", lw=0.9)
+    ax.set_ylim(0.5, n + 0.5)
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("particle")
+    return mesh

@@ -1,0 +1,80 @@
+"""Figure style module: provenance stamps in PNG/PDF, paper sizes, labelled panels."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granular_wsl import plotting as pl
+
+PROV = {"config_hash": "0123456789abcdef", "package_version": "9.9.9-test"}
+
+
+def test_backend_is_agg() -> None:
+    import matplotlib
+
+    assert matplotlib.get_backend().lower() == "agg"
+
+
+def test_save_stamps_config_hash_and_version(tmp_path: Path) -> None:
+    fig, ax = pl.figure(width="single")
+    assert fig.get_size_inches()[0] == pytest.approx(pl.SINGLE_COLUMN_IN)
+    ax.plot([0, 1], [0, 1])
+    png, pdf = pl.save(fig, [tmp_path / "f.png", tmp_path / "f.pdf"], PROV, title="test")
+    meta = pl.read_png_metadata(png)
+    assert meta["config_hash"] == PROV["config_hash"]
+    assert meta["package_version"] == PROV["package_version"]
+    raw = pdf.read_bytes()
+    assert raw.startswith(b"%PDF")
+    assert b"config_hash=0123456789abcdef" in raw and b"package_version=9.9.9-test" in raw
+    assert not list(tmp_path.glob(".*.part"))  # atomic: no temp files left
+
+
+def test_save_rejects_unknown_format(tmp_path: Path) -> None:
+    fig, _ = pl.figure()
+    with pytest.raises(ValueError, match=r"\.png or \.pdf"):
+        pl.save(fig, [tmp_path / "f.svg"], PROV, title="x")
+
+
+def test_psd_map_log_scale_edges_and_labels() -> None:
+    fig, ax = pl.figure(width="double", aspect=0.4)
+    freq = np.linspace(0, 40e3, 401)
+    psd = np.outer(np.arange(1, 6), 1 + freq) * 1e-12
+    norm = pl.log_norm(psd, decades=4)
+    assert norm.vmax == pytest.approx(psd.max()) and norm.vmin == pytest.approx(psd.max() * 1e-4)
+    edges = {"center_particle": np.arange(2.0, 5.0), "f_a_hz": np.full(3, 8e3),
+             "f_b_hz": np.full(3, 15e3), "f_c_hz": np.full(3, 25e3)}
+    mesh = pl.psd_map(ax, freq, psd, norm, (5e3, 30e3), edges, [("WSL1", 20e3, 2.5)])
+    cb = pl.colorbar(fig, mesh, ax, "PSD ((m/s)$^2$/Hz)")
+    assert "kHz" in ax.get_ylabel() and ax.get_xlabel() == "particle"
+    assert cb.ax.get_ylabel().startswith("PSD")
+    assert ax.get_ylim() == pytest.approx((5.0, 30.0))
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert len(dashed) == 3  # f_a, f_b, f_c
+    assert any(t.get_text() == "WSL1" for t in ax.texts)
+    pl.plt.close(fig)
+
+
+def test_contact_law_marks_each_distinct_chain_angle_once() -> None:
+    fig, ax = pl.figure()
+    alpha = np.linspace(1, 90, 90)
+    chain_alpha = np.array([90, 5, 90, 7.5, 90, 15, 90, 40, 90, 40])
+    pl.contact_law(ax, alpha, 1e9 / np.sqrt(np.sin(np.radians(alpha))), chain_alpha,
+                   1e9 / np.sqrt(np.sin(np.radians(chain_alpha))))
+    markers = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    assert len(markers) == 1 and markers[0].get_xdata().size == 5  # 5, 7.5, 15, 40, 90
+    assert "deg" in ax.get_xlabel() and "N/m" in ax.get_ylabel()
+    pl.plt.close(fig)
+
+
+def test_spacetime_marks_localisation_region() -> None:
+    fig, ax = pl.figure()
+    t = np.arange(5000) * 1e-6
+    v = np.random.default_rng(0).normal(size=(t.size, 21))
+    mesh = pl.spacetime(ax, t, v, pl.Normalize(0, 3), region=(2, 3))
+    assert mesh.get_array().min() >= 0  # |v|
+    ys = sorted(ln.get_ydata()[0] for ln in ax.get_lines())
+    assert ys == [1.5, 3.5]
+    assert ax.get_xlabel() == "time (ms)"
+    pl.plt.close(fig)
