@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -253,3 +254,91 @@ def spacetime(ax: Axes, t_s: NDArray[np.float64], v: NDArray[np.float64], norm: 
     ax.set_xlabel("time (ms)")
     ax.set_ylabel("particle")
     return mesh
+
+
+# ------------------------------------------------------------------------------ whole figures
+
+
+def fig1e(alpha_deg: NDArray[np.float64], beta: NDArray[np.float64], chain_alpha_deg: NDArray[np.float64],
+          chain_beta: NDArray[np.float64]) -> Figure:
+    """Fig. 1e: the contact law beta(alpha) with the chain's angles."""
+    fig, ax = figure(width="single", aspect=0.72)
+    contact_law(ax, alpha_deg, beta, chain_alpha_deg, chain_beta)
+    return fig
+
+
+def fig2(disp: Mapping[str, NDArray[np.float64]], dimer_edges_hz: tuple[float, float, float],
+         k_soft: float, k_hard: float, edges: Mapping[str, NDArray[np.float64]]) -> Figure:
+    """Fig. 2: (a) Bloch dispersion of a dimer (k_s, k_h), (b) local band edges of the graded chain."""
+    fig, (a, b) = figure(2, width="double", aspect=0.36, gridspec_kw={"width_ratios": [1, 1.5]})
+    dimer_dispersion(a, disp["q"], disp["acoustic_hz"], disp["optical_hz"], dimer_edges_hz)
+    a.set_title(f"dimer: $k_s$ = {k_soft / 1e6:.1f}, $k_h$ = {k_hard / 1e6:.1f} MN/m", loc="right", pad=2)
+    band_edges_along_chain(b, edges["center_particle"], edges["f_a_hz"], edges["f_b_hz"], edges["f_c_hz"])
+    b.set_title("graded chain: tilted optical band", loc="right", pad=2)
+    panel_label(a, "a")
+    panel_label(b, "b")
+    return fig
+
+
+def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: NDArray[np.float64] | None,
+         psd_exp: NDArray[np.float64] | None, edges: Mapping[str, NDArray[np.float64]],
+         peaks_sim: Sequence[tuple[str, float, float]], peaks_exp: Sequence[tuple[str, float, float]],
+         shapes: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64] | None, Sequence[int]]],
+         f_range_hz: tuple[float, float], decades: float = 6.0) -> Figure:
+    """Fig. 3: (a) PSD map of the simulation, (b) of the experiment, (c)-(d) mode shapes at WSL1/2.
+
+    ``shapes``: (title, sim |amplitude|, exp |amplitude| or None, peak particles) per lower panel.
+    """
+    fig = plt.figure(figsize=(DOUBLE_COLUMN_IN, 0.78 * DOUBLE_COLUMN_IN), layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.6, 1])
+    ax_a, ax_b = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
+    sel = (freq_sim >= f_range_hz[0]) & (freq_sim <= f_range_hz[1])
+    arrays = [psd_sim[:, sel]]
+    if psd_exp is not None and freq_exp is not None:
+        arrays.append(psd_exp[:, (freq_exp >= f_range_hz[0]) & (freq_exp <= f_range_hz[1])])
+    norm = log_norm(*arrays, decades=decades)
+    mesh = psd_map(ax_a, freq_sim, psd_sim, norm, f_range_hz, edges, peaks_sim)
+    ax_a.set_title("simulation", loc="right", pad=2)
+    if psd_exp is not None and freq_exp is not None:
+        psd_map(ax_b, freq_exp, psd_exp, norm, f_range_hz, edges, peaks_exp)
+        ax_b.set_title("synthetic LDV experiment", loc="right", pad=2)
+    else:
+        ax_b.set_axis_off()
+    colorbar(fig, mesh, [ax_a, ax_b], r"PSD of $v$ ((m/s)$^2$/Hz)")
+    for k, (title, s_amp, e_amp, parts) in enumerate(shapes[:2]):
+        ax = fig.add_subplot(gs[1, k])
+        mode_shapes(ax, s_amp, e_amp, title, parts)
+        panel_label(ax, "cd"[k])
+    panel_label(ax_a, "a")
+    panel_label(ax_b, "b")
+    return fig
+
+
+def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None,
+                              NDArray[np.float64] | None, tuple[int, int] | None]],
+         t_max_s: float | None = None) -> Figure:
+    """Fig. 4: |v| space-time maps; one row per pulse scene: (title, t_sim, v_sim, t_exp, v_exp,
+    localisation region). Simulation left (a, c), experiment right (b, d); one colour scale per
+    row shared by both panels."""
+    fig, axes = figure(2, len(rows), width="double", aspect=0.34 * len(rows), sharex=True, sharey=True,
+                       squeeze=False)
+    for r, (title, ts, vs, te, ve, region) in enumerate(rows):
+        top = max(float(np.abs(vs).max()), float(np.abs(ve).max()) if ve is not None else 0.0)
+        norm = Normalize(0.0, top)
+        mesh = spacetime(axes[r, 0], ts, vs, norm, region, t_max_s)
+        axes[r, 0].set_title(f"simulation, {title}", loc="right", pad=2)
+        if ve is not None and te is not None:
+            spacetime(axes[r, 1], te, ve, norm, region, t_max_s)
+            axes[r, 1].set_title(f"synthetic LDV experiment, {title}", loc="right", pad=2)
+        else:
+            axes[r, 1].set_axis_off()
+        cb = colorbar(fig, mesh, list(axes[r]), r"$|v|$ (mm/s)")
+        cb.formatter = matplotlib.ticker.FuncFormatter(lambda x, _: f"{x * 1e3:g}")
+        cb.update_ticks()
+        panel_label(axes[r, 0], "abcd"[2 * r])
+        panel_label(axes[r, 1], "abcd"[2 * r + 1])
+        if r < len(rows) - 1:
+            axes[r, 0].set_xlabel("")
+            axes[r, 1].set_xlabel("")
+        axes[r, 1].set_ylabel("")
+    return fig

@@ -1,0 +1,23 @@
+# granular-wsl: Wannier-Stark ladders and Bloch oscillations in 1D granular crystals.
+# Thin entry point: configuration, validation, stage files, default target.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/contact.smk"
+include: "workflow/rules/chains.smk"
+include: "workflow/rules/linear.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/spectra.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        ALL_TARGETS,
+        scene_targets(),

@@ -1,0 +1,94 @@
+# granular-wsl configuration: the paper's chain and scenes (Shi et al., J. Appl. Phys. 2018).
+# SI units throughout. Every key is described in workflow/schemas/config.schema.yaml.
+# Numbers in scientific notation need a dot and a signed exponent: 7.2e+10, not 72e9.
+
+material:            # fused quartz cylinders, paper Sec. II
+  density: 2187.0          # kg/m^3
+  youngs_modulus: 7.2e+10  # Pa
+  poisson_ratio: 0.17
+  radius: 9.0e-3           # m
+  height: 1.8e-2           # m
+
+precompression_N: 100.0    # F0
+
+boundary:                  # linear end springs, Eqs. (6a)/(6b)
+  k_actuator_N_per_m: 4.2e+7
+  k_wall_N_per_m: 1.5e+8
+
+damping_tau_s: 1.25e-2     # 12.5 ms; the paper prints 0.0125 ms (PAPER_NOTES 5)
+
+contact_law:
+  eccentricity: approx     # the paper's axis-ratio approximation; 'exact' solves Johnson's equation
+  table_n_angles: 180
+
+solver:
+  method: DOP853
+  rtol: 1.0e-8
+  atol: 1.0e-8
+  dt_sample_s: 1.0e-6      # the paper's sampling step
+
+psd:
+  window: hann
+  nperseg: null            # one periodogram over the whole record: resolution 1/T
+  t_start_s: 0.0
+  f_max_hz: 50000.0
+
+wsl:
+  max_participation: 4.0
+  amplitude_fraction: 0.5
+  prominence_decades: 0.5
+
+chains:
+  paper:                   # Sec. II: {90, 5, 90, 7.5, 90, 15}, then alternating 90, 40 (PAPER_NOTES 7)
+    n_particles: 21
+    angles_deg: [90, 5, 90, 7.5, 90, 15, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
+  dimer:                   # the uniform {90, 40} dimer the paper starts from (Fig. 2a)
+    angles_deg: [90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
+
+scenes:
+  chirp:
+    description: Fig. 3a. Linear chirp 5-30 kHz through the paper's chain; PSD map and WSL peaks.
+    chain: paper
+    excitation:
+      kind: chirp
+      f_start_hz: 5000.0
+      f_end_hz: 30000.0
+      sweep_s: 0.02
+      amplitude: {max_force_N: 0.55}   # the paper's max transmitted force (PAPER_NOTES 11)
+    duration_s: 0.04                    # 20 ms sweep + 20 ms ring-down: resolution 25 Hz
+    products: [eigen, psd, wsl_peaks]
+    paper_ref: numerical
+  pulse_wsl1:
+    description: Fig. 4a. GMSP (FWHM 0.82 ms) centred at WSL1 of the paper's chain.
+    chain: paper
+    # Driven by displacement: energy at a WSL stays near the actuator, so a target wall force
+    # would call for a huge drive. 3.8e-9 m is the chirp scene's amplitude (0.55 N at the wall).
+    excitation: {kind: gmsp, f_center_hz: WSL1, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.01
+    products: [spacetime]
+  pulse_wsl2:
+    description: Fig. 4c. GMSP centred at WSL2.
+    chain: paper
+    excitation: {kind: gmsp, f_center_hz: WSL2, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.01
+    products: [spacetime]
+  chirp_tau_printed:
+    description: The chirp scene with the paper's printed tau = 0.0125 ms (Q ~ 1.6) - what it would give.
+    chain: paper
+    damping_tau_s: 1.25e-5
+    excitation:
+      kind: chirp
+      sweep_s: 0.02
+      amplitude: {max_force_N: 0.55}
+    duration_s: 0.04
+    products: [psd, wsl_peaks]
+  chirp_linearised:
+    description: The chirp scene with linearised contacts (Eq. 5 + damping); model_error reports what that costs.
+    chain: paper
+    model: {contact: linear}
+    excitation:
+      kind: chirp
+      sweep_s: 0.02
+      amplitude: {max_force_N: 0.55}
+    duration_s: 0.04
+    products: [psd, wsl_peaks, model_error]

@@ -1,0 +1,226 @@
+"""Configuration: schema validation with human-readable errors, defaults, semantic checks,
+and resolution of a scene into everything its rules need.
+
+The schema lives in ``workflow/schemas/config.schema.yaml``; a property written as
+``{$ref: other.schema.yaml}`` is replaced by that file (per-section schemas). Defaults in the
+schema are filled into the config. Every error names the key, the value and what is allowed.
+"""
+from __future__ import annotations
+
+import copy
+import re
+from pathlib import Path
+from typing import Any, Mapping, MutableMapping
+
+import jsonschema
+import yaml
+
+WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
+
+
+class ConfigError(ValueError):
+    """The configuration is invalid; the message says where, what and how to fix it."""
+
+
+# ---------------------------------------------------------------------------------- schema
+def load_schema(path: str | Path) -> dict[str, Any]:
+    """Load a YAML schema and inline file references ``$ref: <file>.yaml`` (relative)."""
+    path = Path(path)
+    with open(path) as f:
+        schema = yaml.safe_load(f)
+    return _inline_refs(schema, path.parent)
+
+
+def _inline_refs(node: Any, base: Path) -> Any:
+    if isinstance(node, dict):
+        ref = node.get("$ref")
+        if isinstance(ref, str) and ref.endswith((".yaml", ".yml")):
+            return load_schema(base / ref)
+        return {k: _inline_refs(v, base) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_inline_refs(v, base) for v in node]
+    return node
+
+
+def _with_defaults(cls: type) -> type:
+    validate_props = cls.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):  # type: ignore[no-untyped-def]
+        if isinstance(instance, dict):
+            for prop, sub in properties.items():
+                if isinstance(sub, dict) and "default" in sub and prop not in instance:
+                    instance[prop] = copy.deepcopy(sub["default"])
+        yield from validate_props(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(cls, {"properties": set_defaults})
+
+
+_DefaultingValidator = _with_defaults(jsonschema.Draft202012Validator)
+
+
+def _where(path: Any) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "(top level)"
+
+
+def _explain(err: jsonschema.ValidationError) -> str:
+    where = _where(err.absolute_path)
+    v = err.validator
+    inst = err.instance
+    sch = err.schema if isinstance(err.schema, dict) else {}
+    hint = sch.get("description", "")
+    if v == "additionalProperties":
+        allowed = sorted((err.schema.get("properties") or {}).keys())  # type: ignore[union-attr]
+        extra = sorted(set(inst) - set(allowed)) if isinstance(inst, dict) else []
+        msg = (f"unknown key(s) {extra} in {where}. Allowed keys: {allowed}. "
+               "Fix: correct the spelling or remove the key.")
+        return msg
+    if v == "required":
+        return f"{where}: {err.message}. Fix: add it (see the schema description)."
+    if v == "type":
+        typ = err.validator_value
+        extra = ""
+        if typ in ("number", "integer") and isinstance(inst, str):
+            extra = (" Note: YAML reads e.g. 72e9 as a string; write 7.2e+10 (with a dot and a "
+                     "signed exponent).")
+        return f"{where}: got {inst!r} ({type(inst).__name__}); must be of type {typ}.{extra}"
+    if v in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
+        op = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">", "exclusiveMaximum": "<"}[v]
+        return f"{where}: got {inst!r}; must be {op} {err.validator_value}. {hint}".strip()
+    if v == "enum":
+        return f"{where}: got {inst!r}; allowed values: {err.validator_value}."
+    if v in ("minItems", "maxItems"):
+        return f"{where}: {err.message}."
+    return f"{where}: got {inst!r}: {err.message}. {hint}".strip()
+
+
+def validate_config(config: MutableMapping[str, Any], schema_path: str | Path) -> MutableMapping[str, Any]:
+    """Validate ``config`` in place (defaults filled) and run the semantic checks.
+
+    Raises ConfigError listing every problem found.
+    """
+    schema = load_schema(schema_path)
+    validator = _DefaultingValidator(schema)
+    errors = sorted(validator.iter_errors(config), key=lambda e: [str(p) for p in e.absolute_path])
+    if errors:
+        raise ConfigError(_format([_explain(e) for e in _leaf_errors(errors)]))
+    problems = semantic_problems(config)
+    if problems:
+        raise ConfigError(_format(problems))
+    return config
+
+
+def _leaf_errors(errors: list[jsonschema.ValidationError]) -> list[jsonschema.ValidationError]:
+    out = []
+    for e in errors:
+        if e.context:  # oneOf/anyOf: report the branch that went deepest
+            best = jsonschema.exceptions.best_match(e.context)
+            out.append(best if best is not None else e)
+        else:
+            out.append(e)
+    return out
+
+
+def _format(lines: list[str]) -> str:
+    body = "\n".join(f"  - {line}" for line in lines)
+    return f"invalid configuration ({len(lines)} problem{'s' if len(lines) > 1 else ''}):\n{body}"
+
+
+# ----------------------------------------------------------------------- semantic checks
+#: products that need a simulation of the scene
+SIM_PRODUCTS = {"psd", "wsl_peaks", "spacetime", "experiment", "model_error"}
+#: product -> excitation kinds it makes sense for
+PRODUCT_EXCITATIONS = {"wsl_peaks": {"chirp"}}
+
+
+def chain_names(config: Mapping[str, Any]) -> set[str]:
+    return set((config.get("chains") or {}).keys()) | set((config.get("designs") or {}).keys())
+
+
+def semantic_problems(config: Mapping[str, Any]) -> list[str]:
+    """Checks a schema cannot express: cross-references and counts."""
+    problems: list[str] = []
+    chains = config.get("chains") or {}
+    designs = config.get("designs") or {}
+    for name in set(chains) & set(designs):
+        problems.append(f"chains.{name} and designs.{name}: a name may be used once. Fix: rename one.")
+    for name, ch in chains.items():
+        n = ch.get("n_particles")
+        angles = ch.get("angles_deg", [])
+        if n is not None and n != len(angles) + 1:
+            problems.append(
+                f"chains.{name}.angles_deg: {len(angles)} angles for n_particles = {n}; a chain of "
+                f"N particles has N-1 contacts. Fix: give {n - 1} angles or set n_particles: "
+                f"{len(angles) + 1}.")
+    known = sorted(chain_names(config))
+    for sname, sc in (config.get("scenes") or {}).items():
+        ch = sc.get("chain")
+        if ch not in chain_names(config):
+            problems.append(f"scenes.{sname}.chain: unknown chain {ch!r}. Known chains: {known}. "
+                            "Fix: use one of them or define it under 'chains:'.")
+        exc = sc.get("excitation", {})
+        kind = exc.get("kind")
+        for p in sc.get("products", []):
+            need = PRODUCT_EXCITATIONS.get(p)
+            if need and kind not in need:
+                problems.append(f"scenes.{sname}.products: {p!r} needs excitation.kind in "
+                                f"{sorted(need)}, the scene has {kind!r}. Fix: drop {p!r} or use a chirp.")
+        fc = exc.get("f_center_hz")
+        if kind == "gmsp":
+            if fc is None:
+                problems.append(f"scenes.{sname}.excitation.f_center_hz is required for kind 'gmsp' "
+                                "(a frequency in Hz, or 'WSL1', 'WSL2', ... from the chain's eigenmodes).")
+            elif isinstance(fc, str) and not WSL_LABEL.match(fc):
+                problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}; must be a number "
+                                "in Hz or a label 'WSL<n>'.")
+        dur = sc.get("duration_s")
+        end = exc.get("sweep_s") if kind == "chirp" else None
+        if end is not None and dur is not None and end > dur:
+            problems.append(f"scenes.{sname}.duration_s = {dur!r} is shorter than excitation.sweep_s "
+                            f"= {end!r}. Fix: make duration_s >= sweep_s.")
+    return problems
+
+
+# ---------------------------------------------------------------------------- resolution
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any] | None) -> dict[str, Any]:
+    out = copy.deepcopy(dict(base))
+    for k, v in (over or {}).items():
+        out[k] = _merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else copy.deepcopy(v)
+    return out
+
+
+def resolve_scene(config: Mapping[str, Any], name: str) -> dict[str, Any]:
+    """Everything a scene's rules need, global settings merged with the scene's overrides."""
+    scenes = config.get("scenes") or {}
+    if name not in scenes:
+        raise ConfigError(f"unknown scene {name!r}; known scenes: {sorted(scenes)}")
+    sc = scenes[name]
+    model = sc.get("model", {})
+    tau = sc.get("damping_tau_s", config["damping_tau_s"])
+    products = list(sc.get("products", []))
+    simplified = model.get("contact", "hertz") != "hertz" or not model.get("damping", True)
+    if simplified and "model_error" not in products:  # a simplified model reports its cost
+        products.append("model_error")
+    return {
+        "scene": name,
+        "chain": sc["chain"],
+        "excitation": copy.deepcopy(sc["excitation"]),
+        "duration_s": sc["duration_s"],
+        "products": products,
+        "model": {"contact": model.get("contact", "hertz"),
+                  "damping_tau_s": tau if model.get("damping", True) else None},
+        "material": copy.deepcopy(config["material"]),
+        "precompression_N": sc.get("precompression_N", config["precompression_N"]),
+        "boundary": _merge(config["boundary"], sc.get("boundary")),
+        "solver": _merge(config["solver"], sc.get("solver")),
+        "psd": _merge(config["psd"], sc.get("psd")),
+        "wsl": _merge(config["wsl"], sc.get("wsl")),
+        "paper_ref": sc.get("paper_ref"),
+    }
+
+
+def is_simplified(scene: Mapping[str, Any]) -> bool:
+    """True when a resolved scene drops part of Eq. (4) (linear contacts or no damping)."""
+    return scene["model"]["contact"] != "hertz" or scene["model"]["damping_tau_s"] is None

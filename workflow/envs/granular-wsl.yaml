@@ -1,0 +1,18 @@
+# Conda environment for every rule (snakemake --sdm conda). The package itself is installed
+# from this repository with pip, as in the README.
+channels:
+  - conda-forge
+  - nodefaults
+dependencies:
+  - python=3.11
+  - numpy>=1.26
+  - scipy>=1.13
+  - pandas>=2.2
+  - h5py>=3.10
+  - matplotlib>=3.8
+  - numba>=0.60
+  - pyyaml>=6
+  - jsonschema>=4.18
+  - pip
+  - pip:
+      - -e ../..

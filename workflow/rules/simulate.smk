@@ -1,0 +1,64 @@
+# Stage 4: nonlinear simulation of Eq. (4) with (6a)/(6b) and damping.
+
+
+def _needs_wsl_table(wildcards):
+    fc = config["scenes"][wildcards.scene]["excitation"].get("f_center_hz")
+    return {"wsl": f"results/wsl/eigen_{wildcards.scene}.csv"} if isinstance(fc, str) else {}
+
+
+rule simulate:
+    input:
+        unpack(_needs_wsl_table),
+        chain=scene_chain_csv,
+    output:
+        sim="results/sims/{scene}.h5",
+    params:
+        scene=scene_params,
+    log:
+        "logs/simulate/{scene}.log",
+    benchmark:
+        "results/benchmarks/rules/simulate/{scene}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/simulate.py"
+
+
+rule simulate_full_model:
+    # The reference for a scene that drops part of the model: the same scene with Eq. (4) in full.
+    input:
+        unpack(_needs_wsl_table),
+        chain=scene_chain_csv,
+    output:
+        sim="results/sims/full_model/{scene}.h5",
+    params:
+        scene=scene_params,
+        full_model_tau_s=scene_full_tau,
+    log:
+        "logs/simulate_full_model/{scene}.log",
+    benchmark:
+        "results/benchmarks/rules/simulate_full_model/{scene}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/simulate.py"
+
+
+rule spacetime:
+    input:
+        sim="results/sims/{scene}.h5",
+    output:
+        data="results/spacetime/{scene}.h5",
+    params:
+        decimate=10,
+    log:
+        "logs/spacetime/{scene}.log",
+    benchmark:
+        "results/benchmarks/rules/spacetime/{scene}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/spacetime.py"
+
+
+PRODUCTS["spacetime"] = lambda s: [f"results/spacetime/{s}.h5"]

@@ -1,0 +1,56 @@
+type: object
+additionalProperties: false
+required: [chain, excitation, duration_s, products]
+description: A simulation scene; it computes only its products and what they need.
+properties:
+  description: {type: string}
+  chain: {type: string, description: "Name of a chain under chains: or designs:."}
+  duration_s: {type: number, exclusiveMinimum: 0, description: "Simulated time, s."}
+  products:
+    type: array
+    uniqueItems: true
+    items:
+      enum: [eigen, psd, wsl_peaks, spacetime, experiment, model_error]
+    description: >
+      What the scene produces. eigen: eigenmodes and eigen WSLs of its chain; psd: PSD map;
+      wsl_peaks: rows in results/tables/wsl_peaks.csv (chirp only); spacetime: |v| space-time
+      data; experiment: synthetic LDV; model_error: error of a simplified model against Eq. (4).
+  excitation:
+    type: object
+    additionalProperties: false
+    required: [kind, amplitude]
+    properties:
+      kind: {enum: [chirp, gmsp], description: "chirp: linear chirp; gmsp: Gaussian-modulated sine pulse."}
+      amplitude:
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        maxProperties: 1
+        description: "Exactly one of displacement_m (actuator amplitude) or max_force_N (target peak dynamic force on the wall sensor, linear estimate)."
+        properties:
+          displacement_m: {type: number, exclusiveMinimum: 0}
+          max_force_N: {type: number, exclusiveMinimum: 0}
+      f_start_hz: {type: number, exclusiveMinimum: 0, default: 5000.0}
+      f_end_hz: {type: number, exclusiveMinimum: 0, default: 30000.0}
+      sweep_s: {type: number, exclusiveMinimum: 0, default: 0.02, description: "Chirp sweep time, s."}
+      taper_s: {type: number, minimum: 0, default: 2.0e-4, description: "Raised-cosine ramp at both chirp ends, s."}
+      f_center_hz:
+        type: [number, string]
+        description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes."
+      fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (PAPER_NOTES 9)."}
+      delay_s: {type: [number, "null"], default: null, description: "Envelope centre t0, s; null = 2 FWHM."}
+  model:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Parts of Eq. (4) kept. A simplified model gets a model_error report against the full one.
+    properties:
+      contact: {enum: [hertz, linear], default: hertz}
+      damping: {type: boolean, default: true}
+  damping_tau_s: {type: number, exclusiveMinimum: 0, description: "Override of the global damping_tau_s."}
+  precompression_N: {type: number, exclusiveMinimum: 0, description: "Override of the global F0."}
+  boundary: {type: object, additionalProperties: false, properties: {k_actuator_N_per_m: {type: number, exclusiveMinimum: 0}, k_wall_N_per_m: {type: number, exclusiveMinimum: 0}}}
+  solver: {type: object, description: "Overrides of the global solver settings.", additionalProperties: false, properties: {method: {type: string}, rtol: {type: number, exclusiveMinimum: 0}, atol: {type: number, exclusiveMinimum: 0}, dt_sample_s: {type: number, exclusiveMinimum: 0}}}
+  psd: {type: object, description: "Overrides of the global psd settings."}
+  wsl: {type: object, description: "Overrides of the global wsl settings."}
+  paper_ref: {type: string, description: "Source label in data_ref/wsl_frequencies.csv to compare with (e.g. numerical)."}

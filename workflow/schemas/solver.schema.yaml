@@ -1,0 +1,12 @@
+type: object
+additionalProperties: false
+default: {}
+description: Time integrator for Eq. (4).
+properties:
+  method:
+    type: string
+    default: DOP853
+    description: "SciPy methods RK45, DOP853, LSODA, Radau, BDF, RK23, or a compiled method of granular_wsl.fast."
+  rtol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-8, description: "Relative tolerance."}
+  atol: {type: number, exclusiveMinimum: 0, default: 1.0e-8, description: "Absolute tolerance relative to the drive scale (A on u, A*omega_max on v)."}
+  dt_sample_s: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: "Output sampling step, s (paper 1e-6)."}

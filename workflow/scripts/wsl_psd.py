@@ -1,0 +1,15 @@
+"""Rule wsl_psd: WSL peaks of a scene's PSD map."""
+from granular_wsl.chain import local_band_edges
+from granular_wsl.io import read_csv, read_psd, write_csv
+from granular_wsl.logs import script_logger
+from granular_wsl.scene import chain_for_scene
+from granular_wsl.wsl import WSLCriteria, pick_wsl_from_psd
+from granular_wsl.wsl_table import peaks_to_rows
+
+log = script_logger(snakemake)
+sc = snakemake.params.scene
+chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
+psd, _ = read_psd(snakemake.input.psd)
+peaks = pick_wsl_from_psd(psd, local_band_edges(chain), WSLCriteria(**sc["wsl"]))
+write_csv(snakemake.output.table, peaks_to_rows(sc["scene"], "psd", peaks))
+log.info("%s: %s", sc["scene"], ", ".join(f"{p.label} {p.freq_hz:.1f} Hz {p.peak_particles}" for p in peaks) or "no WSL peak")

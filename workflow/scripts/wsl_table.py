@@ -1,0 +1,11 @@
+"""Rule wsl_table: results/tables/wsl_peaks.csv, PSD and eigen WSLs of every scene, with the
+paper's values beside them (data_ref/wsl_frequencies.csv, read only to compare)."""
+from granular_wsl.io import read_csv, write_csv
+from granular_wsl.logs import script_logger
+from granular_wsl.wsl_table import assemble_wsl_table
+
+log = script_logger(snakemake)
+tables = [read_csv(p) for p in list(snakemake.input.psd) + list(snakemake.input.eigen)]
+table = assemble_wsl_table(tables, read_csv(snakemake.input.paper), snakemake.params.paper_ref)
+write_csv(snakemake.output.table, table)
+log.info("\n%s", table.to_string())
