@@ -27,12 +27,13 @@ from . import __version__  # noqa: E402
 SINGLE_COLUMN_IN = 3.37
 DOUBLE_COLUMN_IN = 6.69
 
-#: colour maps by quantity: PSD maps (log scale) and |velocity| space-time maps
-CMAP_PSD = "viridis"
-CMAP_VELOCITY = "inferno"
+#: colour maps by quantity: PSD maps (log scale; white = no energy, i.e. the band gaps read
+#: as white as in the paper's Fig. 3) and |velocity| space-time maps (dark = at rest)
+CMAP_PSD = "magma_r"
+CMAP_VELOCITY = "viridis"
 #: line colours: simulation, experiment, analytic band edges, chain's chosen angles
 COLORS = {"sim": "#1b6ca8", "exp": "#e07b00", "edge": "black", "marker": "#c0142b",
-          "acoustic": "#1b6ca8", "optical": "#c0142b", "region": "white"}
+          "acoustic": "#1b6ca8", "optical": "#c0142b", "region": "white", "label": "black"}
 
 STYLE: dict[str, Any] = {
     "font.size": 8,
@@ -132,16 +133,17 @@ def read_png_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
 def contact_law(ax: Axes, alpha_deg: NDArray[np.float64], beta: NDArray[np.float64],
                 chain_alpha_deg: NDArray[np.float64], chain_beta: NDArray[np.float64]) -> None:
     """Fig. 1e: beta(alpha) over (0, 90] deg, the chain's distinct angles as red dots."""
-    ax.plot(alpha_deg, beta / 1e9, color="black", lw=1.0, label=r"Eq. (2)")
+    ax.plot(alpha_deg, beta, color="black", lw=1.0, label=r"Eq. (2)")
     a, i = np.unique(np.round(chain_alpha_deg, 6), return_index=True)
-    ax.plot(a, chain_beta[i] / 1e9, "o", color=COLORS["marker"], ms=4, label="chain angles", zorder=3)
+    ax.plot(a, chain_beta[i], "o", color=COLORS["marker"], ms=4, label="chain angles", zorder=3)
     for ai, bi in zip(a, chain_beta[i]):
-        ax.annotate(f"{ai:g}°", (ai, bi / 1e9), textcoords="offset points", xytext=(4, 3), fontsize=6,
+        ax.annotate(f"{ai:g}°", (ai, bi), textcoords="offset points", xytext=(4, 3), fontsize=6,
                     color=COLORS["marker"])
-    ax.set_xlim(0, 90)
+    ax.set_yscale("log")  # beta diverges like alpha^(-1/2)-ish towards the line contact at 0 deg
+    ax.set_xlim(0, 92)
     ax.set_xticks([0, 15, 30, 45, 60, 75, 90])
     ax.set_xlabel(r"contact angle $\alpha$ (deg)")
-    ax.set_ylabel(r"$\beta$ (10$^9$ N/m$^{3/2}$)")
+    ax.set_ylabel(r"$\beta$ (N/m$^{3/2}$)")
     ax.legend(loc="upper right")
 
 
@@ -173,8 +175,8 @@ def band_edges_along_chain(ax: Axes, particle: NDArray[np.float64], f_a_hz: NDAr
                     label="acoustic band")
     for f, name in ((f_a_hz, r"$f_a$"), (f_b_hz, r"$f_b$"), (f_c_hz, r"$f_c$")):
         ax.step(particle, f / 1e3, where="mid", color="black", lw=0.8, ls="--")
-        ax.text(particle[-1] + 0.6, f[-1] / 1e3, name, va="center", fontsize=7)
-    ax.set_xlim(particle[0] - 0.5, particle[-1] + 0.5)
+        ax.text(particle[0] - 0.6, f[0] / 1e3, name, va="center", ha="right", fontsize=7)
+    ax.set_xlim(particle[0] - 1.5, particle[-1] + 0.5)
     ax.set_ylim(0, float(np.max(f_c_hz)) / 1e3 * 1.08)
     ax.set_xlabel("particle (dimer cell centre)")
     ax.set_ylabel("frequency (kHz)")
@@ -209,8 +211,9 @@ def psd_map(ax: Axes, freq_hz: NDArray[np.float64], psd: NDArray[np.float64], no
         for key in ("f_a_hz", "f_b_hz", "f_c_hz"):
             ax.plot(x, np.asarray(edges[key]) / 1e3, color=COLORS["edge"], ls="--", lw=0.8)
     for label, fp, centre in peaks:
-        ax.annotate(label, (centre, fp / 1e3), xytext=(centre + 3.0, fp / 1e3), fontsize=7, color="white",
-                    va="center", arrowprops={"arrowstyle": "-", "color": "white", "lw": 0.6})
+        ax.annotate(label, (centre + 0.6, fp / 1e3), xytext=(centre + 3.0, fp / 1e3), fontsize=7,
+                    color=COLORS["label"], va="center",
+                    arrowprops={"arrowstyle": "-", "color": COLORS["label"], "lw": 0.6})
     ax.set_xlim(0.5, n + 0.5)
     if f_range_hz is not None:
         ax.set_ylim(f_range_hz[0] / 1e3, f_range_hz[1] / 1e3)
@@ -251,6 +254,7 @@ def spacetime(ax: Axes, t_s: NDArray[np.float64], v: NDArray[np.float64], norm: 
         for y in (region[0] - 0.5, region[1] + 0.5):
             ax.axhline(y, color=COLORS["region"], ls="--", lw=0.9)
     ax.set_ylim(0.5, n + 0.5)
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.set_xlabel("time (ms)")
     ax.set_ylabel("particle")
     return mesh
