@@ -212,6 +212,13 @@ def achieved_band_edges(chain: Chain) -> dict[str, NDArray[np.float64]]:
     return {k: v[cell] for k, v in edges.items()}
 
 
+def in_band_cells(chain: Chain, f_hz: float) -> NDArray[np.int64]:
+    """Unit cells c (1-based; centre particle 2c) whose local optical band [f_b, f_c] of Eq. (6)
+    contains f_hz: where a WSL at f_hz can live in the local-band picture (Fig. 2b)."""
+    e = achieved_band_edges(chain)
+    return np.flatnonzero((e["f_b_hz"] <= f_hz) & (f_hz <= e["f_c_hz"])) + 1
+
+
 def evaluate_design(spec: DesignSpec, material: Material, precompression_N: float, boundary: Boundary,
                     exc: "Excitation", damping_tau_s: float | None, duration_s: float,
                     model: Eccentricity = "approx", dt_s: float = 5e-6, fraction: float = 0.9,
@@ -232,7 +239,11 @@ def evaluate_design(spec: DesignSpec, material: Material, precompression_N: floa
     per = bloch.bo_period_from_centre(t, bloch.energy_centre(e), exc.end_s, f_min_hz, f_max_hz,
                                       pad_factor=16)
     mbo = bloch.bo_from_modes(chain, exc, modes)
-    return {"loc_first_particle": float(first), "loc_last_particle": float(last),
+    band = in_band_cells(chain, getattr(exc, "f_center_hz", float("nan")))
+    return {"n_in_band_cells": float(band.size),
+            "in_band_first_particle": float(2 * band.min()) if band.size else float("nan"),
+            "in_band_last_particle": float(2 * band.max()) if band.size else float("nan"),
+            "loc_first_particle": float(first), "loc_last_particle": float(last),
             "bo_period_s": per.period_s, "bo_period_uncertainty_s": per.uncertainty_s,
             "bo_period_eigen_s": mbo.period_s, "min_angle_deg": float(chain.angles_deg.min()),
             "max_graded_angle_deg": float(chain.angles_deg[spec.graded_index].max())}

@@ -1,0 +1,65 @@
+"""Bloch-oscillation analysis (granular_wsl.bloch): energy, localisation, BO period vs eigenmodes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from granular_wsl import bloch
+from granular_wsl.design import DesignSpec, design_chain
+from granular_wsl.dynamics import Model, Solver, simulate
+from granular_wsl.excitation import GaussianPulse
+from granular_wsl.params import Boundary, Material
+
+MAT = Material(density=2187.0, youngs_modulus=7.2e10, poisson_ratio=0.17, radius=9e-3, height=18e-3)
+BND = Boundary(k_actuator=4.2e7, k_wall=1.5e8)
+EXC = GaussianPulse(amplitude_m=1e-9, f_center_hz=18e3, fwhm_s=0.82e-3)
+
+
+@pytest.fixture(scope="module")
+def chain():
+    return design_chain(DesignSpec("t", "linear", 19.2e3, 16.5e3, graded_contacts="odd"), MAT, 100.0, BND)
+
+
+def test_modal_response_matches_integrator(chain) -> None:
+    """Closed-form modal solution vs DOP853 on the same linearised damped chain (Eq. 5)."""
+    sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-10, 1e-10), 4e-3)
+    sel = sim.t >= EXC.end_s
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, sim.t[sel])
+    # trapezoid quadrature at 1 us of an 18 kHz integrand: relative error ~1e-5
+    assert np.max(np.abs(v - sim.v[sel])) < 1e-4 * np.max(np.abs(sim.v))
+    assert np.max(np.abs(u - sim.u[sel])) < 1e-4 * np.max(np.abs(sim.u))
+
+
+def test_energy_conserved_undamped_after_pulse(chain) -> None:
+    """sum_n E_n is the exact energy of the linear chain: constant without damping."""
+    t = np.arange(EXC.end_s, EXC.end_s + 3e-3, 2e-6)
+    u, v = bloch.modal_response(chain, EXC, None, t)
+    total = bloch.particle_energy(chain, u, v).sum(axis=1)
+    assert np.ptp(total) < 1e-9 * total.mean()
+
+
+def test_localisation_range_and_centre_synthetic() -> None:
+    e = np.zeros((3, 10))
+    e[:, 3:6] = [1.0, 8.0, 2.0]  # particles 4-6 hold everything: 9 %, 73 %, 18 %
+    assert bloch.localisation_range(e, 0.95) == (4, 6)
+    assert bloch.localisation_range(e, 0.9) == (5, 6)  # 91 %; (4, 5) holds only 82 %
+    assert bloch.localisation_range(e, 0.7) == (5, 5)
+    np.testing.assert_allclose(bloch.energy_centre(e), (4 + 40 + 12) / 11)
+
+
+def test_periodogram_recovers_known_period() -> None:
+    t = np.arange(0, 30e-3, 5e-6)
+    x = 12 + 2 * np.cos(2 * np.pi * 437.0 * t + 0.3) * np.exp(-t / 25e-3)
+    r = bloch.bo_period_from_centre(t, x, 2e-3)
+    assert abs(r.period_s - 1 / 437.0) < r.uncertainty_s
+
+
+def test_bo_period_equals_inverse_spacing_of_dominant_modes(chain) -> None:
+    """The energy-centre period of the simulated response equals 1/Delta f of the dominant
+    eigenmode pair (two independent routes: time series vs eigenvalues)."""
+    t = np.arange(EXC.end_s, 30e-3, 5e-6)
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
+    r = bloch.analyse(chain, EXC, t, u, v)
+    assert r.period.period_s == pytest.approx(r.modal.period_s, abs=r.period.uncertainty_s)
+    # and the dominant pair is adjacent in frequency: a ladder step, not a double one
+    assert r.modal.mode_high - r.modal.mode_low == 1
