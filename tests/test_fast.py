@@ -1,0 +1,138 @@
+"""The compiled DOP853 path (granular_wsl.fast) against the SciPy reference path and the
+package's own formulas (excitations, dynamic Hertz force, right-hand side)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from granular_wsl import dynamics, fast, numerics
+from granular_wsl.excitation import Chirp, GaussianPulse, actuator_displacement, with_amplitude
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return numerics.paper_problem(duration_s=2e-3)
+
+
+@pytest.mark.parametrize("exc", [
+    Chirp(3e-9, 5e3, 30e3, 2e-3, 0.2e-3),
+    Chirp(1e-9, 1e3, 40e3, 1e-3, 0.0),
+    GaussianPulse(2e-9, 18e3, 0.82e-3),
+    GaussianPulse(2e-9, 11e3, 0.3e-3, delay_s=0.5e-3),
+])
+def test_compiled_excitation_matches_actuator_displacement(exc):
+    # same formulas, evaluated in the same order: agreement to rounding (4 ulp of A)
+    t = np.r_[np.linspace(-1e-4, 3e-3, 4001), 0.0, 0.2e-3, 1.8e-3, 2e-3, 1e-3]
+    ref = actuator_displacement(exc, t)
+    got = fast.u0_compiled(t, fast.excitation_params(exc))
+    assert np.max(np.abs(got - ref)) <= 4 * np.finfo(float).eps * exc.amplitude_m
+    assert np.all(got[t > getattr(exc, "sweep_s", np.inf)] == 0.0)
+
+
+def test_compiled_hertz_force_matches_expm1_log1p_form():
+    x = np.r_[-np.logspace(-12, 0, 200), np.logspace(-12, 1, 200), 0.0, -1.0, -1.5, -1e9]
+    ref = dynamics.hertz_dynamic_force(x)
+    got = fast.hertz_g_compiled(x)
+    # both forms are cancellation-free: relative agreement to a few ulp even at |x| = 1e-12
+    assert np.allclose(got, ref, rtol=8 * np.finfo(float).eps, atol=0.0)
+    assert np.all(got[x <= -1.0] == -1.0)  # the clamp is exact: an open contact carries F = 0
+
+
+def test_nan_overlap_is_never_an_open_contact():
+    got = fast.hertz_g_compiled(np.array([np.nan, -np.inf]))
+    assert math.isnan(got[0]) and got[1] == -1.0
+
+
+@pytest.mark.parametrize("contact,tau", [("hertz", 12.5e-3), ("hertz", None), ("linear", 12.5e-3)])
+def test_compiled_rhs_matches_python_rhs(paper, contact, tau):
+    chain, exc, _ = paper
+    model = dynamics.Model(contact, tau)
+    rng = np.random.default_rng(1)
+    rhs = dynamics.make_rhs(chain, exc, model)
+    for t in (0.1e-3, 0.7e-3, 1.95e-3):
+        y = np.r_[rng.normal(0, 5e-7, chain.n_particles), rng.normal(0, 5e-3, chain.n_particles)]
+        ref = rhs(t, y)
+        got = fast.rhs_compiled(chain, exc, model, t, y)
+        scale = np.r_[np.full(chain.n_particles, np.abs(ref[:chain.n_particles]).max()),
+                      np.full(chain.n_particles, np.abs(ref[chain.n_particles:]).max())]
+        assert np.all(np.abs(got - ref) <= 1e-13 * scale)
+
+
+def test_fast_path_takes_scipy_dop853_steps(paper):
+    # a literal transcription of SciPy's DOP853: same steps, same states to rounding
+    chain, exc, model = paper
+    solver_fast = dynamics.Solver("dop853-numba", 1e-6, 1e-6)
+    solver_ref = dynamics.Solver("DOP853", 1e-6, 1e-6)
+    a = dynamics.simulate(chain, exc, model, solver_fast, 2e-3)
+    b = dynamics.simulate(chain, exc, model, solver_ref, 2e-3)
+    assert a.n_steps == b.n_steps and a.n_rhs == b.n_rhs
+    assert numerics.rel_velocity_error(a.v, b.v) < 1e-10
+    assert np.max(np.abs(a.u - b.u)) < 1e-10 * np.max(np.abs(b.u))
+    assert np.max(np.abs(a.f_wall - b.f_wall)) < 1e-10 * np.max(np.abs(b.f_wall))
+
+
+def test_fast_path_meets_the_asked_tolerance(paper):
+    # the issue's error measure at the default tolerance (rtol = atol = 1e-8): <= 1e-6 against
+    # the compiled path at 1e-12 (whose own error is ~1e-10, see benchmarks/speed.py)
+    chain, exc, model = paper
+    ref = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-12, 1e-12), 2e-3)
+    run = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-8, 1e-8), 2e-3)
+    scipy_run = dynamics.simulate(chain, exc, model, dynamics.Solver("RK45", 1e-9, 1e-9), 2e-3)
+    assert numerics.rel_velocity_error(run.v, ref.v) < 1e-6
+    # an independent integrator (RK45, other tableau and step sequence) agrees with the reference
+    assert numerics.rel_velocity_error(scipy_run.v, ref.v) < 1e-6
+
+
+def test_gaussian_pulse_run_agrees_with_scipy(paper):
+    chain, _, model = paper
+    exc = GaussianPulse(3e-9, 18e3, 0.3e-3)
+    a = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-9, 1e-9), 1.5e-3)
+    b = dynamics.simulate(chain, exc, model, dynamics.Solver("DOP853", 1e-9, 1e-9), 1.5e-3)
+    assert numerics.rel_velocity_error(a.v, b.v) < 1e-10
+
+
+def test_linear_model_matches_exact_state_space_response(paper):
+    # independent calculation: scipy.signal.lsim of Eq. (5) with damping (first-order hold,
+    # error ~ (omega dt)^2 / 12 ~ 2e-3 at 1 us)
+    chain, exc, _ = paper
+    model = dynamics.Model("linear", 12.5e-3)
+    unit = with_amplitude(exc, 1.0)
+    sim = dynamics.simulate(chain, unit, model, dynamics.Solver("dop853-numba", 1e-10, 1e-10), 2e-3)
+    expected = dynamics.linear_wall_force_per_metre(chain, unit, model, 2e-3)
+    assert np.max(np.abs(sim.f_wall)) == pytest.approx(expected, rel=5e-3)
+
+
+def test_batch_equals_single_chain_runs(paper):
+    chain, exc, model = paper
+    other = numerics.paper_problem(duration_s=1e-3, angles_deg=[90.0, 40.0] * 10)[0]
+    chains = [chain, other, chain]
+    excs = [exc, exc, with_amplitude(exc, 3 * exc.amplitude_m)]
+    solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
+    batch = fast.simulate_batch(chains, excs, model, solver, 1e-3)
+    for m in range(3):
+        single = dynamics.simulate(chains[m], excs[m], model, solver, 1e-3)
+        assert np.array_equal(batch.v[m], single.v)
+        assert batch.n_steps[m] == single.n_steps
+
+
+def test_non_finite_drive_raises_instead_of_opening_contacts(paper):
+    chain, exc, model = paper
+    with pytest.raises(dynamics.SimulationError, match="non-finite"):
+        dynamics.simulate(chain, with_amplitude(exc, math.nan), model,
+                          dynamics.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
+
+
+def test_invalid_stiffness_is_an_error(paper):
+    chain, exc, model = paper
+    beta = chain.beta.copy()
+    beta[3] = np.nan
+    with pytest.raises(ValueError, match="contact 4"):
+        fast.simulate(chain.with_(beta=beta), exc, model, dynamics.Solver("dop853-numba"), 1e-3)
+
+
+def test_unknown_method_names_the_choices(paper):
+    chain, exc, model = paper
+    with pytest.raises(ValueError, match="dop853-numba"):
+        dynamics.simulate(chain, exc, model, dynamics.Solver("euler"), 1e-3)
