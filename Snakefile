@@ -14,6 +14,8 @@ include: "workflow/rules/chains.smk"
 include: "workflow/rules/linear.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/spectra.smk"
+include: "workflow/rules/experiment.smk"
+include: "workflow/rules/figures.smk"
 
 
 rule all:

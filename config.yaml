@@ -56,7 +56,7 @@ scenes:
       sweep_s: 0.02
       amplitude: {max_force_N: 0.55}   # the paper's max transmitted force (PAPER_NOTES 11)
     duration_s: 0.04                    # 20 ms sweep + 20 ms ring-down: resolution 25 Hz
-    products: [eigen, psd, wsl_peaks]
+    products: [eigen, psd, wsl_peaks, experiment]
     paper_ref: numerical
   pulse_wsl1:
     description: Fig. 4a. GMSP (FWHM 0.82 ms) centred at WSL1 of the paper's chain.
@@ -65,13 +65,13 @@ scenes:
     # would call for a huge drive. 3.8e-9 m is the chirp scene's amplitude (0.55 N at the wall).
     excitation: {kind: gmsp, f_center_hz: WSL1, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
     duration_s: 0.01
-    products: [spacetime]
+    products: [spacetime, experiment]
   pulse_wsl2:
     description: Fig. 4c. GMSP centred at WSL2.
     chain: paper
     excitation: {kind: gmsp, f_center_hz: WSL2, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
     duration_s: 0.01
-    products: [spacetime]
+    products: [spacetime, experiment]
   chirp_tau_printed:
     description: The chirp scene with the paper's printed tau = 0.0125 ms (Q ~ 1.6) - what it would give.
     chain: paper
@@ -92,3 +92,24 @@ scenes:
       amplitude: {max_force_N: 0.55}
     duration_s: 0.04
     products: [psd, wsl_peaks, model_error]
+
+experiment:                # synthetic LDV (granular_wsl.experiment), paper Sec. II
+  beam_angle_deg: 45.0     # beam from the chain axis; the 1D model has only the axial velocity, seen as v cos(45 deg)
+  sampling_rate_hz: 5.0e+5
+  record_length_s: null    # null = the whole simulated record
+  noise_mode: snr          # none | floor (noise_floor_m_per_s) | snr (snr_db, chain-wide)
+  snr_db: 20.0
+  trigger_jitter_s: 2.0e-7 # rms trigger delay of each acquisition against the actuation signal
+  seed: 20180611
+  recordings: {}           # scene: folder of real recordings (manifest.csv + particle CSVs) replacing the synthetic ones
+  noise_sweep:
+    scene: chirp
+    snr_db: [40.0, 20.0, 10.0, 5.0, 0.0, -5.0, -10.0, -15.0, -20.0]
+    seeds: 5
+
+figures:                   # paper figures, PNG + PDF under results/figures/
+  chain: paper
+  dimer_chain: dimer
+  psd_scene: chirp
+  f_range_hz: [5000.0, 30000.0]
+  spacetime: [{scene: pulse_wsl1, label: WSL1}, {scene: pulse_wsl2, label: WSL2}]

@@ -44,9 +44,9 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -55,7 +55,7 @@ from scipy.interpolate import CubicSpline
 from scipy.signal import butter, sosfiltfilt
 
 from .spectra import PSD
-from .wsl import WSLPeak
+from .wsl import WSLCriteria, WSLPeak
 
 NoiseMode = Literal["none", "floor", "snr"]
 FORMAT = "granular-wsl-ldv/1"
@@ -303,6 +303,71 @@ def peaks_recovered(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], freq_tol_hz:
     return {"n_sim": len(sim), "n_exp": len(exp), "n_matched": len(found),
             "max_freq_error_hz": max(errs) if errs else float("nan"),
             "particles_match": same, "success": ok}
+
+
+def settings_from_config(cfg: Mapping[str, Any], **overrides: Any) -> LDVSettings:
+    """LDVSettings from the validated config section ``experiment`` (extra keys ignored)."""
+    keys = ("beam_angle_deg", "sampling_rate_hz", "record_length_s", "noise_mode", "noise_floor_m_per_s",
+            "snr_db", "trigger_jitter_s", "seed", "anti_alias")
+    kw = {k: cfg[k] for k in keys if k in cfg}
+    kw.update(overrides)
+    for k in ("beam_angle_deg", "sampling_rate_hz", "noise_floor_m_per_s", "snr_db", "trigger_jitter_s"):
+        if k in kw:
+            kw[k] = float(kw[k])
+    return LDVSettings(**kw)
+
+
+def peaks_from_table(table: pd.DataFrame) -> list[WSLPeak]:
+    """WSLPeak objects back from rows of ``results/wsl/*.csv`` / ``wsl_peaks.csv``."""
+    out = []
+    for r in table.itertuples(index=False):
+        parts = tuple(int(x) for x in str(r.peak_particles).split(";") if x.strip() and x != "nan")
+        out.append(WSLPeak(label=str(r.label), freq_hz=float(r.freq_hz),
+                           freq_uncertainty_hz=float(r.freq_uncertainty_hz), peak_particles=parts,
+                           participation=float(getattr(r, "participation_number", np.nan)),
+                           centre_particle=float(getattr(r, "centre_particle", np.nan))))
+    return out
+
+
+def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LDVSettings,
+                snr_db: Sequence[float], n_seeds: int, sim_peaks: Sequence[WSLPeak],
+                band_edges: Mapping[str, NDArray[np.float64]], criteria: WSLCriteria,
+                psd_kwargs: Mapping[str, Any], freq_tol_bins: float = 1.0,
+                max_rel_distance: float = 0.15) -> pd.DataFrame:
+    """Measure the same simulation at each SNR with ``n_seeds`` noise draws and run the
+    simulation's own PSD (``spectra.psd_along_chain``) and peak picking (``wsl.pick_wsl_from_psd``)
+    on each; one row per (snr_db, seed) with :func:`peaks_recovered` and the per-label errors."""
+    from .spectra import psd_along_chain
+    from .wsl import pick_wsl_from_psd
+
+    rows = []
+    for snr in snr_db:
+        for k in range(n_seeds):
+            s = replace(base, noise_mode="snr", snr_db=float(snr), seed=int(base.seed) + k)
+            t, v = assemble(acquire_chain(t_sim, v_sim, s))
+            psd = psd_along_chain(t, v, **psd_kwargs)
+            exp = pick_wsl_from_psd(psd, band_edges, criteria)
+            ok = peaks_recovered(sim_peaks, exp, freq_tol_bins * psd.resolution_hz, max_rel_distance)
+            row: dict[str, Any] = {"snr_db": float(snr), "seed": s.seed,
+                                   "noise_rms_m_per_s": noise_sigma(
+                                       np.concatenate([beam_projection(v_sim[:, j], s.beam_angle_deg)
+                                                       for j in range(v_sim.shape[1])]), s),
+                                   "resolution_hz": psd.resolution_hz, **ok}
+            for sp, ep in match_peaks(sim_peaks, exp, max_rel_distance):
+                row[f"{sp.label}_freq_error_hz"] = (ep.freq_hz - sp.freq_hz) if ep else np.nan
+                row[f"{sp.label}_particles"] = ";".join(map(str, ep.peak_particles)) if ep else ""
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sweep_summary(sweep: pd.DataFrame) -> pd.DataFrame:
+    """Per SNR level: success rate over seeds, mean number of WSLs found, worst frequency error."""
+    g = sweep.groupby("snr_db", sort=False)
+    out = pd.DataFrame({"success_rate": g["success"].mean(), "n_exp_mean": g["n_exp"].mean(),
+                        "n_matched_mean": g["n_matched"].mean(),
+                        "max_freq_error_hz": g["max_freq_error_hz"].max(),
+                        "noise_rms_m_per_s": g["noise_rms_m_per_s"].mean()}).reset_index()
+    return out
 
 
 # --------------------------------------------------------------------------------------------

@@ -346,3 +346,40 @@ def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDA
             axes[r, 1].set_xlabel("")
         axes[r, 1].set_ylabel("")
     return fig
+
+
+def noise_sweep_figure(summary: Any, sweep: Any) -> Figure:
+    """Noise sweep: (a) fraction of noise draws in which WSL1-3 are all recovered (and the mean
+    number of WSLs found) against the SNR; (b) frequency error of each recovered WSL, with the
+    PSD bin width for scale. ``summary``/``sweep``: DataFrames of experiment.sweep_summary /
+    experiment.noise_sweep."""
+    fig, (a, b) = figure(2, width="double", aspect=0.32)
+    snr = summary["snr_db"].to_numpy(float)
+    a.plot(snr, summary["success_rate"], "-o", color=COLORS["exp"], label="all WSLs recovered")
+    a.set_ylabel("fraction of noise draws")
+    a.set_ylim(-0.05, 1.05)
+    a2 = a.twinx()
+    a2.spines["right"].set_visible(True)
+    a2.plot(snr, summary["n_exp_mean"], "--s", color=COLORS["sim"], ms=3, mfc="none", label="WSLs found (mean)")
+    a2.set_ylabel("WSLs found (mean)", color=COLORS["sim"])
+    a2.set_ylim(-0.2, max(4.0, float(summary["n_exp_mean"].max()) + 0.5))
+    h1, l1 = a.get_legend_handles_labels()
+    h2, l2 = a2.get_legend_handles_labels()
+    a.legend(h1 + h2, l1 + l2, loc="center left")
+    res = float(sweep["resolution_hz"].iloc[0])
+    labels = sorted({c[: -len("_freq_error_hz")] for c in sweep.columns if c.endswith("_freq_error_hz")})
+    markers = "osd^v"
+    for i, lab in enumerate(labels):
+        err = sweep[f"{lab}_freq_error_hz"].abs()
+        b.plot(sweep["snr_db"], np.maximum(err, 1e-3), markers[i % 5], ms=3, alpha=0.8, label=lab)
+    b.axhline(res, color="0.4", ls="--", lw=0.8)
+    b.text(0.02, res, f" bin width {res:.0f} Hz", transform=b.get_yaxis_transform(), va="bottom", fontsize=6)
+    b.set_yscale("log")
+    b.set_ylabel("|f_exp - f_sim| (Hz)")
+    b.legend(loc="upper left", ncols=3)
+    for ax in (a, b):
+        ax.set_xlabel("SNR (dB)")
+        ax.invert_xaxis()  # noise grows to the right
+    panel_label(a, "a")
+    panel_label(b, "b")
+    return fig

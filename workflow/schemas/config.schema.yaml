@@ -98,8 +98,13 @@ properties:
     default: {}
     description: Inverse-designed chains (Fig. 5); see designs.schema.yaml when present.
   numerics: {type: object, default: {}, description: Work-precision report and stability suite.}
-  experiment: {type: object, default: {}, description: Synthetic LDV experiment.}
-  figures: {type: object, default: {}, description: Figure settings.}
-  sweeps: {type: object, default: {}, description: Parameter sweeps.}
-  calibration: {type: object, default: {}, description: Parameter calibration.}
-  claims: {type: object, default: {}, description: Claim audit.}
+  experiment:
+    $ref: experiment.schema.yaml
+  figures:
+    $ref: figures.schema.yaml
+  sweeps:
+    $ref: sweeps.schema.yaml
+  calibration:
+    $ref: calibration.schema.yaml
+  claims:
+    $ref: claims.schema.yaml

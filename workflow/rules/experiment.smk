@@ -1,0 +1,144 @@
+# Stage: synthetic LDV experiment (paper Sec. II), real recordings in the same format, the
+# comparison with the simulation (paper Sec. IV A) and a sweep of the noise level.
+# Scenes opt in with `experiment` in their products.
+
+
+def ldv_settings(wildcards):
+    """The vibrometer settings of config section `experiment` (without the folders)."""
+    e = config["experiment"]
+    return {k: v for k, v in e.items() if k not in ("recordings", "noise_sweep")}
+
+
+def ldv_real_folder(scene_name):
+    return (config["experiment"].get("recordings") or {}).get(scene_name)
+
+
+def ldv_manifest(wildcards):
+    """Real recordings configured for the scene, else the synthetic ones."""
+    real = ldv_real_folder(wildcards.scene)
+    if real:
+        return os.path.join(real, "manifest.csv")
+    return f"results/experiment/recordings/{wildcards.scene}/manifest.csv"
+
+
+def _experiment_scene(name):
+    sc = scene(name)
+    real = ldv_real_folder(name)
+    return {"scene": sc["scene"], "chain": sc["chain"], "psd": sc["psd"], "wsl": sc["wsl"],
+            "material": sc["material"], "precompression_N": sc["precompression_N"],
+            "boundary": sc["boundary"], "source": "real" if real else "synthetic",
+            "recordings": real or f"results/experiment/recordings/{name}"}
+
+
+def experiment_scene_settings(wildcards):
+    return _experiment_scene(wildcards.scene)
+
+
+def sweep_scene_settings(wildcards):
+    return _experiment_scene(config["experiment"]["noise_sweep"]["scene"])
+
+
+def comparison_scenes():
+    return [s for s in scenes_with("experiment") if "wsl_peaks" in scene(s)["products"]]
+
+
+rule ldv_record:
+    # One acquisition per particle from the simulated velocities, written in format granular-wsl-ldv/1.
+    input:
+        sim="results/sims/{scene}.h5",
+    output:
+        manifest="results/experiment/recordings/{scene}/manifest.csv",
+    params:
+        ldv=ldv_settings,
+    log:
+        "logs/ldv_record/{scene}.log",
+    benchmark:
+        "results/benchmarks/rules/ldv_record/{scene}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/experiment.py"
+
+
+rule experiment:
+    # Recordings (synthetic or real) -> axial velocity -> the simulation's PSD, WSL picking and space-time map.
+    input:
+        manifest=ldv_manifest,
+        chain=scene_chain_csv,
+    output:
+        data="results/experiment/{scene}.h5",
+        psd="results/experiment/psd/{scene}.h5",
+        wsl="results/experiment/wsl_{scene}.csv",
+        spacetime="results/experiment/spacetime/{scene}.h5",
+    params:
+        scene=experiment_scene_settings,
+        decimate=10,
+    log:
+        "logs/experiment/{scene}.log",
+    benchmark:
+        "results/benchmarks/rules/experiment/{scene}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/experiment.py"
+
+
+rule experiment_vs_simulation:
+    input:
+        sim=lambda w: [f"results/wsl/psd_{s}.csv" for s in comparison_scenes()],
+        exp=lambda w: [f"results/experiment/wsl_{s}.csv" for s in comparison_scenes()],
+        paper="data_ref/wsl_frequencies.csv",
+    output:
+        table=report("results/tables/experiment_vs_simulation.csv",
+                     caption="../report/experiment_vs_simulation.rst", category="Tables"),
+    params:
+        scenes=lambda w: comparison_scenes(),
+        sources=lambda w: {s: ("real" if ldv_real_folder(s) else "synthetic") for s in comparison_scenes()},
+        match_rel_distance=config["experiment"]["match_rel_distance"],
+    log:
+        "logs/experiment_vs_simulation.log",
+    benchmark:
+        "results/benchmarks/rules/experiment_vs_simulation.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/experiment_vs_simulation.py"
+
+
+rule noise_sweep:
+    input:
+        sim=lambda w: f"results/sims/{config['experiment']['noise_sweep']['scene']}.h5",
+        chain=lambda w: f"results/chains/{scene(config['experiment']['noise_sweep']['scene'])['chain']}.csv",
+        sim_wsl=lambda w: f"results/wsl/psd_{config['experiment']['noise_sweep']['scene']}.csv",
+    output:
+        table=report("results/tables/noise_sweep.csv", caption="../report/noise_sweep_table.rst",
+                     category="Tables"),
+        png=report("results/figures/noise_sweep.png", caption="../report/noise_sweep.rst", category="Figures"),
+        pdf="results/figures/noise_sweep.pdf",
+    params:
+        ldv=ldv_settings,
+        sweep=config["experiment"]["noise_sweep"],
+        scene=sweep_scene_settings,
+    log:
+        "logs/noise_sweep.log",
+    benchmark:
+        "results/benchmarks/rules/noise_sweep.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/noise_sweep.py"
+
+
+def _experiment_products(s):
+    out = [f"results/experiment/{s}.h5", f"results/experiment/psd/{s}.h5",
+           f"results/experiment/wsl_{s}.csv", f"results/experiment/spacetime/{s}.h5"]
+    if not ldv_real_folder(s):
+        out.append(f"results/experiment/recordings/{s}/manifest.csv")
+    if "wsl_peaks" in scene(s)["products"]:
+        out.append("results/tables/experiment_vs_simulation.csv")
+    return out
+
+
+PRODUCTS["experiment"] = _experiment_products
+if config["experiment"]["noise_sweep"]["scene"] in scenes_with("wsl_peaks"):
+    ALL_TARGETS.extend(["results/tables/noise_sweep.csv", "results/figures/noise_sweep.png"])

@@ -1,0 +1,42 @@
+# Config section `figures`: which chain and scenes each paper figure shows, and display ranges.
+type: object
+additionalProperties: false
+default: {}
+description: Paper figures (granular_wsl.plotting); every figure is written as PNG and PDF.
+properties:
+  chain: {type: string, default: paper, description: "Chain of Figs. 1e and 2b (its angles, its band edges)."}
+  dimer_chain: {type: string, default: dimer, description: "Uniform dimer chain whose k_s, k_h give the Bloch dispersion of Fig. 2a."}
+  psd_scene: {type: string, default: chirp, description: "Chirp scene of Fig. 3 (needs products psd, wsl_peaks, experiment)."}
+  f_range_hz:
+    type: array
+    items: {type: number, minimum: 0}
+    minItems: 2
+    maxItems: 2
+    default: [5000.0, 30000.0]
+    description: Frequency axis of the PSD maps, Hz (the chirp band).
+  psd_decades:
+    type: number
+    exclusiveMinimum: 0
+    default: 5.0
+    description: Decades of PSD shown below the maximum (log colour scale).
+  mode_shape_labels:
+    type: array
+    items: {type: string, pattern: "^WSL[1-9][0-9]*$"}
+    default: [WSL1, WSL2]
+    description: WSLs whose mode shapes make Figs. 3c-d.
+  spacetime:
+    type: array
+    default: [{scene: pulse_wsl1, label: WSL1}, {scene: pulse_wsl2, label: WSL2}]
+    description: Rows of Fig. 4 - a pulse scene (products spacetime, experiment) and the WSL whose peak particles mark the localisation region.
+    items:
+      type: object
+      additionalProperties: false
+      required: [scene, label]
+      properties:
+        scene: {type: string}
+        label: {type: string, pattern: "^WSL[1-9][0-9]*$"}
+  t_max_s:
+    type: [number, "null"]
+    exclusiveMinimum: 0
+    default: null
+    description: Time axis limit of Fig. 4, s (null = the whole record).

@@ -1,0 +1,24 @@
+"""Rule experiment_vs_simulation: WSL frequencies and localisation, experiment against simulation,
+in the layout of the paper's Sec. IV A, with the paper's own numbers beside ours."""
+import pandas as pd
+
+from granular_wsl import experiment as ex
+from granular_wsl.io import read_csv, write_csv
+from granular_wsl.logs import script_logger
+
+log = script_logger(snakemake)
+paper = read_csv(snakemake.input.paper)
+num = paper[paper["source"] == "numerical"].set_index("label")["freq_hz"]
+expt = paper[paper["source"] == "experimental"].set_index("label")["freq_hz"]
+ref = pd.DataFrame({"label": num.index, "paper_sim_freq_hz": num.values,
+                    "paper_exp_freq_hz": expt.reindex(num.index).values})
+frames = []
+for scene, sim_csv, exp_csv in zip(snakemake.params.scenes, snakemake.input.sim, snakemake.input.exp):
+    t = ex.comparison_table(ex.peaks_from_table(read_csv(sim_csv)), ex.peaks_from_table(read_csv(exp_csv)),
+                            ref, float(snakemake.params.match_rel_distance))
+    t.insert(0, "scene", scene)
+    t.insert(1, "exp_source", snakemake.params.sources[scene])
+    frames.append(t)
+table = pd.concat(frames, ignore_index=True)
+write_csv(snakemake.output.table, table)
+log.info("\n%s", table.to_string())
