@@ -113,3 +113,40 @@ figures:                   # paper figures, PNG + PDF under results/figures/
   psd_scene: chirp
   f_range_hz: [5000.0, 30000.0]
   spacetime: [{scene: pulse_wsl1, label: WSL1}, {scene: pulse_wsl2, label: WSL2}]
+
+sweeps:                    # studies beyond the paper as Snakemake Paramspaces (workflow/rules/studies.smk)
+  full_size: false         # true: the `full` grids of workflow/schemas/sweeps.schema.yaml (thousands of chains)
+  chain: paper
+  gmsp_fwhm_s: 8.2e-4
+  ringdown_s: 4.0e-3       # ring-down record after the pulse: 250 Hz bins, refined by a parabola
+  solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}
+  angle_tolerance:         # errors uniform in +-1.25 deg: the experiment's 2.5 deg resolution
+    nonlinear_amplitude_m: 3.8e-9
+    default: {half_widths_deg: [1.25], seeds: [0, 1], samples_per_seed: 250, nonlinear_per_seed: 1}
+  amplitude:               # drive = amplitude / (linear estimate of the first contact opening)
+    default: {wsl: [WSL1], drives: [0.0043, 0.3, 0.6, 0.9, 1.2]}
+
+calibration:               # granular_wsl.calibration; experimental WSLs from data_ref/wsl_frequencies.csv
+  angle_half_width_deg: 1.25
+  sigma_floor_hz: 25.0
+  synthetic:
+    noise_hz: 20.0
+    seed: 1
+    cases:
+      - {name: synthetic_all_modes, observable: all, free: [youngs_modulus, exponent, k_actuator, k_wall],
+         truth: {youngs_modulus: 7.92e+10, exponent: 1.4, k_actuator: 5.46e+7, k_wall: 1.2e+8}}
+      - {name: synthetic_wsl_stiffening, observable: wsl, free: [stiffening], truth: {stiffening: 1.2}}
+      - {name: synthetic_wsl_exponent, observable: wsl, free: [exponent], truth: {exponent: 1.6}}
+      - {name: synthetic_wsl_modulus_exponent, observable: wsl, free: [youngs_modulus, exponent],
+         truth: {youngs_modulus: 8.64e+10, exponent: 1.45}}
+  experiment:
+    hypotheses:
+      - {name: modulus, free: [youngs_modulus]}
+      - {name: stiffening, free: [stiffening]}
+      - {name: exponent, free: [exponent]}
+      - {name: modulus_exponent, free: [youngs_modulus, exponent]}
+
+claims:                    # results/tables/claims.csv; the paper's values come from data_ref/
+  gravity_m_per_s2: 9.80665
+  scene: chirp
+  q_frequency_hz: 20000.0

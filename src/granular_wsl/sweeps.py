@@ -310,3 +310,45 @@ def landau_shift(strain_amplitude: NDArray[np.float64] | float) -> NDArray[np.fl
     (module docstring; valid for X << 1)."""
     x = np.asarray(strain_amplitude, float)
     return -(x**2) / 24.0
+
+
+def opening_scale(chain: Chain, ref: WSLReference, label: str, model: Model, solver: Solver,
+                  fwhm_s: float, ringdown_s: float, probe_m: float = 1e-9) -> float:
+    """Linear estimate of the drive amplitude (m) at which a contact opens under a GMSP at WSL
+    ``label``: probe_m / (max tensile strain at probe_m). The sweep's ``drive`` is A over it."""
+    p = amplitude_point(chain, ref, label, probe_m, model, solver, fwhm_s, ringdown_s)
+    return opening_amplitude([probe_m], [float(p["max_tensile_strain"])])["linear_estimate_m"]
+
+
+def summarise_angle_tolerance(df: pd.DataFrame) -> pd.DataFrame:
+    """Per (half_width_deg, method, wsl): n, mean/std/quantiles of freq_hz and rel_shift,
+    mean pair_energy_fraction, min MAC (how well the tracking held)."""
+    g = df.groupby(["half_width_deg", "method", "wsl"], sort=True)
+    out = g.agg(n=("freq_hz", "size"), freq_nominal_hz=("freq_nominal_hz", "first"),
+                freq_mean_hz=("freq_hz", "mean"), freq_std_hz=("freq_hz", "std"),
+                freq_p05_hz=("freq_hz", lambda x: float(np.quantile(x, 0.05))),
+                freq_p95_hz=("freq_hz", lambda x: float(np.quantile(x, 0.95))),
+                rel_shift_std=("rel_shift", "std"),
+                pair_energy_fraction_mean=("pair_energy_fraction", "mean"),
+                pair_energy_fraction_p05=("pair_energy_fraction", lambda x: float(np.quantile(x, 0.05))),
+                mac_min=("mac", "min")).reset_index()
+    return out
+
+
+def summarise_amplitude(df: pd.DataFrame) -> pd.DataFrame:
+    """Per WSL: where contacts start to open (two estimates, m) and the largest closed-contact
+    frequency shift and localisation change of the sweep."""
+    rows = []
+    for label, d in df.sort_values("amplitude_m").groupby("wsl", sort=True):
+        op = opening_amplitude(d["amplitude_m"], d["max_tensile_strain"])
+        closed = d[d["max_tensile_strain"] < 1.0]
+        last = closed.iloc[-1] if len(closed) else d.iloc[0]
+        rows.append({"wsl": label, "freq_linear_hz": float(d["freq_linear_hz"].iloc[0]),
+                     "opening_amplitude_linear_estimate_m": op["linear_estimate_m"],
+                     "opening_amplitude_interpolated_m": op["interpolated_m"],
+                     "largest_closed_amplitude_m": float(last["amplitude_m"]),
+                     "rel_shift_at_largest_closed": float(last["rel_shift_vs_linear"]),
+                     "pair_energy_fraction_weakest": float(d["pair_energy_fraction"].iloc[0]),
+                     "pair_energy_fraction_at_largest_closed": float(last["pair_energy_fraction"]),
+                     "strain_contact": int(d["strain_contact"].iloc[-1])})
+    return pd.DataFrame(rows)
