@@ -4,6 +4,15 @@ from snakemake.utils import min_version
 
 min_version("9.0")
 
+# A malformed config.yaml: name the line and column (Snakemake's own message names neither).
+import sys
+from granular_wsl.config import ConfigError, check_yaml_file
+
+try:
+    check_yaml_file("config.yaml")
+except ConfigError as err:
+    sys.exit(f"granular-wsl: {err}")
+
 
 configfile: "config.yaml"
 

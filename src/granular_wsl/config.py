@@ -22,6 +22,26 @@ class ConfigError(ValueError):
     """The configuration is invalid; the message says where, what and how to fix it."""
 
 
+# ------------------------------------------------------------------------------ YAML syntax
+def check_yaml_file(path: str | Path) -> None:
+    """Raise ConfigError naming the line and column where ``path`` stops being valid YAML
+    (Snakemake's own message for a malformed config file gives neither). Missing file: no-op."""
+    path = Path(path)
+    if not path.is_file():
+        return
+    try:
+        with open(path, encoding="utf-8") as f:
+            yaml.safe_load(f)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "an unknown place"
+        raise ConfigError(f"{path} is not valid YAML at {where}: {err.problem or err.context}. Fix: "
+                          "indent with spaces (no tabs), close every bracket and quote, and put a "
+                          "space after each ':'.") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path} is not valid YAML: {err}. Fix: correct the syntax.") from None
+
+
 # ---------------------------------------------------------------------------------- schema
 def load_schema(path: str | Path) -> dict[str, Any]:
     """Load a YAML schema and inline file references ``$ref: <file>.yaml`` (relative)."""
@@ -81,35 +101,79 @@ def _explain(err: jsonschema.ValidationError) -> str:
         return f"{where}: {err.message}. Fix: add it (see the schema description)."
     if v == "type":
         typ = err.validator_value
-        extra = ""
-        if typ in ("number", "integer") and isinstance(inst, str):
-            extra = (" Note: YAML reads e.g. 72e9 as a string; write 7.2e+10 (with a dot and a "
-                     "signed exponent).")
-        return f"{where}: got {inst!r} ({type(inst).__name__}); must be of type {typ}.{extra}"
+        return (f"{where}: got {inst!r} ({type(inst).__name__}); must be of type {typ}. "
+                f"{_type_fix(typ, inst)}")
     if v in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum"):
         op = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">", "exclusiveMaximum": "<"}[v]
         return f"{where}: got {inst!r}; must be {op} {err.validator_value}. {hint}".strip()
     if v == "enum":
-        return f"{where}: got {inst!r}; allowed values: {err.validator_value}."
+        return f"{where}: got {inst!r}; allowed values: {err.validator_value}. Fix: use one of them."
     if v in ("minItems", "maxItems"):
         return f"{where}: {err.message}."
+    if v in ("minProperties", "maxProperties"):
+        keys = sorted((sch.get("properties") or {}).keys())
+        n = err.validator_value
+        entries = f"{n} entr{'y' if n == 1 else 'ies'}"
+        if v == "minProperties":
+            need, fix = f"needs at least {entries}", f"add at least {entries}."
+        else:
+            need, fix = f"allows at most {entries}", f"keep at most {entries}."
+        choice = f" out of {keys}" if keys else ""
+        return f"{where}: got {inst!r}; {need}{choice}. Fix: {hint or fix}"
     return f"{where}: got {inst!r}: {err.message}. {hint}".strip()
+
+
+def _type_fix(typ: Any, inst: Any) -> str:
+    """How to write a value of JSON-schema type ``typ`` (the fix part of a type error)."""
+    types = typ if isinstance(typ, list) else [typ]
+    if any(t in ("number", "integer") for t in types) and isinstance(inst, str):
+        try:
+            float(inst)
+        except ValueError:
+            if "number" not in types:
+                return "Fix: write a whole number without text, e.g. 5."
+            return "Fix: write a plain number in SI units (no unit text), e.g. 0.003 for 3 ms."
+        return ("Fix: YAML reads e.g. 72e9 as a string; write 7.2e+10 (with a dot and a "
+                "signed exponent).")
+    fixes = {"number": "write a number in SI units, e.g. 7.2e+10", "integer": "write a whole number, e.g. 5",
+             "string": "write text (quote it if YAML would read it as something else)",
+             "boolean": "write true or false", "array": "write a list, e.g. [90, 40]",
+             "object": "write a mapping of 'key: value' entries", "null": "write null"}
+    return "Fix: " + " or ".join(fixes.get(t, t) for t in types) + "."
 
 
 def validate_config(config: MutableMapping[str, Any], schema_path: str | Path) -> MutableMapping[str, Any]:
     """Validate ``config`` in place (defaults filled) and run the semantic checks.
 
-    Raises ConfigError listing every problem found.
+    Raises ConfigError listing every problem found (each once).
     """
     schema = load_schema(schema_path)
     validator = _DefaultingValidator(schema)
-    errors = sorted(validator.iter_errors(config), key=lambda e: [str(p) for p in e.absolute_path])
+    unique = {(tuple(map(str, e.absolute_path)), e.validator): e  # an override error twice: keep one
+              for e in list(validator.iter_errors(config)) + _override_errors(config, schema)}
+    errors = sorted(unique.values(), key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
-        raise ConfigError(_format([_explain(e) for e in _leaf_errors(errors)]))
+        raise ConfigError(_format(list(dict.fromkeys(_explain(e) for e in _leaf_errors(errors)))))
     problems = semantic_problems(config)
     if problems:
         raise ConfigError(_format(problems))
     return config
+
+
+def _override_errors(config: Mapping[str, Any], schema: Mapping[str, Any]) -> list[jsonschema.ValidationError]:
+    """A scene's ``psd:`` / ``wsl:`` / ``solver:`` overrides checked against the global section's
+    schema (unknown keys, types, ranges, solver names); the scene schema checks less."""
+    out: list[jsonschema.ValidationError] = []
+    props = schema.get("properties") or {}
+    scenes = config.get("scenes")
+    for sname, sc in (scenes.items() if isinstance(scenes, Mapping) else []):
+        for sec in ("psd", "wsl", "solver"):
+            sub, over = props.get(sec), sc.get(sec) if isinstance(sc, Mapping) else None
+            if isinstance(sub, Mapping) and isinstance(over, Mapping):
+                for e in jsonschema.Draft202012Validator(sub).iter_errors(over):
+                    e.path.extendleft(reversed(["scenes", sname, sec]))
+                    out.append(e)
+    return out
 
 
 def _leaf_errors(errors: list[jsonschema.ValidationError]) -> list[jsonschema.ValidationError]:
@@ -171,15 +235,43 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
         if kind == "gmsp":
             if fc is None:
                 problems.append(f"scenes.{sname}.excitation.f_center_hz is required for kind 'gmsp' "
-                                "(a frequency in Hz, or 'WSL1', 'WSL2', ... from the chain's eigenmodes).")
+                                "(a frequency in Hz, or 'WSL1', 'WSL2', ... from the chain's eigenmodes). "
+                                "Fix: add e.g. f_center_hz: WSL1.")
             elif isinstance(fc, str) and not WSL_LABEL.match(fc):
                 problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}; must be a number "
-                                "in Hz or a label 'WSL<n>'.")
+                                "in Hz or a label 'WSL<n>'. Fix: e.g. 14000.0 or 'WSL1'.")
+            elif not isinstance(fc, str) and not fc > 0:
+                problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}; must be > 0 Hz. "
+                                "Fix: give a positive frequency in Hz or a label 'WSL<n>'.")
         dur = sc.get("duration_s")
         end = exc.get("sweep_s") if kind == "chirp" else None
         if end is not None and dur is not None and end > dur:
             problems.append(f"scenes.{sname}.duration_s = {dur!r} is shorter than excitation.sweep_s "
                             f"= {end!r}. Fix: make duration_s >= sweep_s.")
+    return problems
+
+
+#: requested paths that name a scene or a chain (see docs/ARCHITECTURE.md, Outputs)
+_SCENE_TARGET = re.compile(r"^(?:\./)?results/(?:sims/full_model|sims|psd|spacetime|experiment)/(?P<n>[^/]+)\.h5$"
+                           r"|^(?:\./)?results/wsl/(?:psd|eigen)_(?P<m>[^/]+)\.csv$")
+_CHAIN_TARGET = re.compile(r"^(?:\./)?results/(?:chains/|tables/band_edges_|tables/eigenmodes_)(?P<n>[^/]+)\.csv$")
+
+
+def unknown_target_problems(targets: list[str], config: Mapping[str, Any]) -> list[str]:
+    """Requested output paths naming a scene or chain the config does not define (Snakemake
+    itself would only say that no rule produces the path)."""
+    problems: list[str] = []
+    scenes = sorted(config.get("scenes") or {})
+    chains = sorted(chain_names(config))
+    for t in targets:
+        m = _SCENE_TARGET.match(t)
+        if m and (m["n"] or m["m"]) not in scenes:
+            problems.append(f"target {t}: unknown scene {m['n'] or m['m']!r}. Known scenes: {scenes}. "
+                            "Fix: request one of them or define the scene under 'scenes:'.")
+        m = _CHAIN_TARGET.match(t)
+        if m and m["n"] not in chains:
+            problems.append(f"target {t}: unknown chain {m['n']!r}. Known chains: {chains}. "
+                            "Fix: request one of them or define the chain under 'chains:'.")
     return problems
 
 

@@ -2,7 +2,7 @@
 import os
 import sys
 
-from granular_wsl.config import ConfigError, is_simplified, resolve_scene, validate_config
+from granular_wsl.config import ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config
 
 try:
     validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
@@ -12,6 +12,12 @@ except ConfigError as err:  # stop before any job runs, with the message only
 SCENES = sorted(config["scenes"])
 CHAINS = sorted(config["chains"])
 DESIGNS = sorted(config.get("designs") or {})
+
+# A requested path naming an unknown scene or chain: say which and what exists (Snakemake
+# itself reports only a missing producer). Targets come from the command line.
+_target_problems = unknown_target_problems(sys.argv[1:], config)
+if _target_problems:
+    sys.exit("granular-wsl: " + "\n".join(_target_problems))
 
 
 wildcard_constraints:
@@ -36,12 +42,18 @@ def scene_chain_csv(wildcards):
     return f"results/chains/{scene(wildcards.scene)['chain']}.csv"
 
 
+def needs_wsl_table(wildcards):
+    """simulate input: the eigen WSL table when the scene's GMSP is centred at a 'WSL<n>' label."""
+    fc = config["scenes"][wildcards.scene]["excitation"].get("f_center_hz")
+    return {"wsl": f"results/wsl/eigen_{wildcards.scene}.csv"} if isinstance(fc, str) else {}
+
+
 def scene_full_tau(wildcards):
     """Damping time of the full model for a scene (its override or the global value)."""
     return config["scenes"][wildcards.scene].get("damping_tau_s", config["damping_tau_s"])
 
 
-# Targets requested by `rule all`: each stage file appends its own.
+# Targets requested by the default target `all`: each stage file appends its own.
 ALL_TARGETS = []
 # product name -> function(scene) -> list of paths; each stage file registers its products.
 PRODUCTS = {}

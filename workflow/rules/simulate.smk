@@ -1,14 +1,9 @@
 # Stage 4: nonlinear simulation of Eq. (4) with (6a)/(6b) and damping.
 
 
-def _needs_wsl_table(wildcards):
-    fc = config["scenes"][wildcards.scene]["excitation"].get("f_center_hz")
-    return {"wsl": f"results/wsl/eigen_{wildcards.scene}.csv"} if isinstance(fc, str) else {}
-
-
 rule simulate:
     input:
-        unpack(_needs_wsl_table),
+        unpack(needs_wsl_table),
         chain=scene_chain_csv,
     output:
         sim="results/sims/{scene}.h5",
@@ -27,7 +22,7 @@ rule simulate:
 rule simulate_full_model:
     # The reference for a scene that drops part of the model: the same scene with Eq. (4) in full.
     input:
-        unpack(_needs_wsl_table),
+        unpack(needs_wsl_table),
         chain=scene_chain_csv,
     output:
         sim="results/sims/full_model/{scene}.h5",

@@ -5,6 +5,7 @@ description: Time integrator for Eq. (4).
 properties:
   method:
     type: string
+    enum: [RK45, DOP853, LSODA, Radau, BDF, RK23, dop853-numba]  # = dynamics.SCIPY_METHODS + fast.FAST_METHODS (tests/test_bad_inputs.py checks)
     default: DOP853
     description: "SciPy methods RK45, DOP853, LSODA, Radau, BDF, RK23, or a compiled method of granular_wsl.fast."
   rtol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-8, description: "Relative tolerance."}
