@@ -94,9 +94,7 @@ properties:
     additionalProperties:
       $ref: scene.schema.yaml
   designs:
-    type: object
-    default: {}
-    description: Inverse-designed chains (Fig. 5); see designs.schema.yaml when present.
+    $ref: designs.schema.yaml
   numerics: {type: object, default: {}, description: Work-precision report and stability suite.}
   experiment:
     $ref: experiment.schema.yaml

@@ -10,11 +10,13 @@ properties:
     type: array
     uniqueItems: true
     items:
-      enum: [eigen, psd, wsl_peaks, spacetime, experiment, model_error]
+      enum: [eigen, psd, wsl_peaks, spacetime, experiment, model_error, bloch, fig5]
     description: >
       What the scene produces. eigen: eigenmodes and eigen WSLs of its chain; psd: PSD map;
       wsl_peaks: rows in results/tables/wsl_peaks.csv (chirp only); spacetime: |v| space-time
       data; experiment: synthetic LDV; model_error: error of a simplified model against Eq. (4).
+      bloch: a row in results/tables/bloch_oscillations.csv (gmsp); fig5: a panel of Fig. 5
+      (a chirp scene gives a PSD map, a gmsp scene a space-time map).
   excitation:
     type: object
     additionalProperties: false
@@ -54,3 +56,12 @@ properties:
   psd: {type: object, description: "Overrides of the global psd settings."}
   wsl: {type: object, description: "Overrides of the global wsl settings."}
   paper_ref: {type: string, description: "Source label in data_ref/wsl_frequencies.csv to compare with (e.g. numerical)."}
+  bloch:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "Bloch-oscillation analysis (product bloch, granular_wsl.bloch): localisation range and BO period after the pulse."
+    properties:
+      fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: "Energy fraction defining the localisation range."}
+      f_min_hz: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Lowest BO frequency searched in the energy-centre periodogram, Hz."}
+      f_max_hz: {type: number, exclusiveMinimum: 0, default: 3000.0, description: "Highest BO frequency searched, Hz (well below 2 f_c)."}
