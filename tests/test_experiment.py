@@ -194,3 +194,28 @@ def test_zero_noise_experiment_peaks_coincide_with_simulation(chirp_sim, fs: flo
     for s in sim_peaks:
         np.testing.assert_allclose(ex.psd_mode_shape(p_exp, s.freq_hz), ex.psd_mode_shape(p_sim, s.freq_hz),
                                    atol=1e-9 if fs == FS_SIM else 1e-2)
+
+
+@pytest.mark.slow
+def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
+    """A hand-made recording set named in config `experiment.recordings` replaces the synthetic
+    LDV with no code change: same rule, same PSD/WSL picking, comparison table marked 'real'."""
+    import pandas as pd
+    from wfcopy import result_files, snakemake, tiny_config, workflow_copy
+
+    folder, f0 = _hand_made_folder(tmp_path / "lab_recordings")
+    cfg = tiny_config()
+    cfg["scenes"]["tiny_chirp"]["products"].append("experiment")
+    cfg["experiment"] = {"recordings": {"tiny_chirp": str(folder)}}
+    wd = workflow_copy(tmp_path / "wf", cfg)
+    res = snakemake(wd, "--cores", "1", "results/tables/experiment_vs_simulation.csv",
+                    "results/experiment/wsl_tiny_chirp.csv")
+    assert res.returncode == 0, res.stderr[-3000:]
+    files = result_files(wd)
+    assert not any("recordings" in f for f in files)  # no synthetic LDV ran
+    exp = pd.read_csv(wd / "results/experiment/wsl_tiny_chirp.csv")
+    assert list(exp["label"]) == ["WSL1"] and exp.loc[0, "peak_particles"] == "3;4"
+    assert exp.loc[0, "freq_hz"] == pytest.approx(f0, abs=10.0)  # 10 Hz = one bin of the 0.1 s record
+    table = pd.read_csv(wd / "results/tables/experiment_vs_simulation.csv")
+    assert set(table["exp_source"]) == {"real"}
+    assert {"label", "sim_freq_hz", "exp_freq_hz", "rel_error", "paper_sim_freq_hz"} <= set(table.columns)

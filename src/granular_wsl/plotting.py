@@ -192,18 +192,25 @@ def log_norm(*arrays: NDArray[np.float64], decades: float = 6.0) -> LogNorm:
 def psd_map(ax: Axes, freq_hz: NDArray[np.float64], psd: NDArray[np.float64], norm: Normalize,
             f_range_hz: tuple[float, float] | None = None,
             edges: Mapping[str, NDArray[np.float64]] | None = None,
-            peaks: Sequence[tuple[str, float, float]] = ()) -> Any:
+            peaks: Sequence[tuple[str, float, float]] = (), max_rows: int = 500) -> Any:
     """Figs. 3a-b: PSD (N x F) as a particle x frequency map, log colour scale ``norm``.
 
     ``edges``: center_particle, f_a_hz, f_b_hz, f_c_hz (analytic local band edges, dashed black);
-    ``peaks``: (label, frequency Hz, centre particle) for the WSL annotations.
+    ``peaks``: (label, frequency Hz, centre particle) for the WSL annotations. Above ``max_rows``
+    bins in the range, the map shows the maximum over blocks of adjacent bins (display only).
     """
     n = psd.shape[0]
     sel = slice(None)
     if f_range_hz is not None:
         sel = (freq_hz >= f_range_hz[0]) & (freq_hz <= f_range_hz[1])
     f = freq_hz[sel] / 1e3
-    z = np.clip(psd[:, sel], norm.vmin, None)
+    z = psd[:, sel]
+    block = max(1, f.size // max_rows)
+    if block > 1:  # max over blocks of bins: a peak one bin wide stays visible at print size
+        m = (f.size // block) * block
+        f = f[:m].reshape(-1, block).mean(axis=1)
+        z = z[:, :m].reshape(z.shape[0], -1, block).max(axis=2)
+    z = np.clip(z, norm.vmin, None)
     mesh = ax.pcolormesh(np.arange(1, n + 1), f, z.T, norm=norm, cmap=CMAP_PSD, shading="nearest",
                          rasterized=True)
     if edges is not None:
@@ -367,7 +374,8 @@ def noise_sweep_figure(summary: Any, sweep: Any) -> Figure:
     h2, l2 = a2.get_legend_handles_labels()
     a.legend(h1 + h2, l1 + l2, loc="center left")
     res = float(sweep["resolution_hz"].iloc[0])
-    labels = sorted({c[: -len("_freq_error_hz")] for c in sweep.columns if c.endswith("_freq_error_hz")})
+    labels = sorted({c[: -len("_freq_error_hz")] for c in sweep.columns
+                     if c.endswith("_freq_error_hz") and c.startswith("WSL")})
     markers = "osd^v"
     for i, lab in enumerate(labels):
         err = sweep[f"{lab}_freq_error_hz"].abs()
@@ -376,10 +384,12 @@ def noise_sweep_figure(summary: Any, sweep: Any) -> Figure:
     b.text(0.02, res, f" bin width {res:.0f} Hz", transform=b.get_yaxis_transform(), va="bottom", fontsize=6)
     b.set_yscale("log")
     b.set_ylabel("|f_exp - f_sim| (Hz)")
-    b.legend(loc="upper left", ncols=3)
+    b.legend(loc="lower right", ncols=3)
+    lo, hi = float(np.min(snr)), float(np.max(snr))
+    pad = 0.04 * (hi - lo)
     for ax in (a, b):
         ax.set_xlabel("SNR (dB)")
-        ax.invert_xaxis()  # noise grows to the right
+        ax.set_xlim(hi + pad, lo - pad)  # inverted: noise grows to the right
     panel_label(a, "a")
     panel_label(b, "b")
     return fig

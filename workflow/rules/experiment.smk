@@ -72,7 +72,8 @@ rule experiment:
         spacetime="results/experiment/spacetime/{scene}.h5",
     params:
         scene=experiment_scene_settings,
-        decimate=10,
+        # |v| maxima over the same time blocks as rule spacetime (10 simulation samples)
+        block_s=lambda w: 10 * float(scene(w.scene)["solver"]["dt_sample_s"]),
     log:
         "logs/experiment/{scene}.log",
     benchmark:

@@ -104,4 +104,21 @@ rule fig4:
         "../scripts/fig4.py"
 
 
-ALL_TARGETS.extend(f"results/figures/{f}.{ext}" for f in ("fig1e", "fig2", "fig3", "fig4") for ext in ("png", "pdf"))
+def _figures_available():
+    """The figures whose chains and scenes this config has (a small user config may have none)."""
+    f = fig_cfg()
+    out = []
+    if f["chain"] in CHAINS:
+        out.append("fig1e")
+        if f["dimer_chain"] in CHAINS:
+            out.append("fig2")
+    if f["psd_scene"] in scenes_with("experiment") and f["psd_scene"] in scenes_with("wsl_peaks"):
+        out.append("fig3")
+        rows = f["spacetime"]
+        if rows and all(r["scene"] in scenes_with("experiment") and r["scene"] in scenes_with("spacetime")
+                        for r in rows):
+            out.append("fig4")
+    return out
+
+
+ALL_TARGETS.extend(f"results/figures/{f}.{ext}" for f in _figures_available() for ext in ("png", "pdf"))

@@ -17,8 +17,8 @@ properties:
   psd_decades:
     type: number
     exclusiveMinimum: 0
-    default: 5.0
-    description: Decades of PSD shown below the maximum (log colour scale).
+    default: 7.0
+    description: Decades of PSD shown below the maximum (log colour scale); the chirp's optical band lies 4-6 decades below the boundary-mode peak.
   mode_shape_labels:
     type: array
     items: {type: string, pattern: "^WSL[1-9][0-9]*$"}

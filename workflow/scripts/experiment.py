@@ -44,7 +44,7 @@ else:
     chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
     peaks = pick_wsl_from_psd(psd, local_band_edges(chain), WSLCriteria(**sc["wsl"]))
     write_csv(snakemake.output.wsl, peaks_to_rows(sc["scene"], "experiment", peaks))
-    st = spacetime_map(t, v, int(snakemake.params.decimate))
+    st = spacetime_map(t, v, max(1, int(round(float(snakemake.params.block_s) * recs[0].sampling_rate_hz))))
     write_h5(snakemake.output.spacetime, st, meta, units={"t": "s", "abs_v": "m/s", "energy_share": "1"})
     log.info("%s (%s recordings): %s", sc["scene"], sc["source"],
              ", ".join(f"{q.label} {q.freq_hz:.1f} Hz {q.peak_particles}" for q in peaks) or "no WSL peak")
