@@ -23,11 +23,12 @@ def paper():
     GaussianPulse(2e-9, 11e3, 0.3e-3, delay_s=0.5e-3),
 ])
 def test_compiled_excitation_matches_actuator_displacement(exc):
-    # same formulas, evaluated in the same order: agreement to rounding (4 ulp of A)
+    # same formulas; the compiled path removes whole cycles before the sine, so the two differ
+    # by the rounding of the phase: a few ulp of the largest phase (~200 rad here) times A
     t = np.r_[np.linspace(-1e-4, 3e-3, 4001), 0.0, 0.2e-3, 1.8e-3, 2e-3, 1e-3]
     ref = actuator_displacement(exc, t)
     got = fast.u0_compiled(t, fast.excitation_params(exc))
-    assert np.max(np.abs(got - ref)) <= 4 * np.finfo(float).eps * exc.amplitude_m
+    assert np.max(np.abs(got - ref)) <= 8 * np.spacing(200.0) * exc.amplitude_m
     assert np.all(got[t > getattr(exc, "sweep_s", np.inf)] == 0.0)
 
 

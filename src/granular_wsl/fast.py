@@ -19,7 +19,10 @@ expm1(1.5 log1p(max(x, -1))); here we use the algebraically identical, cancellat
     s = sqrt(1 + x_c),  g = x_c (2 + x_c + s) / (1 + s),     x_c = max(x, -1)
 
 (from s^3 - 1 = (s - 1)(s^2 + s + 1) and s - 1 = x_c/(1 + s)), one square root and one division
-instead of a log and an exp, which LLVM vectorises. Both agree to a few ulp (tested). The clamp
+instead of a log and an exp, which LLVM vectorises; and when every contact of the chain is within
+|x| < 0.05 of the static state (the paper's drives: |x| ~ 1e-3), the binomial series of g to 11
+terms (Horner, no sqrt or division; truncation < 3.3e-18 relative). All three forms agree to
+3 ulp (tested). The clamp
 is exact: x <= -1 gives s = 0 and g = -1 (the contact carries no force, F_j = 0). The clamp is
 written ``if x < -1: x = -1``, which leaves NaN untouched, so a NaN overlap is never read as an
 open contact; any non-finite state stops the run with ``SimulationError``.
@@ -78,9 +81,14 @@ _STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or sing
 # ----------------------------------------------------------------------------------------------
 # Excitation and right-hand side (compiled)
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")  # not inlined: inlining its branches slows _rhs 2x
 def _u0(t: float, ex: NDArray[np.float64]) -> float:
-    """Actuator displacement u0(t), same formulas as ``excitation.actuator_displacement``."""
+    """Actuator displacement u0(t), same formulas as ``excitation.actuator_displacement``.
+
+    The only change is that whole cycles are removed from the phase before the sine (libm's
+    sine is ~5x slower beyond |x| ~ pi); the result differs from NumPy's by the rounding of the
+    phase itself, a few ulp of 2 pi f t (tested).
+    """
     A = ex[1]
     if ex[0] == 0.0:  # chirp
         f1 = ex[2]
@@ -89,7 +97,8 @@ def _u0(t: float, ex: NDArray[np.float64]) -> float:
         r = ex[5]
         if t < 0.0 or t > T:
             return 0.0
-        phase = 2 * np.pi * (f1 * t + (f2 - f1) * t**2 / (2 * T))
+        cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
+        phase = 2 * np.pi * (cycles - np.floor(cycles + 0.5))  # same sine, argument in [-pi, pi]
         w = 1.0
         if r > 0.0:
             if t < r:
@@ -102,7 +111,8 @@ def _u0(t: float, ex: NDArray[np.float64]) -> float:
     fwhm = ex[3]
     s = t - ex[4]
     env = np.exp(-4 * math.log(2.0) * s**2 / fwhm**2)
-    return A * env * np.sin(2 * np.pi * fc * s)
+    cycles = fc * s
+    return A * env * np.sin(2 * np.pi * (cycles - np.floor(cycles + 0.5)))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -123,6 +133,42 @@ def _g(x: float) -> float:
     return x * (2.0 + x + s) / (1.0 + s)
 
 
+#: below this |x| the binomial series of g is used (remainder < 3.3e-18 relative, see _g_series)
+X_SERIES = 0.05
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _g_series(x: float) -> float:
+    """g(x) = sum_{k=1}^{11} C(3/2, k) x^k for |x| < X_SERIES (Horner, 11 multiply-adds, no sqrt/div).
+
+    For k >= 2 the binomial terms alternate in sign and shrink, so the truncation error is below
+    the first omitted term, |C(3/2, 12)| |x|^12 <= 3.3e-18 |g(x)| at |x| = 0.05: the sum equals g
+    to rounding (tested against expm1(1.5 log1p(x)) to 2 ulp).
+    The coefficients (odd integers over powers of two) are exact in binary.
+    """
+    p = -0.0012645721435546875
+    p = 0.001636505126953125 + x * p
+    p = -0.0021820068359375 + x * p
+    p = 0.003021240234375 + x * p
+    p = -0.00439453125 + x * p
+    p = 0.0068359375 + x * p
+    p = -0.01171875 + x * p
+    p = 0.0234375 + x * p
+    p = -0.0625 + x * p
+    p = 0.375 + x * p
+    p = 1.5 + x * p
+    return x * p
+
+
+@nb.njit(cache=True, error_model="numpy")
+def hertz_g_series_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Vectorised compiled series form of g (tests; valid for |x| < X_SERIES)."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        out[i] = _g_series(x[i])
+    return out
+
+
 @nb.njit(cache=True, error_model="numpy")
 def hertz_g_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Vectorised compiled g(x) (for tests against ``dynamics.hertz_dynamic_force``)."""
@@ -132,7 +178,7 @@ def hertz_g_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np.float64],
          inv_delta: NDArray[np.float64], klin_m: NDArray[np.float64], sc: NDArray[np.float64],
          ex: NDArray[np.float64]) -> None:
@@ -143,8 +189,19 @@ def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[n
     damp = sc[_P_DAMP]
     u0 = _u0(t, ex)
     if sc[_P_HERTZ] != 0.0:
+        xmax = 0.0
         for j in range(nc):
-            f[j] = F0m * _g((y[j] - y[j + 1]) * inv_delta[j])
+            x = (y[j] - y[j + 1]) * inv_delta[j]
+            f[j] = x
+            ax = abs(x)
+            if ax > xmax:
+                xmax = ax
+        if xmax < X_SERIES:  # all contacts near the static state: exact-to-rounding series
+            for j in range(nc):
+                f[j] = F0m * _g_series(f[j])
+        else:
+            for j in range(nc):
+                f[j] = F0m * _g(f[j])
         xa = (u0 - y[0]) * sc[_P_INVDA]
         if xa < -1.0:
             xa = -1.0
@@ -281,25 +338,28 @@ def _dop853_core(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_ve
                 K[N_STAGES, i] = f_new[i]
             n_rhs += N_STAGES
             # ---- error estimate (SciPy DOP853._estimate_error_norm) ----
-            finite = True
             for i in range(n):
-                scale[i] = atol_vec[i] + max(abs(y[i]), abs(y_new[i])) * rtol
-                e5 = 0.0
-                e3 = 0.0
-                for k in range(N_STAGES + 1):
-                    e5 += E5[k] * K[k, i]
-                    e3 += E3[k] * K[k, i]
-                err5[i] = e5 / scale[i]
-                err3[i] = e3 / scale[i]
-                if not math.isfinite(y_new[i]):
-                    finite = False
-            if not finite:
-                return NON_FINITE, n_steps, n_rej, n_rhs, t
+                err5[i] = 0.0
+                err3[i] = 0.0
+            for k in range(N_STAGES + 1):
+                c5 = E5[k]
+                c3 = E3[k]
+                if c5 != 0.0 or c3 != 0.0:
+                    for i in range(n):
+                        err5[i] += c5 * K[k, i]
+                        err3[i] += c3 * K[k, i]
             e5n = 0.0
             e3n = 0.0
+            ysum = 0.0
             for i in range(n):
-                e5n += err5[i] * err5[i]
-                e3n += err3[i] * err3[i]
+                sc_i = atol_vec[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+                q5 = err5[i] / sc_i
+                q3 = err3[i] / sc_i
+                e5n += q5 * q5
+                e3n += q3 * q3
+                ysum += y_new[i]
+            if not math.isfinite(ysum):
+                return NON_FINITE, n_steps, n_rej, n_rhs, t
             if e5n == 0.0 and e3n == 0.0:
                 err_norm = 0.0
             else:
@@ -343,33 +403,27 @@ def _dop853_core(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_ve
                 F[2, i] = 2 * dyi - h * (f_new[i] + K[0, i])
             for r in range(4):
                 for i in range(n):
-                    acc = 0.0
-                    for k in range(N_STAGES_EXTENDED):
-                        acc += D[r, k] * K[k, i]
-                    F[3 + r, i] = h * acc
+                    F[3 + r, i] = 0.0
+                for k in range(N_STAGES_EXTENDED):
+                    dk = D[r, k]
+                    if dk != 0.0:
+                        for i in range(n):
+                            F[3 + r, i] += dk * K[k, i]
+                for i in range(n):
+                    F[3 + r, i] *= h
+            i0 = 0 if rec_u else npart  # interpolate velocities only unless u is recorded
             for jg in range(i_grid, j_end):
                 x = (jg * dt_sample - t) / h
+                x1 = 1.0 - x
+                # Horner form of SciPy's Dop853DenseOutput, alternating factors x and 1 - x
+                for i in range(i0, n):
+                    ytmp[i] = ((((((F[6, i] * x + F[5, i]) * x1 + F[4, i]) * x + F[3, i]) * x1
+                                 + F[2, i]) * x + F[1, i]) * x1 + F[0, i]) * x + y[i]
                 for kk in range(nrec):
                     p = rec[kk]
-                    # velocity component p + npart, Horner form of Dop853DenseOutput
-                    iv = p + npart
-                    acc = 0.0
-                    for r in range(6, -1, -1):
-                        acc += F[r, iv]
-                        if (6 - r) % 2 == 0:
-                            acc *= x
-                        else:
-                            acc *= 1.0 - x
-                    out_v[jg, kk] = acc + y[iv]
+                    out_v[jg, kk] = ytmp[p + npart]
                     if rec_u:
-                        acc = 0.0
-                        for r in range(6, -1, -1):
-                            acc += F[r, p]
-                            if (6 - r) % 2 == 0:
-                                acc *= x
-                            else:
-                                acc *= 1.0 - x
-                        out_u[jg, kk] = acc + y[p]
+                        out_u[jg, kk] = ytmp[p]
             i_grid = j_end
         t = t_new
         for i in range(n):

@@ -288,6 +288,14 @@ def _tp_g(x, out, reps):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _tp_gs(x, out, reps):
+    for r in range(reps):
+        for i in range(x.size):
+            out[i] = 0.5 * fast._g_series((x[i] - out[i] * 1e-30) * 1.0001)
+    return out[0]
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _tp_fma8(y, X, a, reps):
     n = y.size
     for r in range(reps):
@@ -310,7 +318,7 @@ _THROUGHPUT: dict[str, float] = {}
 
 def machine_throughput() -> dict[str, float]:
     """Best measured seconds per operation on this machine (vectorised, L1-resident data):
-    ``g`` one dynamic Hertz force (sqrt + div + 9 flops), ``fma`` one multiply-add of an
+    ``g`` one dynamic Hertz force by the 11-term series (``g_exact``: by sqrt + div), ``fma`` one multiply-add of an
     8-term axpy kernel (register accumulation, one store per 8 FMAs), ``u0`` one chirp value."""
     if _THROUGHPUT:
         return dict(_THROUGHPUT)
@@ -321,7 +329,7 @@ def machine_throughput() -> dict[str, float]:
     X = np.random.default_rng(0).standard_normal((8, n))
     a = np.linspace(0.1, 0.8, 8)
     ex = np.array([0.0, 1e-9, 5e3, 3e4, 1e-2, 2e-4])
-    _tp_g(x, out, 1), _tp_fma8(y, X, a, 1), _tp_u0(ex, 1)
+    _tp_g(x, out, 1), _tp_gs(x, out, 1), _tp_fma8(y, X, a, 1), _tp_u0(ex, 1)
 
     def best(fn, *args, per):
         t = []
@@ -332,7 +340,8 @@ def machine_throughput() -> dict[str, float]:
         return min(t) / per
 
     reps = 2000
-    _THROUGHPUT["g"] = best(_tp_g, x, out, reps, per=reps * n)
+    _THROUGHPUT["g_exact"] = best(_tp_g, x, out, reps, per=reps * n)
+    _THROUGHPUT["g"] = best(_tp_gs, x, out, reps, per=reps * n)  # the series path the runs take
     _THROUGHPUT["fma"] = best(_tp_fma8, y, X, a, reps, per=reps * n * 8)
     _THROUGHPUT["u0"] = best(_tp_u0, ex, 200_000, per=200_000)
     return dict(_THROUGHPUT)
