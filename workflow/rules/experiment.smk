@@ -1,45 +1,9 @@
 # Stage: synthetic LDV experiment (paper Sec. II), real recordings in the same format, the
 # comparison with the simulation (paper Sec. IV A) and a sweep of the noise level.
-# Scenes opt in with `experiment` in their products.
+# Scenes opt in with `experiment` in their products. Getters: experiment_common.smk.
 
 
-def ldv_settings(wildcards):
-    """The vibrometer settings of config section `experiment` (without the folders)."""
-    e = config["experiment"]
-    return {k: v for k, v in e.items() if k not in ("recordings", "noise_sweep")}
-
-
-def ldv_real_folder(scene_name):
-    return (config["experiment"].get("recordings") or {}).get(scene_name)
-
-
-def ldv_manifest(wildcards):
-    """Real recordings configured for the scene, else the synthetic ones."""
-    real = ldv_real_folder(wildcards.scene)
-    if real:
-        return os.path.join(real, "manifest.csv")
-    return f"results/experiment/recordings/{wildcards.scene}/manifest.csv"
-
-
-def _experiment_scene(name):
-    sc = scene(name)
-    real = ldv_real_folder(name)
-    return {"scene": sc["scene"], "chain": sc["chain"], "psd": sc["psd"], "wsl": sc["wsl"],
-            "material": sc["material"], "precompression_N": sc["precompression_N"],
-            "boundary": sc["boundary"], "source": "real" if real else "synthetic",
-            "recordings": real or f"results/experiment/recordings/{name}"}
-
-
-def experiment_scene_settings(wildcards):
-    return _experiment_scene(wildcards.scene)
-
-
-def sweep_scene_settings(wildcards):
-    return _experiment_scene(config["experiment"]["noise_sweep"]["scene"])
-
-
-def comparison_scenes():
-    return [s for s in scenes_with("experiment") if "wsl_peaks" in scene(s)["products"]]
+include: "experiment_common.smk"
 
 
 rule ldv_record:
@@ -128,16 +92,6 @@ rule noise_sweep:
         "../envs/granular-wsl.yaml"
     script:
         "../scripts/noise_sweep.py"
-
-
-def _experiment_products(s):
-    out = [f"results/experiment/{s}.h5", f"results/experiment/psd/{s}.h5",
-           f"results/experiment/wsl_{s}.csv", f"results/experiment/spacetime/{s}.h5"]
-    if not ldv_real_folder(s):
-        out.append(f"results/experiment/recordings/{s}/manifest.csv")
-    if "wsl_peaks" in scene(s)["products"]:
-        out.append("results/tables/experiment_vs_simulation.csv")
-    return out
 
 
 PRODUCTS["experiment"] = _experiment_products

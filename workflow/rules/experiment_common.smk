@@ -1,0 +1,94 @@
+# Getters of the experiment and figures stages (kept apart from the rules, as snakemake --lint asks).
+# Included by experiment.smk.
+
+def ldv_settings(wildcards):
+    """The vibrometer settings of config section `experiment` (without the folders)."""
+    e = config["experiment"]
+    return {k: v for k, v in e.items() if k not in ("recordings", "noise_sweep")}
+
+
+def ldv_real_folder(scene_name):
+    return (config["experiment"].get("recordings") or {}).get(scene_name)
+
+
+def ldv_manifest(wildcards):
+    """Real recordings configured for the scene, else the synthetic ones."""
+    real = ldv_real_folder(wildcards.scene)
+    if real:
+        return os.path.join(real, "manifest.csv")
+    return f"results/experiment/recordings/{wildcards.scene}/manifest.csv"
+
+
+def _experiment_scene(name):
+    sc = scene(name)
+    real = ldv_real_folder(name)
+    return {"scene": sc["scene"], "chain": sc["chain"], "psd": sc["psd"], "wsl": sc["wsl"],
+            "material": sc["material"], "precompression_N": sc["precompression_N"],
+            "boundary": sc["boundary"], "source": "real" if real else "synthetic",
+            "recordings": real or f"results/experiment/recordings/{name}"}
+
+
+def experiment_scene_settings(wildcards):
+    return _experiment_scene(wildcards.scene)
+
+
+def sweep_scene_settings(wildcards):
+    return _experiment_scene(config["experiment"]["noise_sweep"]["scene"])
+
+
+def comparison_scenes():
+    return [s for s in scenes_with("experiment") if "wsl_peaks" in scene(s)["products"]]
+
+
+def _experiment_products(s):
+    out = [f"results/experiment/{s}.h5", f"results/experiment/psd/{s}.h5",
+           f"results/experiment/wsl_{s}.csv", f"results/experiment/spacetime/{s}.h5"]
+    if not ldv_real_folder(s):
+        out.append(f"results/experiment/recordings/{s}/manifest.csv")
+    if "wsl_peaks" in scene(s)["products"]:
+        out.append("results/tables/experiment_vs_simulation.csv")
+    return out
+
+
+def fig_cfg():
+    return config["figures"]
+
+
+def fig3_inputs(wildcards):
+    s = fig_cfg()["psd_scene"]
+    return {"psd_sim": f"results/psd/{s}.h5", "psd_exp": f"results/experiment/psd/{s}.h5",
+            "wsl_sim": "results/tables/wsl_peaks.csv", "wsl_exp": f"results/experiment/wsl_{s}.csv",
+            "chain": f"results/chains/{scene(s)['chain']}.csv"}
+
+
+def fig4_inputs(wildcards):
+    rows = fig_cfg()["spacetime"]
+    return {"sim": [f"results/spacetime/{r['scene']}.h5" for r in rows],
+            "exp": [f"results/experiment/spacetime/{r['scene']}.h5" for r in rows],
+            "wsl": "results/tables/wsl_peaks.csv"}
+
+
+def fig_params(wildcards):
+    return dict(fig_cfg())
+
+
+def fig3_params(wildcards):
+    return {**fig_cfg(), "scene": _experiment_scene(fig_cfg()["psd_scene"]),
+            "match_rel_distance": config["experiment"]["match_rel_distance"]}
+
+
+def _figures_available():
+    """The figures whose chains and scenes this config has (a small user config may have none)."""
+    f = fig_cfg()
+    out = []
+    if f["chain"] in CHAINS:
+        out.append("fig1e")
+        if f["dimer_chain"] in CHAINS:
+            out.append("fig2")
+    if f["psd_scene"] in scenes_with("experiment") and f["psd_scene"] in scenes_with("wsl_peaks"):
+        out.append("fig3")
+        rows = f["spacetime"]
+        if rows and all(r["scene"] in scenes_with("experiment") and r["scene"] in scenes_with("spacetime")
+                        for r in rows):
+            out.append("fig4")
+    return out
