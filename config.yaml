@@ -119,7 +119,7 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   chain: paper
   gmsp_fwhm_s: 8.2e-4
   ringdown_s: 4.0e-3       # ring-down record after the pulse: 250 Hz bins, refined by a parabola
-  solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}
+  solver: {method: DOP853, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # full size: dop853-numba (batch integrator)
   angle_tolerance:         # errors uniform in +-1.25 deg: the experiment's 2.5 deg resolution
     nonlinear_amplitude_m: 3.8e-9
     default: {half_widths_deg: [1.25], seeds: [0, 1], samples_per_seed: 250, nonlinear_per_seed: 1}

@@ -231,3 +231,30 @@ def reference_for(model: ChainModel) -> WSLReference:
     """WSL reference of the nominal model chain (the targets of ``track_wsl``)."""
     return wsl_reference(forward_chain(model, {}))
 
+
+
+def result_rows(case: str, data: str, sigma_model: str, res: FitResult, model: ChainModel,
+                labels: Sequence[str], truth: Mapping[str, float] | None = None,
+                alpha: float = 0.05) -> tuple[list[dict], list[dict]]:
+    """Tidy rows for ``results/tables/calibration.csv`` (one per fitted parameter) and
+    ``calibration_residuals.csv`` (one per observable). ``verdict``: for synthetic cases
+    'recovered' when every |z| = |fit - truth| / std < 3; for data, 'consistent' when the
+    chi^2 p-value exceeds ``alpha`` ('exact' with no degrees of freedom left), else 'rejected'."""
+    nom = model.nominal()
+    if truth is not None:
+        z = [(v - truth[n]) / s if s > 0 else math.inf for n, v, s in zip(res.names, res.values, res.std)]
+        verdict = "recovered" if all(abs(x) < 3 for x in z) else "not recovered"
+    else:
+        z = [math.nan] * len(res.names)
+        verdict = "exact (dof 0)" if res.dof == 0 else ("consistent" if res.p_value > alpha else "rejected")
+    common = {"case": case, "data": data, "sigma_model": sigma_model, "chi2": res.chi2, "dof": res.dof,
+              "p_value": res.p_value, "sigma_inflation": res.inflation, "n_starts": res.extra.get("n_starts"),
+              "n_starts_at_best": res.extra.get("n_at_best"), "verdict": verdict}
+    params = [{**common, "parameter": n, "unit": UNITS[n], "nominal": nom[n], "fitted": v, "std": s,
+               "rel_change": v / nom[n] - 1.0, "truth": (truth or {}).get(n, math.nan), "z_truth": zz}
+              for n, v, s, zz in zip(res.names, res.values, res.std, z)]
+    obs = list(labels) if len(labels) == res.measured_hz.size else [f"mode{i + 1}" for i in range(res.measured_hz.size)]
+    resid = [{"case": case, "data": data, "sigma_model": sigma_model, "observable": o, "measured_hz": y,
+              "model_hz": f, "residual_hz": f - y, "sigma_hz": s, "normalised_residual": (f - y) / s}
+             for o, y, f, s in zip(obs, res.measured_hz, res.model_hz, res.sigma_hz)]
+    return params, resid

@@ -1,0 +1,84 @@
+"""Figures of the studies beyond the paper (sweeps, calibration), in the house style of
+``granular_wsl.plotting``. Builders take tidy tables and return a Figure; they never read files."""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from . import plotting
+
+WSL_COLORS = {"WSL1": "#1b6ca8", "WSL2": "#e07b00", "WSL3": "#2a9d4b"}
+
+
+def angle_tolerance_figure(table: pd.DataFrame, half_width_deg: float) -> Figure:
+    """(a) histogram of WSL shifts for errors uniform in +-half_width (linear modes; triangles:
+    nonlinear checks); (b) the shift against the error of each WSL's key contact."""
+    sel = np.isclose(table["half_width_deg"], half_width_deg)
+    lin = table[sel & (table["method"] == "linear")]
+    nl = table[sel & (table["method"] == "nonlinear")]
+    fig, (a, b) = plotting.figure(2, width="double", aspect=0.36)
+    for w, d in lin.groupby("wsl"):
+        c = WSL_COLORS.get(w)
+        a.hist(100 * d["rel_shift"], bins=30, histtype="step", color=c, label=f"{w} (linear modes)")
+        b.scatter(d["key_angle_error_deg"], 100 * d["rel_shift"], s=3, color=c,
+                  label=f"{w} (contact {int(d['key_contact'].iloc[0])})")
+    for w, d in nl.groupby("wsl"):
+        a.plot(100 * d["rel_shift"], np.zeros(len(d)), "v", color=WSL_COLORS.get(w), ms=5,
+               label=f"{w} (nonlinear sim)")
+    a.set_xlabel("WSL frequency shift from nominal (%)")
+    a.set_ylabel("realisations (count)")
+    a.set_title(f"contact-angle errors uniform in ±{half_width_deg:g}°", fontsize=8)
+    a.legend(fontsize=6)
+    b.set_xlabel("angle error of the WSL's key contact (deg)")
+    b.set_ylabel("WSL frequency shift (%)")
+    b.legend(fontsize=6, markerscale=3)
+    plotting.panel_label(a, "a")
+    plotting.panel_label(b, "b")
+    return fig
+
+
+def amplitude_figure(table: pd.DataFrame, summary: pd.DataFrame) -> Figure:
+    """(a) WSL frequency shift, (b) largest tensile contact strain (1 = opening), (c) energy
+    fraction on the WSL's particles, against the GMSP drive amplitude; dotted: first opening."""
+    fig, axes = plotting.figure(3, width="double", aspect=0.32)
+    a, b, c = axes
+    opening = summary.set_index("wsl")["opening_amplitude_interpolated_m"]
+    for w, d in table.groupby("wsl"):
+        col = WSL_COLORS.get(w)
+        x = 1e9 * d["amplitude_m"]
+        a.plot(x, 100 * d["rel_shift_vs_linear"], "o-", color=col, ms=3, label=w)
+        b.plot(x, d["max_tensile_strain"], "o-", color=col, ms=3, label=w)
+        c.plot(x, d["pair_energy_fraction"], "o-", color=col, ms=3, label=w)
+        op = float(opening.get(w, np.nan))
+        if np.isfinite(op):
+            for ax in axes:
+                ax.axvline(1e9 * op, color=col, ls=":", lw=0.8)
+    b.axhline(1.0, color="black", lw=0.6, ls="--")
+    a.set_ylabel("WSL frequency shift (%)")
+    b.set_ylabel("max tensile contact strain (1)")
+    c.set_ylabel("energy fraction on WSL particles (1)")
+    for ax, lab in zip(axes, "abc"):
+        ax.set_xscale("log")
+        ax.set_xlabel("GMSP drive amplitude (nm)")
+        plotting.panel_label(ax, lab)
+    a.legend(fontsize=6)
+    return fig
+
+
+def calibration_figure(labels: Sequence[str], nominal_hz: np.ndarray, measured_hz: np.ndarray,
+                       sigma_hz: np.ndarray, fits: Sequence[tuple[str, np.ndarray, float]]) -> Figure:
+    """Measured WSL up-shifts (error bars: sigma) and what each fitted hypothesis gives;
+    ``fits``: (name, model_hz, p_value)."""
+    fig, ax = plotting.figure(1, width="single", aspect=0.8)
+    x = np.arange(len(labels))
+    ax.errorbar(x, 100 * (measured_hz / nominal_hz - 1), yerr=100 * sigma_hz / nominal_hz, fmt="ks", ms=4,
+                capsize=3, label="experiment (±σ)")
+    for k, (name, model_hz, p) in enumerate(fits):
+        ax.plot(x + 0.08 * (k + 1), 100 * (model_hz / nominal_hz - 1), "o", ms=4, label=f"{name} (p = {p:.2g})")
+    ax.set_xticks(x, list(labels))
+    ax.set_ylabel("up-shift from the nominal model (%)")
+    ax.legend(fontsize=5.5)
+    return fig
