@@ -45,6 +45,56 @@ chains:
   dimer:                   # the uniform {90, 40} dimer the paper starts from (Fig. 2a)
     angles_deg: [90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
 
+designs:                   # Fig. 5 inverse design (granular_wsl.design; designs.schema.yaml). The paper
+  # gives no angles (PAPER_NOTES 10): the profiles below are the best matches of the grid
+  # searches in results/tables/design_search_<design>.csv (linearised chain, f_c = 18 kHz).
+  linear:
+    description: >
+      Linear f_b tilt, 20.0 -> 19.0 kHz along the cells, odd contacts graded. Best match of the
+      linear search to the paper's 10-21 / 2.43 ms; note 18 kHz then lies below the local
+      optical band everywhere (the BO is fed by the pulse's spectral tail at 19.2-19.6 kHz).
+    profile: linear
+    f_b_start_hz: 20000.0
+    f_b_end_hz: 19000.0
+    graded_contacts: odd
+    soft_angle_deg: 90.0
+    angle_resolution_deg: null
+    paper_claim: linear
+    search:
+      graded_contacts: [even, odd]
+      f_b_start_hz: [18000.0, 22000.0, 250.0]
+      f_b_end_hz: [16000.0, 21000.0, 250.0]
+      f_center_hz: 18000.0
+  linear_inband:
+    description: >
+      Best linear design with 18 kHz inside the local optical band (Eq. 6) at the wall end:
+      f_b 20.0 -> 17.75 kHz, odd contacts graded.
+    based_on: linear
+    f_b_end_hz: 17750.0
+  linear_r03: {based_on: linear, angle_resolution_deg: 0.3, description: "linear, angles rounded to 0.3 deg (the paper's finest step)"}
+  linear_r25: {based_on: linear, angle_resolution_deg: 2.5, description: "linear, angles rounded to 2.5 deg (the experiment's resolution)"}
+  quadratic:
+    description: >
+      Quadratic f_b profile through 22.5, 17.0, 20.5 kHz (start, middle, end), odd contacts
+      graded: a valley whose bottom puts 18 kHz in band mid-chain. Best match of the quadratic
+      search to the paper's 7-15 / 1.56 ms (7-15 itself was not reached).
+    profile: quadratic
+    f_b_start_hz: 22500.0
+    f_b_mid_hz: 17000.0
+    f_b_end_hz: 20500.0
+    graded_contacts: odd
+    soft_angle_deg: 90.0
+    angle_resolution_deg: null
+    paper_claim: quadratic
+    search:
+      graded_contacts: [even, odd]
+      f_b_start_hz: [20000.0, 24500.0, 500.0]
+      f_b_mid_hz: [15000.0, 18000.0, 500.0]
+      f_b_end_hz: [19000.0, 22500.0, 500.0]
+      f_center_hz: 18000.0
+  quadratic_r03: {based_on: quadratic, angle_resolution_deg: 0.3, description: "quadratic, angles rounded to 0.3 deg"}
+  quadratic_r25: {based_on: quadratic, angle_resolution_deg: 2.5, description: "quadratic, angles rounded to 2.5 deg"}
+
 scenes:
   chirp:
     description: Fig. 3a. Linear chirp 5-30 kHz through the paper's chain; PSD map and WSL peaks.
@@ -92,6 +142,41 @@ scenes:
       amplitude: {max_force_N: 0.55}
     duration_s: 0.04
     products: [psd, wsl_peaks, model_error]
+  # Fig. 5: tailored Bloch oscillations on the designed chains (designs:), f_c = 18 kHz.
+  chirp_linear:
+    description: Fig. 5a. Chirp 5-30 kHz through the linear design; PSD map.
+    chain: linear
+    excitation: {kind: chirp, sweep_s: 0.02, amplitude: {max_force_N: 0.55}}
+    duration_s: 0.04
+    products: [psd, fig5]
+  chirp_quadratic:
+    description: Fig. 5b. Chirp 5-30 kHz through the quadratic design; PSD map.
+    chain: quadratic
+    excitation: {kind: chirp, sweep_s: 0.02, amplitude: {max_force_N: 0.55}}
+    duration_s: 0.04
+    products: [psd, fig5]
+  bo_linear:
+    description: Fig. 5c. GMSP at 18 kHz (FWHM 0.82 ms) into the linear design; BO table row.
+    chain: linear
+    excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.03                    # 26.7 ms after the pulse: BO period resolution ~0.1 ms
+    products: [bloch, fig5]
+  bo_quadratic:
+    description: Fig. 5d. GMSP at 18 kHz into the quadratic design; BO table row.
+    chain: quadratic
+    excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.03
+    products: [bloch, fig5]
+  bo_linear_inband:
+    description: GMSP at 18 kHz into the best linear design with 18 kHz inside the local band.
+    chain: linear_inband
+    excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.03
+    products: [bloch]
+  bo_linear_r03: {description: "Angle resolution 0.3 deg, linear design.", chain: linear_r03, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
+  bo_linear_r25: {description: "Angle resolution 2.5 deg, linear design.", chain: linear_r25, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
+  bo_quadratic_r03: {description: "Angle resolution 0.3 deg, quadratic design.", chain: quadratic_r03, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
+  bo_quadratic_r25: {description: "Angle resolution 2.5 deg, quadratic design.", chain: quadratic_r25, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
 
 experiment:                # synthetic LDV (granular_wsl.experiment), paper Sec. II
   beam_angle_deg: 45.0     # beam from the chain axis; the 1D model has only the axial velocity, seen as v cos(45 deg)

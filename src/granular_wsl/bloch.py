@@ -228,3 +228,33 @@ def analyse(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np
     period = bo_period_from_centre(t, centre, t0, f_min_hz, f_max_hz)
     return BOAnalysis(loc_first=first, loc_last=last, period=period,
                       modal=bo_from_modes(chain, exc), centre=centre, energy=e)
+
+
+def energy_fraction(energy: NDArray[np.float64], first: int, last: int) -> float:
+    """Share of the time-averaged energy held by particles first..last (1-based, inclusive)."""
+    e = np.mean(np.atleast_2d(energy), axis=0)
+    return float(e[first - 1:last].sum() / e.sum())
+
+
+def bo_row(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np.float64],
+           v: NDArray[np.float64], u0: NDArray[np.float64] | None = None, fraction: float = 0.9,
+           f_min_hz: float = 100.0, f_max_hz: float = 3000.0,
+           paper_range: tuple[int, int] | None = None) -> dict[str, float]:
+    """One row of ``results/tables/bloch_oscillations.csv`` (without the labels)."""
+    r = analyse(chain, exc, t, u, v, u0, fraction, f_min_hz, f_max_hz)
+    sel = np.asarray(t) >= exc.end_s
+    row = {
+        "loc_first_particle": r.loc_first, "loc_last_particle": r.loc_last,
+        "loc_energy_fraction": fraction,
+        "bo_period_s": r.period.period_s, "bo_period_uncertainty_s": r.period.uncertainty_s,
+        "bo_period_eigen_s": r.modal.period_s,
+        "eigen_pair_f_low_hz": r.modal.f_low_hz, "eigen_pair_f_high_hz": r.modal.f_high_hz,
+        "excited_modes_mean_spacing_hz": r.modal.mean_spacing_hz,
+        "n_excited_modes": int(r.modal.excited_modes.size),
+        "centre_mean_particle": float(np.nanmean(r.centre[sel])),
+        "centre_std_particles": float(np.nanstd(r.centre[sel])),
+        "analysis_start_s": float(exc.end_s), "analysis_record_s": r.period.record_s,
+    }
+    if paper_range is not None:
+        row["energy_fraction_in_paper_range"] = energy_fraction(r.energy[sel], *paper_range)
+    return row

@@ -283,3 +283,47 @@ def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]], evaluate: C
             row["reason"] = str(err).split(".")[0]
         rows.append(row)
     return rows
+
+
+NOT_INHERITED = ("description", "search", "based_on")
+
+
+def resolve_design(designs: Mapping[str, Mapping[str, Any]], name: str) -> dict[str, Any]:
+    """The settings of design ``name`` with ``based_on`` parents merged in (child keys win;
+    description and search are not inherited)."""
+    if name not in designs:
+        raise ValueError(f"unknown design {name!r}; known designs: {sorted(designs)}")
+    out: dict[str, Any] = {}
+    seen: list[str] = []
+    cur: str | None = name
+    while cur is not None:
+        if cur in seen:
+            raise ValueError(f"designs.{name}.based_on: cycle {' -> '.join(seen + [cur])}. Fix: break it.")
+        if cur not in designs:
+            raise ValueError(f"designs.{seen[-1]}.based_on: unknown design {cur!r}; known: {sorted(designs)}")
+        seen.append(cur)
+        own = designs[cur]
+        for k, v in own.items():
+            if k not in out and (cur == name or k not in NOT_INHERITED):
+                out[k] = v
+        cur = own.get("based_on")
+    out.pop("based_on", None)
+    if "profile" not in out or "f_b_start_hz" not in out or "f_b_end_hz" not in out:
+        raise ValueError(f"designs.{name}: needs profile, f_b_start_hz and f_b_end_hz (own or via "
+                         "based_on). Fix: add them.")
+    return out
+
+
+def search_axes(search: Mapping[str, Any], profile: Profile) -> dict[str, Any]:
+    """Grid axes of a ``designs.<name>.search`` block: graded_contacts and each [min, max, step]."""
+    axes: dict[str, Any] = {"graded_contacts": list(search["graded_contacts"])}
+    keys = ["f_b_start_hz", "f_b_end_hz"] + (["f_b_mid_hz"] if profile == "quadratic" else [])
+    for k in keys:
+        if k not in search:
+            raise ValueError(f"designs.<name>.search.{k} is required for profile {profile!r} "
+                             "as [min, max, step] in Hz")
+        lo, hi, step = (float(x) for x in search[k])
+        if not (hi >= lo and step > 0):
+            raise ValueError(f"designs.<name>.search.{k}: got {search[k]!r}; need min <= max, step > 0")
+        axes[k] = np.round(np.arange(lo, hi + step / 2, step), 6)
+    return axes

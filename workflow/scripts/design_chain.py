@@ -1,0 +1,41 @@
+"""Rule design_chain: contact angles of a Fig. 5 design (inverse Eq. 2/6) -> the chain table
+(same columns as rule chain) and its local band edges (Eq. 6)."""
+import numpy as np
+
+from granular_wsl.chain import local_band_edges
+from granular_wsl.design import DesignSpec, design_angles, design_chain
+from granular_wsl.io import write_csv
+from granular_wsl.logs import script_logger
+from granular_wsl.params import Boundary, Material
+
+log = script_logger(snakemake)
+p = snakemake.params
+name = snakemake.wildcards.chain
+spec = DesignSpec.from_config(name, p.design)
+mat = Material.from_config(p.material)
+F0 = float(p.precompression_N)
+chain = design_chain(spec, mat, F0, Boundary.from_config(p.boundary), p.eccentricity)
+exact = design_angles(spec, mat, F0, p.eccentricity, rounded=False)
+graded = np.zeros(chain.n_particles - 1, dtype=int)
+graded[spec.graded_index] = 1
+target = np.full(chain.n_particles - 1, np.nan)
+target[spec.graded_index] = spec.target_f_b_hz()
+write_csv(snakemake.output.chain, {
+    "contact": np.arange(1, chain.n_particles),
+    "particle_left": np.arange(1, chain.n_particles),
+    "particle_right": np.arange(2, chain.n_particles + 1),
+    "angle_deg": chain.angles_deg,
+    "beta": chain.beta,
+    "delta_m": chain.delta,
+    "k_N_per_m": chain.k,
+    "eccentricity_model": p.eccentricity,
+    "mass_kg": chain.mass,
+    "precompression_N": chain.precompression_N,
+    "graded": graded,
+    "angle_exact_deg": exact,
+    "target_f_b_hz": target,
+    "angle_resolution_deg": np.nan if spec.angle_resolution_deg is None else spec.angle_resolution_deg,
+})
+write_csv(snakemake.output.band_edges, local_band_edges(chain))
+log.info("design %s (%s, graded %s, resolution %s deg): angles %s", name, spec.profile,
+         spec.graded_contacts, spec.angle_resolution_deg, np.round(chain.angles_deg, 4).tolist())
