@@ -78,3 +78,48 @@ def test_spacetime_marks_localisation_region() -> None:
     assert ys == [1.5, 3.5]
     assert ax.get_xlabel() == "time (ms)"
     pl.plt.close(fig)
+
+
+def _assert_all_axes_labelled(fig) -> None:
+    """Every visible data axis has x and y labels with a unit or a dimensionless name, and every
+    colour bar has a label: the 'read at a glance' rule of the figures."""
+    for ax in fig.axes:
+        if not ax.get_visible() or not ax.axison:
+            continue
+        if ax.get_label() == "<colorbar>":
+            assert ax.get_ylabel() or ax.get_xlabel(), "unlabelled colour bar"
+            continue
+        assert ax.get_ylabel() or any(o.get_ylabel() for o in ax.get_shared_y_axes().get_siblings(ax)), ax
+        assert ax.get_xlabel() or any(o.get_xlabel() for o in ax.get_shared_x_axes().get_siblings(ax)), ax
+
+
+def test_whole_figures_are_fully_labelled(tmp_path: Path) -> None:
+    import pandas as pd
+
+    rng = np.random.default_rng(0)
+    n, freq = 21, np.linspace(0, 40e3, 1601)
+    psd = rng.lognormal(size=(n, freq.size)) * 1e-12
+    edges = {"center_particle": np.arange(2.0, n), "f_a_hz": np.full(n - 2, 1e4),
+             "f_b_hz": np.linspace(19e3, 11e3, n - 2), "f_c_hz": np.linspace(21e3, 15e3, n - 2)}
+    shape = np.exp(-np.abs(np.arange(n) - 2.0))
+    fig = pl.fig3(freq, psd, freq, psd * 1.1, edges, [("WSL1", 20e3, 2.5)], [("WSL1", 20e3, 2.5)],
+                  [("WSL1", shape, shape, (2, 3)), ("WSL2", shape, None, (4, 5))], (5e3, 30e3))
+    _assert_all_axes_labelled(fig)
+    t = np.arange(3000) * 1e-5
+    v = rng.normal(size=(t.size, n)) * 1e-4
+    fig4 = pl.fig4([("a", t, v, t, v, (2, 3)), ("b", t, v, None, None, None)])
+    _assert_all_axes_labelled(fig4)
+    sweep = pd.DataFrame({"snr_db": [10.0, 10.0, 0.0, 0.0], "resolution_hz": 25.0,
+                          "success": [True, True, True, False], "n_exp": [3, 3, 3, 2],
+                          "n_matched": [3, 3, 3, 2], "particles_match": [True, True, True, False],
+                          "max_freq_error_hz": [0.1, 0.2, 1.0, 2.0], "noise_rms_m_per_s": [1e-5, 1e-5, 3e-5, 3e-5],
+                          "WSL1_freq_error_hz": [0.1, -0.2, 1.0, np.nan]})
+    from granular_wsl.experiment import sweep_summary
+
+    summary = sweep_summary(sweep)
+    assert list(summary["snr_db"]) == [10.0, 0.0] and list(summary["first_failure"]) == [False, True]
+    assert summary.loc[1, "success_rate"] == 0.5
+    fig5 = pl.noise_sweep_figure(summary, sweep)
+    _assert_all_axes_labelled(fig5)
+    for f in (fig, fig4, fig5):
+        pl.plt.close(f)

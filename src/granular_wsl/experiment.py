@@ -361,12 +361,20 @@ def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LD
 
 
 def sweep_summary(sweep: pd.DataFrame) -> pd.DataFrame:
-    """Per SNR level: success rate over seeds, mean number of WSLs found, worst frequency error."""
+    """Per SNR level: success rate over seeds, mean number of WSLs found, share of draws whose
+    localisation particles match, worst frequency error; ``first_failure`` marks the highest SNR
+    at which some draw failed (where peak picking starts to fail)."""
     g = sweep.groupby("snr_db", sort=False)
-    out = pd.DataFrame({"success_rate": g["success"].mean(), "n_exp_mean": g["n_exp"].mean(),
-                        "n_matched_mean": g["n_matched"].mean(),
+    out = pd.DataFrame({"n_seeds": g["success"].size(), "success_rate": g["success"].mean(),
+                        "n_exp_mean": g["n_exp"].mean(), "n_matched_mean": g["n_matched"].mean(),
+                        "particles_match_rate": g["particles_match"].mean(),
                         "max_freq_error_hz": g["max_freq_error_hz"].max(),
                         "noise_rms_m_per_s": g["noise_rms_m_per_s"].mean()}).reset_index()
+    out = out.sort_values("snr_db", ascending=False, kind="stable").reset_index(drop=True)
+    failed = out.index[out["success_rate"] < 1.0]
+    out["first_failure"] = False
+    if len(failed):
+        out.loc[failed[0], "first_failure"] = True
     return out
 
 

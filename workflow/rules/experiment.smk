@@ -78,6 +78,8 @@ rule noise_sweep:
     output:
         table=report("results/tables/noise_sweep.csv", caption="../report/noise_sweep_table.rst",
                      category="Tables"),
+        summary=report("results/tables/noise_sweep_summary.csv", caption="../report/noise_sweep_summary.rst",
+                       category="Tables"),
         png=report("results/figures/noise_sweep.png", caption="../report/noise_sweep.rst", category="Figures"),
         pdf="results/figures/noise_sweep.pdf",
     params:
@@ -96,4 +98,5 @@ rule noise_sweep:
 
 PRODUCTS["experiment"] = _experiment_products
 if config["experiment"]["noise_sweep"]["scene"] in scenes_with("wsl_peaks"):
-    ALL_TARGETS.extend(["results/tables/noise_sweep.csv", "results/figures/noise_sweep.png"])
+    ALL_TARGETS.extend(["results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
+                        "results/figures/noise_sweep.png", "results/figures/noise_sweep.pdf"])

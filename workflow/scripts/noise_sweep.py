@@ -23,6 +23,8 @@ sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(snakemake.params.ld
 sweep.insert(0, "scene", sc["scene"])
 write_csv(snakemake.output.table, sweep)
 summary = ex.sweep_summary(sweep)
+summary.insert(0, "scene", sc["scene"])
+write_csv(snakemake.output.summary, summary)
 prov = provenance({"ldv": dict(snakemake.params.ldv), "sweep": dict(sw), "sim": attrs["config_hash"]})
 pl.save(pl.noise_sweep_figure(summary, sweep), [snakemake.output.png, snakemake.output.pdf], prov,
         f"Noise sweep of the synthetic LDV experiment, scene {sc['scene']}")
