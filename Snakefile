@@ -26,6 +26,7 @@ include: "workflow/rules/spectra.smk"
 include: "workflow/rules/experiment.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/design.smk"
+include: "workflow/rules/studies.smk"
 
 
 rule all:

@@ -1,75 +1,9 @@
 # Studies beyond the paper: angle-tolerance and drive-amplitude sweeps (Snakemake parameter
-# spaces), calibration of physical parameters to the WSLs, and the claim audit.
-import pandas as pd
-from snakemake.utils import Paramspace
-
-SWEEPS = config["sweeps"]
-_GRID = "full" if SWEEPS["full_size"] else "default"
+# spaces, snakemake.utils.Paramspace over the grids of config `sweeps`), calibration of
+# physical parameters to the WSLs, and the claim audit.
 
 
-def _studies_check():
-    """Semantic checks of the sweeps/claims sections, before any job runs."""
-    problems = []
-    ch = SWEEPS["chain"]
-    if ch not in config["chains"]:
-        problems.append(f"sweeps.chain: got {ch!r}; not a configured chain. Fix: use one of {sorted(config['chains'])}.")
-    else:
-        amin = min(config["chains"][ch]["angles_deg"])
-        for hw in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
-            if hw >= amin:
-                problems.append(f"sweeps.angle_tolerance.{_GRID}.half_widths_deg: got {hw!r}; must be below the "
-                                f"smallest contact angle of chain {ch!r} ({amin} deg), else it crosses 0 (line contact). "
-                                "Fix: lower it.")
-    sc = config["claims"]["scene"]
-    if sc not in config["scenes"]:
-        problems.append(f"claims.scene: got {sc!r}; not a configured scene. Fix: use one of {sorted(config['scenes'])}.")
-    hw = config["calibration"]["angle_half_width_deg"]
-    if hw not in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
-        problems.append(f"calibration.angle_half_width_deg: got {hw!r}; not in sweeps.angle_tolerance.{_GRID}."
-                        "half_widths_deg. Fix: add it there or pick one of them.")
-    if problems:
-        sys.exit("granular-wsl: config error(s):\n  - " + "\n  - ".join(problems))
-
-
-_studies_check()
-
-_ANGLE = SWEEPS["angle_tolerance"][_GRID]
-ANGLE_SPACE = Paramspace(
-    pd.DataFrame([{"half_width_deg": float(h), "seed": int(s)} for h in _ANGLE["half_widths_deg"] for s in _ANGLE["seeds"]]),
-    filename_params="*",
-)
-_AMP = SWEEPS["amplitude"][_GRID]
-AMP_SPACE = Paramspace(
-    pd.DataFrame([{"wsl": str(w), "drive": float(d)} for w in _AMP["wsl"] for d in _AMP["drives"]]),
-    filename_params="*",
-)
-
-
-def studies_physics():
-    """Everything needed to rebuild the sweeps' chain from its angles (Eq. 2)."""
-    return {
-        "chain": SWEEPS["chain"],
-        "angles_deg": list(config["chains"][SWEEPS["chain"]]["angles_deg"]),
-        "material": config["material"],
-        "precompression_N": config["precompression_N"],
-        "boundary": config["boundary"],
-        "eccentricity": config["contact_law"]["eccentricity"],
-        "damping_tau_s": config["damping_tau_s"],
-        "wsl": config["wsl"],
-    }
-
-
-def studies_sweep_settings():
-    return {k: SWEEPS[k] for k in ("gmsp_fwhm_s", "ringdown_s", "solver")}
-
-
-def angle_point(wildcards):
-    return {**ANGLE_SPACE.instance(wildcards), **{k: _ANGLE[k] for k in ("samples_per_seed", "nonlinear_per_seed")},
-            "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"]}
-
-
-def amplitude_point(wildcards):
-    return AMP_SPACE.instance(wildcards)
+include: "studies_common.smk"
 
 
 rule sweep_angle_tolerance:
@@ -78,7 +12,7 @@ rule sweep_angle_tolerance:
     params:
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
-        point=angle_point,
+        point=angle_space_point,
     log:
         f"logs/sweep_angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.log",
     benchmark:
@@ -98,7 +32,7 @@ rule sweep_amplitude:
     params:
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
-        point=amplitude_point,
+        point=amplitude_space_point,
     log:
         f"logs/sweep_amplitude/{AMP_SPACE.wildcard_pattern}.log",
     benchmark:
@@ -110,10 +44,6 @@ rule sweep_amplitude:
         "../envs/granular-wsl.yaml"
     script:
         "../scripts/sweep_amplitude.py"
-
-
-def sweep_settings_for_figure():
-    return {"sweeps": SWEEPS, "calibration_half_width_deg": config["calibration"]["angle_half_width_deg"]}
 
 
 rule angle_tolerance_table:

@@ -26,8 +26,9 @@ rows = []
 
 def add(claim, paper, recomputed, unit, notes, verdict=None):
     if verdict is None:
-        ok = math.isfinite(paper) and abs(recomputed / paper - 1.0) <= tol
-        verdict = "confirmed" if ok else f"not reproduced ({recomputed / paper:.2f}x the paper)"
+        dev = recomputed / paper - 1.0
+        ok = math.isfinite(paper) and abs(dev) <= tol
+        verdict = f"confirmed ({100 * dev:+.2f} %)" if ok else f"not reproduced ({recomputed / paper:.2f}x the paper)"
     rows.append({"claim": claim, "paper_value": paper, "recomputed_value": recomputed, "verdict": verdict,
                  "units": unit, "notes": notes})
 
@@ -39,7 +40,8 @@ add("gravity_extra_static_force_bottom", claims["gravity_extra_static_force_bott
     f"{audit['weight_per_particle_N']:.4f} N; lowest Hertz contact {audit['extra_force_bottom_contact']:.4f}")
 add("gravity_band_edge_variation", claims["gravity_band_edge_variation"], audit["band_edge_change_max"], "fraction",
     f"largest change of f_a, f_b, f_c over all cells (Eq. 6) = (F_1/F0)^(1/6) - 1 = "
-    f"{audit['band_edge_scaling_prediction']:.5f}; the paper's 1.1 % is ~3x too large, so its conclusion "
+    f"{audit['band_edge_scaling_prediction']:.5f}; the paper's value is "
+    f"{claims['gravity_band_edge_variation'] / audit['band_edge_change_max']:.1f}x larger, so its conclusion "
     "(gravity negligible) holds with more margin")
 add("gravity_wsl_frequency_change", math.nan, audit["eigenfreq_change_max"], "fraction",
     "not stated in the paper: largest eigenfrequency change of Eq. (5) with gravity", verdict="new (no paper value)")
@@ -89,7 +91,7 @@ for hyp, d in single.groupby("case", sort=False):
     r = d.iloc[0]
     add(f"single_cause_{hyp}_explains_upshifts", math.nan, float(r["p_value"]), "p-value of chi^2",
         f"fit {', '.join(f'{x.parameter} = {x.fitted:.4g} +- {x.std:.2g}' for x in d.itertuples())}; "
-        f"chi2 = {r['chi2']:.2f}, dof = {int(r['dof'])}, sigma from the +-1.25 deg angle spread and reading floor",
+        f"chi2 = {r['chi2']:.2f}, dof = {int(r['dof'])}, sigma: {r['sigma_model']}",
         verdict=str(r["verdict"]))
 table = pd.DataFrame(rows)
 write_csv(snakemake.output.table, table)
