@@ -295,7 +295,8 @@ def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: 
          psd_exp: NDArray[np.float64] | None, edges: Mapping[str, NDArray[np.float64]],
          peaks_sim: Sequence[tuple[str, float, float]], peaks_exp: Sequence[tuple[str, float, float]],
          shapes: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64] | None, Sequence[int]]],
-         f_range_hz: tuple[float, float], decades: float = 6.0) -> Figure:
+         f_range_hz: tuple[float, float], decades: float = 6.0,
+         exp_title: str = "synthetic LDV experiment") -> Figure:
     """Fig. 3: (a) PSD map of the simulation, (b) of the experiment, (c)-(d) mode shapes at WSL1/2.
 
     ``shapes``: (title, sim |amplitude|, exp |amplitude| or None, peak particles) per lower panel.
@@ -312,7 +313,7 @@ def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: 
     ax_a.set_title("simulation", loc="right", pad=2)
     if psd_exp is not None and freq_exp is not None:
         psd_map(ax_b, freq_exp, psd_exp, norm, f_range_hz, edges, peaks_exp)
-        ax_b.set_title("synthetic LDV experiment", loc="right", pad=2)
+        ax_b.set_title(exp_title, loc="right", pad=2)
     else:
         ax_b.set_axis_off()
     colorbar(fig, mesh, [ax_a, ax_b], r"PSD of $v$ ((m/s)$^2$/Hz)")
@@ -327,7 +328,7 @@ def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: 
 
 def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None,
                               NDArray[np.float64] | None, tuple[int, int] | None]],
-         t_max_s: float | None = None) -> Figure:
+         t_max_s: float | None = None, exp_title: str = "synthetic LDV experiment") -> Figure:
     """Fig. 4: |v| space-time maps; one row per pulse scene: (title, t_sim, v_sim, t_exp, v_exp,
     localisation region). Simulation left (a, c), experiment right (b, d); one colour scale per
     row shared by both panels."""
@@ -340,7 +341,7 @@ def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDA
         axes[r, 0].set_title(f"simulation, {title}", loc="right", pad=2)
         if ve is not None and te is not None:
             spacetime(axes[r, 1], te, ve, norm, region, t_max_s)
-            axes[r, 1].set_title(f"synthetic LDV experiment, {title}", loc="right", pad=2)
+            axes[r, 1].set_title(f"{exp_title}, {title}", loc="right", pad=2)
         else:
             axes[r, 1].set_axis_off()
         cb = colorbar(fig, mesh, list(axes[r]), r"$|v|$ (mm/s)")

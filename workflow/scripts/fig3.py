@@ -30,7 +30,8 @@ for label in fc["mode_shape_labels"]:
 fig = pl.fig3(psd_sim.freq_hz, psd_sim.psd, psd_exp.freq_hz, psd_exp.psd, edges,
               [(p.label, p.freq_hz, p.centre_particle) for p in sim_peaks],
               [(p.label, p.freq_hz, p.centre_particle) for p in exp_peaks], shapes,
-              tuple(fc["f_range_hz"]), float(fc["psd_decades"]))
+              tuple(fc["f_range_hz"]), float(fc["psd_decades"]),
+              exp_title="LDV experiment (real recordings)" if a_exp.get("source") == "real" else "synthetic LDV experiment")
 pl.save(fig, [snakemake.output.png, snakemake.output.pdf],
         provenance({"figures": dict(fc), "sim": a_sim.get("config_hash"), "exp": a_exp.get("config_hash")}),
         f"Fig. 3: PSD along the chain, scene {sc['scene']}, simulation and {a_exp.get('source')} experiment")

@@ -15,14 +15,15 @@ table = table[(table["scene"] == snakemake.params.psd_scene) & (table["source"] 
 
 def load(path):
     with h5py.File(path, "r") as h:
-        return h["t"][()], h["abs_v"][()], str(h.attrs.get("config_hash", ""))
+        return h["t"][()], h["abs_v"][()], str(h.attrs.get("config_hash", "")), str(h.attrs.get("source", ""))
 
 
-rows, hashes = [], []
+rows, hashes, sources = [], [], set()
 for spec, sim_path, exp_path in zip(fc["spacetime"], snakemake.input.sim, snakemake.input.exp):
-    ts, vs, hs = load(sim_path)
-    te, ve, he = load(exp_path)
+    ts, vs, hs, _ = load(sim_path)
+    te, ve, he, src = load(exp_path)
     hashes += [hs, he]
+    sources.add(src)
     region = None
     if spec["label"] in table.index:
         parts = [int(x) for x in str(table.loc[spec["label"], "peak_particles"]).split(";")]
@@ -30,7 +31,7 @@ for spec, sim_path, exp_path in zip(fc["spacetime"], snakemake.input.sim, snakem
     else:
         log.warning("%s not in the WSL table of %s: no localisation region drawn", spec["label"], snakemake.params.psd_scene)
     rows.append((f"{spec['scene']} ({spec['label']})", ts, vs, te, ve, region))
-fig = pl.fig4(rows, fc["t_max_s"])
+fig = pl.fig4(rows, fc["t_max_s"], exp_title="LDV (real)" if sources == {"real"} else "synthetic LDV")
 pl.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance({"figures": dict(fc), "inputs": hashes}),
         "Fig. 4: space-time maps of |v| under GMSP excitation at WSL1 and WSL2")
 log.info("fig4: %s", [(r[0], r[5]) for r in rows])
