@@ -102,3 +102,51 @@ def test_opening_amplitude_estimates():
     assert est["linear_estimate_m"] == pytest.approx(1e-6)
     assert est["interpolated_m"] == pytest.approx(5e-7 + 5e-7 * (0.4 / 0.6))
     assert np.isnan(sweeps.opening_amplitude([1e-9, 2e-9], [0.1, 0.2])["interpolated_m"])
+
+
+def _dry_run(wd, *args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--nolock", *args], cwd=wd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def _job_counts(stdout):
+    counts, on = {}, False
+    for line in stdout.splitlines():
+        if line.startswith("Job stats"):
+            on = True
+            continue
+        parts = line.split()
+        if on and len(parts) == 2 and parts[1].isdigit():
+            counts[parts[0]] = int(parts[1])
+        elif on and parts and parts[0] == "total":
+            break
+    return counts
+
+
+@pytest.mark.slow
+def test_sweeps_are_paramspaces_with_a_full_size_switch(tmp_path):
+    import shutil
+
+    from conftest import ROOT
+
+    for item in ("Snakefile", "workflow", "data_ref", "config.yaml"):
+        src = ROOT / item
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / item)
+    targets = ["results/tables/angle_tolerance.csv", "results/tables/amplitude_sweep.csv"]
+    small = _dry_run(tmp_path, *targets)
+    assert small.returncode == 0, small.stderr[-2000:]
+    full = _dry_run(tmp_path, *targets, "--configfile", "workflow/config/sweeps_full_size.yaml")
+    assert full.returncode == 0, full.stderr[-2000:]
+    import yaml
+
+    grids = yaml.safe_load((ROOT / "workflow/schemas/sweeps.schema.yaml").read_text())["properties"]
+    fa = grids["angle_tolerance"]["properties"]["full"]["default"]
+    fm = grids["amplitude"]["properties"]["full"]["default"]
+    got = _job_counts(full.stdout)
+    # one job per Paramspace row: (half_width, seed) and (WSL, drive)
+    assert got["sweep_angle_tolerance"] == len(fa["half_widths_deg"]) * len(fa["seeds"])
+    assert got["sweep_amplitude"] == len(fm["wsl"]) * len(fm["drives"])
+    assert _job_counts(small.stdout)["sweep_amplitude"] < got["sweep_amplitude"]

@@ -118,7 +118,7 @@ rule claims:
         claims="data_ref/claims.csv",
         parameters="data_ref/model_parameters.csv",
         paper_wsl="data_ref/wsl_frequencies.csv",
-        sim=f"results/sims/{config['claims']['scene']}.h5",
+        sim=f"results/sims/{config['claims']['scene']}.h5" if CLAIMS_ON else [],
         calibration="results/tables/calibration.csv",
         amplitude="results/tables/amplitude_sweep_summary.csv",
     output:
@@ -137,13 +137,15 @@ rule claims:
         "../scripts/claims.py"
 
 
-ALL_TARGETS.extend(
-    [
-        "results/tables/angle_tolerance.csv",
-        "results/tables/amplitude_sweep.csv",
-        "results/figures/sweep_angle_tolerance.png",
-        "results/figures/sweep_amplitude.png",
-        "results/tables/calibration.csv",
-        "results/tables/claims.csv",
-    ]
-)
+if STUDIES_ON:
+    ALL_TARGETS.extend(
+        [
+            "results/tables/angle_tolerance.csv",
+            "results/tables/amplitude_sweep.csv",
+            "results/figures/sweep_angle_tolerance.png",
+            "results/figures/sweep_amplitude.png",
+            "results/tables/calibration.csv",
+        ]
+    )
+if CLAIMS_ON:
+    ALL_TARGETS.append("results/tables/claims.csv")

@@ -8,25 +8,29 @@ _GRID = "full" if SWEEPS["full_size"] else "default"
 
 
 def _studies_check():
-    """Semantic checks of the sweeps/claims sections, before any job runs."""
+    """Semantic checks of the sweeps/calibration/claims sections, before any job runs."""
     problems = []
     ch = SWEEPS["chain"]
-    if ch not in config["chains"]:
-        problems.append(f"sweeps.chain: got {ch!r}; not a configured chain. Fix: use one of {sorted(config['chains'])}.")
-    else:
+    sc = config["claims"]["scene"]
+    if ch is not None and ch not in config["chains"]:
+        problems.append(f"sweeps.chain: got {ch!r}; not a configured chain. Fix: use one of {sorted(config['chains'])}, "
+                        "or null to turn the studies off.")
+    elif ch is not None:
         amin = min(config["chains"][ch]["angles_deg"])
         for hw in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
             if hw >= amin:
                 problems.append(f"sweeps.angle_tolerance.{_GRID}.half_widths_deg: got {hw!r}; must be below the "
                                 f"smallest contact angle of chain {ch!r} ({amin} deg), else it crosses 0 (line contact). "
                                 "Fix: lower it.")
-    sc = config["claims"]["scene"]
-    if sc not in config["scenes"]:
+        hw = config["calibration"]["angle_half_width_deg"]
+        if hw not in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
+            problems.append(f"calibration.angle_half_width_deg: got {hw!r}; not in sweeps.angle_tolerance.{_GRID}."
+                            "half_widths_deg. Fix: add it there or pick one of them.")
+    if sc is not None and sc not in config["scenes"]:
         problems.append(f"claims.scene: got {sc!r}; not a configured scene. Fix: use one of {sorted(config['scenes'])}.")
-    hw = config["calibration"]["angle_half_width_deg"]
-    if hw not in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
-        problems.append(f"calibration.angle_half_width_deg: got {hw!r}; not in sweeps.angle_tolerance.{_GRID}."
-                        "half_widths_deg. Fix: add it there or pick one of them.")
+    elif sc is not None and ch is None:
+        problems.append(f"claims.scene: got {sc!r} but sweeps.chain is null; the claim audit reads the sweeps and the "
+                        "calibration. Fix: set sweeps.chain (e.g. paper) or claims.scene: null.")
     if problems:
         sys.exit("granular-wsl: config error(s):\n  - " + "\n  - ".join(problems))
 
@@ -45,8 +49,14 @@ AMP_SPACE = Paramspace(
 )
 
 
+STUDIES_ON = SWEEPS["chain"] is not None
+CLAIMS_ON = config["claims"]["scene"] is not None
+
+
 def studies_physics():
     """Everything needed to rebuild the sweeps' chain from its angles (Eq. 2)."""
+    if not STUDIES_ON:
+        return {}
     return {
         "chain": SWEEPS["chain"],
         "angles_deg": list(config["chains"][SWEEPS["chain"]]["angles_deg"]),

@@ -7,7 +7,7 @@ description: >
   nonlinear regime). `full_size` picks the `full` grids instead of the small `default` ones.
 properties:
   full_size: {type: boolean, default: false, description: "false: the small default grids (seconds); true: the full grids (minutes to hours; meant for a cluster profile)."}
-  chain: {type: string, default: paper, description: "The configured chain (a key of `chains`) whose angles the sweeps perturb."}
+  chain: {type: ["string", "null"], default: null, description: "The configured chain (a key of `chains`) whose angles the sweeps perturb; null (default) turns the studies stage (sweeps, calibration, claims) off."}
   gmsp_fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian-modulated sine pulse, s (paper 0.82 ms)."}
   ringdown_s: {type: number, exclusiveMinimum: 0, default: 4.0e-3, description: "Record kept after the pulse for the ring-down spectrum, s (resolution 1/ringdown_s before peak refinement)."}
   solver:
