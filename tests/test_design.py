@@ -95,3 +95,27 @@ def test_in_band_cells() -> None:
     expect = np.flatnonzero((e["f_b_hz"] <= 18e3) & (e["f_c_hz"] >= 18e3)) + 1
     np.testing.assert_array_equal(in_band_cells(chain, 18e3), expect)
     assert in_band_cells(chain, 18e3)[0] == 5  # f_b(cell 4) = 18.1 kHz, f_b(cell 5) = 17.8 kHz
+
+
+def test_resolve_design_inherits_and_overrides() -> None:
+    from granular_wsl.design import resolve_design
+
+    designs = {"lin": {"profile": "linear", "f_b_start_hz": 20e3, "f_b_end_hz": 19e3, "graded_contacts": "odd",
+                       "search": {"graded_contacts": ["odd"]}, "description": "parent"},
+               "lin_r": {"based_on": "lin", "angle_resolution_deg": 2.5}}
+    r = resolve_design(designs, "lin_r")
+    assert r == {"angle_resolution_deg": 2.5, "profile": "linear", "f_b_start_hz": 20e3,
+                 "f_b_end_hz": 19e3, "graded_contacts": "odd"}
+    with pytest.raises(ValueError, match="cycle"):
+        resolve_design({"a": {"based_on": "b"}, "b": {"based_on": "a"}}, "a")
+
+
+def test_coarse_rounding_flattens_a_small_angle_gradient() -> None:
+    """The linear design's graded angles span 4.0-4.8 deg: a 2.5 deg grid maps them all to 5 deg
+    (no gradient left), while 0.3 deg keeps a monotonic staircase."""
+    spec = DesignSpec("t", "linear", 20e3, 19e3, graded_contacts="odd")
+    exact = design_angles(spec, MAT, F0, rounded=False)[spec.graded_index]
+    assert 4.0 < exact.min() and exact.max() < 4.9
+    assert np.all(round_angles(exact, 2.5) == 5.0)
+    r03 = round_angles(exact, 0.3)
+    assert np.all(np.diff(r03) >= 0) and np.unique(r03).size >= 3

@@ -35,7 +35,8 @@ rule design_chain:
 
 rule design_search:
     output:
-        table="results/tables/design_search_{chain}.csv",
+        table=report("results/tables/design_search_{chain}.csv", caption="../report/design_search.rst",
+                     category="Tables"),
     wildcard_constraints:
         chain="|".join(DESIGNS_SEARCHED) or "(?!)",
     params:
@@ -67,7 +68,8 @@ rule bloch_table:
         chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in _bloch_scenes()],
         claims="data_ref/fig5_claims.csv",
     output:
-        table="results/tables/bloch_oscillations.csv",
+        table=report("results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst",
+                     category="Tables"),
     params:
         scenes=lambda w: {s: {**scene(s), "bloch": config["scenes"][s]["bloch"]} for s in _bloch_scenes()},
         designs=lambda w: {scene(s)["chain"]: resolve_design(config["designs"], scene(s)["chain"])
@@ -94,7 +96,7 @@ rule fig5:
         sims=lambda w: [f"results/sims/{s}.h5" for s in _fig5_scenes("gmsp")],
         bloch="results/tables/bloch_oscillations.csv",
     output:
-        png="results/figures/fig5.png",
+        png=report("results/figures/fig5.png", caption="../report/fig5.rst", category="Figures"),
         pdf="results/figures/fig5.pdf",
     params:
         psd_scenes=lambda w: _fig5_scenes("chirp"),

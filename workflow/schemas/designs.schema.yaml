@@ -1,4 +1,3 @@
-$schema: "https://json-schema.org/draft/2020-12/schema"
 title: designs (Fig. 5 inverse design)
 description: >
   Inverse-designed chains of Fig. 5 (granular_wsl.design): a dimer whose soft contacts keep
