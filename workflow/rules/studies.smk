@@ -52,7 +52,7 @@ rule angle_tolerance_table:
     output:
         table="results/tables/angle_tolerance.csv",
         summary="results/tables/angle_tolerance_summary.csv",
-        png="results/figures/sweep_angle_tolerance.png",
+        png=report("results/figures/sweep_angle_tolerance.png", caption="../report/sweep_angle_tolerance.rst", category="Studies"),
         pdf="results/figures/sweep_angle_tolerance.pdf",
     params:
         study="angle_tolerance",
@@ -74,7 +74,7 @@ rule amplitude_sweep_table:
     output:
         table="results/tables/amplitude_sweep.csv",
         summary="results/tables/amplitude_sweep_summary.csv",
-        png="results/figures/sweep_amplitude.png",
+        png=report("results/figures/sweep_amplitude.png", caption="../report/sweep_amplitude.rst", category="Studies"),
         pdf="results/figures/sweep_amplitude.pdf",
     params:
         study="amplitude",
@@ -98,7 +98,7 @@ rule calibration:
         table="results/tables/calibration.csv",
         residuals="results/tables/calibration_residuals.csv",
         sensitivity="results/tables/calibration_sensitivity.csv",
-        png="results/figures/calibration.png",
+        png=report("results/figures/calibration.png", caption="../report/calibration.rst", category="Studies"),
         pdf="results/figures/calibration.pdf",
     params:
         physics=studies_physics(),
@@ -122,7 +122,7 @@ rule claims:
         calibration="results/tables/calibration.csv",
         amplitude="results/tables/amplitude_sweep_summary.csv",
     output:
-        table="results/tables/claims.csv",
+        table=report("results/tables/claims.csv", caption="../report/claims.rst", category="Studies"),
     params:
         physics=studies_physics(),
         claims=config["claims"],
