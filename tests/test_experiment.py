@@ -118,6 +118,8 @@ def test_format_round_trip_and_missing_particle(tmp_path: Path) -> None:
         assert b.trigger_delay_s == pytest.approx(a.trigger_delay_s, rel=1e-11)
     with pytest.raises(ValueError, match="missing \\[2\\]"):
         ex.assemble([back[0], back[2]])
+    with pytest.raises(ValueError, match="chain of 5 particles"):
+        ex.assemble(back, n_particles=5)
 
 
 def _hand_made_folder(root: Path) -> tuple[Path, float]:
@@ -205,6 +207,8 @@ def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
 
     folder, f0 = _hand_made_folder(tmp_path / "lab_recordings")
     cfg = tiny_config()
+    for sc in cfg["scenes"].values():  # only the tiny scene is measured (keeps the run to ~15 s)
+        sc["products"] = [p for p in sc["products"] if p != "experiment"]
     cfg["scenes"]["tiny_chirp"]["products"].append("experiment")
     cfg["experiment"] = {"recordings": {"tiny_chirp": str(folder)}}
     wd = workflow_copy(tmp_path / "wf", cfg)
@@ -212,7 +216,7 @@ def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
                     "results/experiment/wsl_tiny_chirp.csv")
     assert res.returncode == 0, res.stderr[-3000:]
     files = result_files(wd)
-    assert not any("recordings" in f for f in files)  # no synthetic LDV ran
+    assert not [f for f in files if f.startswith("results/experiment/recordings")], files  # no synthetic LDV ran
     exp = pd.read_csv(wd / "results/experiment/wsl_tiny_chirp.csv")
     assert list(exp["label"]) == ["WSL1"] and exp.loc[0, "peak_particles"] == "3;4"
     assert exp.loc[0, "freq_hz"] == pytest.approx(f0, abs=10.0)  # 10 Hz = one bin of the 0.1 s record

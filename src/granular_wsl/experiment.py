@@ -212,14 +212,19 @@ def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settin
     return out
 
 
-def assemble(recordings: Sequence[Recording]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def assemble(recordings: Sequence[Recording], n_particles: int | None = None
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(t (n_t,), v (n_t, N)): the reconstructed axial velocities stacked by particle 1..N.
 
-    The records must cover particles 1..N once each and share one sampling rate; they are cut to
-    the shortest record. Input for ``spectra.psd_along_chain`` (the simulation's own function).
+    The records must cover particles 1..N once each (N = ``n_particles`` if given, e.g. the
+    chain's) and share one sampling rate; they are cut to the shortest record. Input for
+    ``spectra.psd_along_chain`` (the simulation's own function).
     """
     if not recordings:
         raise ValueError("no LDV recordings to assemble")
+    if n_particles is not None and len(recordings) != n_particles:
+        raise ValueError(f"{len(recordings)} LDV recordings for a chain of {n_particles} particles; "
+                         "the manifest must list one recording per particle 1..N")
     recs = sorted(recordings, key=lambda r: r.particle)
     got = [r.particle for r in recs]
     want = list(range(1, len(recs) + 1))

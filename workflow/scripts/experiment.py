@@ -29,8 +29,9 @@ if snakemake.rule == "ldv_record":
              float(np.std([r.trigger_delay_s for r in recs])))
 else:
     sc = snakemake.params.scene
+    chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
     recs = ex.read_recordings(snakemake.input.manifest)
-    t, v = ex.assemble(recs)
+    t, v = ex.assemble(recs, chain.n_particles)
     prov = provenance(dict(sc))
     meta = {"scene": sc["scene"], "chain": sc["chain"], "source": sc["source"],
             "recordings": str(snakemake.input.manifest), "beam_angle_deg": recs[0].beam_angle_deg,
@@ -41,7 +42,6 @@ else:
     psd = psd_along_chain(t, v, window=p["window"], nperseg=p["nperseg"], t_start_s=float(p["t_start_s"]),
                           f_max_hz=float(p["f_max_hz"]))
     write_psd(snakemake.output.psd, psd, meta)
-    chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
     peaks = pick_wsl_from_psd(psd, local_band_edges(chain), WSLCriteria(**sc["wsl"]))
     write_csv(snakemake.output.wsl, peaks_to_rows(sc["scene"], "experiment", peaks))
     st = spacetime_map(t, v, max(1, int(round(float(snakemake.params.block_s) * recs[0].sampling_rate_hz))))
