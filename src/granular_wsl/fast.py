@@ -450,6 +450,273 @@ def _dop853_batch(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_v
 
 
 # ----------------------------------------------------------------------------------------------
+# Lock-step batch core: L chains share one step sequence, loops run over the lanes (SIMD)
+# ----------------------------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
+    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
+
+    Same arithmetic as ``_rhs`` lane by lane (the series/exact switch is taken per group)."""
+    n = y.size // L // 2
+    nc = n - 1
+    hertz = sc[_P_HERTZ * L] != 0.0
+    for l in range(L):
+        u0 = _u0(t, ex[l])
+        if hertz:
+            xa = (u0 - y[l]) * sc[_P_INVDA * L + l]
+            if xa < -1.0:
+                xa = -1.0
+            xe = y[nc * L + l] * sc[_P_INVDE * L + l]
+            if xe < -1.0:
+                xe = -1.0
+            fa[l] = sc[_P_F0M * L + l] * xa
+            fe[l] = sc[_P_F0M * L + l] * xe
+        else:
+            fa[l] = sc[_P_KAM * L + l] * (u0 - y[l])
+            fe[l] = sc[_P_KEM * L + l] * y[nc * L + l]
+    m = nc * L
+    if hertz:
+        xmax = 0.0
+        for q in range(m):
+            x = (y[q] - y[q + L]) * inv_delta[q]
+            f[q] = x
+            ax = abs(x)
+            if ax > xmax:
+                xmax = ax
+        if xmax < X_SERIES:
+            for j in range(nc):
+                for l in range(L):
+                    f[j * L + l] = sc[_P_F0M * L + l] * _g_series(f[j * L + l])
+        else:
+            for j in range(nc):
+                for l in range(L):
+                    f[j * L + l] = sc[_P_F0M * L + l] * _g(f[j * L + l])
+    else:
+        for q in range(m):
+            f[q] = klin_m[q] * (y[q] - y[q + L])
+    off = n * L
+    for q in range(off):
+        dy[q] = y[off + q]
+    for l in range(L):
+        d = sc[_P_DAMP * L + l]
+        dy[off + l] = fa[l] - f[l] - d * y[off + l]
+        dy[off + nc * L + l] = f[(nc - 1) * L + l] - fe[l] - d * y[off + nc * L + l]
+    for j in range(1, nc):
+        for l in range(L):
+            q = j * L + l
+            dy[off + q] = f[q - L] - f[q] - sc[_P_DAMP * L + l] * y[off + q]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _dop853_lanes(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
+                  max_steps, A, B, C, E3, E5, D, rec, out_v, L):
+    """DOP853 for L chains in lock step: one step size for the group, accepted only when every
+    chain's own error norm (SciPy's, per chain) is below 1, so each chain meets its tolerance.
+    Flat arrays, index i*L + l. Writes out_v[l, grid, k]. Returns (status, steps, rejected, rhs, t)."""
+    nL = atol_vec.size
+    n = nL // L
+    npart = n // 2
+    K = np.zeros((N_STAGES_EXTENDED, nL))
+    y = np.zeros(nL)
+    y_new = np.empty(nL)
+    ytmp = np.empty(nL)
+    err5 = np.empty(nL)
+    err3 = np.empty(nL)
+    F = np.empty((7, nL))
+    f_sc = np.empty((npart - 1) * L)
+    fa = np.empty(L)
+    fe = np.empty(L)
+    f = np.empty(nL)
+    f_new = np.empty(nL)
+    e5l = np.empty(L)
+    e3l = np.empty(L)
+    nrec = rec.size
+    for l in range(L):
+        for k in range(nrec):
+            out_v[l, 0, k] = 0.0
+    t = 0.0
+    _rhs_lanes(t, y, f, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+    n_rhs = 1
+    # initial step: SciPy's rule per chain (y0 = 0: h0 = 1e-6), the smallest over the group
+    h0 = min(1e-6, t_end)
+    for q in range(nL):
+        ytmp[q] = h0 * f[q]
+    _rhs_lanes(t + h0, ytmp, err5, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+    n_rhs += 1
+    h_abs = min(100 * h0, t_end, max_step)
+    for l in range(L):
+        d1 = 0.0
+        d2 = 0.0
+        for i in range(n):
+            q = i * L + l
+            d1 += (f[q] / atol_vec[q]) ** 2
+            d2 += ((err5[q] - f[q]) / atol_vec[q]) ** 2
+        d1 = np.sqrt(d1 / n)
+        d2 = np.sqrt(d2 / n) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(h_abs, h1)
+    n_steps = 0
+    n_rej = 0
+    i_grid = 1
+    err_exp = -1.0 / 8.0
+    while t < t_end:
+        if n_steps >= max_steps:
+            return MAX_STEPS, n_steps, n_rej, n_rhs, t
+        min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                return TOO_SMALL_STEP, n_steps, n_rej, n_rhs, t
+            t_new = t + h_abs
+            if t_new > t_end:
+                t_new = t_end
+            h = t_new - t
+            h_abs = abs(h)
+            for q in range(nL):
+                K[0, q] = f[q]
+            for s in range(1, N_STAGES):
+                for q in range(nL):
+                    ytmp[q] = 0.0
+                for k in range(s):
+                    a = A[s, k]
+                    if a != 0.0:
+                        for q in range(nL):
+                            ytmp[q] += a * K[k, q]
+                for q in range(nL):
+                    ytmp[q] = y[q] + h * ytmp[q]
+                _rhs_lanes(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+            for q in range(nL):
+                ytmp[q] = 0.0
+            for k in range(N_STAGES):
+                b = B[k]
+                if b != 0.0:
+                    for q in range(nL):
+                        ytmp[q] += b * K[k, q]
+            for q in range(nL):
+                y_new[q] = y[q] + h * ytmp[q]
+            _rhs_lanes(t + h, y_new, f_new, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+            for q in range(nL):
+                K[N_STAGES, q] = f_new[q]
+            n_rhs += N_STAGES
+            for q in range(nL):
+                err5[q] = 0.0
+                err3[q] = 0.0
+            for k in range(N_STAGES + 1):
+                c5 = E5[k]
+                c3 = E3[k]
+                if c5 != 0.0 or c3 != 0.0:
+                    for q in range(nL):
+                        err5[q] += c5 * K[k, q]
+                        err3[q] += c3 * K[k, q]
+            for l in range(L):
+                e5l[l] = 0.0
+                e3l[l] = 0.0
+            ysum = 0.0
+            for i in range(n):
+                for l in range(L):
+                    q = i * L + l
+                    sc_q = atol_vec[q] + max(abs(y[q]), abs(y_new[q])) * rtol
+                    q5 = err5[q] / sc_q
+                    q3 = err3[q] / sc_q
+                    e5l[l] += q5 * q5
+                    e3l[l] += q3 * q3
+                    ysum += y_new[q]
+            if not math.isfinite(ysum):
+                return NON_FINITE, n_steps, n_rej, n_rhs, t
+            err_norm = 0.0
+            for l in range(L):
+                if e5l[l] != 0.0 or e3l[l] != 0.0:
+                    e = h_abs * e5l[l] / np.sqrt((e5l[l] + 0.01 * e3l[l]) * n)
+                    if e > err_norm:
+                        err_norm = e
+            if not math.isfinite(err_norm):
+                return NON_FINITE, n_steps, n_rej, n_rhs, t
+            if err_norm < 1.0:
+                if err_norm == 0.0:
+                    factor = 10.0
+                else:
+                    factor = min(10.0, 0.9 * err_norm**err_exp)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(0.2, 0.9 * err_norm**err_exp)
+            rejected = True
+            n_rej += 1
+        n_steps += 1
+        j_end = i_grid
+        while j_end < n_t and j_end * dt_sample <= t_new:
+            j_end += 1
+        if j_end > i_grid:
+            for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
+                for q in range(nL):
+                    ytmp[q] = 0.0
+                for k in range(s):
+                    a = A[s, k]
+                    if a != 0.0:
+                        for q in range(nL):
+                            ytmp[q] += a * K[k, q]
+                for q in range(nL):
+                    ytmp[q] = y[q] + h * ytmp[q]
+                _rhs_lanes(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+            n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
+            v0 = npart * L  # velocities only
+            for q in range(v0, nL):
+                dyq = y_new[q] - y[q]
+                F[0, q] = dyq
+                F[1, q] = h * K[0, q] - dyq
+                F[2, q] = 2 * dyq - h * (f_new[q] + K[0, q])
+            for r in range(4):
+                for q in range(v0, nL):
+                    F[3 + r, q] = 0.0
+                for k in range(N_STAGES_EXTENDED):
+                    dk = D[r, k]
+                    if dk != 0.0:
+                        for q in range(v0, nL):
+                            F[3 + r, q] += dk * K[k, q]
+                for q in range(v0, nL):
+                    F[3 + r, q] *= h
+            for jg in range(i_grid, j_end):
+                x = (jg * dt_sample - t) / h
+                x1 = 1.0 - x
+                for kk in range(nrec):
+                    base = (npart + rec[kk]) * L
+                    for l in range(L):
+                        q = base + l
+                        out_v[l, jg, kk] = ((((((F[6, q] * x + F[5, q]) * x1 + F[4, q]) * x + F[3, q]) * x1
+                                              + F[2, q]) * x + F[1, q]) * x1 + F[0, q]) * x + y[q]
+            i_grid = j_end
+        t = t_new
+        for q in range(nL):
+            y[q] = y_new[q]
+            f[q] = f_new[q]
+    return OK, n_steps, n_rej, n_rhs, t
+
+
+@nb.njit(cache=True, parallel=True, error_model="numpy")
+def _dop853_lanes_batch(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
+                        max_steps, A, B, C, E3, E5, D, rec, out_v, stats, L):
+    """Groups of L chains (flat lane-major parameter blocks), ``prange`` over groups."""
+    G = inv_delta.shape[0]
+    for g in nb.prange(G):
+        status, n_steps, n_rej, n_rhs, t_reached = _dop853_lanes(
+            inv_delta[g], klin_m[g], sc[g], ex[g], t_end, dt_sample, n_t, rtol, atol_vec[g],
+            max_step, max_steps, A, B, C, E3, E5, D, rec, out_v[g], L)
+        stats[g, 0] = status
+        stats[g, 1] = n_steps
+        stats[g, 2] = n_rej
+        stats[g, 3] = n_rhs
+        stats[g, 4] = t_reached
+
+
+# ----------------------------------------------------------------------------------------------
 # Python side: packing parameters, public API
 # ----------------------------------------------------------------------------------------------
 def excitation_params(exc: Excitation) -> NDArray[np.float64]:
@@ -562,13 +829,16 @@ class BatchResult:
 
 def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
                    solver: Solver, duration_s: float, record: Sequence[int] | None = None,
-                   max_steps: int = 20_000_000) -> BatchResult:
+                   max_steps: int = 20_000_000, lanes: int = 16) -> BatchResult:
     """Advance M chains (same N; any angles, F0, drive amplitudes or frequencies) in one call.
 
-    Each chain keeps its own adaptive step (results equal the single-chain path's exactly);
-    chains are spread over ``numba.get_num_threads()`` threads. ``record`` picks the particles
-    (0-based) whose velocities are stored (default all). Raises SimulationError naming the
-    first chain that failed.
+    ``lanes = 1``: every chain keeps its own adaptive step (results equal the single-chain
+    path's bit for bit). ``lanes = L > 1`` (default 16): groups of L chains advance in lock step
+    with one step size, accepted only when *each* chain's own SciPy error norm is below one,
+    so every chain meets the tolerance; the loops then run over the L chains and vectorise
+    (SIMD). Groups (or chains) are spread over ``numba.get_num_threads()`` threads.
+    ``record`` picks the particles (0-based) whose velocities are stored (default all).
+    Raises SimulationError naming the first chain (or group) that failed.
     """
     _check_method(solver)
     M = len(chains)
@@ -593,12 +863,34 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
         inv_delta[m], klin_m[m], sc[m] = chain_params(c, model)
         ex[m] = excitation_params(e)
         atol[m] = atol_vector(c, e, solver)
-    out_v = np.empty((M, n_t, rec.size))
-    stats = np.zeros((M, 5))
-    start = time.perf_counter()
-    _dop853_batch(inv_delta, klin_m, sc, ex, float(t_grid[-1]), solver.dt_sample_s, n_t, solver.rtol,
-                  atol, float(solver.max_step_s), int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out_v, stats)
-    wall = time.perf_counter() - start
+    if not (isinstance(lanes, int) and lanes >= 1):
+        raise ValueError(f"simulate_batch: lanes must be a positive integer, got {lanes!r}")
+    if lanes == 1:
+        out_v = np.empty((M, n_t, rec.size))
+        stats = np.zeros((M, 5))
+        start = time.perf_counter()
+        _dop853_batch(inv_delta, klin_m, sc, ex, float(t_grid[-1]), solver.dt_sample_s, n_t, solver.rtol,
+                      atol, float(solver.max_step_s), int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out_v, stats)
+        wall = time.perf_counter() - start
+    else:
+        L = lanes
+        G = -(-M // L)
+        pad = np.r_[np.arange(M), np.full(G * L - M, M - 1)]  # pad the last group with copies
+
+        def lane_major(a: NDArray[np.float64]) -> NDArray[np.float64]:  # (M, k) -> (G, k*L)
+            b = a[pad].reshape(G, L, -1)
+            return np.ascontiguousarray(b.transpose(0, 2, 1).reshape(G, -1))
+
+        out = np.empty((G, L, n_t, rec.size))
+        gstats = np.zeros((G, 5))
+        start = time.perf_counter()
+        _dop853_lanes_batch(lane_major(inv_delta), lane_major(klin_m), lane_major(sc),
+                            np.ascontiguousarray(ex[pad].reshape(G, L, N_EXC)), float(t_grid[-1]),
+                            solver.dt_sample_s, n_t, solver.rtol, lane_major(atol), float(solver.max_step_s),
+                            int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out, gstats, L)
+        wall = time.perf_counter() - start
+        out_v = out.reshape(G * L, n_t, rec.size)[:M]
+        stats = gstats[np.arange(M) // L]  # a chain reports its group's steps
     bad = np.flatnonzero(stats[:, 0] != OK)
     if bad.size:
         m = int(bad[0])

@@ -36,8 +36,8 @@ SYMPLECTIC_METHODS: tuple[str, ...] = ("verlet", "yoshida4")
 
 # Stability limits of the explicit DOP853 stability polynomial (computed by
 # ``dop853_stability_limits``): real-axis interval [-R_REAL, 0], imaginary-axis [-i R_IMAG, i R_IMAG].
-R_REAL_DOP853 = 6.04
-R_IMAG_DOP853 = 4.0  # conservative (the polynomial has a tiny unstable sliver near the axis)
+R_REAL_DOP853 = 6.4
+R_IMAG_DOP853 = 5.9
 
 
 # ----------------------------------------------------------------------------------------------
@@ -387,3 +387,409 @@ def dop853_lower_bound_s(sim: Simulation, n_particles: int, n_record: int) -> di
     stages = c["fma_stages"] * tp["fma"]
     dense = c["fma_dense"] * tp["fma"]
     return {"rhs_s": rhs, "stages_s": stages, "dense_s": dense, "total_s": rhs + stages + dense, **tp}
+
+
+# ----------------------------------------------------------------------------------------------
+# Stiffness detection and routing
+# ----------------------------------------------------------------------------------------------
+#: an explicit method is "stiff" here when stability, not accuracy, would set its step by more than
+#: this factor. Measured: at ratio 9 (k_wall = 1e12 N/m) DOP853's error control holds the step at the
+#: stability boundary and the wall mode rings spuriously (10 % velocity error at rtol 1e-8), so the
+#: limit is 2, not the textbook 10.
+STIFFNESS_RATIO_LIMIT = 2.0
+#: DOP853 accuracy step: h * omega ~ C_ACC * rtol^(1/8) (measured on the paper's chain: rtol 1e-8 ->
+#: h = 7.7 us at omega_max = 1.33e5 rad/s, i.e. h omega = 1.0)
+C_ACC = 10.0
+STIFF_METHOD = "Radau"
+
+
+@dataclass(frozen=True)
+class StiffnessInfo:
+    """Linearised spectrum of Eq. (4)-(6) with damping, against the step DOP853 needs for accuracy."""
+
+    omega_max_rad_s: float  # highest undamped linear eigenfrequency
+    damping_rate_per_s: float  # 1/tau (0 undamped)
+    lambda_max_abs_per_s: float  # largest |eigenvalue| of the first-order linearised system
+    omega_accuracy_rad_s: float  # fastest motion that must be resolved (excited modes / drive)
+    h_stability_s: float  # largest stable explicit DOP853 step
+    h_accuracy_s: float  # step DOP853 needs for accuracy at rtol
+    stiffness_ratio: float  # h_accuracy / h_stability (> STIFFNESS_RATIO_LIMIT: stiff)
+
+    @property
+    def stiff(self) -> bool:
+        return self.stiffness_ratio > STIFFNESS_RATIO_LIMIT
+
+
+def drive_max_frequency_hz(exc: Excitation) -> float:
+    """Highest frequency the actuator puts in: the chirp's end (or start) frequency, or the
+    pulse centre plus 3/FWHM (the Gaussian spectrum there is down by ~ exp(-3.6^2))."""
+    if isinstance(exc, Chirp):
+        return max(exc.f_start_hz, exc.f_end_hz)
+    if isinstance(exc, GaussianPulse):
+        return exc.f_center_hz + 3.0 / exc.fwhm_s
+    raise TypeError(f"unknown excitation {exc!r}")
+
+
+def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
+    """Stiffness of the problem for an explicit method, from the linearised spectrum (Eq. 5).
+
+    Each linear mode omega_k with damping rate gamma = 1/tau has eigenvalues
+    lambda = -gamma/2 +- sqrt(gamma^2/4 - omega_k^2): a damped oscillation (|lambda| = omega_k)
+    or, when overdamped, a fast real decay |lambda| ~ gamma. The explicit DOP853 step is stable
+    for h |lambda| <= 6.4 on the real axis and 5.97 on the imaginary axis
+    (:func:`dop853_stability_limits`). Accuracy needs
+    h omega_acc ~ C_ACC rtol^(1/8), with omega_acc the fastest *excited* motion: underdamped
+    modes up to 3x the top drive frequency (modes far above the drive band respond only
+    quasi-statically, with tiny amplitude) or the drive itself.
+    """
+    from .linear import eigenmodes
+
+    om = 2 * np.pi * eigenmodes(chain).freq_hz
+    gamma = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
+    disc = gamma**2 / 4 - om**2
+    under = disc < 0
+    lam_re = np.where(under, -gamma / 2, -gamma / 2 - np.sqrt(np.maximum(disc, 0.0)))
+    lam_im = np.where(under, np.sqrt(np.maximum(-disc, 0.0)), 0.0)
+    lam_abs = np.hypot(lam_re, lam_im)
+    radius = np.where(np.abs(lam_re) >= lam_im, R_REAL_DOP853, R_IMAG_DOP853)
+    h_stab = float(np.min(radius / lam_abs))
+    w_drive = 2 * np.pi * drive_max_frequency_hz(exc)
+    w_modes = om[under & (om <= 3 * w_drive)]
+    w_acc = float(max(w_modes.max() if w_modes.size else 0.0, w_drive))
+    h_acc = C_ACC * rtol ** (1 / 8) / w_acc
+    return StiffnessInfo(omega_max_rad_s=float(om.max()), damping_rate_per_s=gamma,
+                         lambda_max_abs_per_s=float(lam_abs.max()), omega_accuracy_rad_s=w_acc,
+                         h_stability_s=h_stab, h_accuracy_s=h_acc, stiffness_ratio=h_acc / h_stab)
+
+
+def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, duration_s: float,
+                  max_explicit_steps: float = 5e6) -> tuple[str, StiffnessInfo, str]:
+    """(method, info, reason): the integrator for this problem.
+
+    ``solver.method == "auto"``: the compiled DOP853 unless the problem is stiff
+    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then SciPy's L-stable Radau. An explicitly requested explicit
+    method is kept on a stiff problem while its stability-limited step count stays below
+    ``max_explicit_steps``; beyond that SimulationError says what to use instead.
+    """
+    fast.check_chain(chain)  # a NaN/invalid stiffness is an error before any spectrum is taken
+    info = stiffness_info(chain, model, exc, solver.rtol)
+    explicit_steps = duration_s / min(info.h_stability_s, info.h_accuracy_s)
+    if solver.method == "auto":
+        if info.stiff:
+            return STIFF_METHOD, info, (f"stiff: stiffness ratio {info.stiffness_ratio:.3g} > {STIFFNESS_RATIO_LIMIT:g} "
+                                        f"(|lambda|max = {info.lambda_max_abs_per_s:.3g}/s)")
+        return FAST_METHOD, info, f"non-stiff: stiffness ratio {info.stiffness_ratio:.3g}"
+    explicit = solver.method in ("RK45", "RK23", "DOP853") or solver.method in fast.FAST_METHODS
+    if explicit and info.stiff and explicit_steps > max_explicit_steps:
+        raise SimulationError(
+            f"solver.method = {solver.method!r} is explicit but the problem is stiff (stiffness ratio "
+            f"{info.stiffness_ratio:.3g}, stable step {info.h_stability_s:.3g} s -> ~{explicit_steps:.3g} steps). "
+            f"Fix: set solver.method to 'Radau' (or 'auto')")
+    return solver.method, info, "as requested"
+
+
+#: when Hertz contacts open, the compiled path is re-run at rtol / GAP_REFINEMENT
+GAP_REFINEMENT = 100.0
+
+
+def simulate_auto(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
+                  refine_gaps: bool = True) -> tuple[Simulation, StiffnessInfo, str]:
+    """``dynamics.simulate`` with the method picked by :func:`choose_method`.
+
+    Gaps: where a Hertz contact opens, [.]_+ makes the right-hand side non-smooth, the error
+    estimator no longer sees the local error and loose tolerances lose point-wise accuracy
+    (measured: F0 = 1e-3 N at rtol 1e-8 gives 55 % velocity error, at 1e-10 5e-7). With
+    ``refine_gaps`` a compiled run in which any contact opened is repeated at
+    rtol / GAP_REFINEMENT and that run is returned; the reason says so.
+    """
+    method, info, reason = choose_method(chain, model, exc, solver, duration_s)
+    run_solver = replace(solver, method=method)
+    sim = simulate(chain, exc, model, run_solver, duration_s)
+    if refine_gaps and method == FAST_METHOD and model.contact == "hertz":
+        frac = contacts_open_fraction(chain, sim)
+        if frac > 0:
+            tight = replace(run_solver, rtol=solver.rtol / GAP_REFINEMENT, atol=solver.atol / GAP_REFINEMENT)
+            sim = simulate(chain, exc, model, tight, duration_s)
+            reason += (f"; contacts open ({frac:.1%} of contact-samples): re-run at rtol = "
+                       f"{tight.rtol:g}")
+    return sim, info, reason
+
+
+def dop853_stability_limits(step: float = 1e-3) -> tuple[float, float]:
+    """(real, imaginary) extent of the stability region of DOP853's 12-stage method:
+    the first x > 0 with |R(-x)| > 1 and the first y > 0 with |R(iy)| > 1, where
+    R(z) = 1 + z b^T (I - z A)^{-1} 1 is the stability function of the tableau."""
+    A = fast._A[:fast.N_STAGES, :fast.N_STAGES]
+    b = fast._B
+    one = np.ones(fast.N_STAGES)
+
+    def R(z: complex) -> complex:
+        return 1 + z * b @ np.linalg.solve(np.eye(fast.N_STAGES) - z * A, one)
+
+    grid = np.arange(step, 10.0, step)
+    x = next(v for v in grid if abs(R(-v)) > 1)
+    y = next(v for v in grid if abs(R(1j * v)) > 1 + 1e-12)
+    return float(x), float(y)
+
+
+# ----------------------------------------------------------------------------------------------
+# Work-precision report (results/benchmarks/work_precision.csv)
+# ----------------------------------------------------------------------------------------------
+WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s",
+              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default")
+
+
+def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float]:
+    """Run ``fn`` ``repeats`` times; the last result and the median of its own wall times."""
+    walls, sim = [], None
+    for _ in range(max(1, repeats)):
+        sim = fn()
+        walls.append(sim.wall_time_s)
+    return sim, float(np.median(walls))  # type: ignore[return-value]
+
+
+def warm_up() -> None:
+    """Compile (or load from the numba cache) every compiled kernel, so that timings exclude it."""
+    chain, exc, model = paper_problem(1e-3)
+    simulate(chain, exc, model, Solver(FAST_METHOD, 1e-6, 1e-6), 1e-4)
+    simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
+
+
+def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: float,
+                   scipy_rtols: dict[str, Sequence[float]], fast_rtols: Sequence[float],
+                   symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
+                   repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
+                   log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
+    """Error against run time for every method (issue 3, Sec. 2), one row per (method, setting).
+
+    Damped problem (``model``): SciPy methods of ``scipy_rtols`` ({method: [rtol, ...]}, Python
+    right-hand side) and the compiled path at ``fast_rtols``. Undamped problem (the same with
+    damping off): the compiled path and the symplectic methods of ``symplectic_dts``
+    ({"verlet"|"yoshida4": [dt_s, ...]}). Each problem's reference is the compiled path at
+    ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
+    ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
+    :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
+    of ``repeats`` runs. ``chosen_default`` marks the loosest compiled tolerance with error
+    <= ``target_error`` (the pipeline default).
+    """
+    rows: list[dict[str, Any]] = []
+    warm_up()
+    undamped = replace(model, damping_tau_s=None)
+    for problem, mdl in (("damped", model), ("undamped", undamped)):
+        ref = simulate(chain, exc, mdl, Solver(FAST_METHOD, reference_rtol, reference_rtol, dt_sample_s), duration_s)
+        ref10 = simulate(chain, exc, mdl, Solver(FAST_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s),
+                         duration_s)
+        bound = rel_velocity_error(ref10.v, ref.v)
+        log(f"{problem}: reference {FAST_METHOD} rtol={reference_rtol:g}, error bound {bound:.2e}")
+
+        def add(method: str, rtol: float, dt: float, sim: Simulation, wall: float) -> None:
+            rows.append({"method": method, "problem": problem, "rtol": rtol, "dt_s": dt,
+                         "error_rel_max": rel_velocity_error(sim.v, ref.v),
+                         "wsl_freq_error_hz": peak_frequency_error_hz(sim.t, sim.v, ref.v),
+                         "wall_s": wall, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
+                         "reference": f"{FAST_METHOD} rtol={reference_rtol:g}",
+                         "reference_error_bound": bound, "chosen_default": False})
+            log(f"  {problem:8s} {method:12s} rtol={rtol:<8.2g} dt={dt:<8.2g} err={rows[-1]['error_rel_max']:.2e} "
+                f"wall={wall:.4f}s steps={sim.n_steps}")
+
+        for r in fast_rtols:
+            sim, wall = _timed(lambda: simulate(chain, exc, mdl, Solver(FAST_METHOD, r, r, dt_sample_s), duration_s),
+                               max(repeats, 5))
+            add(FAST_METHOD, r, math.nan, sim, wall)
+        if problem == "damped":
+            for method, rtols in scipy_rtols.items():
+                if method not in SCIPY_METHODS:
+                    raise ValueError(f"numerics.work_precision.scipy_methods: {method!r} is not one of {SCIPY_METHODS}")
+                for r in rtols:
+                    sim, wall = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s), duration_s),
+                                       repeats)
+                    add(f"scipy.{method}", r, math.nan, sim, wall)
+        else:
+            for method, dts in symplectic_dts.items():
+                if method not in SYMPLECTIC_METHODS:
+                    raise ValueError(f"numerics.work_precision.symplectic: {method!r} is not one of {SYMPLECTIC_METHODS}")
+                order = 2 if method == "verlet" else 4
+                for dt in dts:
+                    sim, wall = _timed(lambda: simulate_symplectic(chain, exc, mdl, dt, duration_s, dt_sample_s, order),
+                                       repeats)
+                    add(method, math.nan, float(sim.extra["dt_s"]), sim, wall)
+    fast_damped = [row for row in rows if row["method"] == FAST_METHOD and row["problem"] == "damped"
+                   and row["error_rel_max"] <= target_error]
+    if fast_damped:
+        max(fast_damped, key=lambda row: row["rtol"])["chosen_default"] = True
+    return rows
+
+
+def default_tolerance(rows: Sequence[dict[str, Any]]) -> float:
+    """The compiled path's rtol marked ``chosen_default`` in a work-precision table."""
+    chosen = [float(r["rtol"]) for r in rows if str(r["chosen_default"]).lower() in ("true", "1")]
+    if not chosen:
+        raise ValueError("work-precision table has no row with chosen_default = True: no compiled "
+                         "tolerance met the target error; tighten numerics.work_precision.fast_rtols")
+    return chosen[0]
+
+
+def solver_error_hz(rows: Sequence[dict[str, Any]], method: str, rtol: float, problem: str = "damped") -> float:
+    """Solver contribution to a WSL peak frequency (Hz) for a run with ``method`` at ``rtol``.
+
+    Read from the work-precision table (``wsl_freq_error_hz``): the value at the tightest
+    listed rtol that is >= ``rtol`` (conservative: a looser tolerance has the larger error).
+    SciPy method names may be given with or without the ``scipy.`` prefix. Raises ValueError if
+    the table has no row for the method or ``rtol`` is looser than every listed one.
+    """
+    names = {method, f"scipy.{method}", method.removeprefix("scipy.")}
+    cand = [r for r in rows if r["method"] in names and r["problem"] == problem and float(r["rtol"]) >= rtol * (1 - 1e-9)]
+    if not cand:
+        have = sorted({(r["method"], float(r["rtol"])) for r in rows if r["problem"] == problem}, key=str)
+        raise ValueError(f"solver_error_hz: no work-precision row for method {method!r} with rtol >= {rtol:g}; "
+                         f"table has {have}. Fix: add the tolerance to numerics.work_precision")
+    return float(min(cand, key=lambda r: float(r["rtol"]))["wsl_freq_error_hz"])
+
+
+# ----------------------------------------------------------------------------------------------
+# Stability suite (results/tables/stability.csv)
+# ----------------------------------------------------------------------------------------------
+STABILITY_COLUMNS = ("case", "description", "method", "routing", "stiffness_ratio", "rtol", "n_steps",
+                     "wall_s", "error_metric", "error", "reference", "energy_drift", "contacts_open_fraction",
+                     "criterion", "passed", "note")
+
+
+def contacts_open_fraction(chain: Chain, sim: Simulation) -> float:
+    """Fraction of (sample, contact) pairs with an open Hertz contact, x_j <= -1 (NaN excluded)."""
+    x = (sim.u[:, :-1] - sim.u[:, 1:]) / chain.delta
+    return float(np.mean(x <= -1.0))
+
+
+def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3,
+                    undamped_sweep_s: float = 5e-3, rtol: float = 1e-8, reference_rtol: float = 1e-12,
+                    error_limit: float = 1e-5, psd_limit: float = 1e-2, drift_limit: float = 1e-6,
+                    stiff_duration_s: float = 0.5e-3, stiff_reference_rtol: float = 1e-10,
+                    stiff_error_limit: float = 1e-3,
+                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
+    """Stiff and extreme cases of Eq. (4) (issue 3, Sec. 3): one row per case.
+
+    Every case runs through :func:`choose_method` with ``method = "auto"`` at ``rtol`` and is
+    compared with a reference (the compiled DOP853 at ``reference_rtol`` unless stated). Where
+    contacts open, the right-hand side loses smoothness and point-wise agreement is not
+    expected of any method (a gap opening shifted by one step shifts everything after it):
+    those cases are judged on the chain-summed PSD (:func:`psd_relative_difference`) and the
+    point-wise error is only reported.
+    """
+    rows: list[dict[str, Any]] = []
+    base_chain, base_exc, model = paper_problem(duration_s)
+    auto = Solver("auto", rtol, rtol)
+    warm_up()
+
+    def reference(chain: Chain, exc: Excitation, mdl: Model, T: float, r: float = reference_rtol) -> Simulation:
+        return simulate(chain, exc, mdl, Solver(FAST_METHOD, r, r), T)
+
+    def case(name: str, description: str, chain: Chain, exc: Excitation, mdl: Model, T: float = duration_s,
+             gaps: bool = False, energy_from: float | None = None, ref_rtol: float = reference_rtol,
+             extra_check: Callable[[Simulation], tuple[bool, str]] | None = None, stiff: bool = False) -> None:
+        log(f"case {name}")
+        sim, info, reason = simulate_auto(chain, exc, mdl, auto, T)
+        if stiff:  # stiff: the reference is the L-stable method itself at a tight tolerance
+            ref = simulate(chain, exc, mdl, Solver(STIFF_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
+            ref_name = f"scipy.{STIFF_METHOD} rtol={stiff_reference_rtol:g}"
+            limit = stiff_error_limit
+        else:
+            ref = reference(chain, exc, mdl, T, ref_rtol)
+            ref_name = f"{FAST_METHOD} rtol={ref_rtol:g}"
+            limit = error_limit
+        err = rel_velocity_error(sim.v, ref.v)
+        row: dict[str, Any] = {"case": name, "description": description, "method": sim.solver, "routing": reason,
+                               "stiffness_ratio": info.stiffness_ratio, "rtol": sim.rtol, "n_steps": sim.n_steps,
+                               "wall_s": sim.wall_time_s, "reference": ref_name,
+                               "energy_drift": math.nan, "contacts_open_fraction": contacts_open_fraction(chain, ref),
+                               "note": ""}
+        ok = True
+        if gaps:
+            perr = psd_relative_difference(sim.t, sim.v, ref.v)
+            row.update(error_metric="psd_rel_l2", error=perr,
+                       criterion=f"contacts open: chain-summed PSD rel. L2 difference <= {psd_limit:g} "
+                                 f"(point-wise error {err:.2e} reported, not judged)")
+            ok = perr <= psd_limit
+        else:
+            row.update(error_metric="rel_velocity_error", error=err,
+                       criterion=f"max|v - v_ref|/max|v_ref| <= {limit:g}"
+                                 + (" (stiff: must be routed to the L-stable Radau; loose limit because"
+                                    " atol, relative to A omega_max, dominates the small velocities)" if stiff else ""))
+            ok = err <= limit
+        if energy_from is not None:
+            drift = energy_drift(sim, chain, mdl, energy_from)
+            row["energy_drift"] = drift
+            row["criterion"] += f"; energy drift after the drive <= {drift_limit:g}"
+            ok = ok and drift <= drift_limit
+        if extra_check is not None:
+            ok2, note = extra_check(sim)
+            row["note"] = note
+            row["criterion"] += "; " + note.split(":")[0]
+            ok = ok and ok2
+        row["passed"] = bool(ok)
+        rows.append(row)
+
+    case("paper", "control: the paper's chain, F0 = 100 N, tau = 12.5 ms, 0.55 N chirp", base_chain, base_exc, model)
+    short_chain, short_exc, _ = paper_problem(stiff_duration_s)
+    case("tau_1e-8", "stiff damping tau = 1e-8 s (overdamped, |lambda| ~ 1e8/s)", short_chain, short_exc,
+         Model("hertz", 1e-8), T=stiff_duration_s, stiff=True)
+    case("k_wall_1e12", "stiff wall spring k_e = 1e12 N/m (wall mode ~1.6 MHz)", short_chain.with_(k_wall=1e12),
+         short_exc, model, T=stiff_duration_s, stiff=True)
+    ang = paper_angles(20)
+    ang[1] = 0.5
+    case("angle_0.5deg", "contact 2 at 0.5 deg (near line contact: large beta)",
+         build_chain("paper", ang, PAPER_MATERIAL, 100.0, PAPER_BOUNDARY), base_exc, model)
+    ang90 = [90.0] * 20
+    ang8999 = [89.99] * 20
+    chain90 = build_chain("all90", ang90, PAPER_MATERIAL, 100.0, PAPER_BOUNDARY)
+    chain8999 = build_chain("all89.99", ang8999, PAPER_MATERIAL, 100.0, PAPER_BOUNDARY)
+    run90 = reference(chain90, base_exc, model, duration_s)
+
+    def continuity(sim: Simulation) -> tuple[bool, str]:
+        d = rel_velocity_error(sim.v, run90.v)
+        dbeta = float(abs(chain8999.beta[0] / chain90.beta[0] - 1))
+        return d <= 10 * dbeta + 1e-6, (f"continuity at 90 deg: |v(89.99) - v(90)|/max|v| = {d:.2e} <= "
+                                       f"10 |beta(89.99)/beta(90) - 1| + 1e-6 = {10 * dbeta + 1e-6:.2e}")
+
+    case("angle_89.99deg", "every contact at 89.99 deg (Eq. 2 near its 0/0 point)", chain8999, base_exc, model,
+         extra_check=continuity)
+    case("angle_90deg", "every contact at exactly 90 deg (Hertz sphere limit)", chain90, base_exc, model)
+    weak = base_chain.with_(precompression_N=1e-3)
+    case("F0_1e-3N", "weak precompression F0 = 1e-3 N with the paper's drive amplitude: contacts open",
+         weak, base_exc, model, gaps=True)
+    big = with_amplitude(base_exc, 1000 * base_exc.amplitude_m)
+    case("large_drive", "drive amplitude x1000 (4.9 um > static overlaps): Hertz contacts open", base_chain, big,
+         model, gaps=True)
+    # undamped, 50 ms: chirp over the first part, then free ringing (energy must stay constant)
+    und_chain, und_exc, _ = paper_problem(undamped_sweep_s)
+    case("undamped_50ms", f"no damping, chirp {undamped_sweep_s * 1e3:g} ms then free to "
+         f"{undamped_duration_s * 1e3:g} ms: energy drift", und_chain, und_exc, Model("hertz", None),
+         T=undamped_duration_s, energy_from=undamped_sweep_s)
+    # the symplectic method on the same undamped run
+    log("case undamped_50ms_yoshida4")
+    und = Model("hertz", None)
+    ys = simulate_symplectic(und_chain, und_exc, und, 0.25e-6, undamped_duration_s, order=4)
+    yref = reference(und_chain, und_exc, und, undamped_duration_s)
+    drift = energy_drift(ys, und_chain, und, undamped_sweep_s)
+    yerr = rel_velocity_error(ys.v, yref.v)
+    rows.append({"case": "undamped_50ms_yoshida4", "description": "same run, fixed-step symplectic Yoshida (order 4), "
+                 "h = 0.25 us", "method": ys.solver, "routing": "requested (symplectic, undamped)",
+                 "stiffness_ratio": math.nan, "rtol": math.nan, "n_steps": ys.n_steps, "wall_s": ys.wall_time_s,
+                 "error_metric": "rel_velocity_error", "error": yerr, "reference": f"{FAST_METHOD} rtol={reference_rtol:g}",
+                 "energy_drift": drift, "contacts_open_fraction": 0.0,
+                 "criterion": f"energy drift after the drive <= {drift_limit:g} (bounded, no secular growth); "
+                              f"error <= 1e-3", "passed": bool(drift <= drift_limit and yerr <= 1e-3), "note": ""})
+    # a NaN stiffness must be an error, never an open contact
+    log("case nan_stiffness")
+    beta = base_chain.beta.copy()
+    beta[4] = np.nan
+    try:
+        simulate_auto(base_chain.with_(beta=beta), base_exc, model, auto, duration_s)
+        passed, note = False, "no error raised"
+    except (ValueError, SimulationError) as err:
+        passed, note = "contact 5" in str(err), str(err)[:160]
+    rows.append({"case": "nan_stiffness", "description": "beta of contact 5 = NaN", "method": "-", "routing": "-",
+                 "stiffness_ratio": math.nan, "rtol": rtol, "n_steps": 0, "wall_s": 0.0, "error_metric": "-",
+                 "error": math.nan, "reference": "-", "energy_drift": math.nan, "contacts_open_fraction": math.nan,
+                 "criterion": "refused with an error naming the contact (never read as an open contact)",
+                 "passed": passed, "note": note})
+    return rows
