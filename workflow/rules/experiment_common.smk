@@ -4,7 +4,7 @@
 def ldv_settings(wildcards):
     """The vibrometer settings of config section `experiment` (without the folders)."""
     e = config["experiment"]
-    return {k: v for k, v in e.items() if k not in ("recordings", "noise_sweep")}
+    return {k: v for k, v in e.items() if k not in ("recordings", "noise_sweep", "match_rel_distance")}
 
 
 def ldv_real_folder(scene_name):
