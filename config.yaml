@@ -75,14 +75,15 @@ designs:                   # Fig. 5 inverse design (granular_wsl.design; designs
   linear_r25: {based_on: linear, angle_resolution_deg: 2.5, description: "linear, angles rounded to 2.5 deg (the experiment's resolution)"}
   quadratic:
     description: >
-      Quadratic f_b profile through 22.5, 17.0, 20.5 kHz (start, middle, end), odd contacts
+      Quadratic f_b profile through 20.0, 17.5, 20.5 kHz (start, middle, end), even contacts
       graded: a valley whose bottom puts 18 kHz in band mid-chain. Best match of the quadratic
-      search to the paper's 7-15 / 1.56 ms (7-15 itself was not reached).
+      search to the paper's 7-15 / 1.56 ms: 6-15 at 1.56 ms (7-15 is reached only with
+      periods of 1.66 ms or 1.38-1.39 ms).
     profile: quadratic
-    f_b_start_hz: 22500.0
-    f_b_mid_hz: 17000.0
+    f_b_start_hz: 20000.0
+    f_b_mid_hz: 17500.0
     f_b_end_hz: 20500.0
-    graded_contacts: odd
+    graded_contacts: even
     soft_angle_deg: 90.0
     angle_resolution_deg: null
     paper_claim: quadratic
@@ -177,6 +178,34 @@ scenes:
   bo_linear_r25: {description: "Angle resolution 2.5 deg, linear design.", chain: linear_r25, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
   bo_quadratic_r03: {description: "Angle resolution 0.3 deg, quadratic design.", chain: quadratic_r03, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
   bo_quadratic_r25: {description: "Angle resolution 2.5 deg, quadratic design.", chain: quadratic_r25, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
+
+numerics:                  # granular_wsl.numerics: work-precision report + stability suite (numerics.schema.yaml)
+  work_precision:
+    duration_s: 2.0e-3     # paper chain, 5-30 kHz chirp over 2 ms, 0.55 N
+    repeats: 3             # wall_s = median of 3 runs
+    target_error: 1.0e-6   # the default tolerance is the loosest compiled rtol meeting this
+    reference_rtol: 1.0e-13
+    fast_rtols: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 3.0e-8, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11]
+    scipy_rtols:
+      RK45: [1.0e-5, 1.0e-7, 1.0e-9]
+      DOP853: [1.0e-5, 1.0e-7, 1.0e-9]
+      LSODA: [1.0e-5, 1.0e-7, 1.0e-9]
+      Radau: [1.0e-4, 1.0e-6]
+    symplectic_dt_s:
+      verlet: [1.0e-6, 5.0e-7, 2.5e-7]
+      yoshida4: [1.0e-6, 5.0e-7, 2.5e-7]
+  stability:
+    duration_s: 2.0e-3
+    stiff_duration_s: 5.0e-4
+    undamped_duration_s: 5.0e-2  # 50 ms undamped: energy drift
+    undamped_sweep_s: 5.0e-3
+    rtol: 1.0e-8
+    reference_rtol: 1.0e-12
+    stiff_reference_rtol: 1.0e-10
+    error_limit: 1.0e-5
+    stiff_error_limit: 1.0e-3
+    psd_limit: 1.0e-2
+    drift_limit: 1.0e-6
 
 experiment:                # synthetic LDV (granular_wsl.experiment), paper Sec. II
   beam_angle_deg: 45.0     # beam from the chain axis; the 1D model has only the axial velocity, seen as v cos(45 deg)

@@ -119,3 +119,11 @@ def test_coarse_rounding_flattens_a_small_angle_gradient() -> None:
     assert np.all(round_angles(exact, 2.5) == 5.0)
     r03 = round_angles(exact, 0.3)
     assert np.all(np.diff(r03) >= 0) and np.unique(r03).size >= 3
+
+
+def test_band_edge_gradient_of_linear_design() -> None:
+    from granular_wsl.design import band_edge_gradient
+
+    chain = design_chain(DesignSpec("t", "linear", 20e3, 17.3e3), MAT, F0, BND)
+    assert band_edge_gradient(chain, 1, 21) == pytest.approx(300.0, rel=1e-9)  # 2.7 kHz over 9 steps
+    assert band_edge_gradient(chain, 10, 21) == pytest.approx(300.0, rel=1e-9)

@@ -327,3 +327,18 @@ def search_axes(search: Mapping[str, Any], profile: Profile) -> dict[str, Any]:
             raise ValueError(f"designs.<name>.search.{k}: got {search[k]!r}; need min <= max, step > 0")
         axes[k] = np.round(np.arange(lo, hi + step / 2, step), 6)
     return axes
+
+
+def band_edge_gradient(chain: Chain, first_particle: int, last_particle: int) -> float:
+    """Mean |f_b(c+1) - f_b(c)| (Hz per unit cell, Eq. 6) over the unit cells whose centre
+    particle 2c lies in [first_particle, last_particle] (all cells if fewer than two do).
+
+    In the Wannier-Stark picture the ladder spacing is Delta f ~ |d f_b / d n| per cell, so
+    1 / this is the BO period the local-band picture predicts.
+    """
+    f_b = achieved_band_edges(chain)["f_b_hz"]
+    centre = 2 * np.arange(1, f_b.size + 1)
+    sel = (centre >= first_particle) & (centre <= last_particle)
+    if sel.sum() < 2:
+        sel[:] = True
+    return float(np.mean(np.abs(np.diff(f_b[sel]))))

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from granular_wsl.bloch import bo_row
-from granular_wsl.design import in_band_cells
+from granular_wsl.design import band_edge_gradient, in_band_cells
 from granular_wsl.excitation import with_amplitude
 from granular_wsl.io import read_csv, read_simulation, write_csv
 from granular_wsl.logs import script_logger
@@ -29,6 +29,9 @@ for sim_path, chain_path, (name, sc) in zip(snakemake.input.sims, snakemake.inpu
     band = in_band_cells(chain, exc.f_center_hz)
     row["in_band_first_particle"] = float(2 * band.min()) if band.size else np.nan
     row["in_band_last_particle"] = float(2 * band.max()) if band.size else np.nan
+    grad = band_edge_gradient(chain, int(row["loc_first_particle"]), int(row["loc_last_particle"]))
+    row["f_b_gradient_hz_per_cell"] = grad
+    row["bo_period_from_gradient_s"] = 1.0 / grad if grad > 0 else np.nan
     row["paper_loc_first"] = np.nan if claim is None else int(claim.loc_first_particle)
     row["paper_loc_last"] = np.nan if claim is None else int(claim.loc_last_particle)
     row["paper_bo_period_s"] = np.nan if claim is None else float(claim.bo_period_s)
