@@ -223,3 +223,28 @@ def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
     table = pd.read_csv(wd / "results/tables/experiment_vs_simulation.csv")
     assert set(table["exp_source"]) == {"real"}
     assert {"label", "sim_freq_hz", "exp_freq_hz", "rel_error", "paper_sim_freq_hz"} <= set(table.columns)
+
+
+def test_comparison_reproduces_the_papers_relative_errors(paper_wsl) -> None:
+    """rel_error = (f_exp - f_sim)/f_sim is the paper's definition: applied to its own numbers
+    (data_ref) it gives the 11.66 / 7.34 / 8.93 % it reports (to the printed 0.01 %)."""
+    ref = ex.paper_reference(paper_wsl)
+    sim = [WSLPeak(r.label, r.paper_sim_freq_hz, 10.0, (2, 3), 2.0, 2.5) for r in ref.itertuples()]
+    exp = [WSLPeak(r.label, r.paper_exp_freq_hz, 10.0, (2, 3), 2.0, 2.5) for r in ref.itertuples()]
+    table = ex.comparison_table(sim, exp, ref, max_rel_distance=0.15)
+    reported = paper_wsl[paper_wsl["source"] == "experimental"].set_index("label")["rel_error_reported_pct"]
+    for r in table.itertuples():
+        assert 100 * r.rel_error == pytest.approx(reported[r.label], abs=0.005)
+        assert r.paper_rel_error == pytest.approx(r.rel_error, rel=1e-12)
+    # nearest frequency alone would pair sim WSL1 (20.42 kHz) with exp WSL2 (19.60 kHz);
+    # the localisation decides: give the peaks the paper's particles and shuffle the labels
+    parts = {"WSL1": (2, 3), "WSL2": (4, 5), "WSL3": (6, 7)}
+    sim = [WSLPeak(p.label, p.freq_hz, 10.0, parts[p.label], 2.0, 2.5) for p in sim]
+    exp = [WSLPeak(f"X{i}", p.freq_hz, 10.0, parts[p.label], 2.0, 2.5) for i, p in enumerate(exp[::-1])]
+    pairs = ex.match_peaks(sim, exp, 0.15)
+    assert [(s.label, e.freq_hz) for s, e in pairs] == [("WSL1", 22800), ("WSL2", 19600), ("WSL3", 17200)]
+    # a lost peak leaves a gap, it does not shift the others
+    pairs = ex.match_peaks(sim, [e for e in exp if e.freq_hz != 19600], 0.15)
+    assert [e.freq_hz if e else None for _, e in pairs] == [22800, None, 17200]
+    # and the frequency window still bounds the search
+    assert all(e is None for _, e in ex.match_peaks(sim, exp, 0.05))

@@ -250,19 +250,28 @@ def psd_mode_shape(psd: PSD, freq_hz: float) -> NDArray[np.float64]:
     return amp / top if top > 0 else amp
 
 
-def match_peaks(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], max_rel_distance: float = 0.1
+def match_peaks(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], max_rel_distance: float = 0.15
                 ) -> list[tuple[WSLPeak, WSLPeak | None]]:
-    """Pair each simulated WSL with the nearest-in-frequency experimental one (within
-    ``max_rel_distance`` of its frequency, each experimental peak used once). Labels follow the
-    simulation, so a peak lost in noise leaves a gap instead of relabelling the others."""
+    """Pair each simulated WSL with an experimental one, each experimental peak used once.
+
+    A WSL is identified by where it is localised, not by its frequency alone: the paper's
+    experimental ladder sits 7-12 % above the simulated one, so WSL1's nearest experimental
+    frequency would be WSL2's. Candidates must share at least one peak particle with the
+    simulated WSL (when both list particles) and lie within ``max_rel_distance`` of its
+    frequency; among them the same label wins, else the nearest frequency. Labels follow the
+    simulation, so a peak lost in noise leaves a gap instead of relabelling the others.
+    """
     pairs: list[tuple[WSLPeak, WSLPeak | None]] = []
     used: set[int] = set()
     for s in sim:
-        best, best_d = None, math.inf
+        cands = []
         for i, e in enumerate(exp):
-            d = abs(e.freq_hz - s.freq_hz)
-            if i not in used and d < best_d and d <= max_rel_distance * s.freq_hz:
-                best, best_d = i, d
+            if i in used or abs(e.freq_hz - s.freq_hz) > max_rel_distance * s.freq_hz:
+                continue
+            if s.peak_particles and e.peak_particles and not set(s.peak_particles) & set(e.peak_particles):
+                continue
+            cands.append((e.label != s.label, abs(e.freq_hz - s.freq_hz), i))
+        best = min(cands)[2] if cands else None
         if best is not None:
             used.add(best)
         pairs.append((s, exp[best] if best is not None else None))
@@ -270,7 +279,7 @@ def match_peaks(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], max_rel_distance
 
 
 def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
-                     paper: pd.DataFrame | None = None, max_rel_distance: float = 0.1) -> pd.DataFrame:
+                     paper: pd.DataFrame | None = None, max_rel_distance: float = 0.15) -> pd.DataFrame:
     """Rows of ``experiment_vs_simulation.csv``: rel_error = (f_exp - f_sim)/f_sim, the paper's
     definition ((22.80 - 20.42)/20.42 = 11.66 %). ``paper``: columns label, paper_sim_freq_hz,
     paper_exp_freq_hz (optional) appended beside ours, with paper_rel_error."""
@@ -294,8 +303,17 @@ def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
     return df
 
 
+def paper_reference(wsl_frequencies: pd.DataFrame) -> pd.DataFrame:
+    """label, paper_sim_freq_hz, paper_exp_freq_hz from ``data_ref/wsl_frequencies.csv``
+    (sources ``numerical`` and ``experimental``), the input ``comparison_table`` expects."""
+    num = wsl_frequencies[wsl_frequencies["source"] == "numerical"].set_index("label")["freq_hz"]
+    expt = wsl_frequencies[wsl_frequencies["source"] == "experimental"].set_index("label")["freq_hz"]
+    return pd.DataFrame({"label": num.index, "paper_sim_freq_hz": num.to_numpy(float),
+                         "paper_exp_freq_hz": expt.reindex(num.index).to_numpy(float)})
+
+
 def peaks_recovered(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], freq_tol_hz: float,
-                    max_rel_distance: float = 0.1) -> dict[str, object]:
+                    max_rel_distance: float = 0.15) -> dict[str, object]:
     """Did peak picking on the experiment recover the simulation's WSLs? Success: every
     simulated WSL has a partner within ``freq_tol_hz`` with the same peak particles, and no
     extra WSL was found."""

@@ -63,7 +63,7 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 0.15
-    description: An experimental WSL pairs with the nearest simulated one within this fraction of its frequency (the paper's shifts are <= 12 %).
+    description: An experimental WSL pairs with a simulated one that shares a peak particle and lies within this fraction of its frequency (same label first, else nearest; the paper's shifts are <= 12 %).
   noise_sweep:
     type: object
     additionalProperties: false

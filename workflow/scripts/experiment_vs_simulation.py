@@ -7,11 +7,7 @@ from granular_wsl.io import read_csv, write_csv
 from granular_wsl.logs import script_logger
 
 log = script_logger(snakemake)
-paper = read_csv(snakemake.input.paper)
-num = paper[paper["source"] == "numerical"].set_index("label")["freq_hz"]
-expt = paper[paper["source"] == "experimental"].set_index("label")["freq_hz"]
-ref = pd.DataFrame({"label": num.index, "paper_sim_freq_hz": num.values,
-                    "paper_exp_freq_hz": expt.reindex(num.index).values})
+ref = ex.paper_reference(read_csv(snakemake.input.paper))
 frames = []
 for scene, sim_csv, exp_csv in zip(snakemake.params.scenes, snakemake.input.sim, snakemake.input.exp):
     t = ex.comparison_table(ex.peaks_from_table(read_csv(sim_csv)), ex.peaks_from_table(read_csv(exp_csv)),
