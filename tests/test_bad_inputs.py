@@ -58,9 +58,9 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
      "chains.tiny.angles_deg", "4 angles for n_particles = 4", "Fix: give 3 angles or set n_particles: 5"),
     ("n_particles_text", setting("chains.tiny.n_particles", "five"),
      "chains.tiny.n_particles", "'five'", "write a whole number"),
-    ("chains_as_list", setting("chains", [[90.0, 40.0]]), "chains", "[[90.0, 40.0]]", "write a mapping"),
+    ("chains_as_list", setting("chains", [[90.0, 40.0]]), "chains: got", "[[90.0, 40.0]]", "write a mapping"),
     ("unknown_chain_in_scene", setting("scenes.tiny_chirp.chain", "tinny"),
-     "scenes.tiny_chirp.chain", "'tinny'", "Known chains: ['tiny']"),
+     "scenes.tiny_chirp.chain", "'tinny'", "'tiny']. Fix: use one of them"),
     ("unknown_top_level_key", setting("solvr", {"rtol": 1.0e-6}), "(top level)", "'solvr'", "correct the spelling"),
     ("unknown_material_key", setting("material.densty", 2187.0), "in material", "'densty'", "correct the spelling"),
     ("unknown_scene_key", setting("scenes.tiny_chirp.durations", 0.003),
@@ -149,11 +149,11 @@ def test_malformed_yaml_names_line_and_column(tmp_path, name):
 def test_unknown_targets_named():
     cfg = tiny_config()
     probs = unknown_target_problems(
-        ["results/sims/chirp.h5", "results/wsl/psd_tiny_chirp.csv", "results/tables/eigenmodes_paper.csv",
+        ["results/sims/chirp.h5", "results/wsl/psd_tiny_chrip.csv", "results/tables/eigenmodes_papr.csv",
          "results/sims/tiny_chirp.h5", "results/chains/tiny.csv", "all", "--cores"], cfg)
     assert len(probs) == 2, probs
-    assert "results/sims/chirp.h5" in probs[0] and "'chirp'" in probs[0] and "tiny_chirp" in probs[0]
-    assert "Fix:" in probs[0] and "'paper'" in probs[1] and "['tiny']" in probs[1]
+    assert "results/wsl/psd_tiny_chrip.csv" in probs[0] and "'tiny_chrip'" in probs[0] and "'tiny_chirp'" in probs[0]
+    assert "Fix:" in probs[0] and "'papr'" in probs[1] and "'tiny'" in probs[1]
 
 
 # ------------------------------------------------------------------ end to end (Snakemake CLI)
@@ -181,8 +181,8 @@ CLI_CASES: dict[str, tuple[tuple[Any, list[str], str], list[str]]] = {
                                 ["scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks'"]),
     "malformed_config_yaml": (_replaced("material:\n\tdensity: 2187.0\n"),
                               ["config.yaml is not valid YAML at line 2, column 1", "Fix:"]),
-    "unknown_scene_target": ((None, ["results/sims/chirp.h5"], ""),
-                             ["target results/sims/chirp.h5", "'chirp'", "Known scenes: ['tiny_chirp', 'tiny_pulse']"]),
+    "unknown_scene_target": ((None, ["results/sims/tiny_chrip.h5"], ""),
+                             ["target results/sims/tiny_chrip.h5", "'tiny_chrip'", "'tiny_chirp'", "Fix:"]),
     # Snakemake parses --configfile itself before the workflow runs: its message names no line.
     "malformed_overlay_yaml": (_overlay("material: {density: 2187.0\n"), ["not valid JSON or YAML"]),
 }

@@ -17,40 +17,41 @@ SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
 #: A 5-particle chain with two scenes: a 3 ms chirp (one WSL; each job takes ~2 s, mostly
-#: Python start-up) and a GMSP centred at its WSL1. Paper material, F0 and end springs.
-TINY_CONFIG: dict[str, Any] = {
-    "material": {"density": 2187.0, "youngs_modulus": 7.2e10, "poisson_ratio": 0.17,
-                 "radius": 9.0e-3, "height": 1.8e-2},
-    "precompression_N": 100.0,
-    "boundary": {"k_actuator_N_per_m": 4.2e7, "k_wall_N_per_m": 1.5e8},
-    "damping_tau_s": 1.25e-2,
-    "solver": {"method": "DOP853", "rtol": 1.0e-6, "atol": 1.0e-6, "dt_sample_s": 1.0e-6},
-    "chains": {"tiny": {"n_particles": 5, "angles_deg": [90.0, 40.0, 90.0, 40.0]}},
-    "scenes": {
-        "tiny_chirp": {
-            "chain": "tiny",
-            "excitation": {"kind": "chirp", "f_start_hz": 5000.0, "f_end_hz": 30000.0,
-                           "sweep_s": 0.002, "amplitude": {"displacement_m": 3.8e-9}},
-            "duration_s": 0.003,
-            "products": ["eigen", "psd", "wsl_peaks"],
-        },
-        "tiny_pulse": {
-            "chain": "tiny",
-            "excitation": {"kind": "gmsp", "f_center_hz": "WSL1", "fwhm_s": 8.2e-4,
-                           "amplitude": {"displacement_m": 3.8e-9}},
-            "duration_s": 0.003,
-            "products": ["spacetime"],
-        },
+#: Python start-up) and a GMSP centred at its WSL1, at looser tolerances. They are added to the
+#: shipped config.yaml, so other sections that name the paper's chain and scenes stay valid.
+TINY_CHAIN: dict[str, Any] = {"n_particles": 5, "angles_deg": [90.0, 40.0, 90.0, 40.0]}
+TINY_SCENES: dict[str, Any] = {
+    "tiny_chirp": {
+        "chain": "tiny",
+        "excitation": {"kind": "chirp", "f_start_hz": 5000.0, "f_end_hz": 30000.0,
+                       "sweep_s": 0.002, "amplitude": {"displacement_m": 3.8e-9}},
+        "duration_s": 0.003,
+        "solver": {"rtol": 1.0e-6, "atol": 1.0e-6},
+        "products": ["eigen", "psd", "wsl_peaks"],
+    },
+    "tiny_pulse": {
+        "chain": "tiny",
+        "excitation": {"kind": "gmsp", "f_center_hz": "WSL1", "fwhm_s": 8.2e-4,
+                       "amplitude": {"displacement_m": 3.8e-9}},
+        "duration_s": 0.003,
+        "solver": {"rtol": 1.0e-6, "atol": 1.0e-6},
+        "products": ["spacetime"],
     },
 }
 
-#: Targets of the tiny chirp scene (the default target also asks for other stages' figures,
-#: which expect the paper's scene names).
-TINY_TARGETS = ["results/tables/wsl_peaks.csv", "results/tables/eigenmodes_tiny.csv"]
+
+#: Targets of the tiny chirp scene (never the default target: that runs the paper's scenes).
+TINY_TARGETS = ["results/wsl/psd_tiny_chirp.csv", "results/wsl/eigen_tiny_chirp.csv"]
+#: (not results/tables/wsl_peaks.csv: it aggregates every wsl_peaks scene, the paper's too)
 
 
 def tiny_config() -> dict[str, Any]:
-    return copy.deepcopy(TINY_CONFIG)
+    """The shipped config.yaml (as read, defaults not filled) plus the tiny chain and scenes."""
+    with open(ROOT / "config.yaml") as f:
+        cfg = yaml.safe_load(f)
+    cfg["chains"]["tiny"] = copy.deepcopy(TINY_CHAIN)
+    cfg["scenes"].update(copy.deepcopy(TINY_SCENES))
+    return cfg
 
 
 def workflow_copy(dst: Path, config: dict[str, Any] | str | None = None) -> Path:

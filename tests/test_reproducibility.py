@@ -1,0 +1,190 @@
+"""Interruption and reproducibility.
+
+(a) A half-written HDF5 is never read as valid: atomic writes (temp file + os.replace), a
+    'complete' attribute checked by the readers, and a run killed mid-simulation that is
+    then started again completes.
+(b) Two clean runs of a small scene produce byte-identical tables (CSV) and identical HDF5
+    datasets. Files that may differ, and why:
+      - results/benchmarks/rules/**.tsv: measured wall-clock times and memory;
+      - results/sims/*.h5: the attribute wall_time_s (integrator wall time), so the bytes
+        differ; every dataset and every other attribute is equal;
+      - logs/**: timestamps; figures (not made here): PNG/PDF metadata (creation date).
+    HDF5 files here carry no object timestamps (h5py's default track_times=False), so PSD,
+    space-time and synthetic-LDV files come out byte-identical as well.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from granular_wsl.dynamics import Simulation
+from granular_wsl.io import atomic_path, read_psd, read_simulation, write_simulation
+from wfcopy import SNAKEMAKE, TINY_TARGETS, result_files, snakemake, tiny_config, workflow_copy
+
+
+def _sim(n_t: int = 50, n: int = 5) -> Simulation:
+    rng = np.random.default_rng(1)
+    return Simulation(t=np.arange(n_t) * 1e-6, u=rng.normal(size=(n_t, n)), v=rng.normal(size=(n_t, n)),
+                      u0=rng.normal(size=n_t), f_wall=rng.normal(size=n_t), solver="scipy.DOP853",
+                      rtol=1e-8, atol=1e-8, n_steps=10, n_rhs=120, wall_time_s=0.01)
+
+
+# ------------------------------------------------------------------- (a) unit level
+def test_read_simulation_refuses_file_without_complete_attribute(tmp_path):
+    good = tmp_path / "good.h5"
+    write_simulation(good, _sim(), {"scene": "x"})
+    sim, attrs = read_simulation(good)
+    assert attrs["complete"] == 1 and np.array_equal(sim.v, _sim().v)
+
+    no_flag = tmp_path / "no_flag.h5"  # every dataset written, the last attribute not
+    shutil.copy(good, no_flag)
+    with h5py.File(no_flag, "a") as h:
+        del h.attrs["complete"]
+    with pytest.raises(OSError, match="incomplete"):
+        read_simulation(no_flag)
+
+
+def test_truncated_hdf5_is_refused(tmp_path):
+    good = tmp_path / "good.h5"
+    write_simulation(good, _sim(2000), {"scene": "x"})
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(OSError):
+        read_simulation(cut)
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "sims" / "a.h5"
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_bytes(b"half")
+            raise RuntimeError("killed")
+    assert list(target.parent.iterdir()) == []  # neither the target nor a .part file
+    write_simulation(target, _sim(), {"scene": "x"})
+    before = target.read_bytes()
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_bytes(b"half")
+            raise RuntimeError("killed")
+    assert target.read_bytes() == before and [p.name for p in target.parent.iterdir()] == ["a.h5"]
+
+
+# ------------------------------------------------------------------ (a) end to end
+def _start(wd: Path, *targets: str) -> subprocess.Popen[bytes]:
+    """Snakemake in its own process group (so the whole job tree can be signalled)."""
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    return subprocess.Popen([*SNAKEMAKE, "--cores", "1", *targets], cwd=wd, env=env,
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _kill_mid_simulation(wd: Path, sig: signal.Signals, scene: str = "tiny_chirp") -> None:
+    """Start the simulation of ``scene``, wait until its script runs, signal the process group."""
+    log, out = wd / "logs" / "simulate" / f"{scene}.log", wd / "results" / "sims" / f"{scene}.h5"
+    log.unlink(missing_ok=True)
+    proc = _start(wd, str(out.relative_to(wd)))
+    try:
+        deadline = time.time() + 90
+        while not log.exists():
+            assert proc.poll() is None, "snakemake ended before the simulation started"
+            assert time.time() < deadline, "the simulation did not start"
+            time.sleep(0.05)
+        time.sleep(2.0)  # imports done, integrating (the simulation takes ~5 s)
+        assert not out.exists() and proc.poll() is None, "the simulation ended before the kill"
+        os.killpg(proc.pid, sig)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode != 0
+
+
+@pytest.mark.slow
+def test_killed_run_restarts_and_completes(tmp_path):
+    cfg = tiny_config()
+    sc = cfg["scenes"]["tiny_chirp"]
+    sc["duration_s"] = sc["excitation"]["sweep_s"] = 0.05  # ~5 s of integration: time to kill it
+    wd = workflow_copy(tmp_path / "wf", cfg)
+    sim = wd / "results" / "sims" / "tiny_chirp.h5"
+
+    # SIGTERM (scheduler pre-emption, Ctrl-C like): Snakemake stops the job, removes its
+    # incomplete output and its locks; a plain rerun would simply start again.
+    _kill_mid_simulation(wd, signal.SIGTERM)
+    assert not sim.exists()
+    assert not any((wd / ".snakemake" / "locks").glob("*")), "SIGTERM left a lock"
+    # (the next start below runs without --unlock: that is the plain rerun)
+
+    # SIGKILL (node lost, OOM killer): nothing runs on the way out; the lock stays.
+    _kill_mid_simulation(wd, signal.SIGKILL)
+    assert not sim.exists(), "a killed simulation left a file under its final name"
+    psd = "results/psd/tiny_chirp.h5"
+    r = snakemake(wd, "--cores", "1", psd)
+    assert r.returncode != 0 and "--unlock" in r.stderr, r.stderr[-2000:]
+    assert snakemake(wd, "--unlock").returncode == 0
+    # The worst case: a half-written file under the final name (as if killed after the rename
+    # but before Snakemake recorded the job as done) and a stale temp file.
+    sim.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(sim, "w") as h:
+        h.create_dataset("t", data=np.zeros(3))  # no 'complete' attribute
+    stale = sim.parent / ".tiny_chirp.h5.stale.part"
+    stale.write_bytes(b"\x89HDF\r\n\x1a\n truncated")
+    with pytest.raises(OSError, match="incomplete"):
+        read_simulation(sim)
+
+    r = snakemake(wd, "--cores", "1", psd)
+    assert r.returncode != 0 and "--rerun-incomplete" in r.stderr, r.stderr[-2000:]
+    assert not (wd / psd).exists()  # nothing downstream ran on the half-written file
+    r = snakemake(wd, "--cores", "1", "--rerun-incomplete", psd)
+    assert r.returncode == 0, r.stderr[-3000:]
+
+    s, attrs = read_simulation(sim)
+    assert attrs["complete"] == 1 and s.t.size == 50001 and np.isfinite(s.v).all()
+    p, _ = read_psd(wd / psd)
+    assert np.isfinite(p.psd).all()
+    # The stale temp file is inert: no rule reads it (inputs are named paths) and Snakemake
+    # does not track it; `find results -name '.*.part' -delete` tidies it away.
+    assert stale.exists()
+
+
+# ---------------------------------------------------------------- (b) two clean runs
+EXPERIMENT = ["results/experiment/wsl_tiny_chirp.csv"]  # synthetic LDV: seeded noise and jitter
+MAY_DIFFER = ("results/benchmarks/", "results/sims/")
+
+
+@pytest.mark.slow
+def test_two_clean_runs_identical(tmp_path):
+    wds = [workflow_copy(tmp_path / name) for name in ("run1", "run2")]
+    with ThreadPoolExecutor(2) as pool:  # concurrently: one core each
+        procs = list(pool.map(lambda wd: snakemake(wd, "--cores", "1", *TINY_TARGETS, *EXPERIMENT), wds))
+    for p in procs:
+        assert p.returncode == 0, p.stderr[-3000:]
+    files = result_files(wds[0])
+    assert files == result_files(wds[1])
+    tables = [f for f in files if f.endswith(".csv")]
+    assert {*TINY_TARGETS, "results/chains/tiny.csv", "results/tables/band_edges_tiny.csv",
+            *EXPERIMENT} <= set(tables)
+    assert not any("sims/chirp" in f for f in files)  # the paper's scenes did not run
+    for f in tables:
+        assert (wds[0] / f).read_bytes() == (wds[1] / f).read_bytes(), f"{f} differs between runs"
+    for f in files:
+        a, b = (wds[0] / f).read_bytes(), (wds[1] / f).read_bytes()
+        if not f.startswith(MAY_DIFFER):
+            assert a == b, f"{f} differs between runs"
+    for f in [f for f in files if f.endswith(".h5")]:
+        with h5py.File(wds[0] / f) as ha, h5py.File(wds[1] / f) as hb:
+            names: list[str] = []
+            ha.visit(names.append)
+            for n in names:
+                if isinstance(ha[n], h5py.Dataset):
+                    assert np.array_equal(ha[n][()], hb[n][()], equal_nan=ha[n].dtype.kind == "f"), f"{f}:{n}"
+            differ = {k for k in ha.attrs if str(ha.attrs[k]) != str(hb.attrs.get(k))}
+            assert differ <= {"wall_time_s"}, f"{f}: attributes {differ} differ"
