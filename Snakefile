@@ -27,6 +27,7 @@ include: "workflow/rules/experiment.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/design.smk"
 include: "workflow/rules/studies.smk"
+include: "workflow/rules/numerics.smk"
 
 
 rule all:

@@ -95,7 +95,8 @@ properties:
       $ref: scene.schema.yaml
   designs:
     $ref: designs.schema.yaml
-  numerics: {type: object, default: {}, description: Work-precision report and stability suite.}
+  numerics:
+    $ref: numerics.schema.yaml
   experiment:
     $ref: experiment.schema.yaml
   figures:

@@ -1,0 +1,62 @@
+# Stage: numerics (issue 3): error against run time of every integrator, and the stability suite.
+# Both are quick (~30 s and ~15 s CPU); they need no other product.
+
+
+def numerics_cfg(section):
+    """The validated numerics.<section> settings (defaults filled by the schema)."""
+    return dict(config["numerics"][section])
+
+
+def numerics_wp_params(wildcards):
+    return numerics_cfg("work_precision")
+
+
+def numerics_stability_params(wildcards):
+    return numerics_cfg("stability")
+
+
+rule work_precision:
+    output:
+        table="results/benchmarks/work_precision.csv",
+        png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
+        pdf="results/figures/work_precision.pdf",
+    params:
+        wp=numerics_wp_params,
+        material=config["material"],
+        precompression_N=config["precompression_N"],
+        boundary=config["boundary"],
+        damping_tau_s=config["damping_tau_s"],
+        angles_deg=config["chains"]["paper"]["angles_deg"],
+    log:
+        "logs/numerics/work_precision.log",
+    benchmark:
+        "results/benchmarks/rules/work_precision.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/work_precision.py"
+
+
+rule stability:
+    output:
+        table="results/tables/stability.csv",
+    params:
+        stability=numerics_stability_params,
+    log:
+        "logs/numerics/stability.log",
+    benchmark:
+        "results/benchmarks/rules/stability.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/stability.py"
+
+
+ALL_TARGETS.extend(
+    [
+        "results/benchmarks/work_precision.csv",
+        "results/figures/work_precision.png",
+        "results/figures/work_precision.pdf",
+        "results/tables/stability.csv",
+    ]
+)

@@ -1,0 +1,59 @@
+type: object
+additionalProperties: false
+default: {}
+description: >
+  Work-precision report (results/benchmarks/work_precision.csv + figure) and stability suite
+  (results/tables/stability.csv) of granular_wsl.numerics (README "Numerics").
+properties:
+  work_precision:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time, s; the chirp sweeps 5-30 kHz over it (paper chain, 0.55 N)."}
+      long_duration_s: {type: [number, "null"], exclusiveMinimum: 0, default: 4.0e-2, description: "Length of the compiled-only 'damped_long' problem on which the default tolerance is chosen (the pipeline's longest scene, 40 ms); null: choose on the short problem."}
+      repeats: {type: integer, minimum: 3, default: 3, description: "Runs per setting; wall_s is their median (the compiled path uses max(repeats, 5))."}
+      target_error: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: "Relative velocity error the pipeline default must meet; the loosest compiled rtol meeting it is marked chosen_default."}
+      reference_rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-13, description: "rtol = atol of the compiled reference run; its error bound is its difference to 10x this."}
+      fast_rtols:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        default: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 3.0e-8, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11]
+        description: "Tolerances (rtol = atol) of the compiled DOP853 path."
+      scipy_rtols:
+        type: object
+        additionalProperties: false
+        default: {RK45: [1.0e-5, 1.0e-7, 1.0e-9], DOP853: [1.0e-5, 1.0e-7, 1.0e-9], LSODA: [1.0e-5, 1.0e-7, 1.0e-9], Radau: [1.0e-4, 1.0e-6]}
+        description: "SciPy methods (Python right-hand side) and their tolerances."
+        properties:
+          RK45: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          DOP853: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          LSODA: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          Radau: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          BDF: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          RK23: {type: array, items: {type: number, exclusiveMinimum: 0}}
+      symplectic_dt_s:
+        type: object
+        additionalProperties: false
+        default: {verlet: [1.0e-6, 5.0e-7, 2.5e-7], yoshida4: [1.0e-6, 5.0e-7, 2.5e-7]}
+        description: "Fixed steps of the symplectic methods on the undamped problem, s."
+        properties:
+          verlet: {type: array, items: {type: number, exclusiveMinimum: 0}}
+          yoshida4: {type: array, items: {type: number, exclusiveMinimum: 0}}
+  stability:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time of the non-stiff cases, s."}
+      stiff_duration_s: {type: number, exclusiveMinimum: 0, default: 5.0e-4, description: "Simulated time of the stiff cases (Radau, Python right-hand side), s."}
+      undamped_duration_s: {type: number, exclusiveMinimum: 0, default: 5.0e-2, description: "Length of the undamped energy-drift run, s (issue: 50 ms)."}
+      undamped_sweep_s: {type: number, exclusiveMinimum: 0, default: 5.0e-3, description: "Chirp length of the undamped run; energy is measured after it."}
+      rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-8, description: "Tolerance of the runs under test (rtol = atol)."}
+      reference_rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-12, description: "Tolerance of the compiled reference runs."}
+      stiff_reference_rtol: {type: number, exclusiveMinimum: 0, default: 1.0e-10, description: "Tolerance of the Radau reference runs of stiff cases."}
+      error_limit: {type: number, exclusiveMinimum: 0, default: 1.0e-5, description: "Pass limit of the relative velocity error (non-stiff, no gaps)."}
+      stiff_error_limit: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: "Pass limit of the relative velocity error of stiff cases."}
+      psd_limit: {type: number, exclusiveMinimum: 0, default: 1.0e-2, description: "Pass limit of the PSD relative L2 difference where contacts open."}
+      drift_limit: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: "Pass limit of the relative energy drift of undamped runs."}
