@@ -70,8 +70,21 @@ def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref,
                                        config["precompression_N"], Boundary.from_config(config["boundary"]),
                                        1.25, 200, seed=0)
     sig_angle = df.groupby("wsl")["freq_hz"].std().loc[list(ref.labels)].to_numpy()
+    cov = sweeps.wsl_covariance(df, 1.25, ref.labels)
+    np.testing.assert_allclose(np.sqrt(np.diag(cov)), sig_angle, rtol=1e-12)
     tight = cal.fit(model, exp.to_numpy(), np.full(3, 25.0), ["stiffening"], ref)
     loose = cal.fit(model, exp.to_numpy(), np.hypot(sig_angle, 25.0), ["stiffening"], ref)
+    corr = cal.fit(model, exp.to_numpy(), cov + 25.0**2 * np.eye(3), ["stiffening"], ref)
     assert tight.p_value < 1e-3  # 11.7 / 7.3 / 8.9 % are not one ratio at 25 Hz
     assert loose.p_value > 0.05  # but they are within the +-1.25 deg angle spread
+    assert corr.p_value > 0.05  # also with the WSL1-WSL2 correlation of shared contacts
     assert 1.1 < loose.values[0] < 1.3
+
+
+def test_covariance_fit_equals_weighted_fit_when_diagonal(model, ref):
+    y = cal.synthetic_measurement(model, {"stiffening": 1.1}, ref, 30.0, seed=4)
+    sig = np.array([40.0, 30.0, 20.0])
+    a = cal.fit(model, y, sig, ["stiffening"], ref)
+    b = cal.fit(model, y, np.diag(sig**2), ["stiffening"], ref)
+    assert a.values[0] == pytest.approx(b.values[0], rel=1e-9)
+    assert a.chi2 == pytest.approx(b.chi2, rel=1e-6)

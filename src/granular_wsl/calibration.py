@@ -134,10 +134,14 @@ class FitResult:
         return self.model_hz - self.measured_hz
 
 
-def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[float], free: Sequence[str],
+def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[float] | NDArray[np.float64],
+        free: Sequence[str],
         ref: WSLReference, observable: str = "wsl", fixed: Mapping[str, float] | None = None,
         starts: Sequence[Mapping[str, float]] | None = None) -> FitResult:
     """Least-squares fit of the ``free`` parameters to ``measured_hz`` (module docstring).
+
+    ``sigma_hz``: one standard deviation per frequency, or their covariance matrix (Hz^2) for
+    correlated errors (e.g. WSLs that share a mis-set contact), whitened by its Cholesky factor.
 
     The chi^2 surface has local minima (E and n trade off, and sorted eigenfrequencies are
     only piecewise smooth where modes cross), so the fit is started from every point of
@@ -155,7 +159,15 @@ def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[floa
             raise ValueError(f"calibration free parameters {sorted(pair)} are degenerate: the linear model "
                              "depends on them only through stiffening * E^(2/3); free only one of them")
     y = np.asarray(measured_hz, float)
-    sig = np.asarray(sigma_hz, float)
+    sig_in = np.asarray(sigma_hz, float)
+    if sig_in.ndim == 2:  # a covariance matrix (Hz^2): generalised least squares, r = L^-1 (f - y)
+        if sig_in.shape != (y.size, y.size) or not np.allclose(sig_in, sig_in.T):
+            raise ValueError(f"calibration covariance must be symmetric {y.size}x{y.size}, got shape {sig_in.shape}")
+        chol = np.linalg.cholesky(sig_in)  # raises LinAlgError if not positive definite
+        sig = np.sqrt(np.diag(sig_in))
+    else:
+        chol = None
+        sig = sig_in
     if y.shape != sig.shape or np.any(~np.isfinite(sig)) or np.any(sig <= 0):
         raise ValueError(f"calibration needs one positive sigma per measured frequency, got {sigma_hz!r}")
     base = {**model.nominal(), **(fixed or {})}
@@ -170,7 +182,8 @@ def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[floa
     upper = np.array([np.inf if n in LOG_PARAMETERS else 5.0 for n in free])
 
     def resid(x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return (wsl_frequencies(model, to_params(x), ref, observable) - y) / sig
+        d = wsl_frequencies(model, to_params(x), ref, observable) - y
+        return d / sig if chol is None else np.linalg.solve(chol, d)
 
     runs = []
     for st in (default_starts(free, base) if starts is None else starts):

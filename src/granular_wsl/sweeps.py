@@ -352,3 +352,14 @@ def summarise_amplitude(df: pd.DataFrame) -> pd.DataFrame:
                      "pair_energy_fraction_at_largest_closed": float(last["pair_energy_fraction"]),
                      "strain_contact": int(d["strain_contact"].iloc[-1])})
     return pd.DataFrame(rows)
+
+
+def wsl_covariance(table: pd.DataFrame, half_width_deg: float, labels: Sequence[str]) -> NDArray[np.float64]:
+    """Covariance (Hz^2) of the linear WSL frequencies over the realisations at ``half_width_deg``,
+    in the order of ``labels``: neighbouring WSLs share contacts, so their errors correlate."""
+    lin = table[(table["method"] == "linear") & np.isclose(table["half_width_deg"], half_width_deg)]
+    if lin.empty:
+        raise ValueError(f"no linear angle-tolerance rows at half_width_deg = {half_width_deg!r}; "
+                         "add it to sweeps.angle_tolerance.*.half_widths_deg")
+    wide = lin.pivot_table(index=["seed", "sample"], columns="wsl", values="freq_hz")
+    return np.cov(wide[list(labels)].to_numpy().T)

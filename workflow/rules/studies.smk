@@ -92,7 +92,7 @@ rule amplitude_sweep_table:
 
 rule calibration:
     input:
-        angle_summary="results/tables/angle_tolerance_summary.csv",
+        angle_table="results/tables/angle_tolerance.csv",
         paper="data_ref/wsl_frequencies.csv",
     output:
         table="results/tables/calibration.csv",

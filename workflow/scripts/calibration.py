@@ -9,6 +9,7 @@ from granular_wsl.io import read_csv, write_csv
 from granular_wsl.logs import script_logger
 from granular_wsl.params import Boundary, Material
 from granular_wsl.provenance import provenance
+from granular_wsl.sweeps import wsl_covariance
 
 log = script_logger(snakemake)
 ph, cfg = snakemake.params.physics, snakemake.params.calibration
@@ -29,12 +30,14 @@ for case in syn["cases"]:
 
 paper = read_csv(snakemake.input.paper)
 exp = paper[paper["source"] == "experimental"].set_index("label").loc[labels, "freq_hz"].to_numpy(float)
-ang = read_csv(snakemake.input.angle_summary)
-ang = ang[(ang["method"] == "linear") & np.isclose(ang["half_width_deg"], float(cfg["angle_half_width_deg"]))]
-sig_angle = ang.set_index("wsl").loc[labels, "freq_std_hz"].to_numpy(float)
+ang = read_csv(snakemake.input.angle_table)
+hw = float(cfg["angle_half_width_deg"])
+cov_angle = wsl_covariance(ang, hw, labels)
 floor = float(cfg["sigma_floor_hz"])
-sigmas = {f"angle +-{cfg['angle_half_width_deg']:g} deg + {floor:g} Hz": np.hypot(sig_angle, floor),
+sigmas = {f"angle cov +-{hw:g} deg + {floor:g} Hz": cov_angle + floor**2 * np.eye(len(labels)),
+          f"angle diag +-{hw:g} deg + {floor:g} Hz": np.sqrt(np.diag(cov_angle) + floor**2),
           f"{floor:g} Hz floor only": np.full(len(labels), floor)}
+log.info("angle-tolerance covariance (Hz^2):\n%s", cov_angle)
 fits = {}
 for hyp in cfg["experiment"]["hypotheses"]:
     for sname, sig in sigmas.items():
@@ -52,7 +55,7 @@ write_csv(snakemake.output.residuals, pd.DataFrame(resid))
 write_csv(snakemake.output.sensitivity, pd.DataFrame(sens_rows))
 
 s0 = list(sigmas)[0]
-fig = study_figures.calibration_figure(labels, ref.freq_hz, exp, sigmas[s0], [
+fig = study_figures.calibration_figure(labels, ref.freq_hz, exp, np.sqrt(np.diag(sigmas[s0])), [
     (h["name"], fits[(h["name"], s0)].model_hz, fits[(h["name"], s0)].p_value) for h in cfg["experiment"]["hypotheses"]])
 plotting.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance(cfg), "Calibration of the WSL up-shifts")
 log.info("\n%s", pd.DataFrame(rows)[["case", "sigma_model", "parameter", "fitted", "std", "chi2", "p_value", "verdict"]].to_string())

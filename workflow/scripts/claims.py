@@ -86,7 +86,7 @@ for i, lab in enumerate(ref.labels):
             "(exp - num)/num from the paper's own frequencies")
 
 cal = read_csv(snakemake.input.calibration)
-single = cal[(cal["data"] == "experiment") & (cal["dof"] > 0) & cal["sigma_model"].str.startswith("angle")]
+single = cal[(cal["data"] == "experiment") & (cal["dof"] > 0) & cal["sigma_model"].str.startswith("angle cov")]
 for hyp, d in single.groupby("case", sort=False):
     r = d.iloc[0]
     add(f"single_cause_{hyp}_explains_upshifts", math.nan, float(r["p_value"]), "p-value of chi^2",
