@@ -384,7 +384,7 @@ def noise_sweep_figure(summary: Any, sweep: Any) -> Figure:
     b.axhline(res, color="0.4", ls="--", lw=0.8)
     b.text(0.02, res, f" bin width {res:.0f} Hz", transform=b.get_yaxis_transform(), va="bottom", fontsize=6)
     b.set_yscale("log")
-    b.set_ylabel("|f_exp - f_sim| (Hz)")
+    b.set_ylabel(r"$|f_\mathrm{exp} - f_\mathrm{sim}|$ (Hz)")
     b.legend(loc="lower right", ncols=3)
     lo, hi = float(np.min(snr)), float(np.max(snr))
     pad = 0.04 * (hi - lo)
