@@ -559,6 +559,7 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
                    scipy_rtols: dict[str, Sequence[float]], fast_rtols: Sequence[float],
                    symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
                    repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
+                   long_duration_s: float | None = None,
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
     """Error against run time for every method (issue 3, Sec. 2), one row per (method, setting).
 
@@ -570,12 +571,19 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
     ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
     :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
     of ``repeats`` runs. ``chosen_default`` marks the loosest compiled tolerance with error
-    <= ``target_error`` (the pipeline default).
+    <= ``target_error`` (the pipeline default). The error grows with simulated time, so with
+    ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
+    that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
+    default is chosen there.
     """
     rows: list[dict[str, Any]] = []
     warm_up()
     undamped = replace(model, damping_tau_s=None)
-    for problem, mdl in (("damped", model), ("undamped", undamped)):
+    problems: list[tuple[str, Model, Excitation, float]] = [("damped", model, exc, duration_s),
+                                                           ("undamped", undamped, exc, duration_s)]
+    if long_duration_s is not None and isinstance(exc, Chirp):
+        problems.append(("damped_long", model, replace(exc, sweep_s=long_duration_s), long_duration_s))
+    for problem, mdl, exc, duration_s in problems:
         ref = simulate(chain, exc, mdl, Solver(FAST_METHOD, reference_rtol, reference_rtol, dt_sample_s), duration_s)
         ref10 = simulate(chain, exc, mdl, Solver(FAST_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s),
                          duration_s)
@@ -596,6 +604,8 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
             sim, wall = _timed(lambda: simulate(chain, exc, mdl, Solver(FAST_METHOD, r, r, dt_sample_s), duration_s),
                                max(repeats, 5))
             add(FAST_METHOD, r, math.nan, sim, wall)
+        if problem == "damped_long":
+            continue
         if problem == "damped":
             for method, rtols in scipy_rtols.items():
                 if method not in SCIPY_METHODS:
@@ -613,7 +623,8 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
                     sim, wall = _timed(lambda: simulate_symplectic(chain, exc, mdl, dt, duration_s, dt_sample_s, order),
                                        repeats)
                     add(method, math.nan, float(sim.extra["dt_s"]), sim, wall)
-    fast_damped = [row for row in rows if row["method"] == FAST_METHOD and row["problem"] == "damped"
+    judge = "damped_long" if any(r["problem"] == "damped_long" for r in rows) else "damped"
+    fast_damped = [row for row in rows if row["method"] == FAST_METHOD and row["problem"] == judge
                    and row["error_rel_max"] <= target_error]
     if fast_damped:
         max(fast_damped, key=lambda row: row["rtol"])["chosen_default"] = True
@@ -793,3 +804,34 @@ def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3
                  "criterion": "refused with an error naming the contact (never read as an open contact)",
                  "passed": passed, "note": note})
     return rows
+
+
+def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
+    """Log-log error (max relative velocity error) against median wall time, one line per
+    method and problem; the chosen default is ringed."""
+    from . import plotting as pl
+
+    fig, ax = pl.figure(width="double", aspect=0.5)
+    keys = sorted({(r["problem"], r["method"]) for r in rows})
+    markers = {"damped": "o", "undamped": "s", "damped_long": "^"}
+    for problem, method in keys:
+        sel = [r for r in rows if r["problem"] == problem and r["method"] == method]
+        sel.sort(key=lambda r: float(r["wall_s"]))
+        ax.loglog([float(r["wall_s"]) for r in sel], [float(r["error_rel_max"]) for r in sel],
+                  marker=markers.get(problem, "o"), ms=3.5, lw=1.0, label=f"{method} ({problem})")
+        for r in sel:
+            if str(r["chosen_default"]).lower() in ("true", "1"):
+                ax.loglog([float(r["wall_s"])], [float(r["error_rel_max"])], "o", ms=10, mfc="none", mec="k",
+                          label=f"pipeline default rtol = {float(r['rtol']):g}")
+    ax.set_xlabel("wall time per run (s, median)")
+    ax.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
+    ax.grid(True, which="major", lw=0.3)
+    ax.legend(fontsize=6, ncol=2, loc="lower left")
+    return fig
+
+
+def save_figure(fig: Any, paths: Sequence[str], provenance: dict[str, str], title: str) -> None:
+    """Save through the project's one figure style (``plotting.save``)."""
+    from . import plotting as pl
+
+    pl.save(fig, paths, provenance, title)
