@@ -22,7 +22,7 @@ contact_law:
   table_n_angles: 180
 
 solver:
-  method: DOP853
+  method: dop853-numba     # compiled DOP853 (granular_wsl.fast), SciPy-identical steps; rtol 1e-8 from work_precision.csv
   rtol: 1.0e-8
   atol: 1.0e-8
   dt_sample_s: 1.0e-6      # the paper's sampling step

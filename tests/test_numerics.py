@@ -1,0 +1,135 @@
+"""granular_wsl.numerics: energy, the symplectic integrator, stiffness routing, gaps, the
+work-precision table helpers, and the lock-step batch."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from granular_wsl import dynamics, fast, numerics
+from granular_wsl.excitation import with_amplitude
+
+
+@pytest.fixture(scope="module")
+def undamped():
+    chain, exc, _ = numerics.paper_problem(duration_s=1e-3)  # chirp over the first 1 ms
+    return chain, exc, dynamics.Model("hertz", None)
+
+
+def test_energy_is_the_potential_of_the_compiled_forces(undamped):
+    # independent check of numerics.energy: -dH/du (central differences) equals m * (u'' of the rhs)
+    chain, exc, model = undamped
+    rng = np.random.default_rng(2)
+    n = chain.n_particles
+    u = rng.normal(0, 2e-7, n)
+    y = np.r_[u, np.zeros(n)]
+    acc = fast.rhs_compiled(chain, exc, model, 5e-3, y)[n:]  # t > sweep: u0 = 0
+    h = 1e-12
+    grad = np.empty(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        grad[i] = (numerics.energy(chain, model, u + e, np.zeros(n))[0]
+                   - numerics.energy(chain, model, u - e, np.zeros(n))[0]) / (2 * h)
+    assert np.allclose(-grad, chain.mass * acc, rtol=1e-5, atol=1e-6 * np.abs(chain.mass * acc).max())
+
+
+def test_energy_is_conserved_after_the_drive(undamped):
+    # Eq. (4) without damping and with u0 = 0 conserves H: DOP853 at rtol 1e-10 drifts < 1e-8
+    chain, exc, model = undamped
+    sim = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-10, 1e-10), 5e-3)
+    assert numerics.energy_drift(sim, chain, model, exc.sweep_s) < 1e-8
+
+
+def test_symplectic_energy_error_is_bounded_and_order_four(undamped):
+    chain, exc, model = undamped
+    ref = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-12, 1e-12), 3e-3)
+    errs = []
+    for dt in (1e-6, 0.5e-6):
+        s = numerics.simulate_symplectic(chain, exc, model, dt, 3e-3, order=4)
+        errs.append(numerics.rel_velocity_error(s.v, ref.v))
+        H = numerics.energy(chain, model, s.u, s.v, s.u0)[s.t >= exc.sweep_s]
+        first, second = np.ptp(H[: H.size // 2]), np.ptp(H[H.size // 2:])
+        assert second < 2 * first + 1e-12 * H[0]  # bounded oscillation, no secular growth
+    assert 10 < errs[0] / errs[1] < 24  # 2^4 = 16 for a 4th-order method
+    verlet = [numerics.rel_velocity_error(numerics.simulate_symplectic(chain, exc, model, dt, 3e-3, order=2).v, ref.v)
+              for dt in (1e-6, 0.5e-6)]
+    assert 3 < verlet[0] / verlet[1] < 5  # 2^2 = 4
+
+
+def test_symplectic_refuses_damping(undamped):
+    chain, exc, _ = undamped
+    with pytest.raises(ValueError, match="undamped"):
+        numerics.simulate_symplectic(chain, exc, dynamics.Model("hertz", 12.5e-3), 1e-6, 1e-4)
+
+
+def test_stability_constants_match_the_tableau():
+    real, imag = numerics.dop853_stability_limits(step=1e-3)
+    assert real == pytest.approx(6.39, abs=0.02) and numerics.R_REAL_DOP853 <= real + 0.01
+    assert imag == pytest.approx(5.96, abs=0.02) and numerics.R_IMAG_DOP853 <= imag
+
+
+def test_stiffness_is_detected_and_routed():
+    chain, exc, model = numerics.paper_problem(duration_s=0.5e-3)
+    solver = dynamics.Solver("auto", 1e-8, 1e-8)
+    method, info, _ = numerics.choose_method(chain, model, exc, solver, 0.5e-3)
+    assert method == "dop853-numba" and not info.stiff
+    method, info, reason = numerics.choose_method(chain, dynamics.Model("hertz", 1e-8), exc, solver, 0.5e-3)
+    assert method == "Radau" and info.stiff and "stiff" in reason
+    # damping rate 1e8/s: explicit step limited to 6.4/|lambda| ~ 6.4e-8 s
+    assert info.h_stability_s == pytest.approx(6.4e-8, rel=0.01)
+    method, info, _ = numerics.choose_method(chain.with_(k_wall=1e12), model, exc, solver, 0.5e-3)
+    assert method == "Radau"  # the 1.6 MHz wall mode limits the step 9x below accuracy
+
+
+def test_explicit_method_on_stiff_problem_stops_with_a_fix():
+    chain, exc, _ = numerics.paper_problem(duration_s=0.5e-3)
+    with pytest.raises(dynamics.SimulationError, match="Radau"):
+        numerics.choose_method(chain, dynamics.Model("hertz", 1e-8), exc,
+                               dynamics.Solver("dop853-numba", 1e-8, 1e-8), 10.0, max_explicit_steps=1e5)
+
+
+def test_nan_stiffness_is_refused_before_routing():
+    chain, exc, model = numerics.paper_problem(duration_s=0.5e-3)
+    beta = chain.beta.copy()
+    beta[0] = np.nan
+    with pytest.raises(ValueError, match="contact 1"):
+        numerics.choose_method(chain.with_(beta=beta), model, exc, dynamics.Solver("auto"), 0.5e-3)
+
+
+def test_gap_runs_are_refined_and_converge():
+    # F0 = 1e-3 N under the paper's drive opens contacts; at rtol 1e-8 the point-wise error is
+    # large (measured 0.55), the refined run (rtol 1e-10) agrees with rtol 1e-12 to < 1e-5
+    chain, exc, model = numerics.paper_problem(duration_s=2e-3)
+    weak = chain.with_(precompression_N=1e-3)
+    sim, _, reason = numerics.simulate_auto(weak, exc, model, dynamics.Solver("auto", 1e-8, 1e-8), 2e-3)
+    assert "contacts open" in reason and sim.rtol == pytest.approx(1e-10)
+    ref = dynamics.simulate(weak, exc, model, dynamics.Solver("dop853-numba", 1e-12, 1e-12), 2e-3)
+    assert numerics.rel_velocity_error(sim.v, ref.v) < 1e-5
+    assert numerics.contacts_open_fraction(weak, ref) > 0.01
+
+
+def test_lock_step_batch_meets_the_tolerance():
+    chain, exc, model = numerics.paper_problem(duration_s=2e-3)
+    excs = [with_amplitude(exc, a * exc.amplitude_m) for a in (0.5, 1.0, 2.0)]
+    solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
+    res = fast.simulate_batch([chain] * 3, excs, model, solver, 2e-3, lanes=2)
+    for m in range(3):
+        ref = dynamics.simulate(chain, excs[m], model, dynamics.Solver("dop853-numba", 1e-12, 1e-12), 2e-3)
+        assert numerics.rel_velocity_error(res.v[m], ref.v) < 1e-6
+
+
+def test_solver_error_hz_reads_the_table():
+    rows = [{"method": "dop853-numba", "problem": "damped", "rtol": r, "wsl_freq_error_hz": e}
+            for r, e in ((1e-6, 3.0), (1e-8, 0.006), (1e-10, 2e-5))]
+    assert numerics.solver_error_hz(rows, "dop853-numba", 1e-8) == 0.006
+    assert numerics.solver_error_hz(rows, "dop853-numba", 3e-9) == 0.006  # conservative: next looser row
+    with pytest.raises(ValueError, match="no work-precision row"):
+        numerics.solver_error_hz(rows, "dop853-numba", 1e-4)
+    with pytest.raises(ValueError, match="RK45"):
+        numerics.solver_error_hz(rows, "RK45", 1e-8)
+
+
+def test_rel_velocity_error_checks_shapes():
+    with pytest.raises(ValueError, match="shape"):
+        numerics.rel_velocity_error(np.zeros((3, 2)), np.ones((3, 3)))
+    assert numerics.rel_velocity_error(np.array([1.0, 2.0]), np.array([1.0, 4.0])) == 0.5
