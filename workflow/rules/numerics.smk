@@ -2,17 +2,7 @@
 # Both are quick (~30 s and ~15 s CPU); they need no other product.
 
 
-def numerics_cfg(section):
-    """The validated numerics.<section> settings (defaults filled by the schema)."""
-    return dict(config["numerics"][section])
-
-
-def numerics_wp_params(wildcards):
-    return numerics_cfg("work_precision")
-
-
-def numerics_stability_params(wildcards):
-    return numerics_cfg("stability")
+include: "numerics_common.smk"
 
 
 rule work_precision:

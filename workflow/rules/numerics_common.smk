@@ -1,0 +1,15 @@
+# Getters of the numerics stage (kept apart from its rules: `snakemake --lint` wants rules and
+# functions in different files).
+
+
+def numerics_cfg(section):
+    """The validated numerics.<section> settings (defaults filled by the schema)."""
+    return dict(config["numerics"][section])
+
+
+def numerics_wp_params(wildcards):
+    return numerics_cfg("work_precision")
+
+
+def numerics_stability_params(wildcards):
+    return numerics_cfg("stability")
