@@ -1,5 +1,8 @@
 # Conda environment for every rule (snakemake --sdm conda). The package itself is installed
-# from this repository with pip, as in the README.
+# from this repository with pip, as in the README. Snakemake copies this file to
+# <workdir>/.snakemake/conda/<hash>.yaml and conda resolves the pip path from there, so `../..`
+# is the working directory: run from the repository root with the default --conda-prefix.
+# python=3.11 matches the venv (Snakemake's script preamble imports its own package).
 channels:
   - conda-forge
   - nodefaults
