@@ -133,3 +133,10 @@ def test_rel_velocity_error_checks_shapes():
     with pytest.raises(ValueError, match="shape"):
         numerics.rel_velocity_error(np.zeros((3, 2)), np.ones((3, 3)))
     assert numerics.rel_velocity_error(np.array([1.0, 2.0]), np.array([1.0, 4.0])) == 0.5
+
+
+def test_solver_error_hz_prefers_the_long_problem_and_accepts_solver_names():
+    rows = [{"method": "dop853-numba", "problem": p, "rtol": 1e-8, "wsl_freq_error_hz": e}
+            for p, e in (("damped", 0.006), ("damped_long", 2.5e-4))]
+    assert numerics.solver_error_hz(rows, "granular_wsl.fast.dop853-numba", 1e-8) == 2.5e-4
+    assert numerics.solver_error_hz(rows, "dop853-numba", 1e-8, problem="damped") == 0.006

@@ -640,15 +640,21 @@ def default_tolerance(rows: Sequence[dict[str, Any]]) -> float:
     return chosen[0]
 
 
-def solver_error_hz(rows: Sequence[dict[str, Any]], method: str, rtol: float, problem: str = "damped") -> float:
+def solver_error_hz(rows: Sequence[dict[str, Any]], method: str, rtol: float, problem: str | None = None) -> float:
     """Solver contribution to a WSL peak frequency (Hz) for a run with ``method`` at ``rtol``.
 
-    Read from the work-precision table (``wsl_freq_error_hz``): the value at the tightest
-    listed rtol that is >= ``rtol`` (conservative: a looser tolerance has the larger error).
-    SciPy method names may be given with or without the ``scipy.`` prefix. Raises ValueError if
-    the table has no row for the method or ``rtol`` is looser than every listed one.
+    Read from the work-precision table (``wsl_freq_error_hz``, rows as dicts, e.g.
+    ``io.read_csv(path).to_dict("records")``): the value at the tightest listed rtol that is
+    >= ``rtol`` (conservative: a looser tolerance has the larger error). ``problem`` defaults to
+    "damped_long" (40 ms, like the pipeline's chirp scenes) where the table has it for the
+    method, else "damped". Method names may carry the ``scipy.`` or ``granular_wsl.fast.``
+    prefix of ``Simulation.solver``. Raises ValueError if the table has no row for the method
+    or ``rtol`` is looser than every listed one.
     """
-    names = {method, f"scipy.{method}", method.removeprefix("scipy.")}
+    base = method.removeprefix("granular_wsl.fast.").removeprefix("scipy.")
+    names = {method, base, f"scipy.{base}"}
+    if problem is None:
+        problem = "damped_long" if any(r["method"] in names and r["problem"] == "damped_long" for r in rows) else "damped"
     cand = [r for r in rows if r["method"] in names and r["problem"] == problem and float(r["rtol"]) >= rtol * (1 - 1e-9)]
     if not cand:
         have = sorted({(r["method"], float(r["rtol"])) for r in rows if r["problem"] == problem}, key=str)
