@@ -1,0 +1,56 @@
+"""Linear analysis, Eqs. (5)-(6): eigenmodes vs the paper's WSLs, band edges, dispersion."""
+import numpy as np
+import pytest
+
+from granular_wsl.chain import dimer_band_edges, local_band_edges
+from granular_wsl.linear import dimer_dispersion, eigenmodes, stiffness_matrix
+from granular_wsl.wsl import pick_wsl_from_modes
+from granular_wsl.wsl_table import parse_particles
+
+
+def test_eigenmodes_solve_the_generalised_problem(paper_chain):
+    modes = eigenmodes(paper_chain)
+    K = stiffness_matrix(paper_chain)
+    w2 = (2 * np.pi * modes.freq_hz) ** 2
+    resid = K @ modes.shapes - paper_chain.mass * modes.shapes * w2
+    assert np.max(np.abs(resid)) < 1e-6 * np.max(np.abs(K))
+    assert np.allclose(modes.shapes.T @ modes.shapes, np.eye(paper_chain.n_particles), atol=1e-12)
+
+
+def test_eigen_wsl_match_paper_within_half_percent(paper_chain, paper_wsl):
+    peaks = pick_wsl_from_modes(eigenmodes(paper_chain), local_band_edges(paper_chain))
+    ref = paper_wsl[paper_wsl.source == "numerical"].set_index("label")
+    got = {p.label: p for p in peaks}
+    assert set(ref.index) <= set(got)
+    for label, row in ref.iterrows():
+        # issue 2: within 0.5 % of the paper's numerical WSL frequencies
+        assert got[label].freq_hz == pytest.approx(row.freq_hz, rel=5e-3)
+        if isinstance(row.peak_particles, str):
+            assert got[label].peak_particles == parse_particles(row.peak_particles)
+
+
+def test_band_edges_bracket_the_wsl(paper_chain):
+    be = local_band_edges(paper_chain)
+    peaks = pick_wsl_from_modes(eigenmodes(paper_chain), be)
+    # each WSL lies inside the optical band of the unit cell it is localised on
+    for p in peaks:
+        j = int(round(p.centre_particle))
+        cell = np.flatnonzero(be["center_particle"] == j)
+        cell = cell[0] if cell.size else int(np.argmin(abs(be["center_particle"] - j)))
+        lo = min(be["f_b_hz"][max(cell - 1, 0)], be["f_b_hz"][cell])
+        hi = max(be["f_c_hz"][max(cell - 1, 0)], be["f_c_hz"][cell])
+        assert lo <= p.freq_hz <= hi
+
+
+def test_dispersion_edges_equal_eq6():
+    ks, kh, m = 1.95e7, 2.39e7, 0.01
+    d = dimer_dispersion(ks, kh, m)
+    wa, wb, wc = dimer_band_edges(ks, kh, m)
+    assert d["acoustic_hz"][-1] == pytest.approx(wa / (2 * np.pi), rel=1e-12)
+    assert d["optical_hz"][-1] == pytest.approx(wb / (2 * np.pi), rel=1e-12)
+    assert d["optical_hz"][0] == pytest.approx(wc / (2 * np.pi), rel=1e-12)
+
+
+def test_dimer_band_edges_need_ordered_stiffness():
+    with pytest.raises(ValueError, match="k_soft <= k_hard"):
+        dimer_band_edges(2.0, 1.0, 1.0)
