@@ -5,7 +5,8 @@ Problem: the paper's chain (21 cylinders, F0 = 100 N, tau = 12.5 ms), a 5-30 kHz
 Error: max |v - v_ref| / max |v_ref| against the compiled path at rtol = atol = 1e-13 (its own
 error is bounded by its difference to rtol = 1e-12, printed). For each method the loosest
 tolerance on a half-decade grid that reaches 1e-6 is found, then both are timed side by side
-(median of several runs) and the ratio is printed on the last line.
+(median CPU time of the calling thread over several runs, which a busy shared machine
+distorts far less than wall time) and the ratio is printed on the last line.
 
 Also printed: a flop-count lower bound for DOP853 at the step count it takes (op counts times
 the best throughput of each kind of operation measured on this machine), see README
@@ -34,17 +35,20 @@ def rk45(chain, exc, model, t_grid, rtol):
     A, om = dynamics.velocity_scale(chain, exc)
     atol = np.r_[np.full(n, rtol * A), np.full(n, rtol * A * om)]
     rhs = dynamics.make_rhs(chain, exc, model)
-    t0 = time.perf_counter()
+    c0 = time.thread_time()
     sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method="RK45", t_eval=t_grid,
                     rtol=rtol, atol=atol)
-    wall = time.perf_counter() - t0
+    cpu = time.thread_time() - c0
     if not sol.success:
         raise RuntimeError(sol.message)
-    return sol.y[n:].T, wall, int(sol.nfev)
+    return sol.y[n:].T, cpu, int(sol.nfev)
 
 
-def fast_run(chain, exc, model, rtol):
-    return dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", rtol, rtol), DURATION)
+def fast_run(chain, exc, model, rtol, with_cpu=False):
+    c0 = time.thread_time()
+    sim = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", rtol, rtol), DURATION)
+    cpu = time.thread_time() - c0
+    return (sim, cpu) if with_cpu else sim
 
 
 def main() -> None:
@@ -63,10 +67,13 @@ def main() -> None:
         if e <= TARGET:
             r_fast, e_fast, sim_fast = r, e, s
             break
-    times = []
+    kernel, whole = [], []
     for _ in range(21):
-        times.append(fast_run(chain, exc, model, r_fast).wall_time_s)
-    t_fast = statistics.median(times)
+        sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
+        kernel.append(sim.wall_time_s)
+        whole.append(cpu)
+    t_kernel = statistics.median(kernel)
+    t_fast = statistics.median(whole)
 
     # loosest tolerance reaching the target, scipy RK45 with the Python right-hand side
     for r in RTOLS[2:]:
@@ -79,12 +86,13 @@ def main() -> None:
     t_rk = statistics.median([w] + [rk45(chain, exc, model, ref.t, r_rk)[1] for _ in range(2)])
 
     lb = numerics.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
-    print(f"dop853-numba: rtol={r_fast:.1e} error {e_fast:.2e}  median wall {t_fast * 1e3:.2f} ms "
-          f"({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
-    print(f"scipy RK45  : rtol={r_rk:.1e} error {e_rk:.2e}  median wall {t_rk:.3f} s")
+    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine), median")
+    print(f"dop853-numba: rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call {t_fast * 1e3:.2f} ms, "
+          f"compiled kernel alone {t_kernel * 1e3:.2f} ms (wall) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+    print(f"scipy RK45  : rtol={r_rk:.1e} error {e_rk:.2e}  solve_ivp call {t_rk:.3f} s")
     print(f"flop-count lower bound at {sim_fast.n_steps} steps: {lb['total_s'] * 1e3:.2f} ms "
           f"(rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
-          f"measured/bound = {t_fast / lb['total_s']:.2f}")
+          f"kernel/bound = {t_kernel / lb['total_s']:.2f}, whole call/bound = {t_fast / lb['total_s']:.2f}")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
     print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {t_rk / t_fast:.0f}")

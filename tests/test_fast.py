@@ -111,7 +111,7 @@ def test_batch_equals_single_chain_runs(paper):
     chains = [chain, other, chain]
     excs = [exc, exc, with_amplitude(exc, 3 * exc.amplitude_m)]
     solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
-    batch = fast.simulate_batch(chains, excs, model, solver, 1e-3)
+    batch = fast.simulate_batch(chains, excs, model, solver, 1e-3, lanes=1)  # independent steps: bit-equal
     for m in range(3):
         single = dynamics.simulate(chains[m], excs[m], model, solver, 1e-3)
         assert np.array_equal(batch.v[m], single.v)

@@ -793,8 +793,8 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     atol = atol_vector(chain, exc, solver)
     ex = excitation_params(exc)
     rec = np.arange(n, dtype=np.int64)
-    out_u = np.zeros((n_t, n))
-    out_v = np.zeros((n_t, n))
+    out_u = np.empty((n_t, n))  # every row is written by the kernel when it returns OK
+    out_v = np.empty((n_t, n))
     t_end = float(t_grid[-1])
     start = time.perf_counter()
     status, n_steps, n_rej, n_rhs, t_reached = _dop853_core(

@@ -334,9 +334,9 @@ def machine_throughput() -> dict[str, float]:
     def best(fn, *args, per):
         t = []
         for _ in range(7):
-            t0 = time.perf_counter()
+            t0 = time.thread_time()  # CPU time of this thread: robust on a shared machine
             fn(*args)
-            t.append(time.perf_counter() - t0)
+            t.append(time.thread_time() - t0)
         return min(t) / per
 
     reps = 2000
