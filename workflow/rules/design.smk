@@ -1,14 +1,8 @@
 # Stage: Fig. 5 tailored Bloch oscillations. Inverse-designed chains (results/chains/<design>.csv,
 # used by scenes like any chain), the design search behind them, the BO table and Fig. 5.
-from granular_wsl.design import resolve_design
 
 
-def design_settings(wildcards):
-    """Resolved settings of one design (based_on parents merged)."""
-    return resolve_design(config["designs"], wildcards.chain)
-
-
-DESIGNS_SEARCHED = [d for d in DESIGNS if "search" in config["designs"][d]]
+include: "design_common.smk"
 
 
 rule design_chain:
@@ -34,6 +28,8 @@ rule design_chain:
 
 
 rule design_search:
+    input:
+        claims="data_ref/fig5_claims.csv",
     output:
         table=report("results/tables/design_search_{chain}.csv", caption="../report/design_search.rst",
                      category="Tables"),
@@ -46,8 +42,6 @@ rule design_search:
         boundary=config["boundary"],
         eccentricity=config["contact_law"]["eccentricity"],
         damping_tau_s=config["damping_tau_s"],
-    input:
-        claims="data_ref/fig5_claims.csv",
     log:
         "logs/design_search/{chain}.log",
     benchmark:
@@ -58,22 +52,17 @@ rule design_search:
         "../scripts/design_search.py"
 
 
-def _bloch_scenes():
-    return scenes_with("bloch")
-
-
 rule bloch_table:
     input:
-        sims=lambda w: [f"results/sims/{s}.h5" for s in _bloch_scenes()],
-        chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in _bloch_scenes()],
+        sims=lambda w: [f"results/sims/{s}.h5" for s in bloch_scenes()],
+        chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in bloch_scenes()],
         claims="data_ref/fig5_claims.csv",
     output:
         table=report("results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst",
                      category="Tables"),
     params:
-        scenes=lambda w: {s: {**scene(s), "bloch": config["scenes"][s]["bloch"]} for s in _bloch_scenes()},
-        designs=lambda w: {scene(s)["chain"]: resolve_design(config["designs"], scene(s)["chain"])
-                           for s in _bloch_scenes() if scene(s)["chain"] in DESIGNS},
+        scenes=bloch_scene_params,
+        designs=bloch_designs,
     log:
         "logs/bloch_table.log",
     benchmark:
@@ -84,27 +73,23 @@ rule bloch_table:
         "../scripts/bloch_table.py"
 
 
-def _fig5_scenes(kind):
-    return [s for s in scenes_with("fig5") if scene(s)["excitation"]["kind"] == kind]
-
-
 rule fig5:
     input:
-        psd=lambda w: [f"results/psd/{s}.h5" for s in _fig5_scenes("chirp")],
-        band_edges=lambda w: [f"results/tables/band_edges_{scene(s)['chain']}.csv" for s in _fig5_scenes("chirp")],
-        chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in _fig5_scenes("chirp")],
-        sims=lambda w: [f"results/sims/{s}.h5" for s in _fig5_scenes("gmsp")],
+        psd=lambda w: [f"results/psd/{s}.h5" for s in fig5_scenes("chirp")],
+        band_edges=lambda w: [f"results/tables/band_edges_{scene(s)['chain']}.csv" for s in fig5_scenes("chirp")],
+        chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in fig5_scenes("chirp")],
+        sims=lambda w: [f"results/sims/{s}.h5" for s in fig5_scenes("gmsp")],
         bloch="results/tables/bloch_oscillations.csv",
     output:
         png=report("results/figures/fig5.png", caption="../report/fig5.rst", category="Figures"),
         pdf="results/figures/fig5.pdf",
     params:
-        psd_scenes=lambda w: _fig5_scenes("chirp"),
-        pulse_scenes=lambda w: _fig5_scenes("gmsp"),
+        psd_scenes=lambda w: fig5_scenes("chirp"),
+        pulse_scenes=lambda w: fig5_scenes("gmsp"),
         f_range_hz=config["figures"]["f_range_hz"],
         psd_decades=config["figures"]["psd_decades"],
         t_max_s=config["figures"]["t_max_s"],
-        provenance=lambda w: {"designs": config["designs"], "scenes": {s: scene(s) for s in scenes_with("fig5")}},
+        provenance=fig5_provenance,
     log:
         "logs/fig5.log",
     benchmark:
