@@ -112,7 +112,8 @@ def _kill_mid_simulation(wd: Path, sig: signal.Signals, scene: str = "tiny_chirp
 def test_killed_run_restarts_and_completes(tmp_path):
     cfg = tiny_config()
     sc = cfg["scenes"]["tiny_chirp"]
-    sc["duration_s"] = sc["excitation"]["sweep_s"] = 0.05  # ~5 s of integration: time to kill it
+    sc["duration_s"] = sc["excitation"]["sweep_s"] = 0.05
+    sc["solver"]["method"] = "DOP853"  # SciPy path, Python right-hand side: ~5 s, time to kill it
     wd = workflow_copy(tmp_path / "wf", cfg)
     sim = wd / "results" / "sims" / "tiny_chirp.h5"
 
