@@ -535,17 +535,20 @@ def dop853_stability_limits(step: float = 1e-3) -> tuple[float, float]:
 # ----------------------------------------------------------------------------------------------
 # Work-precision report (results/benchmarks/work_precision.csv)
 # ----------------------------------------------------------------------------------------------
-WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s",
+WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s", "cpu_s",
               "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default")
 
 
-def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float]:
-    """Run ``fn`` ``repeats`` times; the last result and the median of its own wall times."""
-    walls, sim = [], None
+def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float, float]:
+    """Run ``fn`` ``repeats`` times: the last result, the median of its own (integrator) wall
+    times and the median CPU time of the whole call in this thread (robust on a busy machine)."""
+    walls, cpus, sim = [], [], None
     for _ in range(max(1, repeats)):
+        c0 = time.thread_time()
         sim = fn()
+        cpus.append(time.thread_time() - c0)
         walls.append(sim.wall_time_s)
-    return sim, float(np.median(walls))  # type: ignore[return-value]
+    return sim, float(np.median(walls)), float(np.median(cpus))  # type: ignore[return-value]
 
 
 def warm_up() -> None:
@@ -570,7 +573,8 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
     ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
     ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
     :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
-    of ``repeats`` runs. ``chosen_default`` marks the loosest compiled tolerance with error
+    of ``repeats`` runs of the integrator's own wall time, ``cpu_s`` the median thread CPU time
+    of the whole call (robust on a shared machine). ``chosen_default`` marks the loosest compiled tolerance with error
     <= ``target_error`` (the pipeline default). The error grows with simulated time, so with
     ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
     that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
@@ -590,20 +594,20 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
         bound = rel_velocity_error(ref10.v, ref.v)
         log(f"{problem}: reference {FAST_METHOD} rtol={reference_rtol:g}, error bound {bound:.2e}")
 
-        def add(method: str, rtol: float, dt: float, sim: Simulation, wall: float) -> None:
+        def add(method: str, rtol: float, dt: float, sim: Simulation, wall: float, cpu: float) -> None:
             rows.append({"method": method, "problem": problem, "rtol": rtol, "dt_s": dt,
                          "error_rel_max": rel_velocity_error(sim.v, ref.v),
                          "wsl_freq_error_hz": peak_frequency_error_hz(sim.t, sim.v, ref.v),
-                         "wall_s": wall, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
+                         "wall_s": wall, "cpu_s": cpu, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
                          "reference": f"{FAST_METHOD} rtol={reference_rtol:g}",
                          "reference_error_bound": bound, "chosen_default": False})
             log(f"  {problem:8s} {method:12s} rtol={rtol:<8.2g} dt={dt:<8.2g} err={rows[-1]['error_rel_max']:.2e} "
                 f"wall={wall:.4f}s steps={sim.n_steps}")
 
         for r in fast_rtols:
-            sim, wall = _timed(lambda: simulate(chain, exc, mdl, Solver(FAST_METHOD, r, r, dt_sample_s), duration_s),
-                               max(repeats, 5))
-            add(FAST_METHOD, r, math.nan, sim, wall)
+            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(FAST_METHOD, r, r, dt_sample_s),
+                                                     duration_s), max(repeats, 5))
+            add(FAST_METHOD, r, math.nan, sim, wall, cpu)
         if problem == "damped_long":
             continue
         if problem == "damped":
@@ -611,18 +615,18 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
                 if method not in SCIPY_METHODS:
                     raise ValueError(f"numerics.work_precision.scipy_methods: {method!r} is not one of {SCIPY_METHODS}")
                 for r in rtols:
-                    sim, wall = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s), duration_s),
-                                       repeats)
-                    add(f"scipy.{method}", r, math.nan, sim, wall)
+                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s),
+                                                             duration_s), repeats)
+                    add(f"scipy.{method}", r, math.nan, sim, wall, cpu)
         else:
             for method, dts in symplectic_dts.items():
                 if method not in SYMPLECTIC_METHODS:
                     raise ValueError(f"numerics.work_precision.symplectic: {method!r} is not one of {SYMPLECTIC_METHODS}")
                 order = 2 if method == "verlet" else 4
                 for dt in dts:
-                    sim, wall = _timed(lambda: simulate_symplectic(chain, exc, mdl, dt, duration_s, dt_sample_s, order),
-                                       repeats)
-                    add(method, math.nan, float(sim.extra["dt_s"]), sim, wall)
+                    sim, wall, cpu = _timed(lambda: simulate_symplectic(chain, exc, mdl, dt, duration_s, dt_sample_s,
+                                                                        order), repeats)
+                    add(method, math.nan, float(sim.extra["dt_s"]), sim, wall, cpu)
     judge = "damped_long" if any(r["problem"] == "damped_long" for r in rows) else "damped"
     fast_damped = [row for row in rows if row["method"] == FAST_METHOD and row["problem"] == judge
                    and row["error_rel_max"] <= target_error]
@@ -813,8 +817,8 @@ def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3
 
 
 def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
-    """Log-log error (max relative velocity error) against median wall time, one line per
-    method and problem; the chosen default is ringed."""
+    """Log-log error (max relative velocity error) against median CPU time per run, one line
+    per method and problem; the chosen default is ringed."""
     from . import plotting as pl
 
     fig, ax = pl.figure(width="double", aspect=0.5)
@@ -822,14 +826,14 @@ def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
     markers = {"damped": "o", "undamped": "s", "damped_long": "^"}
     for problem, method in keys:
         sel = [r for r in rows if r["problem"] == problem and r["method"] == method]
-        sel.sort(key=lambda r: float(r["wall_s"]))
-        ax.loglog([float(r["wall_s"]) for r in sel], [float(r["error_rel_max"]) for r in sel],
+        sel.sort(key=lambda r: float(r["cpu_s"]))
+        ax.loglog([float(r["cpu_s"]) for r in sel], [float(r["error_rel_max"]) for r in sel],
                   marker=markers.get(problem, "o"), ms=3.5, lw=1.0, label=f"{method} ({problem})")
         for r in sel:
             if str(r["chosen_default"]).lower() in ("true", "1"):
-                ax.loglog([float(r["wall_s"])], [float(r["error_rel_max"])], "o", ms=10, mfc="none", mec="k",
+                ax.loglog([float(r["cpu_s"])], [float(r["error_rel_max"])], "o", ms=10, mfc="none", mec="k",
                           label=f"pipeline default rtol = {float(r['rtol']):g}")
-    ax.set_xlabel("wall time per run (s, median)")
+    ax.set_xlabel("CPU time per run (s, median of the calling thread)")
     ax.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
     ax.grid(True, which="major", lw=0.3)
     ax.legend(fontsize=6, ncol=2, loc="lower left")
