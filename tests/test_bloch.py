@@ -85,7 +85,8 @@ def test_designed_chain_through_snakemake(tmp_path) -> None:
         "precompression_N": 100.0,
         "boundary": {"k_actuator_N_per_m": 4.2e7, "k_wall_N_per_m": 1.5e8},
         "damping_tau_s": 1.25e-2,
-        "chains": {"short": {"angles_deg": [90, 40, 90, 40]}},
+        # numerics.smk reads chains.paper at parse time (as of 8506e7d), so a chain of that name
+        "chains": {"paper": {"angles_deg": [90, 40, 90, 40]}},
         "designs": {"tilt": {"profile": "linear", "f_b_start_hz": 19000.0, "f_b_end_hz": 17000.0,
                              "n_contacts": 8, "graded_contacts": "odd", "paper_claim": "linear"},
                     "tilt_r": {"based_on": "tilt", "angle_resolution_deg": 2.5}},
