@@ -1,5 +1,4 @@
 """Rule noise_sweep: the synthetic experiment at decreasing SNR, where WSL peak picking fails."""
-import numpy as np
 
 from granular_wsl import experiment as ex
 from granular_wsl import plotting as pl
