@@ -123,3 +123,16 @@ def test_whole_figures_are_fully_labelled(tmp_path: Path) -> None:
     _assert_all_axes_labelled(fig5)
     for f in (fig, fig4, fig5):
         pl.plt.close(f)
+
+
+def test_spacetime_envelope_removes_the_carrier() -> None:
+    """A 20 kHz sine of unit amplitude: raw |v| spans [0, 1]; its running max over one period
+    is 1 everywhere (to the sampling of the peak, cos(pi f dt) ~ 1 - 2e-3 at 1 MHz)."""
+    t = np.arange(5000) * 1e-6
+    v = np.sin(2 * np.pi * 20e3 * t)[:, None] * np.ones(3)
+    fig, ax = pl.figure()
+    raw = pl.spacetime(ax, t, v, pl.Normalize(0, 1)).get_array()
+    env = pl.spacetime(ax, t, v, pl.Normalize(0, 1), envelope_s=5e-5).get_array()
+    assert raw.min() < 0.1
+    assert env.min() > 0.99
+    pl.plt.close(fig)

@@ -247,12 +247,21 @@ def mode_shapes(ax: Axes, sim_amp: NDArray[np.float64], exp_amp: NDArray[np.floa
 
 
 def spacetime(ax: Axes, t_s: NDArray[np.float64], v: NDArray[np.float64], norm: Normalize,
-              region: tuple[int, int] | None = None, t_max_s: float | None = None) -> Any:
+              region: tuple[int, int] | None = None, t_max_s: float | None = None,
+              envelope_s: float = 0.0) -> Any:
     """Figs. 4a-d: |v| (n_t x N) as a time x particle map; ``region`` = (first, last) particle of
-    the localisation, bounded by dashed lines."""
+    the localisation, bounded by dashed lines. ``envelope_s`` > 0 shows the running maximum of
+    |v| over that window (about one carrier period), so the ~20 kHz carrier does not alias into
+    stripes at print resolution."""
     keep = slice(None) if t_max_s is None else t_s <= t_max_s
     t = t_s[keep] * 1e3
     a = np.abs(v[keep])
+    if envelope_s > 0 and t.size > 1:
+        from scipy.ndimage import maximum_filter1d
+
+        width = int(round(envelope_s / (t_s[1] - t_s[0])))
+        if width > 1:
+            a = maximum_filter1d(a, size=width, axis=0, mode="nearest")
     stride = max(1, a.shape[0] // 2000)  # >= 2000 columns is beyond any printed resolution
     n = v.shape[1]
     mesh = ax.pcolormesh(t[::stride], np.arange(1, n + 1), a[::stride].T, norm=norm, cmap=CMAP_VELOCITY,
@@ -328,7 +337,8 @@ def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: 
 
 def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None,
                               NDArray[np.float64] | None, tuple[int, int] | None]],
-         t_max_s: float | None = None, exp_title: str = "synthetic LDV experiment") -> Figure:
+         t_max_s: float | None = None, exp_title: str = "synthetic LDV experiment",
+         envelope_s: float = 0.0) -> Figure:
     """Fig. 4: |v| space-time maps; one row per pulse scene: (title, t_sim, v_sim, t_exp, v_exp,
     localisation region). Simulation left (a, c), experiment right (b, d); one colour scale per
     row shared by both panels."""
@@ -337,10 +347,10 @@ def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDA
     for r, (title, ts, vs, te, ve, region) in enumerate(rows):
         top = max(float(np.abs(vs).max()), float(np.abs(ve).max()) if ve is not None else 0.0)
         norm = Normalize(0.0, top)
-        mesh = spacetime(axes[r, 0], ts, vs, norm, region, t_max_s)
+        mesh = spacetime(axes[r, 0], ts, vs, norm, region, t_max_s, envelope_s)
         axes[r, 0].set_title(f"simulation, {title}", loc="right", pad=2)
         if ve is not None and te is not None:
-            spacetime(axes[r, 1], te, ve, norm, region, t_max_s)
+            spacetime(axes[r, 1], te, ve, norm, region, t_max_s, envelope_s)
             axes[r, 1].set_title(f"{exp_title}, {title}", loc="right", pad=2)
         else:
             axes[r, 1].set_axis_off()

@@ -35,6 +35,11 @@ properties:
       properties:
         scene: {type: string}
         label: {type: string, pattern: "^WSL[1-9][0-9]*$"}
+  envelope_s:
+    type: number
+    minimum: 0
+    default: 6.0e-5
+    description: Fig. 4 shows the running maximum of |v| over this window (about one period of the ~18-20 kHz carrier), s; 0 = the stored |v| blocks as they are.
   t_max_s:
     type: [number, "null"]
     exclusiveMinimum: 0

@@ -31,7 +31,8 @@ for spec, sim_path, exp_path in zip(fc["spacetime"], snakemake.input.sim, snakem
     else:
         log.warning("%s not in the WSL table of %s: no localisation region drawn", spec["label"], snakemake.params.psd_scene)
     rows.append((f"{spec['scene']} ({spec['label']})", ts, vs, te, ve, region))
-fig = pl.fig4(rows, fc["t_max_s"], exp_title="LDV (real)" if sources == {"real"} else "synthetic LDV")
+fig = pl.fig4(rows, fc["t_max_s"], exp_title="LDV (real)" if sources == {"real"} else "synthetic LDV",
+              envelope_s=float(fc["envelope_s"]))
 pl.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance({"figures": dict(fc), "inputs": hashes}),
         "Fig. 4: space-time maps of |v| under GMSP excitation at WSL1 and WSL2")
 log.info("fig4: %s", [(r[0], r[5]) for r in rows])
