@@ -136,3 +136,15 @@ def test_spacetime_envelope_removes_the_carrier() -> None:
     assert raw.min() < 0.1
     assert env.min() > 0.99
     pl.plt.close(fig)
+
+
+def test_saved_files_are_byte_reproducible(tmp_path: Path) -> None:
+    """No creation date or random ids in the files: the same figure saves to the same bytes."""
+    out = []
+    for k in range(2):
+        fig, ax = pl.figure()
+        ax.pcolormesh(np.arange(12.0).reshape(3, 4), rasterized=True)
+        ax.set_xlabel("x (m)")
+        out.append(pl.save(fig, [tmp_path / f"r{k}.png", tmp_path / f"r{k}.pdf"], PROV, title="repro"))
+    for a, b in zip(*out):
+        assert a.read_bytes() == b.read_bytes(), a.suffix
