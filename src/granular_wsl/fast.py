@@ -778,6 +778,23 @@ def _check_method(solver: Solver) -> None:
                          f"choose one of {FAST_METHODS} or dynamics.SCIPY_METHODS")
 
 
+_WARM = False
+
+
+def _ensure_compiled() -> None:
+    """Compile (or load from the cache) the single-chain kernel on a 2-particle toy problem, so
+    that ``Simulation.wall_time_s`` measures integration only (loading takes ~0.8 s warm)."""
+    global _WARM
+    if _WARM:
+        return
+    sc = np.zeros(N_SCALARS)
+    sc[_P_F0M] = sc[_P_INVDA] = sc[_P_INVDE] = sc[_P_HERTZ] = 1.0
+    out = np.empty((3, 2))
+    _dop853_core(np.ones(1), np.ones(1), sc, np.array([1.0, 0.0, 1.0, 1.0, 1.0, 0.0]), 2e-6, 1e-6, 3, 1e-3,
+                 np.ones(4), math.inf, 1000, _A, _B, _C, _E3, _E5, _D, np.arange(2, dtype=np.int64), out, out.copy())
+    _WARM = True
+
+
 def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
              max_steps: int = 20_000_000) -> Simulation:
     """Compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every ``dt_sample_s``.
@@ -796,6 +813,7 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     out_u = np.empty((n_t, n))  # every row is written by the kernel when it returns OK
     out_v = np.empty((n_t, n))
     t_end = float(t_grid[-1])
+    _ensure_compiled()
     start = time.perf_counter()
     status, n_steps, n_rej, n_rhs, t_reached = _dop853_core(
         inv_delta, klin_m, sc, ex, t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
