@@ -62,8 +62,9 @@ designs:                   # Fig. 5 inverse design (granular_wsl.design; designs
     paper_claim: linear
     search:
       graded_contacts: [even, odd]
-      f_b_start_hz: [18000.0, 22000.0, 250.0]
-      f_b_end_hz: [16000.0, 21000.0, 250.0]
+      soft_angle_deg: [90.0, 60.0, 40.0]
+      f_b_start_hz: [19000.0, 21000.0, 250.0]
+      f_b_end_hz: [17000.0, 20000.0, 250.0]
       f_center_hz: 18000.0
   linear_inband:
     description: >
@@ -75,10 +76,30 @@ designs:                   # Fig. 5 inverse design (granular_wsl.design; designs
   linear_r25: {based_on: linear, angle_resolution_deg: 2.5, description: "linear, angles rounded to 2.5 deg (the experiment's resolution)"}
   quadratic:
     description: >
-      Quadratic f_b profile through 20.0, 17.5, 20.5 kHz (start, middle, end), even contacts
-      graded: a valley whose bottom puts 18 kHz in band mid-chain. Best match of the quadratic
-      search to the paper's 7-15 / 1.56 ms: 6-15 at 1.56 ms (7-15 is reached only with
-      periods of 1.66 ms or 1.38-1.39 ms).
+      Quadratic f_b profile through 22.0, 19.0, 21.0 kHz (start, middle, end), odd contacts
+      graded, soft contacts at 40 deg (f_a = 11.0 kHz). Best match of the quadratic search
+      (soft 60 and 40 deg) to the paper's 7-15 / 1.56 ms: 7-15 at 1.561 ms in the linearised
+      search. 18 kHz lies below the local optical band everywhere, as for the linear design.
+    profile: quadratic
+    f_b_start_hz: 22000.0
+    f_b_mid_hz: 19000.0
+    f_b_end_hz: 21000.0
+    graded_contacts: odd
+    soft_angle_deg: 40.0
+    angle_resolution_deg: null
+    paper_claim: quadratic
+    search:
+      graded_contacts: [even, odd]
+      soft_angle_deg: [60.0, 40.0]
+      f_b_start_hz: [18000.0, 24000.0, 1000.0]
+      f_b_mid_hz: [15000.0, 19000.0, 1000.0]
+      f_b_end_hz: [18000.0, 24000.0, 1000.0]
+      f_center_hz: 18000.0
+  quadratic_soft90:
+    description: >
+      Best quadratic design with the paper chain's 90 deg soft contacts: f_b 20.0, 17.5, 20.5 kHz,
+      even contacts graded, a valley that puts 18 kHz in band mid-chain; 6-15 at 1.56 ms (the
+      designs giving 7-15 with 90 deg soft contacts have 1.66-1.73 ms or <= 1.39 ms).
     profile: quadratic
     f_b_start_hz: 20000.0
     f_b_mid_hz: 17500.0
@@ -168,6 +189,12 @@ scenes:
     excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
     duration_s: 0.03
     products: [bloch, fig5]
+  bo_quadratic_soft90:
+    description: GMSP at 18 kHz into the best quadratic design with 90 deg soft contacts.
+    chain: quadratic_soft90
+    excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}
+    duration_s: 0.03
+    products: [bloch]
   bo_linear_inband:
     description: GMSP at 18 kHz into the best linear design with 18 kHz inside the local band.
     chain: linear_inband

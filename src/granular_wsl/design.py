@@ -315,8 +315,11 @@ def resolve_design(designs: Mapping[str, Mapping[str, Any]], name: str) -> dict[
 
 
 def search_axes(search: Mapping[str, Any], profile: Profile) -> dict[str, Any]:
-    """Grid axes of a ``designs.<name>.search`` block: graded_contacts and each [min, max, step]."""
+    """Grid axes of a ``designs.<name>.search`` block: graded_contacts, soft_angle_deg (optional
+    list) and each profile parameter's [min, max, step]."""
     axes: dict[str, Any] = {"graded_contacts": list(search["graded_contacts"])}
+    if "soft_angle_deg" in search:
+        axes["soft_angle_deg"] = [float(a) for a in search["soft_angle_deg"]]
     keys = ["f_b_start_hz", "f_b_end_hz"] + (["f_b_mid_hz"] if profile == "quadratic" else [])
     for k in keys:
         if k not in search:

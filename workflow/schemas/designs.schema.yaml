@@ -45,6 +45,11 @@ additionalProperties:
         [min, max, step] in Hz.
       properties:
         graded_contacts: {type: array, minItems: 1, items: {enum: [even, odd]}}
+        soft_angle_deg:
+          type: array
+          minItems: 1
+          items: {type: number, exclusiveMinimum: 0, maximum: 90}
+          description: "Soft-contact angles to search, deg (default: the design's own soft_angle_deg)."
         f_b_start_hz: &range
           type: array
           minItems: 3

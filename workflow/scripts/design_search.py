@@ -33,6 +33,8 @@ if cfg.get("paper_claim") in claims.index:
                                                float(c.bo_period_s)) for _, r in rows[ok].iterrows()]
     best = rows.loc[rows["mismatch"].idxmin()]
     log.info("%s: best of %d designs: %s", name, len(rows), best.to_dict())
+if "soft_angle_deg" not in rows:
+    rows["soft_angle_deg"] = base.soft_angle_deg
 rows.insert(0, "design", name)
 rows.insert(1, "profile", base.profile)
 rows["f_center_hz"] = exc.f_center_hz
