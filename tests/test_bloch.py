@@ -108,3 +108,19 @@ def test_designed_chain_through_snakemake(tmp_path) -> None:
     assert len(ch) == 8 and np.allclose(ch["angle_deg"] / 2.5, np.round(ch["angle_deg"] / 2.5))
     # the simulated (Hertz) period agrees with 1/Delta f of the linear modes
     assert abs(t.loc["bo", "bo_period_s"] - t.loc["bo", "bo_period_eigen_s"]) < 2 * t.loc["bo", "bo_period_uncertainty_s"]
+
+
+def test_bo_row_other_fractions_nest(chain) -> None:
+    """The shortest run holding a larger energy fraction is never shorter (widths are monotonic
+    in the fraction; the runs themselves need not be nested)."""
+    t = np.arange(EXC.end_s, 20e-3, 5e-6)
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
+    row = bloch.bo_row(chain, EXC, t, u, v, other_fractions=(0.8, 0.95))
+    w80 = row["loc_last_80"] - row["loc_first_80"]
+    w90 = row["loc_last_particle"] - row["loc_first_particle"]
+    w95 = row["loc_last_95"] - row["loc_first_95"]
+    assert w80 <= w90 <= w95
+    e = bloch.particle_energy(chain, u, v).mean(axis=0)
+    for pct, frac in ((80, 0.8), (95, 0.95)):  # each run really holds its fraction
+        a, b = row[f"loc_first_{pct}"], row[f"loc_last_{pct}"]
+        assert e[a - 1:b].sum() >= frac * e.sum() * (1 - 1e-12)

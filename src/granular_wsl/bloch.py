@@ -239,8 +239,10 @@ def energy_fraction(energy: NDArray[np.float64], first: int, last: int) -> float
 def bo_row(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np.float64],
            v: NDArray[np.float64], u0: NDArray[np.float64] | None = None, fraction: float = 0.9,
            f_min_hz: float = 100.0, f_max_hz: float = 3000.0,
-           paper_range: tuple[int, int] | None = None) -> dict[str, float]:
-    """One row of ``results/tables/bloch_oscillations.csv`` (without the labels)."""
+           paper_range: tuple[int, int] | None = None,
+           other_fractions: tuple[float, ...] = ()) -> dict[str, float]:
+    """One row of ``results/tables/bloch_oscillations.csv`` (without the labels); the
+    localisation range is also given for each of ``other_fractions`` (loc_first_80, ...)."""
     r = analyse(chain, exc, t, u, v, u0, fraction, f_min_hz, f_max_hz)
     sel = np.asarray(t) >= exc.end_s
     row = {
@@ -255,6 +257,9 @@ def bo_row(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np.
         "centre_std_particles": float(np.nanstd(r.centre[sel])),
         "analysis_start_s": float(exc.end_s), "analysis_record_s": r.period.record_s,
     }
+    for fr in other_fractions:
+        a, b = localisation_range(r.energy[sel], float(fr))
+        row[f"loc_first_{round(100 * fr):d}"], row[f"loc_last_{round(100 * fr):d}"] = a, b
     if paper_range is not None:
         row["energy_fraction_in_paper_range"] = energy_fraction(r.energy[sel], *paper_range)
     return row

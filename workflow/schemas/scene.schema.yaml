@@ -65,3 +65,8 @@ properties:
       fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: "Energy fraction defining the localisation range."}
       f_min_hz: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Lowest BO frequency searched in the energy-centre periodogram, Hz."}
       f_max_hz: {type: number, exclusiveMinimum: 0, default: 3000.0, description: "Highest BO frequency searched, Hz (well below 2 f_c)."}
+      other_fractions:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
+        default: [0.8, 0.95]
+        description: "Further energy fractions whose localisation ranges are reported (loc_first_<pct>, loc_last_<pct>), to show how the range depends on the definition."

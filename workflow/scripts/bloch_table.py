@@ -25,7 +25,8 @@ for sim_path, chain_path, (name, sc) in zip(snakemake.input.sims, snakemake.inpu
     b = sc["bloch"]
     row = {"scene": name, "design": sc["chain"], "f_c_hz": exc.f_center_hz,
            **bo_row(chain, exc, sim.t, sim.u, sim.v, sim.u0, float(b["fraction"]),
-                    float(b["f_min_hz"]), float(b["f_max_hz"]), paper_range)}
+                    float(b["f_min_hz"]), float(b["f_max_hz"]), paper_range,
+                    tuple(float(x) for x in b["other_fractions"]))}
     band = in_band_cells(chain, exc.f_center_hz)
     row["in_band_first_particle"] = float(2 * band.min()) if band.size else np.nan
     row["in_band_last_particle"] = float(2 * band.max()) if band.size else np.nan
