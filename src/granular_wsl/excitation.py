@@ -28,6 +28,7 @@ class Chirp:
     kind: str = "chirp"
 
     def __post_init__(self) -> None:
+        _amplitude(self)
         _positive(self, "f_start_hz", "f_end_hz", "sweep_s")
         if not 0 <= 2 * self.taper_s <= self.sweep_s:
             raise ValueError(f"excitation.taper_s must lie in [0, sweep_s/2], got {self.taper_s!r}")
@@ -46,6 +47,7 @@ class GaussianPulse:
     kind: str = "gmsp"
 
     def __post_init__(self) -> None:
+        _amplitude(self)
         _positive(self, "f_center_hz", "fwhm_s")
 
     @property
@@ -89,6 +91,12 @@ def with_amplitude(exc: Excitation, amplitude_m: float) -> Excitation:
     from dataclasses import replace
 
     return replace(exc, amplitude_m=float(amplitude_m))
+
+
+def _amplitude(obj: object) -> None:
+    a = getattr(obj, "amplitude_m")
+    if not (math.isfinite(a) and a >= 0):
+        raise ValueError(f"excitation amplitude must be finite and >= 0 m, got {a!r}")
 
 
 def _positive(obj: object, *names: str) -> None:
