@@ -120,7 +120,8 @@ def test_batch_equals_single_chain_runs(paper):
 
 def test_non_finite_drive_raises_instead_of_opening_contacts(paper):
     chain, exc, model = paper
-    with pytest.raises(dynamics.SimulationError, match="non-finite"):
+    # refused where it is made: a NaN amplitude never reaches the integrator
+    with pytest.raises(ValueError, match="finite"):
         dynamics.simulate(chain, with_amplitude(exc, math.nan), model,
                           dynamics.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
 

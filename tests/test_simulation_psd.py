@@ -90,6 +90,6 @@ def test_nonfinite_amplitude_is_refused():
 
 def test_nonfinite_state_raises(paper_chain):
     # a chain whose overlap is NaN (an invalid stiffness) must fail loudly, not run as "open"
-    bad = paper_chain.with_(beta=paper_chain.beta * np.where(np.arange(paper_chain.beta.size) == 3, np.nan, 1.0))
-    with pytest.raises((SimulationError, ValueError)):
-        simulate(bad, GaussianPulse(amplitude_m=1e-9, f_center_hz=1e4), Model(), Solver(), 1e-4)
+    nan_beta = paper_chain.beta * np.where(np.arange(paper_chain.beta.size) == 3, np.nan, 1.0)
+    with pytest.raises(ValueError, match=r"contact 4 is .*nan"):
+        paper_chain.with_(beta=nan_beta)

@@ -31,6 +31,21 @@ class Chain:
     k_actuator: float  # k_a, N/m
     k_wall: float  # k_e, N/m
 
+    def __post_init__(self) -> None:
+        beta = np.asarray(self.beta, float)
+        bad = np.flatnonzero(~(np.isfinite(beta) & (beta > 0)))
+        if bad.size:
+            raise ValueError(
+                f"chain {self.name!r}: beta of contact {bad[0] + 1} is {float(beta[bad[0]])!r}; every Hertz "
+                "coefficient must be finite and > 0 (a NaN or invalid stiffness is an error, never an "
+                "open contact). Fix the contact angle or the material.")
+        if np.asarray(self.angles_deg).shape != beta.shape:
+            raise ValueError(f"chain {self.name!r}: {np.size(self.angles_deg)} angles but {beta.size} beta values")
+        for name in ("mass", "precompression_N", "k_actuator", "k_wall"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"chain {self.name!r}: {name} must be finite and > 0, got {v!r}")
+
     @property
     def n_particles(self) -> int:
         return int(self.beta.size) + 1
