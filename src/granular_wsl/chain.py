@@ -100,6 +100,23 @@ def chain_from_table(name: str, angles_deg: Sequence[float], beta: Sequence[floa
                  k_actuator=boundary.k_actuator, k_wall=boundary.k_wall)
 
 
+def chain_table(chain: Chain, eccentricity: str) -> dict[str, object]:
+    """Columns of ``results/chains/<chain>.csv``: one row per contact (1-based, from the actuator)."""
+    n = chain.n_particles
+    return {
+        "contact": np.arange(1, n),
+        "particle_left": np.arange(1, n),
+        "particle_right": np.arange(2, n + 1),
+        "angle_deg": chain.angles_deg,
+        "beta": chain.beta,
+        "delta_m": chain.delta,
+        "k_N_per_m": chain.k,
+        "eccentricity_model": eccentricity,
+        "mass_kg": chain.mass,
+        "precompression_N": chain.precompression_N,
+    }
+
+
 def dimer_band_edges(k_soft: NDArray[np.float64] | float, k_hard: NDArray[np.float64] | float,
                      mass: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Band-edge angular frequencies (omega_a, omega_b, omega_c) of a dimer, paper Eq. (6), rad/s.

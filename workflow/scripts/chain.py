@@ -1,7 +1,5 @@
 """Rule chain: contact table (angle, beta, delta, k) and local band edges (Eq. 6) of one chain."""
-import numpy as np
-
-from granular_wsl.chain import build_chain, local_band_edges
+from granular_wsl.chain import build_chain, chain_table, local_band_edges
 from granular_wsl.io import write_csv
 from granular_wsl.logs import script_logger
 from granular_wsl.params import Boundary, Material
@@ -10,18 +8,7 @@ log = script_logger(snakemake)
 p = snakemake.params
 chain = build_chain(snakemake.wildcards.chain, p.angles_deg, Material.from_config(p.material),
                     float(p.precompression_N), Boundary.from_config(p.boundary), p.eccentricity)
-write_csv(snakemake.output.chain, {
-    "contact": np.arange(1, chain.n_particles),
-    "particle_left": np.arange(1, chain.n_particles),
-    "particle_right": np.arange(2, chain.n_particles + 1),
-    "angle_deg": chain.angles_deg,
-    "beta": chain.beta,
-    "delta_m": chain.delta,
-    "k_N_per_m": chain.k,
-    "eccentricity_model": p.eccentricity,
-    "mass_kg": chain.mass,
-    "precompression_N": chain.precompression_N,
-})
+write_csv(snakemake.output.chain, chain_table(chain, p.eccentricity))
 write_csv(snakemake.output.band_edges, local_band_edges(chain))
 log.info("chain %s: %d particles, k from %.4g to %.4g N/m", chain.name, chain.n_particles,
          chain.k.min(), chain.k.max())
