@@ -2,7 +2,7 @@
 
 (a) A half-written HDF5 is never read as valid: atomic writes (temp file + os.replace), a
     'complete' attribute checked by the readers, and a run killed mid-simulation that is
-    then started again completes.
+    then started again completes; temp files of a killed writer are removed by the next one.
 (b) Two clean runs of a small scene produce byte-identical tables (CSV) and identical HDF5
     datasets. Files that may differ, and why:
       - results/benchmarks/rules/**.tsv: measured wall-clock times and memory;
@@ -60,6 +60,17 @@ def test_truncated_hdf5_is_refused(tmp_path):
     cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
     with pytest.raises(OSError):
         read_simulation(cut)
+
+
+def test_stale_temp_files_of_a_killed_writer_are_removed(tmp_path):
+    target = tmp_path / "wsl~WSL1_drive~0.9[1].h5"  # Paramspace-like name: glob characters
+    stale = tmp_path / f".{target.name}.abc123.part"
+    other = tmp_path / ".other.h5.abc123.part"
+    stale.write_bytes(b"half")
+    other.write_bytes(b"half")
+    write_simulation(target, _sim(), {"scene": "x"})
+    assert not stale.exists() and other.exists()  # only the temp files of this target
+    read_simulation(target)
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
@@ -151,9 +162,7 @@ def test_killed_run_restarts_and_completes(tmp_path):
     assert attrs["complete"] == 1 and s.t.size == 50001 and np.isfinite(s.v).all()
     p, _ = read_psd(wd / psd)
     assert np.isfinite(p.psd).all()
-    # The stale temp file is inert: no rule reads it (inputs are named paths) and Snakemake
-    # does not track it; `find results -name '.*.part' -delete` tidies it away.
-    assert stale.exists()
+    assert not stale.exists()  # the rerun's writer removed the killed writer's temp file
 
 
 # ---------------------------------------------------------------- (b) two clean runs

@@ -6,6 +6,7 @@ interrupted job never leaves a half-written file under the final name. HDF5 file
 """
 from __future__ import annotations
 
+import glob
 import json
 import os
 import tempfile
@@ -27,9 +28,14 @@ os.umask(_UMASK)
 
 @contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` only on success."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` only on success.
+
+    Temp files of ``path`` left by a writer that was killed (SIGKILL: no cleanup ran) are
+    removed first; Snakemake's locks guarantee one writer per output at a time."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    for stale in target.parent.glob(glob.escape(f".{target.name}.") + "*.part"):
+        stale.unlink(missing_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
     os.close(fd)
     try:
