@@ -64,6 +64,10 @@ def test_small_chain_end_to_end(small_run):
     assert len(psd) >= 1 and set(psd.index) <= set(eig.index)
     for label in psd.index:  # PSD peak vs eigenvalue, within the stated uncertainty + resolution
         assert abs(psd.freq_hz[label] - eig.freq_hz[label]) <= 2 * psd.freq_uncertainty_hz[label]
+        # the solver's share comes from the work-precision report and is far below a PSD bin
+        assert 0 <= psd.solver_error_hz[label] < 0.01 * psd.resolution_uncertainty_hz[label]
+        assert psd.freq_uncertainty_hz[label] == pytest.approx(
+            psd.resolution_uncertainty_hz[label] + psd.solver_error_hz[label], rel=1e-9)
     with h5py.File(small_run / "results/sims/sweep.h5") as h:
         assert h["v"].shape == (12001, 9) and h["t"].attrs["units"] == "s"
         for a in ("solver", "rtol", "atol", "n_steps", "wall_time_s", "package_version", "config_hash"):

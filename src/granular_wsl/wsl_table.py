@@ -1,7 +1,7 @@
 """Tabulation of WSL peaks: per-scene rows and the comparison with the paper's values."""
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -31,11 +31,35 @@ def peaks_to_rows(scene: str, source: str, peaks: Sequence[WSLPeak]) -> pd.DataF
 
 
 def assemble_wsl_table(tables: Sequence[pd.DataFrame], paper: pd.DataFrame,
-                       paper_ref: Mapping[str, str | None]) -> pd.DataFrame:
+                       paper_ref: Mapping[str, str | None],
+                       work_precision: Sequence[Mapping[str, Any]] | None = None) -> pd.DataFrame:
     """Concatenate per-scene WSL rows and add paper_freq_hz, rel_error (freq/paper - 1),
-    paper_peak_particles for scenes that name a ``paper_ref`` source in ``paper``."""
+    paper_peak_particles for scenes that name a ``paper_ref`` source in ``paper``.
+
+    Uncertainty of PSD rows: ``resolution_uncertainty_hz`` (half a PSD bin, from the picker)
+    plus ``solver_error_hz``, the WSL-frequency error of the run's method and rtol in the
+    work-precision report (``numerics.solver_error_hz``; measured on the paper's chain, an
+    estimate for other chains; NaN where the report has no such method or tolerance);
+    ``freq_uncertainty_hz`` is their sum. Eigen rows have no time integration: solver error 0.
+    """
+    from .numerics import solver_error_hz
+
     frames = [t for t in tables if len(t)]
     table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=COLUMNS)
+    table["resolution_uncertainty_hz"] = table["freq_uncertainty_hz"].astype(float)
+    errs = []
+    for _, r in table.iterrows():
+        if r["source"] != "psd":
+            errs.append(0.0)
+        elif work_precision is None:
+            errs.append(np.nan)
+        else:
+            try:
+                errs.append(solver_error_hz(work_precision, str(r["solver"]), float(r["rtol"])))
+            except ValueError:
+                errs.append(np.nan)
+    table["solver_error_hz"] = errs
+    table["freq_uncertainty_hz"] = table["resolution_uncertainty_hz"] + table["solver_error_hz"]
     ref = paper.set_index(["source", "label"])
     pf, pp = [], []
     for _, r in table.iterrows():

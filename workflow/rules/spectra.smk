@@ -41,6 +41,7 @@ rule wsl_table:
         psd=lambda w: [f"results/wsl/psd_{s}.csv" for s in scenes_with("wsl_peaks")],
         eigen=lambda w: [f"results/wsl/eigen_{s}.csv" for s in scenes_with("wsl_peaks")],
         paper="data_ref/wsl_frequencies.csv",
+        work_precision="results/benchmarks/work_precision.csv",
     output:
         table="results/tables/wsl_peaks.csv",
     params:

@@ -10,5 +10,6 @@ psd = psd_along_chain(sim.t, sim.v, window=p["window"], nperseg=p["nperseg"],
                       t_start_s=float(p["t_start_s"]), f_max_hz=float(p["f_max_hz"]))
 write_psd(snakemake.output.psd, psd, {"scene": attrs["scene"], "chain": attrs["chain"],
                                       "config_hash": attrs["config_hash"],
+                                      "solver": attrs["solver"], "rtol": attrs["rtol"],
                                       "package_version": attrs["package_version"]})
 log.info("PSD %s: %d bins, resolution %.3f Hz", attrs["scene"], psd.freq_hz.size, psd.resolution_hz)

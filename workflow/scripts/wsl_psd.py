@@ -9,7 +9,9 @@ from granular_wsl.wsl_table import peaks_to_rows
 log = script_logger(snakemake)
 sc = snakemake.params.scene
 chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
-psd, _ = read_psd(snakemake.input.psd)
+psd, attrs = read_psd(snakemake.input.psd)
 peaks = pick_wsl_from_psd(psd, local_band_edges(chain), WSLCriteria(**sc["wsl"]))
-write_csv(snakemake.output.table, peaks_to_rows(sc["scene"], "psd", peaks))
+rows = peaks_to_rows(sc["scene"], "psd", peaks)
+rows["solver"], rows["rtol"] = attrs["solver"], attrs["rtol"]
+write_csv(snakemake.output.table, rows)
 log.info("%s: %s", sc["scene"], ", ".join(f"{p.label} {p.freq_hz:.1f} Hz {p.peak_particles}" for p in peaks) or "no WSL peak")
