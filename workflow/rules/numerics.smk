@@ -1,5 +1,5 @@
 # Stage: numerics (issue 3): error against run time of every integrator, and the stability suite.
-# Both are quick (~30 s and ~15 s CPU); they need no other product.
+# Both are quick (~10 s and ~5 s CPU, README "Numerics"); they need no other product.
 
 
 include: "numerics_common.smk"
