@@ -108,7 +108,8 @@ def _kill_mid_simulation(wd: Path, sig: signal.Signals, scene: str = "tiny_chirp
             assert proc.poll() is None, "snakemake ended before the simulation started"
             assert time.time() < deadline, "the simulation did not start"
             time.sleep(0.05)
-        time.sleep(2.0)  # imports done, integrating (the simulation takes ~5 s)
+        # The script opens its log after its imports, right before integrating (~3-6 s here).
+        time.sleep(0.5)
         assert not out.exists() and proc.poll() is None, "the simulation ended before the kill"
         os.killpg(proc.pid, sig)
         proc.wait(timeout=60)
@@ -123,7 +124,7 @@ def _kill_mid_simulation(wd: Path, sig: signal.Signals, scene: str = "tiny_chirp
 def test_killed_run_restarts_and_completes(tmp_path):
     cfg = tiny_config()
     sc = cfg["scenes"]["tiny_chirp"]
-    sc["duration_s"] = sc["excitation"]["sweep_s"] = 0.05
+    sc["duration_s"] = sc["excitation"]["sweep_s"] = 0.06
     sc["solver"]["method"] = "DOP853"  # SciPy path, Python right-hand side: ~5 s, time to kill it
     wd = workflow_copy(tmp_path / "wf", cfg)
     sim = wd / "results" / "sims" / "tiny_chirp.h5"
@@ -159,7 +160,7 @@ def test_killed_run_restarts_and_completes(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
 
     s, attrs = read_simulation(sim)
-    assert attrs["complete"] == 1 and s.t.size == 50001 and np.isfinite(s.v).all()
+    assert attrs["complete"] == 1 and s.t.size == 60001 and np.isfinite(s.v).all()
     p, _ = read_psd(wd / psd)
     assert np.isfinite(p.psd).all()
     assert not stale.exists()  # the rerun's writer removed the killed writer's temp file
