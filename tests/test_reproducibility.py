@@ -8,9 +8,10 @@
       - results/benchmarks/rules/**.tsv: measured wall-clock times and memory;
       - results/sims/*.h5: the attribute wall_time_s (integrator wall time), so the bytes
         differ; every dataset and every other attribute is equal;
-      - logs/**: timestamps; figures (not made here): PNG/PDF metadata (creation date).
+      - logs/**: timestamps.
     HDF5 files here carry no object timestamps (h5py's default track_times=False), so PSD,
-    space-time and synthetic-LDV files come out byte-identical as well.
+    space-time and synthetic-LDV files come out byte-identical as well; so do the figures
+    (granular_wsl.plotting writes no creation date into the PDF, PNG metadata is provenance only).
 """
 from __future__ import annotations
 
@@ -168,6 +169,7 @@ def test_killed_run_restarts_and_completes(tmp_path):
 
 # ---------------------------------------------------------------- (b) two clean runs
 EXPERIMENT = ["results/experiment/wsl_tiny_chirp.csv"]  # synthetic LDV: seeded noise and jitter
+FIGURES = ["results/figures/fig1e.png", "results/figures/fig2.png"]  # + PDFs; paper chain, no simulation
 MAY_DIFFER = ("results/benchmarks/", "results/sims/")
 
 
@@ -175,7 +177,7 @@ MAY_DIFFER = ("results/benchmarks/", "results/sims/")
 def test_two_clean_runs_identical(tmp_path):
     wds = [workflow_copy(tmp_path / name) for name in ("run1", "run2")]
     with ThreadPoolExecutor(2) as pool:  # concurrently: one core each
-        procs = list(pool.map(lambda wd: snakemake(wd, "--cores", "1", *TINY_TARGETS, *EXPERIMENT), wds))
+        procs = list(pool.map(lambda wd: snakemake(wd, "--cores", "1", *TINY_TARGETS, *EXPERIMENT, *FIGURES), wds))
     for p in procs:
         assert p.returncode == 0, p.stderr[-3000:]
     files = result_files(wds[0])
@@ -183,6 +185,7 @@ def test_two_clean_runs_identical(tmp_path):
     tables = [f for f in files if f.endswith(".csv")]
     assert {*TINY_TARGETS, "results/chains/tiny.csv", "results/tables/band_edges_tiny.csv",
             *EXPERIMENT} <= set(tables)
+    assert {*FIGURES, *(f.replace(".png", ".pdf") for f in FIGURES)} <= set(files)
     assert not any("sims/chirp" in f for f in files)  # the paper's scenes did not run
     for f in tables:
         assert (wds[0] / f).read_bytes() == (wds[1] / f).read_bytes(), f"{f} differs between runs"
