@@ -98,6 +98,12 @@ def _explain(err: jsonschema.ValidationError) -> str:
                "Fix: correct the spelling or remove the key.")
         return msg
     if v == "required":
+        m = re.match(r"'(.+)' is a required property", err.message)
+        if m:
+            key = m.group(1)
+            desc = ((sch.get("properties") or {}).get(key) or {}).get("description", "")
+            full = f"{where}.{key}" if err.absolute_path else key
+            return f"{full}: missing (required in {where}). Fix: add it. {desc}".strip()
         return f"{where}: {err.message}. Fix: add it (see the schema description)."
     if v == "type":
         typ = err.validator_value
