@@ -2,7 +2,7 @@
 (same columns as rule chain) and its local band edges (Eq. 6)."""
 import numpy as np
 
-from granular_wsl.chain import local_band_edges
+from granular_wsl.chain import chain_table, local_band_edges
 from granular_wsl.design import DesignSpec, design_angles, design_chain
 from granular_wsl.io import write_csv
 from granular_wsl.logs import script_logger
@@ -21,16 +21,7 @@ graded[spec.graded_index] = 1
 target = np.full(chain.n_particles - 1, np.nan)
 target[spec.graded_index] = spec.target_f_b_hz()
 write_csv(snakemake.output.chain, {
-    "contact": np.arange(1, chain.n_particles),
-    "particle_left": np.arange(1, chain.n_particles),
-    "particle_right": np.arange(2, chain.n_particles + 1),
-    "angle_deg": chain.angles_deg,
-    "beta": chain.beta,
-    "delta_m": chain.delta,
-    "k_N_per_m": chain.k,
-    "eccentricity_model": p.eccentricity,
-    "mass_kg": chain.mass,
-    "precompression_N": chain.precompression_N,
+    **chain_table(chain, p.eccentricity),  # the columns of rule chain, then the design's own
     "graded": graded,
     "angle_exact_deg": exact,
     "target_f_b_hz": target,
