@@ -225,6 +225,10 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
                 f"N particles has N-1 contacts. Fix: give {n - 1} angles or set n_particles: "
                 f"{len(angles) + 1}.")
     known = sorted(chain_names(config))
+    wp_chain = ((config.get("numerics") or {}).get("work_precision") or {}).get("chain")
+    if wp_chain is not None and wp_chain not in chains:
+        problems.append(f"numerics.work_precision.chain: unknown chain {wp_chain!r}. Known chains: "
+                        f"{sorted(chains)}. Fix: name one of them (designed chains are not allowed here).")
     for sname, sc in (config.get("scenes") or {}).items():
         ch = sc.get("chain")
         if ch not in chain_names(config):

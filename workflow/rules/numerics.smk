@@ -16,7 +16,7 @@ rule work_precision:
         precompression_N=config["precompression_N"],
         boundary=config["boundary"],
         damping_tau_s=config["damping_tau_s"],
-        angles_deg=config["chains"]["paper"]["angles_deg"],
+        angles_deg=numerics_wp_angles,
     log:
         "logs/numerics/work_precision.log",
     benchmark:

@@ -13,3 +13,8 @@ def numerics_wp_params(wildcards):
 
 def numerics_stability_params(wildcards):
     return numerics_cfg("stability")
+
+
+def numerics_wp_angles(wildcards):
+    """Contact angles of the chain the work-precision report runs on (numerics.work_precision.chain)."""
+    return config["chains"][config["numerics"]["work_precision"]["chain"]]["angles_deg"]
