@@ -38,7 +38,7 @@ for c in range(ncol):
     top.set_ylabel("angle (deg)")
     top.set_xticklabels([])
     top.set_title(f"{chain_name}: graded angles (soft {chain['angle_deg'][~graded].iloc[0]:g} deg)",
-                  loc="right", pad=2)
+                  loc="right", pad=2, fontsize=7)
     plotting.panel_label(top, "ab"[c])
     ax = fig.add_subplot(grid[1, c])
     mesh = plotting.psd_map(ax, psds[c].freq_hz, psds[c].psd, norm, tuple(p.f_range_hz),
@@ -56,9 +56,9 @@ for c in range(ncol):
     vnorm = Normalize(0.0, float(np.abs(sim.v[after]).max()))
     m2 = plotting.spacetime(ax2, sim.t, sim.v, vnorm, region, p.t_max_s)
     ax2.set_title(f"{fc / 1e3:g} kHz: particles {region[0]}-{region[1]}, "
-                  f"$T_B$ = {bloch.loc[sc, 'bo_period_s'] * 1e3:.2f} ms", loc="right", pad=2)
-    cb = plotting.colorbar(fig, m2, ax2, r"$|v|$ (mm/s, clipped)")
-    cb.formatter = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v * 1e3:g}")
+                  f"$T_B$ = {bloch.loc[sc, 'bo_period_s'] * 1e3:.2f} ms", loc="right", pad=2, fontsize=7)
+    cb = plotting.colorbar(fig, m2, ax2, r"$|v|$ ($\mu$m/s, clipped)")
+    cb.formatter = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v * 1e6:g}")
     cb.update_ticks()
     plotting.panel_label(ax2, "cd"[c])
 plotting.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance(p.provenance),
