@@ -828,7 +828,8 @@ def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
         sel = [r for r in rows if r["problem"] == problem and r["method"] == method]
         sel.sort(key=lambda r: float(r["cpu_s"]))
         ax.loglog([float(r["cpu_s"]) for r in sel], [float(r["error_rel_max"]) for r in sel],
-                  marker=markers.get(problem, "o"), ms=3.5, lw=1.0, label=f"{method} ({problem})")
+                  marker=markers.get(problem, "o"), ms=3.5, lw=1.0,
+                  label=f"{method} ({PROBLEM_LABELS.get(problem, problem)})")
         for r in sel:
             if str(r["chosen_default"]).lower() in ("true", "1"):
                 ax.loglog([float(r["cpu_s"])], [float(r["error_rel_max"])], "o", ms=10, mfc="none", mec="k",
@@ -836,8 +837,13 @@ def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
     ax.set_xlabel("CPU time per run (s, median of the calling thread)")
     ax.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
     ax.grid(True, which="major", lw=0.3)
-    ax.legend(fontsize=6, ncol=2, loc="lower left")
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return fig
+
+
+#: legend names of the work-precision problems (rows' ``problem``)
+PROBLEM_LABELS = {"damped": "short chirp, damped", "undamped": "short chirp, undamped",
+                  "damped_long": "40 ms, damped"}
 
 
 def save_figure(fig: Any, paths: Sequence[str], provenance: dict[str, str], title: str) -> None:
