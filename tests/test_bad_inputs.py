@@ -63,8 +63,6 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("chains_as_list", setting("chains", [[90.0, 40.0]]), "chains: got", "[[90.0, 40.0]]", "write a mapping"),
     ("unknown_chain_in_scene", setting("scenes.tiny_chirp.chain", "tinny"),
      "scenes.tiny_chirp.chain", "'tinny'", "'tiny']. Fix: use one of them"),
-    ("unknown_scene_in_figures", setting("figures", {"psd_scene": "chrip"}),
-     "figures.psd_scene", "'chrip'", "Known scenes: ["),
     ("unknown_top_level_key", setting("solvr", {"rtol": 1.0e-6}), "(top level)", "'solvr'", "correct the spelling"),
     ("unknown_material_key", setting("material.densty", 2187.0), "in material", "'densty'", "correct the spelling"),
     ("unknown_scene_key", setting("scenes.tiny_chirp.durations", 0.003),

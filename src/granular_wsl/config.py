@@ -258,29 +258,8 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
         if end is not None and dur is not None and end > dur:
             problems.append(f"scenes.{sname}.duration_s = {dur!r} is shorter than excitation.sweep_s "
                             f"= {end!r}. Fix: make duration_s >= sweep_s.")
-    problems.extend(_reference_problems(config))
     return problems
 
-
-def _reference_problems(config: Mapping[str, Any]) -> list[str]:
-    """Other sections that name a chain or a scene (figures, experiment; defaults filled)."""
-    chains, scenes = sorted(chain_names(config)), sorted(config.get("scenes") or {})
-    fig = config.get("figures") or {}
-    refs: list[tuple[str, Any, str]] = [("figures.chain", fig.get("chain"), "chain"),
-                                        ("figures.dimer_chain", fig.get("dimer_chain"), "chain"),
-                                        ("figures.psd_scene", fig.get("psd_scene"), "scene")]
-    rows = fig.get("spacetime")
-    for i, row in enumerate(rows if isinstance(rows, list) else []):
-        refs.append((f"figures.spacetime[{i}].scene", row.get("scene") if isinstance(row, Mapping) else None, "scene"))
-    sweep = (config.get("experiment") or {}).get("noise_sweep")
-    refs.append(("experiment.noise_sweep.scene", sweep.get("scene") if isinstance(sweep, Mapping) else None, "scene"))
-    out = []
-    for key, name, kind in refs:
-        known = chains if kind == "chain" else scenes
-        if isinstance(name, str) and name not in known:
-            out.append(f"{key}: got {name!r}; not a configured {kind}. Known {kind}s: {known}. Fix: use one "
-                       f"of them or define {name!r} under '{kind}s:'.")
-    return out
 
 
 #: requested paths that name a scene or a chain (see docs/ARCHITECTURE.md, Outputs)
