@@ -98,3 +98,15 @@ def test_bad_config_stops_before_any_job(tmp_path):
     assert res.returncode != 0
     assert "chains.short.angles_deg[2]" in res.stderr + res.stdout
     assert not (wd / "results").exists()
+
+
+@pytest.mark.slow
+def test_standalone_user_config_plans(tmp_path):
+    # a config with none of the paper's chains or scenes: every stage that needs them stays out
+    cfg = {k: SMALL[k] for k in ("material", "precompression_N", "boundary")}
+    cfg["chains"] = {"mine": {"angles_deg": [90, 10, 90, 20, 90, 30, 90, 40]}}
+    cfg["scenes"] = {"mine_chirp": SMALL["scenes"]["sweep"] | {"chain": "mine"}}
+    wd = _workdir(tmp_path, cfg)
+    dry = _run(wd, "-n")
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert "results/tables/wsl_peaks.csv" in dry.stdout and "fig3" not in dry.stdout

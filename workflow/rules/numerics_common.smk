@@ -17,4 +17,7 @@ def numerics_stability_params(wildcards):
 
 def numerics_wp_angles(wildcards):
     """Contact angles of the chain the work-precision report runs on (numerics.work_precision.chain)."""
-    return config["chains"][config["numerics"]["work_precision"]["chain"]]["angles_deg"]
+    name = config["numerics"]["work_precision"].get("chain")
+    if name is None:
+        name = "paper" if "paper" in config["chains"] else next(iter(config["chains"]))
+    return config["chains"][name]["angles_deg"]

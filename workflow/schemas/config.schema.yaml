@@ -5,7 +5,7 @@ description: >
   exponent (7.2e+10), otherwise YAML reads them as strings.
 type: object
 additionalProperties: false
-required: [material, precompression_N, boundary, damping_tau_s, chains, scenes]
+required: [material, precompression_N, boundary, chains, scenes]
 properties:
   material:
     description: Cylinder material and geometry (paper Sec. II, fused quartz).

@@ -10,7 +10,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      chain: {type: string, default: paper, description: "Chain (under chains:) the report runs on."}
+      chain: {type: string, description: "Chain (under chains:) the report runs on; default 'paper' if defined, else the first chain in the config."}
       duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time, s; the chirp sweeps 5-30 kHz over it (paper chain, 0.55 N)."}
       long_duration_s: {type: [number, "null"], exclusiveMinimum: 0, default: 4.0e-2, description: "Length of the compiled-only 'damped_long' problem on which the default tolerance is chosen (the pipeline's longest scene, 40 ms); null: choose on the short problem."}
       repeats: {type: integer, minimum: 3, default: 3, description: "Runs per setting; wall_s is their median (the compiled path uses max(repeats, 5))."}
