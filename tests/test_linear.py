@@ -54,3 +54,18 @@ def test_dispersion_edges_equal_eq6():
 def test_dimer_band_edges_need_ordered_stiffness():
     with pytest.raises(ValueError, match="k_soft <= k_hard"):
         dimer_band_edges(2.0, 1.0, 1.0)
+
+
+def test_paper_used_the_axis_ratio_approximation(config, material, paper_wsl):
+    # With Johnson's exact eccentricity the WSLs fall 0.9-2.5 % below the paper's values, with
+    # the paper's approximation 0.1-0.2 %: the approximation is what the paper computed.
+    from granular_wsl.chain import build_chain
+    from granular_wsl.params import Boundary
+
+    ref = paper_wsl[paper_wsl.source == "numerical"].set_index("label")["freq_hz"]
+    for model, lo, hi in (("approx", 0.0, 5e-3), ("exact", 5e-3, 5e-2)):
+        chain = build_chain("paper", config["chains"]["paper"]["angles_deg"], material,
+                            config["precompression_N"], Boundary.from_config(config["boundary"]), model)
+        got = {p.label: p.freq_hz for p in pick_wsl_from_modes(eigenmodes(chain), local_band_edges(chain))}
+        for label in ref.index:
+            assert lo <= abs(got[label] / ref[label] - 1) < hi, (model, label)
