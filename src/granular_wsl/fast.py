@@ -728,24 +728,11 @@ def excitation_params(exc: Excitation) -> NDArray[np.float64]:
     raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
 
 
-def check_chain(chain: Chain) -> None:
-    """Refuse chains whose stiffnesses are not finite and positive (never read NaN as a gap)."""
-    beta = np.asarray(chain.beta, float)
-    bad = np.flatnonzero(~(np.isfinite(beta) & (beta > 0)))
-    if bad.size:
-        j = int(bad[0])
-        raise ValueError(f"chain {chain.name!r}: beta of contact {j + 1} is {beta[j]!r}; every Hertz "
-                         "coefficient must be finite and > 0 (a NaN or invalid stiffness is an error, "
-                         "not an open contact). Fix the contact angle or the material.")
-    for key, val in (("mass", chain.mass), ("precompression_N", chain.precompression_N),
-                     ("k_actuator", chain.k_actuator), ("k_wall", chain.k_wall)):
-        if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"chain {chain.name!r}: {key} = {val!r} must be finite and > 0")
-
-
 def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """(inv_delta, k_lin/m, scalars) of one chain for the compiled right-hand side."""
-    check_chain(chain)
+    """(inv_delta, k_lin/m, scalars) of one chain for the compiled right-hand side.
+
+    ``Chain`` refuses non-finite or non-positive beta, mass, F0 and springs at construction, so
+    a NaN stiffness never reaches the kernel (where it could be mistaken for an open contact)."""
     m = chain.mass
     sc = np.zeros(N_SCALARS)
     sc[_P_F0M] = chain.precompression_N / m

@@ -471,7 +471,6 @@ def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, d
     method is kept on a stiff problem while its stability-limited step count stays below
     ``max_explicit_steps``; beyond that SimulationError says what to use instead.
     """
-    fast.check_chain(chain)  # a NaN/invalid stiffness is an error before any spectrum is taken
     info = stiffness_info(chain, model, exc, solver.rtol)
     explicit_steps = duration_s / min(info.h_stability_s, info.h_accuracy_s)
     if solver.method == "auto":
