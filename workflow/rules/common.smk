@@ -25,9 +25,13 @@ wildcard_constraints:
     chain="|".join(CHAINS + DESIGNS) or "(?!)",
 
 
+# Each scene resolved once (global settings merged with the scene's own); getters share it.
+_RESOLVED = {s: resolve_scene(config, s) for s in SCENES}
+
+
 def scene(name):
-    """The resolved scene (global settings merged with the scene's own)."""
-    return resolve_scene(config, name)
+    """The resolved scene (read-only: rules receive it as params)."""
+    return _RESOLVED[name]
 
 
 def scenes_with(product):
