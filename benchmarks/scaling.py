@@ -1,8 +1,12 @@
 """Cost of the compiled path against simulated time T and chain length N (issue 3: linear in both).
 
 N = 21, 210, 2100 (the paper's head {90,5,90,7.5,90,15} then alternating 90/40), T = 10 ms; and
-T = 5, 10, 20 ms at N = 21. Single thread, rtol = atol = 1e-8, velocities of all particles on the
-1 us grid. Prints CPU time (thread time, best of 3), steps, and time per (step x particle).
+T = 5, 10, 20 ms at N = 21. One thread, rtol = atol = 1e-8, velocities of all particles on the
+1 us grid (the single-chain kernel, through ``fast.simulate_batch`` with lanes = 1 so that the
+output buffer can be allocated and touched once: on a VM whose memory the host backs lazily,
+fresh memory costs seconds per 100 MB on first touch, which would swamp the N = 2100 run; that
+cost is printed apart). Prints CPU time (thread time, best of 3), steps, and time per
+(step x particle).
 
     python benchmarks/scaling.py        # ~15 s
 """
@@ -10,33 +14,46 @@ from __future__ import annotations
 
 import time
 
-from granular_wsl import dynamics, numerics
+import numba
+import numpy as np
+
+from granular_wsl import dynamics, fast, numerics
 from granular_wsl.chain import build_chain
 
+N_MAX = 2100
+DT = 1e-6
 
-def run(n_contacts: int, T: float, reps: int = 3):
+
+def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
     # drive amplitude of the 21-particle chain for every N (the amplitude rule of paper_problem
     # needs a dense state-space response, far too costly at N = 2100)
     _, exc, model = numerics.paper_problem(T)
     chain = build_chain("paper", numerics.paper_angles(n_contacts), numerics.PAPER_MATERIAL, 100.0,
                         numerics.PAPER_BOUNDARY)
     solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
-    best, sim = float("inf"), None
+    n_t = int(round(T / DT)) + 1
+    out = buf[: n_t * chain.n_particles].reshape(1, n_t, chain.n_particles)
+    best, res = float("inf"), None
     for _ in range(reps):
         c0 = time.thread_time()
-        sim = dynamics.simulate(chain, exc, model, solver, T)
+        res = fast.simulate_batch([chain], [exc], model, solver, T, lanes=1, out=out)
         best = min(best, time.thread_time() - c0)
-    return best, sim
+    return best, res
 
 
 def main() -> None:
-    run(20, 1e-3, 1)
+    numba.set_num_threads(1)
+    c0 = time.perf_counter()
+    buf = np.ones((int(round(20e-3 / DT)) + 1) * N_MAX)  # the largest output, touched once
+    print(f"first touch of the output buffer ({buf.nbytes / 1e6:.0f} MB): {time.perf_counter() - c0:.2f} s")
+    run(20, 1e-3, buf, 1)
     print("N     T_ms  cpu_s     steps  ns_per_step_per_particle")
     rows = [(20, 10e-3), (209, 10e-3), (2099, 10e-3), (20, 5e-3), (20, 20e-3)]
     for nc, T in rows:
-        cpu, sim = run(nc, T, reps=3 if nc < 2000 else 2)
+        cpu, res = run(nc, T, buf, reps=3 if nc < 2000 else 2)
         n = nc + 1
-        print(f"{n:<5d} {T * 1e3:<5.0f} {cpu:<9.4f} {sim.n_steps:<6d} {cpu / sim.n_steps / n * 1e9:.1f}")
+        steps = int(res.n_steps[0])
+        print(f"{n:<5d} {T * 1e3:<5.0f} {cpu:<9.4f} {steps:<6d} {cpu / steps / n * 1e9:.1f}")
 
 
 if __name__ == "__main__":

@@ -138,3 +138,72 @@ def test_unknown_method_names_the_choices(paper):
     chain, exc, model = paper
     with pytest.raises(ValueError, match="dop853-numba"):
         dynamics.simulate(chain, exc, model, dynamics.Solver("euler"), 1e-3)
+
+
+def test_generated_stage_code_is_current():
+    # _dop853_stages.py is written by dop853_codegen from SciPy's tableau; edits to either
+    # must be regenerated (python -m granular_wsl.dop853_codegen)
+    from granular_wsl import dop853_codegen
+
+    assert dop853_codegen.TARGET.read_text() == dop853_codegen.source()
+
+
+def test_generated_stage_sums_equal_the_tableau():
+    # the fused loops against a plain evaluation of the Butcher tableau (independent of codegen)
+    from granular_wsl import _dop853_stages as st
+
+    rng = np.random.default_rng(4)
+    K = rng.standard_normal((16, 37))
+    y = rng.standard_normal(37)
+    h = 3e-7
+    out = np.empty(37)
+    for s in list(range(1, 12)) + [13, 14, 15]:
+        st.stage_state(s, y, K, h, out)
+        assert np.allclose(out, y + h * (fast._A[s, :s] @ K[:s]), rtol=1e-15, atol=1e-22)
+    st.step_solution(y, K, h, out)
+    assert np.allclose(out, y + h * (fast._B @ K[:12]), rtol=1e-15, atol=1e-22)
+    e5, e3 = np.empty(37), np.empty(37)
+    st.error_estimates(K, e5, e3)
+    assert np.allclose(e5, fast._E5 @ K[:13], rtol=1e-13, atol=1e-13)
+    assert np.allclose(e3, fast._E3 @ K[:13], rtol=1e-13, atol=1e-13)
+    with pytest.raises(ValueError, match="stage index"):
+        st.stage_state(12, y, K, h, out)
+
+
+def test_compiled_sine_matches_libm():
+    import numba
+
+    @numba.njit
+    def sines(x):
+        out = np.empty(x.size)
+        for i in range(x.size):
+            out[i] = fast._sin_reduced(x[i])
+        return out
+
+    x = np.r_[np.linspace(-np.pi, np.pi, 200_001), -np.pi, np.pi, 0.0, 0.5 * np.pi, -0.5 * np.pi]
+    assert np.max(np.abs(sines(x) - np.sin(x))) <= 2.3e-16  # the fold's rounding of pi, ~1 ulp
+
+
+def test_lock_step_groups_return_chains_in_input_order(paper):
+    # lanes > 1 regroups chains by drive frequency and pads the last group; every output row
+    # must still be its own chain's solution (checked against single-chain runs)
+    chain, exc, model = paper
+    excs = [Chirp(exc.amplitude_m * a, 5e3, f, 1e-3, 0.1e-3)
+            for a, f in ((1.0, 35e3), (0.5, 20e3), (2.0, 28e3), (1.0, 22e3), (1.5, 33e3))]
+    solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
+    out = np.full((5, 1001, 2), np.nan)
+    res = fast.simulate_batch([chain] * 5, excs, model, solver, 1e-3, record=[0, 20], lanes=4, out=out)
+    assert res.v is out and np.all(np.isfinite(out))
+    for m, e in enumerate(excs):
+        single = dynamics.simulate(chain, e, model, solver, 1e-3)
+        assert numerics.rel_velocity_error(res.v[m], single.v[:, [0, 20]]) < 1e-6
+        assert res.n_steps[m] >= single.n_steps  # a group takes its chains' smallest steps
+    order = np.argsort([fast.drive_top_hz(e) for e in excs], kind="stable")
+    assert res.n_steps[order[0]] == res.n_steps[order[3]]  # the first four share a group
+
+
+def test_batch_refuses_a_wrong_output_buffer(paper):
+    chain, exc, model = paper
+    with pytest.raises(ValueError, match=r"shape \(2, 1001, 21\)"):
+        fast.simulate_batch([chain] * 2, [exc] * 2, model, dynamics.Solver("dop853-numba"), 1e-3,
+                            out=np.empty((2, 1001, 20)))

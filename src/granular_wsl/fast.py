@@ -48,8 +48,9 @@ from numpy.typing import NDArray
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from .chain import Chain
-from .dynamics import Model, Simulation, SimulationError, Solver, actuator_displacement, velocity_scale, wall_force
+from .dynamics import Model, Simulation, SimulationError, Solver, velocity_scale, wall_force
 from .excitation import Chirp, Excitation, GaussianPulse
+from ._dop853_stages import dense_coefficients, error_estimates, stage_state, step_solution
 
 #: methods served by this module (``dynamics.simulate`` dispatches every non-SciPy name here)
 FAST_METHODS: tuple[str, ...] = ("dop853-numba",)
@@ -81,13 +82,41 @@ _STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or sing
 # ----------------------------------------------------------------------------------------------
 # Excitation and right-hand side (compiled)
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")  # not inlined: inlining its branches slows _rhs 2x
-def _u0(t: float, ex: NDArray[np.float64]) -> float:
-    """Actuator displacement u0(t), same formulas as ``excitation.actuator_displacement``.
+#: Taylor coefficients (-1)^k / (2k+1)! of sin x / x in x^2, k = 1..10 (remainder on
+#: |x| <= pi/2 below (pi/2)^22 / 23! = 1.2e-18)
+_SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 11))
 
-    The only change is that whole cycles are removed from the phase before the sine (libm's
-    sine is ~5x slower beyond |x| ~ pi); the result differs from NumPy's by the rounding of the
-    phase itself, a few ulp of 2 pi f t (tested).
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _sin_reduced(x: float) -> float:
+    """sin(x) for |x| <= pi, branch-free so that loops over chains vectorise (libm's sine does
+    not): folded to |x| <= pi/2 by sin(pi - x) = sin(x), then the Taylor polynomial to x^21.
+    Within 2e-16 of libm's sine (the fold's rounding of pi; tested)."""
+    if x > 0.5 * np.pi:
+        x = np.pi - x
+    elif x < -0.5 * np.pi:
+        x = -np.pi - x
+    x2 = x * x
+    p = _SIN_TAYLOR[9]
+    p = _SIN_TAYLOR[8] + x2 * p
+    p = _SIN_TAYLOR[7] + x2 * p
+    p = _SIN_TAYLOR[6] + x2 * p
+    p = _SIN_TAYLOR[5] + x2 * p
+    p = _SIN_TAYLOR[4] + x2 * p
+    p = _SIN_TAYLOR[3] + x2 * p
+    p = _SIN_TAYLOR[2] + x2 * p
+    p = _SIN_TAYLOR[1] + x2 * p
+    p = _SIN_TAYLOR[0] + x2 * p
+    return x + x * (x2 * p)
+
+
+@nb.njit(cache=True, error_model="numpy")  # not inlined: inlining its branches slows _rhs 2x
+def _u0_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
+    """(amplitude, phase) with u0(t) = amplitude * sin(phase), phase in [-pi, pi].
+
+    Same formulas as ``excitation.actuator_displacement``, except that whole cycles are removed
+    from the phase before the sine; u0 then differs from NumPy's by the rounding of the phase
+    itself, a few ulp of 2 pi f t (tested).
     """
     A = ex[1]
     if ex[0] == 0.0:  # chirp
@@ -96,28 +125,35 @@ def _u0(t: float, ex: NDArray[np.float64]) -> float:
         T = ex[4]
         r = ex[5]
         if t < 0.0 or t > T:
-            return 0.0
+            return 0.0, 0.0
         cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
-        phase = 2 * np.pi * (cycles - np.floor(cycles + 0.5))  # same sine, argument in [-pi, pi]
         w = 1.0
         if r > 0.0:
             if t < r:
                 w = np.sin(np.pi * t / (2 * r)) ** 2
             if t > T - r:
                 w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
-        return A * w * np.sin(phase)
+        return A * w, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
     # Gaussian-modulated sine
     fc = ex[2]
     fwhm = ex[3]
     s = t - ex[4]
     env = np.exp(-4 * math.log(2.0) * s**2 / fwhm**2)
     cycles = fc * s
-    return A * env * np.sin(2 * np.pi * (cycles - np.floor(cycles + 0.5)))
+    return A * env, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _u0(t: float, ex: NDArray[np.float64]) -> float:
+    """Actuator displacement u0(t) (Eqs. of ``excitation``; see ``_u0_parts``)."""
+    amp, phase = _u0_parts(t, ex)
+    return amp * _sin_reduced(phase)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Vectorised compiled u0(t) (for tests against ``excitation.actuator_displacement``)."""
+    """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
+    the compiled path; tested against ``excitation.actuator_displacement``)."""
     out = np.empty(t.size)
     for i in range(t.size):
         out[i] = _u0(t[i], ex)
@@ -189,19 +225,15 @@ def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[n
     damp = sc[_P_DAMP]
     u0 = _u0(t, ex)
     if sc[_P_HERTZ] != 0.0:
-        xmax = 0.0
+        # series form unless some contact is far from the static state (see _rhs_lanes)
+        n_far = 0
         for j in range(nc):
             x = (y[j] - y[j + 1]) * inv_delta[j]
-            f[j] = x
-            ax = abs(x)
-            if ax > xmax:
-                xmax = ax
-        if xmax < X_SERIES:  # all contacts near the static state: exact-to-rounding series
+            n_far += abs(x) >= X_SERIES
+            f[j] = F0m * _g_series(x)
+        if n_far > 0:
             for j in range(nc):
-                f[j] = F0m * _g_series(f[j])
-        else:
-            for j in range(nc):
-                f[j] = F0m * _g(f[j])
+                f[j] = F0m * _g((y[j] - y[j + 1]) * inv_delta[j])
         xa = (u0 - y[0]) * sc[_P_INVDA]
         if xa < -1.0:
             xa = -1.0
@@ -224,70 +256,151 @@ def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[n
 
 
 # ----------------------------------------------------------------------------------------------
-# DOP853 core (compiled)
+# Right-hand side of L chains at once (lock-step lanes: loops over the chains vectorise)
 # ----------------------------------------------------------------------------------------------
 @nb.njit(cache=True, error_model="numpy")
-def _rms_scaled(x: NDArray[np.float64], scale: NDArray[np.float64]) -> float:
-    s = 0.0
-    for i in range(x.size):
-        q = x[i] / scale[i]
-        s += q * q
-    return np.sqrt(s / x.size)
+def _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
+    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
+
+    Same arithmetic as ``_rhs`` lane by lane (the series/exact switch is taken per group)."""
+    n = y.size // L // 2
+    nc = n - 1
+    hertz = sc[_P_HERTZ * L] != 0.0
+    for l in range(L):  # drive amplitude and phase per chain (branches), into fa/fe as scratch
+        fa[l], fe[l] = _u0_parts(t, ex[l])
+    for l in range(L):  # the sines of all chains at once (vectorises)
+        fa[l] = fa[l] * _sin_reduced(fe[l])
+    for l in range(L):
+        u0 = fa[l]
+        if hertz:
+            xa = (u0 - y[l]) * sc[_P_INVDA * L + l]
+            if xa < -1.0:
+                xa = -1.0
+            xe = y[nc * L + l] * sc[_P_INVDE * L + l]
+            if xe < -1.0:
+                xe = -1.0
+            fa[l] = sc[_P_F0M * L + l] * xa
+            fe[l] = sc[_P_F0M * L + l] * xe
+        else:
+            fa[l] = sc[_P_KAM * L + l] * (u0 - y[l])
+            fe[l] = sc[_P_KEM * L + l] * y[nc * L + l]
+    if hertz:
+        # series form unless some contact is far from the static state (then the exact form
+        # for the whole group), in one pass: the count of far contacts vectorises, a max does not
+        n_far = 0
+        for j in range(nc):
+            for l in range(L):
+                q = j * L + l
+                x = (y[q] - y[q + L]) * inv_delta[q]
+                n_far += abs(x) >= X_SERIES
+                f[q] = sc[_P_F0M * L + l] * _g_series(x)
+        if n_far > 0:
+            for j in range(nc):
+                for l in range(L):
+                    q = j * L + l
+                    f[q] = sc[_P_F0M * L + l] * _g((y[q] - y[q + L]) * inv_delta[q])
+    else:
+        for q in range(nc * L):
+            f[q] = klin_m[q] * (y[q] - y[q + L])
+    off = n * L  # dy = [v, (f_{j-1} - f_j)/m - v/tau], first and last particle with fa, fe
+    for l in range(L):
+        dy[l] = y[off + l]
+        dy[off + l] = fa[l] - f[l] - sc[_P_DAMP * L + l] * y[off + l]
+    for j in range(1, nc):
+        for l in range(L):
+            q = j * L + l
+            dy[q] = y[off + q]
+            dy[off + q] = f[q - L] - f[q] - sc[_P_DAMP * L + l] * y[off + q]
+    for l in range(L):
+        q = nc * L + l
+        dy[q] = y[off + q]
+        dy[off + q] = f[q - L] - fe[l] - sc[_P_DAMP * L + l] * y[off + q]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
+    """Right-hand side of one chain (L = 1, ``_rhs``) or of L chains in lane-major layout."""
+    if L == 1:
+        _rhs(t, y, dy, f, inv_delta, klin_m, sc, ex[0])
+    else:
+        _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L)
+
+
+# ----------------------------------------------------------------------------------------------
+# DOP853 core (compiled): one chain (L = 1) or L chains in lock step
+# ----------------------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _interpolant(F, y, q, x, x1):
+    """Hairer's 7th-order dense output of component q at x = (t - t_n)/h: Horner form of
+    SciPy's Dop853DenseOutput with its alternating factors x and 1 - x."""
+    return ((((((F[6, q] * x + F[5, q]) * x1 + F[4, q]) * x + F[3, q]) * x1
+              + F[2, q]) * x + F[1, q]) * x1 + F[0, q]) * x + y[q]
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _dop853_core(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-                 max_steps, A, B, C, E3, E5, D, rec, out_u, out_v):
-    """Integrate from y = 0 at t = 0 to t_end; write u, v of particles ``rec`` on the grid.
+def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
+            max_steps, C, rec, out_u, out_v, dest, L):
+    """Integrate L chains from y = 0 at t = 0 to t_end; write u, v of particles ``rec`` on the grid.
 
-    out_u/out_v have shape (n_t, rec.size) (out_u may have 0 columns: velocities only).
-    Returns (status, n_steps, n_rejected, n_rhs, t_reached).
+    State and parameter vectors are flat and lane-major (index i*L + l: component i, chain l);
+    with L = 1 that is the plain layout of one chain. ``ex`` has shape (L, N_EXC); out_u and
+    out_v have shape (rows, n_t, rec.size), chain l writes row dest[l] (out_u may have 0
+    columns: velocities only).
+
+    L = 1 is SciPy's DOP853 step by step. For L > 1 the chains share one step size, accepted
+    only when *every* chain's own SciPy error norm is below 1, so each meets its tolerance.
+    The stage sums, error estimates and dense-output coefficients are the generated fused loops
+    of ``_dop853_stages`` (SciPy's tableau as literals). Returns
+    (status, n_steps, n_rejected, n_rhs, t_reached).
     """
-    n = 2 * (inv_delta.size + 1)
+    nL = atol_vec.size
+    n = nL // L  # state components per chain
     npart = n // 2
-    K = np.zeros((N_STAGES_EXTENDED, n))
-    y = np.zeros(n)
-    y_new = np.empty(n)
-    ytmp = np.empty(n)
-    scale = np.empty(n)
-    err5 = np.empty(n)
-    err3 = np.empty(n)
-    F = np.empty((7, n))
-    scratch = np.empty(npart - 1)
-    f = np.empty(n)
-    f_new = np.empty(n)
-    rec_u = out_u.shape[1] > 0
+    K = np.zeros((N_STAGES_EXTENDED, nL))  # K[0] = f(t, y) (first same as last: K[12] -> K[0])
+    y = np.zeros(nL)
+    y_new = np.empty(nL)
+    ytmp = np.empty(nL)
+    err5 = np.empty(nL)
+    err3 = np.empty(nL)
+    F = np.empty((7, nL))
+    f_sc = np.empty((npart - 1) * L)
+    fa = np.empty(L)
+    fe = np.empty(L)
+    e5l = np.empty(L)
+    e3l = np.empty(L)
+    ysl = np.empty(L)
     nrec = rec.size
-    for k in range(nrec):
-        out_v[0, k] = 0.0
-        if rec_u:
-            out_u[0, k] = 0.0
-
+    rec_u = out_u.shape[2] > 0
+    for l in range(L):
+        for k in range(nrec):
+            out_v[dest[l], 0, k] = 0.0
+            if rec_u:
+                out_u[dest[l], 0, k] = 0.0
     t = 0.0
-    _rhs(t, y, f, scratch, inv_delta, klin_m, sc, ex)
+    _rhs_any(t, y, K[0], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
     n_rhs = 1
-    # initial step, SciPy's select_initial_step (Hairer-Norsett-Wanner II.4), order 7
-    for i in range(n):
-        scale[i] = atol_vec[i] + abs(y[i]) * rtol
-    d0 = _rms_scaled(y, scale)
-    d1 = _rms_scaled(f, scale)
-    if d0 < 1e-5 or d1 < 1e-5:
-        h0 = 1e-6
-    else:
-        h0 = 0.01 * d0 / d1
-    h0 = min(h0, t_end)
-    for i in range(n):
-        ytmp[i] = y[i] + h0 * f[i]
-    _rhs(t + h0, ytmp, err5, scratch, inv_delta, klin_m, sc, ex)
+    # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7). From
+    # y0 = 0 its d0 vanishes, so h0 = 1e-6 and the scale is atol; per chain, smallest of the group.
+    h0 = min(1e-6, t_end)
+    for q in range(nL):
+        ytmp[q] = h0 * K[0, q]
+    _rhs_any(t + h0, ytmp, err5, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
     n_rhs += 1
-    for i in range(n):
-        err5[i] = err5[i] - f[i]
-    d2 = _rms_scaled(err5, scale) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    h_abs = min(100 * h0, h1, t_end, max_step)
+    h_abs = min(100 * h0, t_end, max_step)
+    for l in range(L):
+        d1 = 0.0
+        d2 = 0.0
+        for i in range(n):
+            q = i * L + l
+            d1 += (K[0, q] / atol_vec[q]) ** 2
+            d2 += ((err5[q] - K[0, q]) / atol_vec[q]) ** 2
+        d1 = np.sqrt(d1 / n)
+        d2 = np.sqrt(d2 / n) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(h_abs, h1)
 
     n_steps = 0
     n_rej = 0
@@ -311,315 +424,19 @@ def _dop853_core(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_ve
             h = t_new - t
             h_abs = abs(h)
             # ---- one RK step (SciPy rk_step) ----
-            for i in range(n):
-                K[0, i] = f[i]
             for s in range(1, N_STAGES):
-                for i in range(n):
-                    ytmp[i] = 0.0
-                for k in range(s):
-                    a = A[s, k]
-                    if a != 0.0:
-                        for i in range(n):
-                            ytmp[i] += a * K[k, i]
-                for i in range(n):
-                    ytmp[i] = y[i] + h * ytmp[i]
-                _rhs(t + C[s] * h, ytmp, K[s], scratch, inv_delta, klin_m, sc, ex)
-            for i in range(n):
-                ytmp[i] = 0.0
-            for k in range(N_STAGES):
-                b = B[k]
-                if b != 0.0:
-                    for i in range(n):
-                        ytmp[i] += b * K[k, i]
-            for i in range(n):
-                y_new[i] = y[i] + h * ytmp[i]
-            _rhs(t + h, y_new, f_new, scratch, inv_delta, klin_m, sc, ex)
-            for i in range(n):
-                K[N_STAGES, i] = f_new[i]
+                stage_state(s, y, K, h, ytmp)
+                _rhs_any(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+            step_solution(y, K, h, y_new)
+            _rhs_any(t + h, y_new, K[N_STAGES], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
             n_rhs += N_STAGES
-            # ---- error estimate (SciPy DOP853._estimate_error_norm) ----
-            for i in range(n):
-                err5[i] = 0.0
-                err3[i] = 0.0
-            for k in range(N_STAGES + 1):
-                c5 = E5[k]
-                c3 = E3[k]
-                if c5 != 0.0 or c3 != 0.0:
-                    for i in range(n):
-                        err5[i] += c5 * K[k, i]
-                        err3[i] += c3 * K[k, i]
-            e5n = 0.0
-            e3n = 0.0
-            ysum = 0.0
-            for i in range(n):
-                sc_i = atol_vec[i] + max(abs(y[i]), abs(y_new[i])) * rtol
-                q5 = err5[i] / sc_i
-                q3 = err3[i] / sc_i
-                e5n += q5 * q5
-                e3n += q3 * q3
-                ysum += y_new[i]
-            if not math.isfinite(ysum):
-                return NON_FINITE, n_steps, n_rej, n_rhs, t
-            if e5n == 0.0 and e3n == 0.0:
-                err_norm = 0.0
-            else:
-                err_norm = h_abs * e5n / np.sqrt((e5n + 0.01 * e3n) * n)
-            if not math.isfinite(err_norm):
-                return NON_FINITE, n_steps, n_rej, n_rhs, t
-            if err_norm < 1.0:
-                if err_norm == 0.0:
-                    factor = 10.0
-                else:
-                    factor = min(10.0, 0.9 * err_norm**err_exp)
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                break
-            h_abs *= max(0.2, 0.9 * err_norm**err_exp)
-            rejected = True
-            n_rej += 1
-        n_steps += 1
-        # ---- dense output onto the sampling grid (SciPy DOP853._dense_output_impl) ----
-        j_end = i_grid
-        while j_end < n_t and j_end * dt_sample <= t_new:
-            j_end += 1
-        if j_end > i_grid:
-            for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
-                for i in range(n):
-                    ytmp[i] = 0.0
-                for k in range(s):
-                    a = A[s, k]
-                    if a != 0.0:
-                        for i in range(n):
-                            ytmp[i] += a * K[k, i]
-                for i in range(n):
-                    ytmp[i] = y[i] + h * ytmp[i]
-                _rhs(t + C[s] * h, ytmp, K[s], scratch, inv_delta, klin_m, sc, ex)
-            n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
-            for i in range(n):
-                dyi = y_new[i] - y[i]
-                F[0, i] = dyi
-                F[1, i] = h * K[0, i] - dyi
-                F[2, i] = 2 * dyi - h * (f_new[i] + K[0, i])
-            for r in range(4):
-                for i in range(n):
-                    F[3 + r, i] = 0.0
-                for k in range(N_STAGES_EXTENDED):
-                    dk = D[r, k]
-                    if dk != 0.0:
-                        for i in range(n):
-                            F[3 + r, i] += dk * K[k, i]
-                for i in range(n):
-                    F[3 + r, i] *= h
-            i0 = 0 if rec_u else npart  # interpolate velocities only unless u is recorded
-            for jg in range(i_grid, j_end):
-                x = (jg * dt_sample - t) / h
-                x1 = 1.0 - x
-                # Horner form of SciPy's Dop853DenseOutput, alternating factors x and 1 - x
-                for i in range(i0, n):
-                    ytmp[i] = ((((((F[6, i] * x + F[5, i]) * x1 + F[4, i]) * x + F[3, i]) * x1
-                                 + F[2, i]) * x + F[1, i]) * x1 + F[0, i]) * x + y[i]
-                for kk in range(nrec):
-                    p = rec[kk]
-                    out_v[jg, kk] = ytmp[p + npart]
-                    if rec_u:
-                        out_u[jg, kk] = ytmp[p]
-            i_grid = j_end
-        t = t_new
-        for i in range(n):
-            y[i] = y_new[i]
-            f[i] = f_new[i]
-    return OK, n_steps, n_rej, n_rhs, t
-
-
-@nb.njit(cache=True, parallel=True, error_model="numpy")
-def _dop853_batch(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-                  max_steps, A, B, C, E3, E5, D, rec, out_v, stats):
-    """M independent chains (rows of the parameter arrays), ``prange`` over chains."""
-    M = inv_delta.shape[0]
-    no_u = np.empty((0, 0))
-    for m in nb.prange(M):
-        status, n_steps, n_rej, n_rhs, t_reached = _dop853_core(
-            inv_delta[m], klin_m[m], sc[m], ex[m], t_end, dt_sample, n_t, rtol, atol_vec[m],
-            max_step, max_steps, A, B, C, E3, E5, D, rec, no_u[:n_t, :0], out_v[m])
-        stats[m, 0] = status
-        stats[m, 1] = n_steps
-        stats[m, 2] = n_rej
-        stats[m, 3] = n_rhs
-        stats[m, 4] = t_reached
-
-
-# ----------------------------------------------------------------------------------------------
-# Lock-step batch core: L chains share one step sequence, loops run over the lanes (SIMD)
-# ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
-def _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
-    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
-
-    Same arithmetic as ``_rhs`` lane by lane (the series/exact switch is taken per group)."""
-    n = y.size // L // 2
-    nc = n - 1
-    hertz = sc[_P_HERTZ * L] != 0.0
-    for l in range(L):
-        u0 = _u0(t, ex[l])
-        if hertz:
-            xa = (u0 - y[l]) * sc[_P_INVDA * L + l]
-            if xa < -1.0:
-                xa = -1.0
-            xe = y[nc * L + l] * sc[_P_INVDE * L + l]
-            if xe < -1.0:
-                xe = -1.0
-            fa[l] = sc[_P_F0M * L + l] * xa
-            fe[l] = sc[_P_F0M * L + l] * xe
-        else:
-            fa[l] = sc[_P_KAM * L + l] * (u0 - y[l])
-            fe[l] = sc[_P_KEM * L + l] * y[nc * L + l]
-    m = nc * L
-    if hertz:
-        xmax = 0.0
-        for q in range(m):
-            x = (y[q] - y[q + L]) * inv_delta[q]
-            f[q] = x
-            ax = abs(x)
-            if ax > xmax:
-                xmax = ax
-        if xmax < X_SERIES:
-            for j in range(nc):
-                for l in range(L):
-                    f[j * L + l] = sc[_P_F0M * L + l] * _g_series(f[j * L + l])
-        else:
-            for j in range(nc):
-                for l in range(L):
-                    f[j * L + l] = sc[_P_F0M * L + l] * _g(f[j * L + l])
-    else:
-        for q in range(m):
-            f[q] = klin_m[q] * (y[q] - y[q + L])
-    off = n * L
-    for q in range(off):
-        dy[q] = y[off + q]
-    for l in range(L):
-        d = sc[_P_DAMP * L + l]
-        dy[off + l] = fa[l] - f[l] - d * y[off + l]
-        dy[off + nc * L + l] = f[(nc - 1) * L + l] - fe[l] - d * y[off + nc * L + l]
-    for j in range(1, nc):
-        for l in range(L):
-            q = j * L + l
-            dy[off + q] = f[q - L] - f[q] - sc[_P_DAMP * L + l] * y[off + q]
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _dop853_lanes(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-                  max_steps, A, B, C, E3, E5, D, rec, out_v, L):
-    """DOP853 for L chains in lock step: one step size for the group, accepted only when every
-    chain's own error norm (SciPy's, per chain) is below 1, so each chain meets its tolerance.
-    Flat arrays, index i*L + l. Writes out_v[l, grid, k]. Returns (status, steps, rejected, rhs, t)."""
-    nL = atol_vec.size
-    n = nL // L
-    npart = n // 2
-    K = np.zeros((N_STAGES_EXTENDED, nL))
-    y = np.zeros(nL)
-    y_new = np.empty(nL)
-    ytmp = np.empty(nL)
-    err5 = np.empty(nL)
-    err3 = np.empty(nL)
-    F = np.empty((7, nL))
-    f_sc = np.empty((npart - 1) * L)
-    fa = np.empty(L)
-    fe = np.empty(L)
-    f = np.empty(nL)
-    f_new = np.empty(nL)
-    e5l = np.empty(L)
-    e3l = np.empty(L)
-    nrec = rec.size
-    for l in range(L):
-        for k in range(nrec):
-            out_v[l, 0, k] = 0.0
-    t = 0.0
-    _rhs_lanes(t, y, f, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
-    n_rhs = 1
-    # initial step: SciPy's rule per chain (y0 = 0: h0 = 1e-6), the smallest over the group
-    h0 = min(1e-6, t_end)
-    for q in range(nL):
-        ytmp[q] = h0 * f[q]
-    _rhs_lanes(t + h0, ytmp, err5, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
-    n_rhs += 1
-    h_abs = min(100 * h0, t_end, max_step)
-    for l in range(L):
-        d1 = 0.0
-        d2 = 0.0
-        for i in range(n):
-            q = i * L + l
-            d1 += (f[q] / atol_vec[q]) ** 2
-            d2 += ((err5[q] - f[q]) / atol_vec[q]) ** 2
-        d1 = np.sqrt(d1 / n)
-        d2 = np.sqrt(d2 / n) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-        h_abs = min(h_abs, h1)
-    n_steps = 0
-    n_rej = 0
-    i_grid = 1
-    err_exp = -1.0 / 8.0
-    while t < t_end:
-        if n_steps >= max_steps:
-            return MAX_STEPS, n_steps, n_rej, n_rhs, t
-        min_step = 10 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs > max_step:
-            h_abs = max_step
-        elif h_abs < min_step:
-            h_abs = min_step
-        rejected = False
-        while True:
-            if h_abs < min_step:
-                return TOO_SMALL_STEP, n_steps, n_rej, n_rhs, t
-            t_new = t + h_abs
-            if t_new > t_end:
-                t_new = t_end
-            h = t_new - t
-            h_abs = abs(h)
-            for q in range(nL):
-                K[0, q] = f[q]
-            for s in range(1, N_STAGES):
-                for q in range(nL):
-                    ytmp[q] = 0.0
-                for k in range(s):
-                    a = A[s, k]
-                    if a != 0.0:
-                        for q in range(nL):
-                            ytmp[q] += a * K[k, q]
-                for q in range(nL):
-                    ytmp[q] = y[q] + h * ytmp[q]
-                _rhs_lanes(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
-            for q in range(nL):
-                ytmp[q] = 0.0
-            for k in range(N_STAGES):
-                b = B[k]
-                if b != 0.0:
-                    for q in range(nL):
-                        ytmp[q] += b * K[k, q]
-            for q in range(nL):
-                y_new[q] = y[q] + h * ytmp[q]
-            _rhs_lanes(t + h, y_new, f_new, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
-            for q in range(nL):
-                K[N_STAGES, q] = f_new[q]
-            n_rhs += N_STAGES
-            for q in range(nL):
-                err5[q] = 0.0
-                err3[q] = 0.0
-            for k in range(N_STAGES + 1):
-                c5 = E5[k]
-                c3 = E3[k]
-                if c5 != 0.0 or c3 != 0.0:
-                    for q in range(nL):
-                        err5[q] += c5 * K[k, q]
-                        err3[q] += c3 * K[k, q]
+            # ---- error norm of each chain (SciPy DOP853._estimate_error_norm) ----
+            error_estimates(K, err5, err3)
             for l in range(L):
                 e5l[l] = 0.0
                 e3l[l] = 0.0
-            ysum = 0.0
-            for i in range(n):
+                ysl[l] = 0.0
+            for i in range(n):  # per-lane sums (a scalar sum here would stop the vectorisation)
                 for l in range(L):
                     q = i * L + l
                     sc_q = atol_vec[q] + max(abs(y[q]), abs(y_new[q])) * rtol
@@ -627,7 +444,10 @@ def _dop853_lanes(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_v
                     q3 = err3[q] / sc_q
                     e5l[l] += q5 * q5
                     e3l[l] += q3 * q3
-                    ysum += y_new[q]
+                    ysl[l] += y_new[q]
+            ysum = 0.0
+            for l in range(L):
+                ysum += ysl[l]
             if not math.isfinite(ysum):
                 return NON_FINITE, n_steps, n_rej, n_rhs, t
             err_norm = 0.0
@@ -651,64 +471,57 @@ def _dop853_lanes(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_v
             rejected = True
             n_rej += 1
         n_steps += 1
+        # ---- dense output onto the sampling grid (SciPy DOP853._dense_output_impl) ----
         j_end = i_grid
         while j_end < n_t and j_end * dt_sample <= t_new:
             j_end += 1
         if j_end > i_grid:
             for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
-                for q in range(nL):
-                    ytmp[q] = 0.0
-                for k in range(s):
-                    a = A[s, k]
-                    if a != 0.0:
-                        for q in range(nL):
-                            ytmp[q] += a * K[k, q]
-                for q in range(nL):
-                    ytmp[q] = y[q] + h * ytmp[q]
-                _rhs_lanes(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+                stage_state(s, y, K, h, ytmp)
+                _rhs_any(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
-            v0 = npart * L  # velocities only
-            for q in range(v0, nL):
-                dyq = y_new[q] - y[q]
-                F[0, q] = dyq
-                F[1, q] = h * K[0, q] - dyq
-                F[2, q] = 2 * dyq - h * (f_new[q] + K[0, q])
-            for r in range(4):
-                for q in range(v0, nL):
-                    F[3 + r, q] = 0.0
-                for k in range(N_STAGES_EXTENDED):
-                    dk = D[r, k]
-                    if dk != 0.0:
-                        for q in range(v0, nL):
-                            F[3 + r, q] += dk * K[k, q]
-                for q in range(v0, nL):
-                    F[3 + r, q] *= h
+            q0 = 0 if rec_u else npart * L  # interpolate velocities only unless u is recorded
+            dense_coefficients(y, y_new, K, h, F, q0, nL)
             for jg in range(i_grid, j_end):
                 x = (jg * dt_sample - t) / h
                 x1 = 1.0 - x
-                for kk in range(nrec):
-                    base = (npart + rec[kk]) * L
-                    for l in range(L):
-                        q = base + l
-                        out_v[l, jg, kk] = ((((((F[6, q] * x + F[5, q]) * x1 + F[4, q]) * x + F[3, q]) * x1
-                                              + F[2, q]) * x + F[1, q]) * x1 + F[0, q]) * x + y[q]
+                if L == 1:  # whole state at once (vectorises), then pick the recorded particles
+                    for q in range(q0, nL):
+                        ytmp[q] = _interpolant(F, y, q, x, x1)
+                    r0 = dest[0]
+                    for kk in range(nrec):
+                        out_v[r0, jg, kk] = ytmp[npart + rec[kk]]
+                    if rec_u:
+                        for kk in range(nrec):
+                            out_u[r0, jg, kk] = ytmp[rec[kk]]
+                else:  # loops over the lanes vectorise
+                    for kk in range(nrec):
+                        base = (npart + rec[kk]) * L
+                        for l in range(L):
+                            out_v[dest[l], jg, kk] = _interpolant(F, y, base + l, x, x1)
+                        if rec_u:
+                            base = rec[kk] * L
+                            for l in range(L):
+                                out_u[dest[l], jg, kk] = _interpolant(F, y, base + l, x, x1)
             i_grid = j_end
         t = t_new
         for q in range(nL):
             y[q] = y_new[q]
-            f[q] = f_new[q]
+            K[0, q] = K[N_STAGES, q]
     return OK, n_steps, n_rej, n_rhs, t
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
-def _dop853_lanes_batch(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-                        max_steps, A, B, C, E3, E5, D, rec, out_v, stats, L):
-    """Groups of L chains (flat lane-major parameter blocks), ``prange`` over groups."""
+def _dop853_groups(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
+                   max_steps, C, rec, out_v, dest, stats, L):
+    """G groups of L chains (rows: flat lane-major parameter blocks), ``prange`` over groups;
+    chain l of group g writes row dest[g, l] of out_v."""
     G = inv_delta.shape[0]
+    no_u = np.empty((1, 1, 0))
     for g in nb.prange(G):
-        status, n_steps, n_rej, n_rhs, t_reached = _dop853_lanes(
+        status, n_steps, n_rej, n_rhs, t_reached = _dop853(
             inv_delta[g], klin_m[g], sc[g], ex[g], t_end, dt_sample, n_t, rtol, atol_vec[g],
-            max_step, max_steps, A, B, C, E3, E5, D, rec, out_v[g], L)
+            max_step, max_steps, C, rec, no_u, out_v, dest[g], L)
         stats[g, 0] = status
         stats[g, 1] = n_steps
         stats[g, 2] = n_rej
@@ -745,11 +558,25 @@ def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArr
     return 1.0 / chain.delta, chain.k / m, sc
 
 
-def atol_vector(chain: Chain, exc: Excitation, solver: Solver) -> NDArray[np.float64]:
-    """Absolute tolerances as in ``dynamics.simulate``: atol*A (u) and atol*A*omega_max (v)."""
+def atol_vector(chain: Chain, exc: Excitation, solver: Solver,
+                scale: tuple[float, float] | None = None) -> NDArray[np.float64]:
+    """Absolute tolerances as in ``dynamics.simulate``: atol*A (u) and atol*A*omega_max (v).
+
+    ``scale`` = (A, omega_max) from ``dynamics.velocity_scale`` if already computed."""
     n = chain.n_particles
-    A, omega_max = velocity_scale(chain, exc)
+    A, omega_max = velocity_scale(chain, exc) if scale is None else scale
     return np.concatenate((np.full(n, solver.atol * A), np.full(n, solver.atol * A * omega_max)))
+
+
+def drive_top_hz(exc: Excitation) -> float:
+    """Highest frequency the drive puts in (Hz): a chirp's larger end frequency, a pulse's
+    centre plus 2/FWHM (the envelope's spectrum is ~1e-4 of its peak there). Orders chains
+    for lock-step groups; the integrator's step follows it."""
+    if isinstance(exc, Chirp):
+        return max(exc.f_start_hz, exc.f_end_hz)
+    if isinstance(exc, GaussianPulse):
+        return exc.f_center_hz + 2.0 / exc.fwhm_s
+    raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
 
 
 def _grid(duration_s: float, dt: float) -> tuple[int, NDArray[np.float64]]:
@@ -766,6 +593,7 @@ def _check_method(solver: Solver) -> None:
 
 
 _WARM = False
+_DEST1 = np.zeros(1, dtype=np.int64)  # one chain writes row 0
 
 
 def _ensure_compiled() -> None:
@@ -776,9 +604,9 @@ def _ensure_compiled() -> None:
         return
     sc = np.zeros(N_SCALARS)
     sc[_P_F0M] = sc[_P_INVDA] = sc[_P_INVDE] = sc[_P_HERTZ] = 1.0
-    out = np.empty((3, 2))
-    _dop853_core(np.ones(1), np.ones(1), sc, np.array([1.0, 0.0, 1.0, 1.0, 1.0, 0.0]), 2e-6, 1e-6, 3, 1e-3,
-                 np.ones(4), math.inf, 1000, _A, _B, _C, _E3, _E5, _D, np.arange(2, dtype=np.int64), out, out.copy())
+    out = np.empty((1, 3, 2))
+    _dop853(np.ones(1), np.ones(1), sc, np.array([[1.0, 0.0, 1.0, 1.0, 1.0, 0.0]]), 2e-6, 1e-6, 3, 1e-3,
+            np.ones(4), math.inf, 1000, _C, np.arange(2, dtype=np.int64), out, out.copy(), _DEST1, 1)
     _WARM = True
 
 
@@ -802,9 +630,9 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     t_end = float(t_grid[-1])
     _ensure_compiled()
     start = time.perf_counter()
-    status, n_steps, n_rej, n_rhs, t_reached = _dop853_core(
-        inv_delta, klin_m, sc, ex, t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
-        float(solver.max_step_s), int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out_u, out_v)
+    status, n_steps, n_rej, n_rhs, t_reached = _dop853(
+        inv_delta, klin_m, sc, ex[None, :], t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
+        float(solver.max_step_s), int(max_steps), _C, rec, out_u[None], out_v[None], _DEST1, 1)
     wall = time.perf_counter() - start
     if status != OK:
         raise SimulationError(f"{solver.method}: {_STATUS_TEXT[status]} at t = {t_reached:.6g} s "
@@ -812,7 +640,7 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
                               "method 'Radau' (numerics.choose_method routes automatically)")
     if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
         raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
-    return Simulation(t=t_grid, u=out_u, v=out_v, u0=actuator_displacement(exc, t_grid),
+    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),  # the drive the kernel saw
                       f_wall=wall_force(chain, out_u[:, -1], model), solver=f"granular_wsl.fast.{solver.method}",
                       rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
                       wall_time_s=wall, extra={"n_rejected": int(n_rej)})
@@ -834,7 +662,8 @@ class BatchResult:
 
 def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
                    solver: Solver, duration_s: float, record: Sequence[int] | None = None,
-                   max_steps: int = 20_000_000, lanes: int = 16) -> BatchResult:
+                   max_steps: int = 20_000_000, lanes: int = 16,
+                   out: NDArray[np.float64] | None = None) -> BatchResult:
     """Advance M chains (same N; any angles, F0, drive amplitudes or frequencies) in one call.
 
     ``lanes = 1``: every chain keeps its own adaptive step (results equal the single-chain
@@ -843,6 +672,9 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     so every chain meets the tolerance; the loops then run over the L chains and vectorise
     (SIMD). Groups (or chains) are spread over ``numba.get_num_threads()`` threads.
     ``record`` picks the particles (0-based) whose velocities are stored (default all).
+    ``out``: optional C-contiguous float64 array of shape (M, n_t, len(record)) to write the
+    velocities into (a sweep running many batches reuses one buffer instead of faulting in
+    fresh memory for every batch); ``BatchResult.v`` is then ``out``.
     Raises SimulationError naming the first chain (or group) that failed.
     """
     _check_method(solver)
@@ -864,38 +696,48 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     sc = np.empty((M, N_SCALARS))
     ex = np.empty((M, N_EXC))
     atol = np.empty((M, 2 * n))
+    omega_max = np.empty(M)
     for m, (c, e) in enumerate(zip(chains, excitations)):
         inv_delta[m], klin_m[m], sc[m] = chain_params(c, model)
         ex[m] = excitation_params(e)
-        atol[m] = atol_vector(c, e, solver)
+        amp, omega_max[m] = velocity_scale(c, e)
+        atol[m] = atol_vector(c, e, solver, (amp, omega_max[m]))
     if not (isinstance(lanes, int) and lanes >= 1):
         raise ValueError(f"simulate_batch: lanes must be a positive integer, got {lanes!r}")
-    if lanes == 1:
-        out_v = np.empty((M, n_t, rec.size))
-        stats = np.zeros((M, 5))
-        start = time.perf_counter()
-        _dop853_batch(inv_delta, klin_m, sc, ex, float(t_grid[-1]), solver.dt_sample_s, n_t, solver.rtol,
-                      atol, float(solver.max_step_s), int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out_v, stats)
-        wall = time.perf_counter() - start
-    else:
-        L = lanes
-        G = -(-M // L)
-        pad = np.r_[np.arange(M), np.full(G * L - M, M - 1)]  # pad the last group with copies
+    L = lanes
+    G = -(-M // L)
+    # Lock-step groups take the smallest step of their chains, so group chains that need
+    # similar steps: sorted by the drive's top frequency, then by the chain's top eigenfrequency
+    # (10-30 % fewer steps than arbitrary groups in a frequency sweep; no effect when L = 1).
+    order = np.lexsort((omega_max, [drive_top_hz(e) for e in excitations])) if L > 1 else np.arange(M)
+    # pad the last group with copies of its last chain; a copy computes the same numbers bit
+    # for bit in the same thread, so it may write the same output row
+    slots = np.r_[order, np.full(G * L - M, order[-1])]
+    dest = slots.reshape(G, L)
 
-        def lane_major(a: NDArray[np.float64]) -> NDArray[np.float64]:  # (M, k) -> (G, k*L)
-            b = a[pad].reshape(G, L, -1)
-            return np.ascontiguousarray(b.transpose(0, 2, 1).reshape(G, -1))
+    def lane_major(a: NDArray[np.float64]) -> NDArray[np.float64]:  # (M, k) -> (G, k*L), i*L + l
+        b = a[slots].reshape(G, L, -1)
+        return np.ascontiguousarray(b.transpose(0, 2, 1).reshape(G, -1))
 
-        out = np.empty((G, L, n_t, rec.size))
-        gstats = np.zeros((G, 5))
-        start = time.perf_counter()
-        _dop853_lanes_batch(lane_major(inv_delta), lane_major(klin_m), lane_major(sc),
-                            np.ascontiguousarray(ex[pad].reshape(G, L, N_EXC)), float(t_grid[-1]),
-                            solver.dt_sample_s, n_t, solver.rtol, lane_major(atol), float(solver.max_step_s),
-                            int(max_steps), _A, _B, _C, _E3, _E5, _D, rec, out, gstats, L)
-        wall = time.perf_counter() - start
-        out_v = out.reshape(G * L, n_t, rec.size)[:M]
-        stats = gstats[np.arange(M) // L]  # a chain reports its group's steps
+    shape = (M, n_t, rec.size)
+    if out is None:
+        out = np.empty(shape)
+    elif not (isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64
+              and out.flags.c_contiguous and out.flags.writeable):
+        raise ValueError(f"simulate_batch: out must be a writeable C-contiguous float64 array of shape {shape} "
+                         f"(chains, grid points, recorded particles), got "
+                         f"{getattr(out, 'shape', type(out))} {getattr(out, 'dtype', '')}")
+    gstats = np.zeros((G, 5))
+    start = time.perf_counter()
+    _dop853_groups(lane_major(inv_delta), lane_major(klin_m), lane_major(sc),
+                   np.ascontiguousarray(ex[slots].reshape(G, L, N_EXC)), float(t_grid[-1]),
+                   solver.dt_sample_s, n_t, solver.rtol, lane_major(atol), float(solver.max_step_s),
+                   int(max_steps), _C, rec, out, dest, gstats, L)
+    wall = time.perf_counter() - start
+    out_v = out
+    group_of = np.empty(M, dtype=np.int64)
+    group_of[order] = np.arange(M) // L
+    stats = gstats[group_of]  # a chain reports its group's steps (its own when L = 1)
     bad = np.flatnonzero(stats[:, 0] != OK)
     if bad.size:
         m = int(bad[0])
