@@ -10,7 +10,7 @@ K is the stage matrix (16, n): rows 0..11 the stages of the step, row 12 = f(t +
 import numba as nb
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def stage_state(s, y, K, h, out):
     """out = y + h * sum_k A[s, k] K[k] for stage s in 1..11 or 13..15 (Eq. of the RK step)."""
     n = y.size
@@ -120,7 +120,7 @@ def stage_state(s, y, K, h, out):
         raise ValueError("stage_state: stage index must be 1..11 or 13..15")
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def step_solution(y, K, h, out):
     """out = y + h * sum_k b_k K[k]: the 8th-order solution at t + h."""
     for q in range(y.size):
@@ -134,7 +134,7 @@ def step_solution(y, K, h, out):
             + 0.04471061572777259 * K[11, q])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def error_estimates(K, err5, err3):
     """err5 = sum_k E5_k K[k], err3 = sum_k E3_k K[k] (SciPy's DOP853 error estimators, times 1/h)."""
     for q in range(err5.size):
@@ -164,7 +164,7 @@ def error_estimates(K, err5, err3):
             + 0.02265179219836082 * k11)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def dense_coefficients(y, y_new, K, h, F, q0, q1):
     """Coefficients F[0..6] of Hairer's 7th-order interpolant (SciPy _dense_output_impl), for
     state components q0 <= q < q1; K[12] = f(t + h, y_new), K[13..15] the extra stages."""

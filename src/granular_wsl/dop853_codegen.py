@@ -9,6 +9,8 @@ coefficients of the tableau cost nothing. That is how Hairer's ``dop853.f`` is w
 module writes the same code from SciPy's copy of the tableau (``dop853_coefficients``), so the
 coefficients are SciPy's bit for bit (``repr`` of a float round-trips exactly).
 
+Like the rest of ``fast`` they are compiled with ``fastmath={"contract"}`` (FMA fusion only).
+
 The generated functions work on flat state vectors of any length, so the single-chain kernel
 (N states) and the lock-step lane kernel (N x L states, lane-major) share them.
 
@@ -56,7 +58,7 @@ def _sum_expr(coefs: np.ndarray, names: list[str], indent: int) -> str:
 def _stage_source() -> str:
     A = np.asarray(_dop.A, dtype=np.float64)
     lines = [
-        '@nb.njit(cache=True, error_model="numpy")',
+        '@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})',
         "def stage_state(s, y, K, h, out):",
         '    """out = y + h * sum_k A[s, k] K[k] for stage s in 1..11 or 13..15 (Eq. of the RK step)."""',
         "    n = y.size",
@@ -78,7 +80,7 @@ def _solution_source() -> str:
     B = np.asarray(_dop.B, dtype=np.float64)
     names = [f"K[{k}, q]" for k in range(N_STAGES)]
     return "\n".join([
-        '@nb.njit(cache=True, error_model="numpy")',
+        '@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})',
         "def step_solution(y, K, h, out):",
         '    """out = y + h * sum_k b_k K[k]: the 8th-order solution at t + h."""',
         "    for q in range(y.size):",
@@ -93,7 +95,7 @@ def _error_source() -> str:
     names = [f"k{k}" for k in range(N_STAGES + 1)]
     body = [f"        k{k} = K[{k}, q]" for k in used]
     return "\n".join([
-        '@nb.njit(cache=True, error_model="numpy")',
+        '@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})',
         "def error_estimates(K, err5, err3):",
         '    """err5 = sum_k E5_k K[k], err3 = sum_k E3_k K[k] (SciPy\'s DOP853 error estimators, times 1/h)."""',
         "    for q in range(err5.size):",
@@ -110,7 +112,7 @@ def _dense_source() -> str:
     body = [f"        k{k} = K[{k}, q]" for k in used]
     rows = [f"        F[{3 + r}, q] = h * {_sum_expr(D[r], names, 12)}" for r in range(D.shape[0])]
     return "\n".join([
-        '@nb.njit(cache=True, error_model="numpy")',
+        '@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})',
         "def dense_coefficients(y, y_new, K, h, F, q0, q1):",
         '    """Coefficients F[0..6] of Hairer\'s 7th-order interpolant (SciPy _dense_output_impl), for',
         '    state components q0 <= q < q1; K[12] = f(t + h, y_new), K[13..15] the extra stages."""',

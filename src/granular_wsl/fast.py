@@ -31,6 +31,11 @@ Excitations. ``Chirp`` and ``GaussianPulse`` of ``excitation.py`` are re-impleme
 numba with the same formulas, coded as a parameter vector (see :func:`excitation_params`);
 ``tests/test_fast.py`` checks them against ``excitation.actuator_displacement``.
 
+Floating point. Every kernel is compiled with ``fastmath={"contract"}`` only: LLVM may fuse a
+multiply and an add into one FMA (one rounding instead of two, ~10 % faster), nothing else (no
+reassociation, no assumption that values are finite, so NaN checks keep working). The results
+differ from SciPy's by that rounding; the steps taken are still SciPy's (tested).
+
 Compile cost. Everything is ``cache=True``: the first call in a fresh environment compiles
 (cold), later processes load the cache from ``__pycache__`` (warm). ``benchmarks/speed.py``
 prints both.
@@ -87,7 +92,7 @@ _STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or sing
 _SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 11))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _sin_reduced(x: float) -> float:
     """sin(x) for |x| <= pi, branch-free so that loops over chains vectorise (libm's sine does
     not): folded to |x| <= pi/2 by sin(pi - x) = sin(x), then the Taylor polynomial to x^21.
@@ -110,7 +115,7 @@ def _sin_reduced(x: float) -> float:
     return x + x * (x2 * p)
 
 
-@nb.njit(cache=True, error_model="numpy")  # not inlined: inlining its branches slows _rhs 2x
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # not inlined: inlining its branches slows _rhs 2x
 def _u0_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
     """(amplitude, phase) with u0(t) = amplitude * sin(phase), phase in [-pi, pi].
 
@@ -143,14 +148,14 @@ def _u0_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
     return A * env, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _u0(t: float, ex: NDArray[np.float64]) -> float:
     """Actuator displacement u0(t) (Eqs. of ``excitation``; see ``_u0_parts``)."""
     amp, phase = _u0_parts(t, ex)
     return amp * _sin_reduced(phase)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
     """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
     the compiled path; tested against ``excitation.actuator_displacement``)."""
@@ -160,7 +165,7 @@ def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.f
     return out
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _g(x: float) -> float:
     """(1 + x)_+^{3/2} - 1, cancellation-free; NaN stays NaN (a NaN is never an open contact)."""
     if x < -1.0:
@@ -173,7 +178,7 @@ def _g(x: float) -> float:
 X_SERIES = 0.05
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _g_series(x: float) -> float:
     """g(x) = sum_{k=1}^{11} C(3/2, k) x^k for |x| < X_SERIES (Horner, 11 multiply-adds, no sqrt/div).
 
@@ -196,7 +201,7 @@ def _g_series(x: float) -> float:
     return x * p
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def hertz_g_series_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Vectorised compiled series form of g (tests; valid for |x| < X_SERIES)."""
     out = np.empty(x.size)
@@ -205,7 +210,7 @@ def hertz_g_series_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def hertz_g_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Vectorised compiled g(x) (for tests against ``dynamics.hertz_dynamic_force``)."""
     out = np.empty(x.size)
@@ -214,7 +219,7 @@ def hertz_g_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np.float64],
          inv_delta: NDArray[np.float64], klin_m: NDArray[np.float64], sc: NDArray[np.float64],
          ex: NDArray[np.float64]) -> None:
@@ -258,7 +263,7 @@ def _rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[n
 # ----------------------------------------------------------------------------------------------
 # Right-hand side of L chains at once (lock-step lanes: loops over the chains vectorise)
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
     """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
 
@@ -317,7 +322,7 @@ def _rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
         dy[off + q] = f[q - L] - fe[l] - sc[_P_DAMP * L + l] * y[off + q]
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
     """Right-hand side of one chain (L = 1, ``_rhs``) or of L chains in lane-major layout."""
     if L == 1:
@@ -329,7 +334,7 @@ def _rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
 # ----------------------------------------------------------------------------------------------
 # DOP853 core (compiled): one chain (L = 1) or L chains in lock step
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _interpolant(F, y, q, x, x1):
     """Hairer's 7th-order dense output of component q at x = (t - t_n)/h: Horner form of
     SciPy's Dop853DenseOutput with its alternating factors x and 1 - x."""
@@ -337,7 +342,7 @@ def _interpolant(F, y, q, x, x1):
               + F[2, q]) * x + F[1, q]) * x1 + F[0, q]) * x + y[q]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
             max_steps, C, rec, out_u, out_v, dest, L):
     """Integrate L chains from y = 0 at t = 0 to t_end; write u, v of particles ``rec`` on the grid.
@@ -485,15 +490,13 @@ def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, ma
             for jg in range(i_grid, j_end):
                 x = (jg * dt_sample - t) / h
                 x1 = 1.0 - x
-                if L == 1:  # whole state at once (vectorises), then pick the recorded particles
-                    for q in range(q0, nL):
-                        ytmp[q] = _interpolant(F, y, q, x, x1)
+                if L == 1:
                     r0 = dest[0]
                     for kk in range(nrec):
-                        out_v[r0, jg, kk] = ytmp[npart + rec[kk]]
+                        out_v[r0, jg, kk] = _interpolant(F, y, npart + rec[kk], x, x1)
                     if rec_u:
                         for kk in range(nrec):
-                            out_u[r0, jg, kk] = ytmp[rec[kk]]
+                            out_u[r0, jg, kk] = _interpolant(F, y, rec[kk], x, x1)
                 else:  # loops over the lanes vectorise
                     for kk in range(nrec):
                         base = (npart + rec[kk]) * L
@@ -511,7 +514,7 @@ def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, ma
     return OK, n_steps, n_rej, n_rhs, t
 
 
-@nb.njit(cache=True, parallel=True, error_model="numpy")
+@nb.njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def _dop853_groups(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
                    max_steps, C, rec, out_v, dest, stats, L):
     """G groups of L chains (rows: flat lane-major parameter blocks), ``prange`` over groups;

@@ -279,7 +279,7 @@ def simulate_symplectic(chain: Chain, exc: Excitation, model: Model, dt_s: float
 # ----------------------------------------------------------------------------------------------
 # Flop-count lower bound of DOP853 with dense output (README "Numerics")
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # as the kernels
 def _tp_g(x, out, reps):
     for r in range(reps):
         for i in range(x.size):
@@ -287,7 +287,7 @@ def _tp_g(x, out, reps):
     return out[0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # as the kernels
 def _tp_gs(x, out, reps):
     for r in range(reps):
         for i in range(x.size):
@@ -295,7 +295,7 @@ def _tp_gs(x, out, reps):
     return out[0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # as the kernels
 def _tp_fma8(y, X, a, reps):
     n = y.size
     for r in range(reps):
@@ -305,7 +305,7 @@ def _tp_fma8(y, X, a, reps):
     return y[0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # as the kernels
 def _tp_u0(ex, reps):
     s = 0.0
     for r in range(reps):
@@ -317,7 +317,8 @@ _THROUGHPUT: dict[str, float] = {}
 
 
 def machine_throughput() -> dict[str, float]:
-    """Best measured seconds per operation on this machine (vectorised, L1-resident data):
+    """Best measured seconds per operation on this machine (vectorised, L1-resident data, the
+    compiler flags of ``fast``: FMA contraction allowed):
     ``g`` one dynamic Hertz force by the 11-term series (``g_exact``: by sqrt + div), ``fma`` one multiply-add of an
     8-term axpy kernel (register accumulation, one store per 8 FMAs), ``u0`` one chirp value."""
     if _THROUGHPUT:
