@@ -5,8 +5,8 @@ T = 5, 10, 20 ms at N = 21. One thread, rtol = atol = 1e-8, velocities of all pa
 1 us grid (the single-chain kernel, through ``fast.simulate_batch`` with lanes = 1 so that the
 output buffer can be allocated and touched once: on a VM whose memory the host backs lazily,
 fresh memory costs seconds per 100 MB on first touch, which would swamp the N = 2100 run; that
-cost is printed apart). Prints CPU time (thread time, best of 3), steps, and time per
-(step x particle).
+cost is printed apart). Prints the whole call's CPU time and the kernel's time (best of 3),
+steps, and kernel time per (step x particle).
 
     python benchmarks/scaling.py        # ~15 s
 """
@@ -33,12 +33,13 @@ def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
     solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
     n_t = int(round(T / DT)) + 1
     out = buf[: n_t * chain.n_particles].reshape(1, n_t, chain.n_particles)
-    best, res = float("inf"), None
+    best, kernel, res = float("inf"), float("inf"), None
     for _ in range(reps):
         c0 = time.thread_time()
         res = fast.simulate_batch([chain], [exc], model, solver, T, lanes=1, out=out)
         best = min(best, time.thread_time() - c0)
-    return best, res
+        kernel = min(kernel, res.wall_time_s)
+    return best, kernel, res
 
 
 def main() -> None:
@@ -47,13 +48,15 @@ def main() -> None:
     buf = np.ones((int(round(20e-3 / DT)) + 1) * N_MAX)  # the largest output, touched once
     print(f"first touch of the output buffer ({buf.nbytes / 1e6:.0f} MB): {time.perf_counter() - c0:.2f} s")
     run(20, 1e-3, buf, 1)
-    print("N     T_ms  cpu_s     steps  ns_per_step_per_particle")
+    print("whole call: CPU of the calling thread incl. setup (eigenvalues for the atol scale);")
+    print("kernel: the compiled integration alone (wall, one thread); both best of 3")
+    print("N     T_ms  call_s    kernel_s  steps  kernel_ns_per_step_per_particle")
     rows = [(20, 10e-3), (209, 10e-3), (2099, 10e-3), (20, 5e-3), (20, 20e-3)]
     for nc, T in rows:
-        cpu, res = run(nc, T, buf, reps=3 if nc < 2000 else 2)
+        cpu, kernel, res = run(nc, T, buf)
         n = nc + 1
         steps = int(res.n_steps[0])
-        print(f"{n:<5d} {T * 1e3:<5.0f} {cpu:<9.4f} {steps:<6d} {cpu / steps / n * 1e9:.1f}")
+        print(f"{n:<5d} {T * 1e3:<5.0f} {cpu:<9.4f} {kernel:<9.4f} {steps:<6d} {kernel / steps / n * 1e9:.1f}")
 
 
 if __name__ == "__main__":

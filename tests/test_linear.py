@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from granular_wsl.chain import dimer_band_edges, local_band_edges
-from granular_wsl.linear import dimer_dispersion, eigenmodes, stiffness_matrix
+from granular_wsl.linear import dimer_dispersion, eigenmodes, max_frequency_hz, stiffness_matrix
 from granular_wsl.wsl import pick_wsl_from_modes
 from granular_wsl.wsl_table import parse_particles
 
@@ -15,6 +15,11 @@ def test_eigenmodes_solve_the_generalised_problem(paper_chain):
     resid = K @ modes.shapes - paper_chain.mass * modes.shapes * w2
     assert np.max(np.abs(resid)) < 1e-6 * np.max(np.abs(K))
     assert np.allclose(modes.shapes.T @ modes.shapes, np.eye(paper_chain.n_particles), atol=1e-12)
+
+
+def test_max_frequency_is_the_top_eigenfrequency(paper_chain):
+    # the O(N) bisection used for every run's tolerance scale against the full eigensolver
+    assert max_frequency_hz(paper_chain) == pytest.approx(eigenmodes(paper_chain).freq_hz.max(), rel=1e-14)
 
 
 def test_eigen_wsl_match_paper_within_half_percent(paper_chain, paper_wsl):

@@ -140,9 +140,9 @@ def wall_force(chain: Chain, u_last: NDArray[np.float64], model: Model) -> NDArr
 
 def velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
     """(A, omega_max): the drive amplitude and the highest linear eigenfrequency, rad/s."""
-    from .linear import eigenmodes
+    from .linear import max_frequency_hz
 
-    omega_max = 2 * np.pi * float(eigenmodes(chain).freq_hz.max())
+    omega_max = 2 * np.pi * max_frequency_hz(chain)
     return abs(exc.amplitude_m), omega_max
 
 

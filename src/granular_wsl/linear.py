@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import eigh_tridiagonal
+from scipy.linalg import eigh_tridiagonal, eigvalsh_tridiagonal
 
 from .chain import Chain
 
@@ -65,6 +65,18 @@ def eigenmodes(chain: Chain) -> Eigenmodes:
     dlam = np.finfo(float).eps * norm_k * chain.n_particles
     return Eigenmodes(freq_hz=freq, shapes=vec,
                       freq_uncertainty_hz=dlam / (8 * np.pi**2 * chain.mass * freq))
+
+
+def max_frequency_hz(chain: Chain) -> float:
+    """The highest eigenfrequency of Eq. (5) alone (Hz): one eigenvalue of the tridiagonal K by
+    bisection, O(N), instead of all modes and shapes (the tolerance scale of every simulation)."""
+    diag, off = _tridiagonal(chain)
+    n = chain.n_particles
+    lam = float(eigvalsh_tridiagonal(diag, off, select="i", select_range=(n - 1, n - 1))[0])
+    if not lam > 0:
+        raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam:g}; "
+                         "the linearised chain is not stable (check k_a, k_e and the angles)")
+    return float(np.sqrt(lam / chain.mass) / (2 * np.pi))
 
 
 def dimer_dispersion(k_soft: float, k_hard: float, mass: float, n_q: int = 201
