@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from granular_wsl import dynamics, fast, numerics
-from granular_wsl.excitation import Chirp, GaussianPulse, actuator_displacement, with_amplitude
+from granular_wsl.excitation import Chirp, GaussianPulse, actuator_displacement, drive_max_frequency_hz, with_amplitude
 
 
 @pytest.fixture(scope="module")
@@ -198,7 +198,7 @@ def test_lock_step_groups_return_chains_in_input_order(paper):
         single = dynamics.simulate(chain, e, model, solver, 1e-3)
         assert numerics.rel_velocity_error(res.v[m], single.v[:, [0, 20]]) < 1e-6
         assert res.n_steps[m] >= single.n_steps  # a group takes its chains' smallest steps
-    order = np.argsort([fast.drive_top_hz(e) for e in excs], kind="stable")
+    order = np.argsort([drive_max_frequency_hz(e) for e in excs], kind="stable")
     assert res.n_steps[order[0]] == res.n_steps[order[3]]  # the first four share a group
 
 

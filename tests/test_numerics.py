@@ -74,16 +74,16 @@ def test_stiffness_is_detected_and_routed():
     method, info, _ = numerics.choose_method(chain, model, exc, solver, 0.5e-3)
     assert method == "dop853-numba" and not info.stiff
     method, info, reason = numerics.choose_method(chain, dynamics.Model("hertz", 1e-8), exc, solver, 0.5e-3)
-    assert method == "Radau" and info.stiff and "stiff" in reason
+    assert method == "radau-numba" and info.stiff and "stiff" in reason
     # damping rate 1e8/s: explicit step limited to 6.4/|lambda| ~ 6.4e-8 s
     assert info.h_stability_s == pytest.approx(6.4e-8, rel=0.01)
     method, info, _ = numerics.choose_method(chain.with_(k_wall=1e12), model, exc, solver, 0.5e-3)
-    assert method == "Radau"  # the 1.6 MHz wall mode limits the step 9x below accuracy
+    assert method == "radau-numba"  # the 1.6 MHz wall mode limits the step 9x below accuracy
 
 
 def test_explicit_method_on_stiff_problem_stops_with_a_fix():
     chain, exc, _ = numerics.paper_problem(duration_s=0.5e-3)
-    with pytest.raises(dynamics.SimulationError, match="Radau"):
+    with pytest.raises(dynamics.SimulationError, match="radau-numba"):
         numerics.choose_method(chain, dynamics.Model("hertz", 1e-8), exc,
                                dynamics.Solver("dop853-numba", 1e-8, 1e-8), 10.0, max_explicit_steps=1e5)
 
@@ -140,3 +140,44 @@ def test_solver_error_hz_prefers_the_long_problem_and_accepts_solver_names():
             for p, e in (("damped", 0.006), ("damped_long", 2.5e-4))]
     assert numerics.solver_error_hz(rows, "granular_wsl.fast.dop853-numba", 1e-8) == 2.5e-4
     assert numerics.solver_error_hz(rows, "dop853-numba", 1e-8, problem="damped") == 0.006
+
+
+@pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
+def test_analytic_jacobian_matches_finite_differences(method):
+    # make_jacobian against central differences of the Python right-hand side, with one
+    # contact open (its stiffness must drop to zero) and dense/sparse forms
+    chain, exc, model = numerics.paper_problem(duration_s=1e-3)
+    rhs = dynamics.make_rhs(chain, exc, model)
+    n = chain.n_particles
+    rng = np.random.default_rng(0)
+    y = np.r_[rng.normal(0, 2e-8, n), rng.normal(0, 1e-3, n)]
+    y[5] -= 2 * chain.delta[5]  # contact 6 open
+    for sparse in (False, True):
+        J = dynamics.make_jacobian(chain, exc, model, sparse=sparse)(0.3e-3, y)
+        J = J.toarray() if sparse else J
+        fd = np.empty_like(J)
+        for k in range(2 * n):
+            e = np.zeros(2 * n)
+            e[k] = 1e-6 * (chain.delta.min() if k < n else 1e-3)
+            fd[:, k] = (rhs(0.3e-3, y + e) - rhs(0.3e-3, y - e)) / (2 * e[k])
+        assert np.max(np.abs(J - fd)) <= 1e-8 * np.max(np.abs(J))
+    assert J[n + 6, 5] == 0.0 and J[n + 5, 6] == 0.0  # the open contact couples nothing
+    assert J[n + 5, 4] > 0.0  # its closed neighbour does
+    # the Jacobian is what the implicit SciPy runs use: they now count Jacobian evaluations
+    sim = dynamics.simulate(chain, exc, model, dynamics.Solver(method, 1e-6, 1e-6), 0.2e-3)
+    # (LSODA needs one only after it switches to its stiff BDF mode, which this run never does)
+    assert sim.extra["n_jac"] >= (0 if method == "LSODA" else 1)
+
+
+def test_radau_numba_agrees_with_the_reference_radau():
+    # the stiff path (compiled rhs + analytic Jacobian) against plain SciPy Radau (Python rhs):
+    # same algorithm, so the same steps and states to rounding, on the stiff-wall case
+    chain, exc, model = numerics.paper_problem(duration_s=1e-3)
+    stiff = chain.with_(k_wall=1e12)
+    a = dynamics.simulate(stiff, exc, model, dynamics.Solver("radau-numba", 1e-8, 1e-8), 0.2e-3)
+    b = dynamics.simulate(stiff, exc, model, dynamics.Solver("Radau", 1e-8, 1e-8), 0.2e-3)
+    assert a.solver == "granular_wsl.fast.radau-numba" and b.solver == "scipy.Radau"
+    assert abs(a.n_steps - b.n_steps) <= 2
+    assert numerics.rel_velocity_error(a.v, b.v) < 1e-8
+    with pytest.raises(ValueError, match="dop853-numba"):
+        fast.simulate_batch([chain], [exc], model, dynamics.Solver("radau-numba"), 1e-4)

@@ -131,6 +131,65 @@ def make_rhs(chain: Chain, exc: Excitation, model: Model) -> Callable[[float, ND
     return rhs
 
 
+#: SciPy methods that use a Jacobian (given analytically by ``make_jacobian``)
+IMPLICIT_METHODS: tuple[str, ...] = ("Radau", "BDF", "LSODA")
+#: above this many particles the Jacobian is passed as a sparse matrix (Radau, BDF)
+SPARSE_JACOBIAN_FROM = 100
+
+
+def tangent_stiffness(chain: Chain, u: NDArray[np.float64], u0: float, model: Model
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(diagonal, off-diagonal) of the tangent stiffness -d(force)/du of Eq. (4) at state u (N/m).
+
+    Contact j contributes c_j = dF_j/d(u_j - u_{j+1}) = (3/2) beta_j [delta_j + u_j - u_{j+1}]_+^{1/2}
+    = (3/2) (F0/delta_j) sqrt(1 + x_j) while closed and 0 once open (x_j <= -1); the end springs
+    contribute k_a, k_e while closed. At rest c_j = k_j of Eq. (5); ``contact="linear"`` uses k_j.
+    NaN stays NaN (``np.sqrt`` of NaN)."""
+    if model.contact == "linear":
+        c, ca, ce = chain.k, chain.k_actuator, chain.k_wall
+    else:
+        x = (u[:-1] - u[1:]) / chain.delta
+        open_ = x <= -1.0
+        c = np.where(open_, 0.0, 1.5 * chain.precompression_N / chain.delta * np.sqrt(np.where(open_, 0.0, 1.0 + x)))
+        ca = chain.k_actuator if (u0 - u[0]) / chain.delta_actuator > -1.0 else 0.0
+        ce = chain.k_wall if u[-1] / chain.delta_wall > -1.0 else 0.0
+    diag = np.zeros(chain.n_particles)
+    diag[:-1] += c
+    diag[1:] += c
+    diag[0] += ca
+    diag[-1] += ce
+    return diag, -c
+
+
+def make_jacobian(chain: Chain, exc: Excitation, model: Model, sparse: bool = False
+                  ) -> Callable[[float, NDArray[np.float64]], object]:
+    """Analytic Jacobian d f / d y of ``make_rhs`` (2N x 2N): [[0, I], [-K_t(u)/m, -I/tau]] with
+    K_t the tangent stiffness (``tangent_stiffness``). Dense, or CSC when ``sparse``."""
+    from scipy import sparse as sp
+
+    n = chain.n_particles
+    m = chain.mass
+    damp = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
+    eye = np.arange(n)
+
+    def jac(t: float, y: NDArray[np.float64]):
+        diag, off = tangent_stiffness(chain, y[:n], float(actuator_displacement(exc, t)), model)
+        if sparse:
+            rows = np.r_[eye, n + eye, n + eye, n + eye[:-1], n + eye[1:]]
+            cols = np.r_[n + eye, n + eye, eye, eye[1:], eye[:-1]]
+            vals = np.r_[np.ones(n), np.full(n, -damp), -diag / m, -off / m, -off / m]
+            return sp.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+        J = np.zeros((2 * n, 2 * n))
+        J[eye, n + eye] = 1.0
+        J[n + eye, n + eye] = -damp
+        J[n + eye, eye] = -diag / m
+        J[n + eye[:-1], eye[1:]] = -off / m
+        J[n + eye[1:], eye[:-1]] = -off / m
+        return J
+
+    return jac
+
+
 def wall_force(chain: Chain, u_last: NDArray[np.float64], model: Model) -> NDArray[np.float64]:
     """Dynamic force transmitted to the wall sensor, k_e[delta_e + u_N]_+ - F0, in N."""
     if model.contact == "linear":
@@ -164,21 +223,42 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     t_grid = np.arange(n_t) * solver.dt_sample_s
     A, omega_max = velocity_scale(chain, exc)
     atol = np.concatenate((np.full(n, solver.atol * A), np.full(n, solver.atol * A * omega_max)))
-    rhs = make_rhs(chain, exc, model)
-    cls = integrate._ivp.ivp.METHODS[solver.method]  # type: ignore[attr-defined]
-    y = np.zeros((n_t, 2 * n))
+    jac = None
+    if solver.method in IMPLICIT_METHODS:  # analytic Jacobian instead of finite differences
+        jac = make_jacobian(chain, exc, model, sparse=solver.method != "LSODA" and n > SPARSE_JACOBIAN_FROM)
+    y, stats = integrate_scipy(solver.method, make_rhs(chain, exc, model), jac, t_grid, atol, solver)
+    u, v = y[:, :n], y[:, n:]
+    return Simulation(t=t_grid, u=u, v=v, u0=actuator_displacement(exc, t_grid),
+                      f_wall=wall_force(chain, u[:, -1], model), solver=f"scipy.{solver.method}",
+                      rtol=solver.rtol, atol=solver.atol, n_steps=stats["n_steps"],
+                      n_rhs=stats["n_rhs"], wall_time_s=stats["wall_s"],
+                      extra={"n_jac": stats["n_jac"]} if jac is not None else {})
+
+
+def integrate_scipy(method: str, rhs: Callable, jac: Callable | None, t_grid: NDArray[np.float64],
+                    atol: NDArray[np.float64], solver: Solver) -> tuple[NDArray[np.float64], dict]:
+    """Step SciPy's ``method`` from y = 0 at t = 0 and sample its dense output on ``t_grid``.
+
+    Returns the (n_t, 2N) samples and {n_steps, n_rhs, n_jac, wall_s}. Raises SimulationError
+    if the solver fails or a state is non-finite. Shared by the reference path and the
+    compiled-rhs implicit path (``fast``, ``radau-numba``)."""
+    n2 = atol.size
+    n_t = t_grid.size
+    cls = integrate._ivp.ivp.METHODS[method]  # type: ignore[attr-defined]
+    y = np.zeros((n_t, n2))
     start = time.perf_counter()
-    ode = cls(rhs, 0.0, np.zeros(2 * n), t_grid[-1], rtol=solver.rtol, atol=atol,
-              max_step=solver.max_step_s)
+    options = {} if jac is None else {"jac": jac}
+    ode = cls(rhs, 0.0, np.zeros(n2), t_grid[-1], rtol=solver.rtol, atol=atol,
+              max_step=solver.max_step_s, **options)
     n_steps = 0
     i = 1  # y[0] = 0: the chain starts at rest in static equilibrium
     while ode.status == "running":
         msg = ode.step()
         if ode.status == "failed":
-            raise SimulationError(f"{solver.method} failed at t = {ode.t:.6g} s: {msg}")
+            raise SimulationError(f"{method} failed at t = {ode.t:.6g} s: {msg}")
         n_steps += 1
         if not np.all(np.isfinite(ode.y)):
-            raise SimulationError(f"{solver.method}: non-finite state at t = {ode.t:.6g} s "
+            raise SimulationError(f"{method}: non-finite state at t = {ode.t:.6g} s "
                                   f"(step {n_steps}); lower rtol/atol or use a stiff method")
         j = np.searchsorted(t_grid, ode.t, side="right")
         if j > i:
@@ -186,14 +266,10 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
             i = j
     wall = time.perf_counter() - start
     if i < n_t:
-        raise SimulationError(f"{solver.method} stopped at t = {ode.t:.6g} s before {t_grid[-1]:.6g} s")
+        raise SimulationError(f"{method} stopped at t = {ode.t:.6g} s before {t_grid[-1]:.6g} s")
     if not np.all(np.isfinite(y)):
-        raise SimulationError(f"{solver.method}: non-finite sampled values")
-    u, v = y[:, :n], y[:, n:]
-    return Simulation(t=t_grid, u=u, v=v, u0=actuator_displacement(exc, t_grid),
-                      f_wall=wall_force(chain, u[:, -1], model), solver=f"scipy.{solver.method}",
-                      rtol=solver.rtol, atol=solver.atol, n_steps=n_steps,
-                      n_rhs=int(ode.nfev), wall_time_s=wall)
+        raise SimulationError(f"{method}: non-finite sampled values")
+    return y, {"n_steps": n_steps, "n_rhs": int(ode.nfev), "n_jac": int(getattr(ode, "njev", 0)), "wall_s": wall}
 
 
 def linear_wall_force_per_metre(chain: Chain, exc: Excitation, model: Model, duration_s: float,

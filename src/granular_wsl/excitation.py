@@ -86,6 +86,17 @@ def actuator_displacement(exc: Excitation, t: ArrayLike) -> NDArray[np.float64]:
     raise TypeError(f"unknown excitation {exc!r}")
 
 
+def drive_max_frequency_hz(exc: Excitation) -> float:
+    """Highest frequency the actuator puts in: the chirp's end (or start) frequency, or the
+    pulse centre plus 3/FWHM (the Gaussian spectrum there is down by ~ exp(-3.6^2)). Sets the
+    accuracy step of the stiffness test and the grouping of lock-step batches."""
+    if isinstance(exc, Chirp):
+        return max(exc.f_start_hz, exc.f_end_hz)
+    if isinstance(exc, GaussianPulse):
+        return exc.f_center_hz + 3.0 / exc.fwhm_s
+    raise TypeError(f"unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
+
+
 def with_amplitude(exc: Excitation, amplitude_m: float) -> Excitation:
     """The same excitation with another displacement amplitude."""
     from dataclasses import replace

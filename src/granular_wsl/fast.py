@@ -54,11 +54,13 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from .chain import Chain
 from .dynamics import Model, Simulation, SimulationError, Solver, velocity_scale, wall_force
-from .excitation import Chirp, Excitation, GaussianPulse
+from .excitation import Chirp, Excitation, GaussianPulse, drive_max_frequency_hz
 from ._dop853_stages import dense_coefficients, error_estimates, stage_state, step_solution
 
-#: methods served by this module (``dynamics.simulate`` dispatches every non-SciPy name here)
-FAST_METHODS: tuple[str, ...] = ("dop853-numba",)
+#: methods served by this module (``dynamics.simulate`` dispatches every non-SciPy name here):
+#: the compiled DOP853, and SciPy's L-stable Radau driven by the compiled right-hand side and
+#: the analytic Jacobian (the stiff path; plain ``Radau`` with the Python rhs is its reference)
+FAST_METHODS: tuple[str, ...] = ("dop853-numba", "radau-numba")
 
 # Butcher tableau of DOP853 (SciPy's copy of Hairer's coefficients), contiguous float64.
 _A = np.ascontiguousarray(_dop.A, dtype=np.float64)  # (16, 16)
@@ -571,17 +573,6 @@ def atol_vector(chain: Chain, exc: Excitation, solver: Solver,
     return np.concatenate((np.full(n, solver.atol * A), np.full(n, solver.atol * A * omega_max)))
 
 
-def drive_top_hz(exc: Excitation) -> float:
-    """Highest frequency the drive puts in (Hz): a chirp's larger end frequency, a pulse's
-    centre plus 2/FWHM (the envelope's spectrum is ~1e-4 of its peak there). Orders chains
-    for lock-step groups; the integrator's step follows it."""
-    if isinstance(exc, Chirp):
-        return max(exc.f_start_hz, exc.f_end_hz)
-    if isinstance(exc, GaussianPulse):
-        return exc.f_center_hz + 2.0 / exc.fwhm_s
-    raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
-
-
 def _grid(duration_s: float, dt: float) -> tuple[int, NDArray[np.float64]]:
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f"duration_s must be positive and finite, got {duration_s!r}")
@@ -613,15 +604,52 @@ def _ensure_compiled() -> None:
     _WARM = True
 
 
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _rhs_call(t, y, dy, f, inv_delta, klin_m, sc, ex):
+    """``_rhs`` as a function callable from Python (SciPy's implicit drivers)."""
+    _rhs(t, y, dy, f, inv_delta, klin_m, sc, ex)
+
+
+def _simulate_radau(chain: Chain, exc: Excitation, model: Model, solver: Solver,
+                    duration_s: float) -> Simulation:
+    """``radau-numba``: SciPy's Radau IIA (order 5, L-stable) with the compiled right-hand side
+    and the analytic Jacobian (``dynamics.make_jacobian``): the stiff path. About 2x faster than
+    ``Radau`` with the Python right-hand side (SciPy's Newton iterations and LU solves, in
+    Python, are the rest); same steps to rounding (tested)."""
+    from .dynamics import SPARSE_JACOBIAN_FROM, integrate_scipy, make_jacobian
+
+    n = chain.n_particles
+    n_t, t_grid = _grid(duration_s, solver.dt_sample_s)
+    inv_delta, klin_m, sc = chain_params(chain, model)
+    ex = excitation_params(exc)
+    scratch = np.empty(n - 1)
+
+    def rhs(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        dy = np.empty(2 * n)
+        _rhs_call(float(t), y, dy, scratch, inv_delta, klin_m, sc, ex)
+        return dy
+
+    jac = make_jacobian(chain, exc, model, sparse=n > SPARSE_JACOBIAN_FROM)
+    y, stats = integrate_scipy("Radau", rhs, jac, t_grid, atol_vector(chain, exc, solver), solver)
+    u, v = y[:, :n], y[:, n:]
+    return Simulation(t=t_grid, u=u, v=v, u0=u0_compiled(t_grid, ex), f_wall=wall_force(chain, u[:, -1], model),
+                      solver=f"granular_wsl.fast.{solver.method}", rtol=solver.rtol, atol=solver.atol,
+                      n_steps=stats["n_steps"], n_rhs=stats["n_rhs"], wall_time_s=stats["wall_s"],
+                      extra={"n_jac": stats["n_jac"]})
+
+
 def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
              max_steps: int = 20_000_000) -> Simulation:
     """Compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every ``dt_sample_s``.
 
     Same contract as ``dynamics.simulate`` (which dispatches here for ``method="dop853-numba"``).
     Raises SimulationError if the step size collapses, a state is non-finite or ``max_steps``
-    is exceeded (stiff problem: see ``numerics.choose_method``).
+    is exceeded (stiff problem: see ``numerics.choose_method``). ``method="radau-numba"``
+    runs the stiff path (``_simulate_radau``).
     """
     _check_method(solver)
+    if solver.method == "radau-numba":
+        return _simulate_radau(chain, exc, model, solver, duration_s)
     n = chain.n_particles
     n_t, t_grid = _grid(duration_s, solver.dt_sample_s)
     inv_delta, klin_m, sc = chain_params(chain, model)
@@ -640,7 +668,7 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     if status != OK:
         raise SimulationError(f"{solver.method}: {_STATUS_TEXT[status]} at t = {t_reached:.6g} s "
                               f"after {n_steps} steps (chain {chain.name!r}); for stiff cases use "
-                              "method 'Radau' (numerics.choose_method routes automatically)")
+                              "method 'radau-numba' or 'Radau' (method 'auto' routes automatically)")
     if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
         raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
     return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),  # the drive the kernel saw
@@ -680,7 +708,9 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     fresh memory for every batch); ``BatchResult.v`` is then ``out``.
     Raises SimulationError naming the first chain (or group) that failed.
     """
-    _check_method(solver)
+    if solver.method != "dop853-numba":
+        raise ValueError(f"simulate_batch runs the compiled DOP853 only: solver.method must be 'dop853-numba', "
+                         f"got {solver.method!r} (stiff chains: one dynamics.simulate per chain with 'radau-numba')")
     M = len(chains)
     if M == 0 or len(excitations) != M:
         raise ValueError(f"simulate_batch needs as many excitations as chains (>0), got {M} chains "
@@ -712,7 +742,7 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     # Lock-step groups take the smallest step of their chains, so group chains that need
     # similar steps: sorted by the drive's top frequency, then by the chain's top eigenfrequency
     # (10-30 % fewer steps than arbitrary groups in a frequency sweep; no effect when L = 1).
-    order = np.lexsort((omega_max, [drive_top_hz(e) for e in excitations])) if L > 1 else np.arange(M)
+    order = np.lexsort((omega_max, [drive_max_frequency_hz(e) for e in excitations])) if L > 1 else np.arange(M)
     # pad the last group with copies of its last chain; a copy computes the same numbers bit
     # for bit in the same thread, so it may write the same output row
     slots = np.r_[order, np.full(G * L - M, order[-1])]

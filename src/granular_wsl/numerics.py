@@ -9,7 +9,7 @@ the work-precision report and the stability suite (issue 3).
   integrator for undamped runs: its energy error stays bounded instead of drifting.
 * :func:`stiffness_info` / :func:`choose_method` detect stiffness from the linearised spectrum
   (Eq. 5 with damping) and the damping rate against the step an explicit method needs for
-  accuracy, and route stiff problems to SciPy's Radau (L-stable implicit) or stop with a message.
+  accuracy, and route stiff problems to the L-stable Radau IIA (``radau-numba``) or stop with a message.
 * :func:`work_precision` and :func:`stability_suite` build ``results/benchmarks/work_precision.csv``
   and ``results/tables/stability.csv``.
 """
@@ -27,7 +27,8 @@ from numpy.typing import NDArray
 from . import fast
 from .chain import Chain, build_chain
 from .dynamics import Model, SCIPY_METHODS, Simulation, SimulationError, Solver, simulate, velocity_scale, wall_force
-from .excitation import Chirp, Excitation, GaussianPulse, actuator_displacement, with_amplitude
+from .excitation import (Chirp, Excitation, GaussianPulse, actuator_displacement, drive_max_frequency_hz,  # noqa: F401
+                         with_amplitude)
 from .params import Boundary, Material
 
 #: the compiled default path (registered by ``granular_wsl.fast``)
@@ -401,7 +402,10 @@ STIFFNESS_RATIO_LIMIT = 2.0
 #: DOP853 accuracy step: h * omega ~ C_ACC * rtol^(1/8) (measured on the paper's chain: rtol 1e-8 ->
 #: h = 7.7 us at omega_max = 1.33e5 rad/s, i.e. h omega = 1.0)
 C_ACC = 10.0
-STIFF_METHOD = "Radau"
+#: stiff problems go to SciPy's L-stable Radau IIA with the compiled right-hand side and the
+#: analytic Jacobian; their reference runs use plain SciPy ``Radau`` (Python right-hand side)
+STIFF_METHOD = "radau-numba"
+STIFF_REFERENCE_METHOD = "Radau"
 
 
 @dataclass(frozen=True)
@@ -419,16 +423,6 @@ class StiffnessInfo:
     @property
     def stiff(self) -> bool:
         return self.stiffness_ratio > STIFFNESS_RATIO_LIMIT
-
-
-def drive_max_frequency_hz(exc: Excitation) -> float:
-    """Highest frequency the actuator puts in: the chirp's end (or start) frequency, or the
-    pulse centre plus 3/FWHM (the Gaussian spectrum there is down by ~ exp(-3.6^2))."""
-    if isinstance(exc, Chirp):
-        return max(exc.f_start_hz, exc.f_end_hz)
-    if isinstance(exc, GaussianPulse):
-        return exc.f_center_hz + 3.0 / exc.fwhm_s
-    raise TypeError(f"unknown excitation {exc!r}")
 
 
 def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
@@ -468,7 +462,7 @@ def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, d
     """(method, info, reason): the integrator for this problem.
 
     ``solver.method == "auto"``: the compiled DOP853 unless the problem is stiff
-    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then SciPy's L-stable Radau. An explicitly requested explicit
+    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then the L-stable Radau IIA (``radau-numba``). An explicitly requested explicit
     method is kept on a stiff problem while its stability-limited step count stays below
     ``max_explicit_steps``; beyond that SimulationError says what to use instead.
     """
@@ -479,12 +473,12 @@ def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, d
             return STIFF_METHOD, info, (f"stiff: stiffness ratio {info.stiffness_ratio:.3g} > {STIFFNESS_RATIO_LIMIT:g} "
                                         f"(|lambda|max = {info.lambda_max_abs_per_s:.3g}/s)")
         return FAST_METHOD, info, f"non-stiff: stiffness ratio {info.stiffness_ratio:.3g}"
-    explicit = solver.method in ("RK45", "RK23", "DOP853") or solver.method in fast.FAST_METHODS
+    explicit = solver.method in ("RK45", "RK23", "DOP853", FAST_METHOD)
     if explicit and info.stiff and explicit_steps > max_explicit_steps:
         raise SimulationError(
             f"solver.method = {solver.method!r} is explicit but the problem is stiff (stiffness ratio "
             f"{info.stiffness_ratio:.3g}, stable step {info.h_stability_s:.3g} s -> ~{explicit_steps:.3g} steps). "
-            f"Fix: set solver.method to 'Radau' (or 'auto')")
+            f"Fix: set solver.method to 'radau-numba' (or 'Radau', or 'auto' to route automatically)")
     return solver.method, info, "as requested"
 
 
@@ -710,8 +704,8 @@ def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3
         log(f"case {name}")
         sim, info, reason = simulate_auto(chain, exc, mdl, auto, T)
         if stiff:  # stiff: the reference is the L-stable method itself at a tight tolerance
-            ref = simulate(chain, exc, mdl, Solver(STIFF_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
-            ref_name = f"scipy.{STIFF_METHOD} rtol={stiff_reference_rtol:g}"
+            ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
+            ref_name = f"scipy.{STIFF_REFERENCE_METHOD} rtol={stiff_reference_rtol:g}"
             limit = stiff_error_limit
         else:
             ref = reference(chain, exc, mdl, T, ref_rtol)
@@ -733,7 +727,7 @@ def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3
         else:
             row.update(error_metric="rel_velocity_error", error=err,
                        criterion=f"max|v - v_ref|/max|v_ref| <= {limit:g}"
-                                 + (" (stiff: must be routed to the L-stable Radau; loose limit because"
+                                 + (" (stiff: must be routed to the L-stable Radau IIA; loose limit because"
                                     " atol, relative to A omega_max, dominates the small velocities)" if stiff else ""))
             ok = err <= limit
         if energy_from is not None:

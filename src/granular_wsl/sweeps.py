@@ -198,15 +198,13 @@ def gmsp_runs(chains: Sequence[Chain], freqs_hz: Sequence[float], amplitude_m: f
     """Simulate one GMSP per chain (centre ``freqs_hz[i]``), long enough for a ring-down of
     ``ringdown_s`` after the pulse. Returns [(t, v, u or None)] and the path used.
 
-    With a compiled method (``granular_wsl.fast``) and ``need_u=False`` all chains go through
+    With the compiled DOP853 (``dop853-numba``) and ``need_u=False`` all chains go through
     ``fast.simulate_batch`` in one call; otherwise one ``dynamics.simulate`` per chain.
     """
     amps = np.broadcast_to(np.asarray(amplitude_m, dtype=float), (len(chains),))
     excs = [GaussianPulse(float(a), float(f), fwhm_s) for a, f in zip(amps, freqs_hz)]
     duration = excs[0].end_s + ringdown_s
-    from .dynamics import SCIPY_METHODS
-
-    if solver.method not in SCIPY_METHODS and not need_u:
+    if solver.method == "dop853-numba" and not need_u:
         from . import fast
 
         res = fast.simulate_batch(list(chains), excs, model, solver, duration)
