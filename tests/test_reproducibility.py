@@ -202,3 +202,52 @@ def test_two_clean_runs_identical(tmp_path):
                     assert np.array_equal(ha[n][()], hb[n][()], equal_nan=ha[n].dtype.kind == "f"), f"{f}:{n}"
             differ = {k for k in ha.attrs if str(ha.attrs[k]) != str(hb.attrs.get(k))}
             assert differ <= {"wall_time_s"}, f"{f}: attributes {differ} differ"
+
+
+def test_code_fingerprint_follows_the_code(tmp_path):
+    from granular_wsl.provenance import code_fingerprint
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.py").write_text("y = 2\n")
+    before = code_fingerprint(tmp_path)
+    code_fingerprint.cache_clear()
+    assert code_fingerprint(tmp_path) == before  # stable
+    (tmp_path / "sub" / "b.py").write_text("y = 3\n")
+    code_fingerprint.cache_clear()
+    assert code_fingerprint(tmp_path) != before
+    assert len(code_fingerprint()) == 16  # the installed package
+
+
+def test_every_rule_reruns_on_a_code_change():
+    # each rule passes the package fingerprint as a param (Snakemake's params rerun trigger)
+    import re
+    from pathlib import Path
+
+    rules_dir = Path(__file__).resolve().parents[1] / "workflow" / "rules"
+    for f in sorted(rules_dir.glob("*.smk")):
+        for block in re.split(r"\nrule ", f.read_text())[1:]:
+            name = block.split(":", 1)[0]
+            if name == "all":
+                continue
+            assert "params:\n        code=CODE," in block, f"{f.name}: rule {name} lacks params code=CODE"
+
+
+def test_read_h5_refuses_incomplete_files_and_names_missing_datasets(tmp_path):
+    import h5py
+    import numpy as np
+    import pytest
+
+    from granular_wsl.io import read_h5, write_h5
+
+    good = tmp_path / "good.h5"
+    write_h5(good, {"t": np.arange(3.0)}, {"scene": "x"})
+    data, attrs = read_h5(good, ["t"])
+    assert data["t"].tolist() == [0.0, 1.0, 2.0] and attrs["scene"] == "x"
+    with pytest.raises(KeyError, match="abs_v"):
+        read_h5(good, ["t", "abs_v"])
+    bad = tmp_path / "bad.h5"
+    with h5py.File(bad, "w") as h:  # a file some other writer left half-done
+        h["t"] = np.arange(3.0)
+    with pytest.raises(OSError, match="incomplete"):
+        read_h5(bad, ["t"])

@@ -162,8 +162,11 @@ def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.f
     """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
     the compiled path; tested against ``excitation.actuator_displacement``)."""
     out = np.empty(t.size)
+    phase = np.empty(t.size)
     for i in range(t.size):
-        out[i] = _u0(t[i], ex)
+        out[i], phase[i] = _u0_parts(t[i], ex)
+    for i in range(t.size):  # the sines at once (vectorises)
+        out[i] = out[i] * _sin_reduced(phase[i])
     return out
 
 

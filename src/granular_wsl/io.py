@@ -12,7 +12,7 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, Iterator, Mapping, Sequence
 
 import h5py
 import numpy as np
@@ -76,6 +76,18 @@ def _open_complete(path: str | os.PathLike[str]) -> h5py.File:
         h.close()
         raise OSError(f"{path} is incomplete (no 'complete' attribute): delete it and rerun")
     return h
+
+
+def read_h5(path: str | os.PathLike[str], names: Sequence[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """({name: dataset}, attributes) of a file written by :func:`write_h5`; refuses incomplete
+    files and names the missing dataset."""
+    with _open_complete(path) as h:
+        missing = [n for n in names if n not in h]
+        if missing:
+            raise KeyError(f"{path}: no dataset {missing[0]!r} (has {sorted(h)}); rerun the rule that writes it")
+        data = {n: h[n][()] for n in names}
+        attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in h.attrs.items()}
+    return data, attrs
 
 
 def write_simulation(path: str | os.PathLike[str], sim: Simulation, attrs: Mapping[str, Any]) -> None:

@@ -549,6 +549,7 @@ def warm_up() -> None:
     """Compile (or load from the numba cache) every compiled kernel, so that timings exclude it."""
     chain, exc, model = paper_problem(1e-3)
     simulate(chain, exc, model, Solver(FAST_METHOD, 1e-6, 1e-6), 1e-4)
+    simulate(chain, exc, model, Solver(STIFF_METHOD, 1e-6, 1e-6), 2e-6)
     simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
 
 
@@ -703,7 +704,7 @@ def stability_suite(duration_s: float = 2e-3, undamped_duration_s: float = 50e-3
              extra_check: Callable[[Simulation], tuple[bool, str]] | None = None, stiff: bool = False) -> None:
         log(f"case {name}")
         sim, info, reason = simulate_auto(chain, exc, mdl, auto, T)
-        if stiff:  # stiff: the reference is the L-stable method itself at a tight tolerance
+        if stiff:  # stiff: the reference is SciPy's Radau (Python rhs) at a tight tolerance
             ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
             ref_name = f"scipy.{STIFF_REFERENCE_METHOD} rtol={stiff_reference_rtol:g}"
             limit = stiff_error_limit

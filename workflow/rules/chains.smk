@@ -8,6 +8,7 @@ rule chain:
     wildcard_constraints:
         chain="|".join(CHAINS) or "(?!)",
     params:
+        code=CODE,
         angles_deg=lambda w: config["chains"][w.chain]["angles_deg"],
         material=config["material"],
         precompression_N=config["precompression_N"],

@@ -3,11 +3,16 @@ import os
 import sys
 
 from granular_wsl.config import ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config
+from granular_wsl.provenance import code_fingerprint
 
 try:
     validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
 except ConfigError as err:  # stop before any job runs, with the message only
     sys.exit(f"granular-wsl: {err}")
+
+# Every rule gets the package's code fingerprint as a param: Snakemake's params rerun trigger
+# then reruns jobs after a change to granular_wsl's code, not only to the scripts and config.
+CODE = code_fingerprint()
 
 SCENES = sorted(config["scenes"])
 CHAINS = sorted(config["chains"])

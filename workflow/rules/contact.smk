@@ -5,6 +5,7 @@ rule contact_law:
     output:
         table="results/tables/contact_law.csv",
     params:
+        code=CODE,
         material=config["material"],
         precompression_N=config["precompression_N"],
         eccentricity=config["contact_law"]["eccentricity"],

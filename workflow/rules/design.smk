@@ -12,6 +12,7 @@ rule design_chain:
     wildcard_constraints:
         chain="|".join(DESIGNS) or "(?!)",
     params:
+        code=CODE,
         design=design_settings,
         material=config["material"],
         precompression_N=config["precompression_N"],
@@ -36,6 +37,7 @@ rule design_search:
     wildcard_constraints:
         chain="|".join(DESIGNS_SEARCHED) or "(?!)",
     params:
+        code=CODE,
         design=design_settings,
         material=config["material"],
         precompression_N=config["precompression_N"],
@@ -61,6 +63,7 @@ rule bloch_table:
         table=report("results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst",
                      category="Tables"),
     params:
+        code=CODE,
         scenes=bloch_scene_params,
         designs=bloch_designs,
     log:
@@ -84,6 +87,7 @@ rule fig5:
         png=report("results/figures/fig5.png", caption="../report/fig5.rst", category="Figures"),
         pdf="results/figures/fig5.pdf",
     params:
+        code=CODE,
         psd_scenes=lambda w: fig5_scenes("chirp"),
         pulse_scenes=lambda w: fig5_scenes("gmsp"),
         f_range_hz=config["figures"]["f_range_hz"],

@@ -13,6 +13,7 @@ rule ldv_record:
     output:
         manifest="results/experiment/recordings/{scene}/manifest.csv",
     params:
+        code=CODE,
         ldv=ldv_settings,
     log:
         "logs/ldv_record/{scene}.log",
@@ -35,6 +36,7 @@ rule experiment:
         wsl="results/experiment/wsl_{scene}.csv",
         spacetime="results/experiment/spacetime/{scene}.h5",
     params:
+        code=CODE,
         scene=experiment_scene_settings,
         # |v| maxima over the same time blocks as rule spacetime (10 simulation samples)
         block_s=lambda w: 10 * float(scene(w.scene)["solver"]["dt_sample_s"]),
@@ -57,6 +59,7 @@ rule experiment_vs_simulation:
         table=report("results/tables/experiment_vs_simulation.csv",
                      caption="../report/experiment_vs_simulation.rst", category="Tables"),
     params:
+        code=CODE,
         scenes=lambda w: comparison_scenes(),
         sources=lambda w: {s: ("real" if ldv_real_folder(s) else "synthetic") for s in comparison_scenes()},
         match_rel_distance=config["experiment"]["match_rel_distance"],
@@ -83,6 +86,7 @@ rule noise_sweep:
         png=report("results/figures/noise_sweep.png", caption="../report/noise_sweep.rst", category="Figures"),
         pdf="results/figures/noise_sweep.pdf",
     params:
+        code=CODE,
         ldv=ldv_settings,
         sweep=config["experiment"]["noise_sweep"],
         scene=sweep_scene_settings,

@@ -9,6 +9,7 @@ rule fig1e:
         png=report("results/figures/fig1e.png", caption="../report/fig1e.rst", category="Figures"),
         pdf="results/figures/fig1e.pdf",
     params:
+        code=CODE,
         figures=fig_params,
     log:
         "logs/figures/fig1e.log",
@@ -28,6 +29,7 @@ rule fig2:
         png=report("results/figures/fig2.png", caption="../report/fig2.rst", category="Figures"),
         pdf="results/figures/fig2.pdf",
     params:
+        code=CODE,
         figures=fig_params,
         material=config["material"],
     log:
@@ -47,6 +49,7 @@ rule fig3:
         png=report("results/figures/fig3.png", caption="../report/fig3.rst", category="Figures"),
         pdf="results/figures/fig3.pdf",
     params:
+        code=CODE,
         figures=fig3_params,
     log:
         "logs/figures/fig3.log",
@@ -65,6 +68,7 @@ rule fig4:
         png=report("results/figures/fig4.png", caption="../report/fig4.rst", category="Figures"),
         pdf="results/figures/fig4.pdf",
     params:
+        code=CODE,
         figures=fig_params,
         psd_scene=lambda w: fig_cfg()["psd_scene"],
     log:

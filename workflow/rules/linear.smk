@@ -7,6 +7,7 @@ rule eigenmodes:
     output:
         table="results/tables/eigenmodes_{chain}.csv",
     params:
+        code=CODE,
         material=config["material"],
         precompression_N=config["precompression_N"],
         boundary=config["boundary"],
@@ -26,6 +27,7 @@ rule wsl_eigen:
     output:
         table="results/wsl/eigen_{scene}.csv",
     params:
+        code=CODE,
         scene=scene_params,
     log:
         "logs/wsl_eigen/{scene}.log",

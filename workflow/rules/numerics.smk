@@ -11,6 +11,7 @@ rule work_precision:
         png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
         pdf="results/figures/work_precision.pdf",
     params:
+        code=CODE,
         wp=numerics_wp_params,
         material=config["material"],
         precompression_N=config["precompression_N"],
@@ -31,6 +32,7 @@ rule stability:
     output:
         table="results/tables/stability.csv",
     params:
+        code=CODE,
         stability=numerics_stability_params,
     log:
         "logs/numerics/stability.log",

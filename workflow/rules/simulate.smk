@@ -8,6 +8,7 @@ rule simulate:
     output:
         sim="results/sims/{scene}.h5",
     params:
+        code=CODE,
         scene=scene_params,
     log:
         "logs/simulate/{scene}.log",
@@ -27,6 +28,7 @@ rule simulate_full_model:
     output:
         sim="results/sims/full_model/{scene}.h5",
     params:
+        code=CODE,
         scene=scene_params,
         full_model_tau_s=scene_full_tau,
     log:
@@ -45,6 +47,7 @@ rule spacetime:
     output:
         data="results/spacetime/{scene}.h5",
     params:
+        code=CODE,
         decimate=10,
     log:
         "logs/spacetime/{scene}.log",

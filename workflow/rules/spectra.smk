@@ -7,6 +7,7 @@ rule psd:
     output:
         psd="results/psd/{scene}.h5",
     params:
+        code=CODE,
         psd=lambda w: scene(w.scene)["psd"],
     log:
         "logs/psd/{scene}.log",
@@ -25,6 +26,7 @@ rule wsl_psd:
     output:
         table="results/wsl/psd_{scene}.csv",
     params:
+        code=CODE,
         scene=scene_params,
     log:
         "logs/wsl_psd/{scene}.log",
@@ -45,6 +47,7 @@ rule wsl_table:
     output:
         table="results/tables/wsl_peaks.csv",
     params:
+        code=CODE,
         scenes=lambda w: scenes_with("wsl_peaks"),
         paper_ref=lambda w: {s: scene(s)["paper_ref"] for s in scenes_with("wsl_peaks")},
     log:
@@ -64,6 +67,7 @@ rule model_error:
     output:
         table="results/tables/model_error.csv",
     params:
+        code=CODE,
         scenes=lambda w: scenes_with("model_error"),
         psd={s: scene(s)["psd"] for s in SCENES},
     log:

@@ -1,9 +1,7 @@
 """Rule fig4: |v| space-time maps of the pulse scenes at WSL1 and WSL2, simulation (a, c) and
 synthetic experiment (b, d), localisation region from the chirp scene's WSL table (paper Fig. 4)."""
-import h5py
-
 from granular_wsl import plotting as pl
-from granular_wsl.io import read_csv
+from granular_wsl.io import read_csv, read_h5
 from granular_wsl.logs import script_logger
 from granular_wsl.provenance import provenance
 
@@ -14,8 +12,8 @@ table = table[(table["scene"] == snakemake.params.psd_scene) & (table["source"] 
 
 
 def load(path):
-    with h5py.File(path, "r") as h:
-        return h["t"][()], h["abs_v"][()], str(h.attrs.get("config_hash", "")), str(h.attrs.get("source", ""))
+    data, attrs = read_h5(path, ["t", "abs_v"])
+    return data["t"], data["abs_v"], str(attrs.get("config_hash", "")), str(attrs.get("source", ""))
 
 
 rows, hashes, sources = [], [], set()
