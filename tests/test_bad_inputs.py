@@ -36,6 +36,15 @@ def setting(path: str, value: Any) -> Callable[[dict[str, Any]], None]:
     return mutate
 
 
+def both(*mutations: Callable[[dict[str, Any]], None]) -> Callable[[dict[str, Any]], None]:
+    """Mutation: several mutations in turn."""
+    def mutate(cfg: dict[str, Any]) -> None:
+        for m in mutations:
+            m(cfg)
+
+    return mutate
+
+
 # id, mutation, then three texts the message must contain: the key, the value, the fix.
 CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("density_negative", setting("material.density", -1.0), "material.density", "-1.0", "must be > 0"),
@@ -95,6 +104,12 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("rtol_too_large", setting("solver.rtol", 0.5), "solver.rtol", "0.5", "must be <= 0.1"),
     ("scene_solver_override_zero_rtol", setting("scenes.tiny_chirp.solver", {"rtol": 0.0}),
      "scenes.tiny_chirp.solver.rtol", "got 0.0", "must be > 0"),
+    ("symplectic_without_step", both(setting("scenes.tiny_chirp.solver", {"method": "yoshida4"}),
+                                     setting("scenes.tiny_chirp.model", {"damping": False})),
+     "scenes.tiny_chirp.solver.method", "'yoshida4'", "add e.g. fixed_step_s: 2.5e-07"),
+    ("symplectic_on_damped_scene", setting("scenes.tiny_chirp.solver", {"method": "verlet", "fixed_step_s": 2.5e-7}),
+     "scenes.tiny_chirp.solver.method", "'verlet'", "model.damping: false"),
+    ("fixed_step_negative", setting("solver.fixed_step_s", -1.0e-7), "solver.fixed_step_s", "-1e-07", "must be > 0"),
 ]
 
 
@@ -123,11 +138,11 @@ def test_bad_input_message(case):
 def test_solver_enum_matches_the_package():
     """The schema's solver.method enum lists exactly the methods the package integrates."""
     from granular_wsl.config import load_schema
-    from granular_wsl.dynamics import SCIPY_METHODS
+    from granular_wsl.dynamics import SCIPY_METHODS, SYMPLECTIC_METHODS
     from granular_wsl.fast import FAST_METHODS
 
     enum = load_schema(SCHEMA)["properties"]["solver"]["properties"]["method"]["enum"]
-    assert sorted(enum) == sorted(SCIPY_METHODS + FAST_METHODS)
+    assert sorted(enum) == sorted(SCIPY_METHODS + FAST_METHODS + SYMPLECTIC_METHODS)
 
 
 MALFORMED = {

@@ -181,3 +181,18 @@ def test_radau_numba_agrees_with_the_reference_radau():
     assert numerics.rel_velocity_error(a.v, b.v) < 1e-8
     with pytest.raises(ValueError, match="dop853-numba"):
         fast.simulate_batch([chain], [exc], model, dynamics.Solver("radau-numba"), 1e-4)
+
+
+def test_symplectic_methods_run_through_dynamics_simulate():
+    chain, exc, _ = numerics.paper_problem(duration_s=1e-3)
+    undamped = dynamics.Model("hertz", None)
+    via_simulate = dynamics.simulate(chain, exc, undamped, dynamics.Solver("yoshida4", fixed_step_s=0.25e-6), 1e-3)
+    direct = numerics.simulate_symplectic(chain, exc, undamped, 0.25e-6, 1e-3, order=4)
+    assert np.array_equal(via_simulate.v, direct.v) and via_simulate.solver.endswith("yoshida4")
+    ref = dynamics.simulate(chain, exc, undamped, dynamics.Solver("dop853-numba", 1e-12, 1e-12), 1e-3)
+    assert numerics.rel_velocity_error(via_simulate.v, ref.v) < 1e-5
+    with pytest.raises(ValueError, match="fixed_step_s"):
+        dynamics.Solver("verlet")
+    with pytest.raises(ValueError, match="undamped"):
+        dynamics.simulate(chain, exc, dynamics.Model("hertz", 12.5e-3),
+                          dynamics.Solver("verlet", fixed_step_s=0.25e-6), 1e-3)

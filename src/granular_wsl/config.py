@@ -253,6 +253,17 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
             elif not isinstance(fc, str) and not fc > 0:
                 problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}; must be > 0 Hz. "
                                 "Fix: give a positive frequency in Hz or a label 'WSL<n>'.")
+        solver = {**(config.get("solver") or {}), **(sc.get("solver") or {})}
+        if solver.get("method") in ("verlet", "yoshida4"):  # = dynamics.SYMPLECTIC_METHODS
+            where = "scenes." + sname + ".solver" if "method" in (sc.get("solver") or {}) else "solver"
+            if solver.get("fixed_step_s") is None:
+                problems.append(f"{where}.method = {solver['method']!r} is a fixed-step symplectic method and "
+                                "needs solver.fixed_step_s. Fix: add e.g. fixed_step_s: 2.5e-07 (see "
+                                "results/benchmarks/work_precision.csv for its error).")
+            if (sc.get("model") or {}).get("damping", True):
+                problems.append(f"{where}.method = {solver['method']!r} integrates undamped runs only, but scene "
+                                f"{sname!r} is damped. Fix: set scenes.{sname}.model.damping: false, or use "
+                                "dop853-numba.")
         dur = sc.get("duration_s")
         end = exc.get("sweep_s") if kind == "chirp" else None
         if end is not None and dur is not None and end > dur:

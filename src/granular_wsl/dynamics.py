@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Literal
+from typing import Any, Callable, Literal, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +32,9 @@ from .excitation import Excitation, actuator_displacement
 
 ContactModel = Literal["hertz", "linear"]
 SCIPY_METHODS: tuple[str, ...] = ("RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23")
+#: fixed-step symplectic methods for undamped runs (``numerics.simulate_symplectic``): Stormer-Verlet
+#: (order 2) and its Yoshida composition (order 4); they need ``Solver.fixed_step_s``
+SYMPLECTIC_METHODS: tuple[str, ...] = ("verlet", "yoshida4")
 
 
 class SimulationError(RuntimeError):
@@ -63,12 +66,25 @@ class Solver:
     atol: float = 1e-8
     dt_sample_s: float = 1e-6
     max_step_s: float = math.inf
+    fixed_step_s: float | None = None  # step of the symplectic methods (rtol/atol unused there)
 
     def __post_init__(self) -> None:
         for n in ("rtol", "atol", "dt_sample_s"):
             v = getattr(self, n)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"solver.{n} must be positive and finite, got {v!r}")
+        if self.fixed_step_s is not None and not (self.fixed_step_s > 0 and math.isfinite(self.fixed_step_s)):
+            raise ValueError(f"solver.fixed_step_s must be positive and finite, got {self.fixed_step_s!r}")
+        if self.method in SYMPLECTIC_METHODS and self.fixed_step_s is None:
+            raise ValueError(f"solver.method = {self.method!r} is a fixed-step method: set solver.fixed_step_s "
+                             "(e.g. 2.5e-07 s; results/benchmarks/work_precision.csv lists the error per step)")
+
+    @classmethod
+    def from_config(cls, s: Mapping[str, Any]) -> Solver:
+        """From the config's ``solver`` section (schema: workflow/schemas/solver.schema.yaml)."""
+        fixed = s.get("fixed_step_s")
+        return cls(method=str(s["method"]), rtol=float(s["rtol"]), atol=float(s["atol"]),
+                   dt_sample_s=float(s["dt_sample_s"]), fixed_step_s=None if fixed is None else float(fixed))
 
 
 @dataclass
@@ -209,11 +225,18 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     """Integrate Eq. (4) from rest over [0, duration_s] and sample every ``dt_sample_s``.
 
     Methods: SciPy's ``RK45``, ``DOP853``, ``LSODA``, ``Radau``, ``BDF``, ``RK23`` (reference
-    path, Python right-hand side, dense output onto the grid). Raises SimulationError if the
-    solver fails or any state is non-finite.
+    path, Python right-hand side, dense output onto the grid); the compiled ones of ``fast``
+    (``dop853-numba``, ``radau-numba``); the symplectic ``verlet``/``yoshida4`` (undamped,
+    step ``solver.fixed_step_s``). Raises SimulationError if the solver fails or any state is
+    non-finite.
     """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f"duration_s must be positive and finite, got {duration_s!r}")
+    if solver.method in SYMPLECTIC_METHODS:
+        from .numerics import simulate_symplectic
+
+        return simulate_symplectic(chain, exc, model, float(solver.fixed_step_s), duration_s,  # type: ignore[arg-type]
+                                   solver.dt_sample_s, order=2 if solver.method == "verlet" else 4)
     if solver.method not in SCIPY_METHODS:
         from . import fast  # the compiled path registers further methods
 

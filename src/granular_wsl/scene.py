@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from .chain import Chain, chain_from_table
-from .dynamics import Model, Simulation, Solver, linear_wall_force_per_metre, simulate
+from .dynamics import SYMPLECTIC_METHODS, Model, Simulation, Solver, linear_wall_force_per_metre, simulate
 from .excitation import Chirp, Excitation, GaussianPulse, with_amplitude
 from .params import Boundary, Material
 
@@ -29,13 +29,13 @@ def full_model_scene(scene: Mapping[str, Any], damping_tau_s: float) -> dict[str
     """The same scene with the full model of Eq. (4): Hertz contacts and damping."""
     out = dict(scene)
     out["model"] = {"contact": "hertz", "damping_tau_s": damping_tau_s}
+    if scene["solver"]["method"] in SYMPLECTIC_METHODS:  # damped: the default compiled DOP853
+        out["solver"] = {**scene["solver"], "method": "dop853-numba"}
     return out
 
 
 def solver_for_scene(scene: Mapping[str, Any]) -> Solver:
-    s = scene["solver"]
-    return Solver(method=s["method"], rtol=float(s["rtol"]), atol=float(s["atol"]),
-                  dt_sample_s=float(s["dt_sample_s"]))
+    return Solver.from_config(scene["solver"])
 
 
 def excitation_shape(scene: Mapping[str, Any], wsl_freqs: Mapping[str, float] | None = None) -> Excitation:

@@ -10,8 +10,8 @@ try:
 except ConfigError as err:  # stop before any job runs, with the message only
     sys.exit(f"granular-wsl: {err}")
 
-# Every rule gets the package's code fingerprint as a param: Snakemake's params rerun trigger
-# then reruns jobs after a change to granular_wsl's code, not only to the scripts and config.
+# The package's code fingerprint, passed as a param to every job so that Snakemake's params
+# rerun trigger reruns jobs after a change to granular_wsl's code (not only scripts/config).
 CODE = code_fingerprint()
 
 SCENES = sorted(config["scenes"])

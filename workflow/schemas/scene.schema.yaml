@@ -52,7 +52,7 @@ properties:
   damping_tau_s: {type: number, exclusiveMinimum: 0, description: "Override of the global damping_tau_s."}
   precompression_N: {type: number, exclusiveMinimum: 0, description: "Override of the global F0."}
   boundary: {type: object, additionalProperties: false, properties: {k_actuator_N_per_m: {type: number, exclusiveMinimum: 0}, k_wall_N_per_m: {type: number, exclusiveMinimum: 0}}}
-  solver: {type: object, description: "Overrides of the global solver settings.", additionalProperties: false, properties: {method: {type: string}, rtol: {type: number, exclusiveMinimum: 0}, atol: {type: number, exclusiveMinimum: 0}, dt_sample_s: {type: number, exclusiveMinimum: 0}}}
+  solver: {type: object, description: "Overrides of the global solver settings; keys, types, ranges and method names are checked against solver.schema.yaml (granular_wsl.config)."}
   psd: {type: object, description: "Overrides of the global psd settings."}
   wsl: {type: object, description: "Overrides of the global wsl settings."}
   paper_ref: {type: string, description: "Source label in data_ref/wsl_frequencies.csv to compare with (e.g. numerical)."}

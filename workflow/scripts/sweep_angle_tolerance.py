@@ -20,7 +20,7 @@ s = sw["solver"]
 nl = angle_tolerance_nonlinear(**common, n_nonlinear=int(pt["nonlinear_per_seed"]),
                                amplitude_m=float(pt["nonlinear_amplitude_m"]),
                                model=Model("hertz", float(ph["damping_tau_s"])),
-                               solver=Solver(s["method"], float(s["rtol"]), float(s["atol"]), float(s["dt_sample_s"])),
+                               solver=Solver.from_config(s),
                                fwhm_s=float(sw["gmsp_fwhm_s"]), ringdown_s=float(sw["ringdown_s"]))
 table = pd.concat([lin, nl], ignore_index=True)
 write_csv(snakemake.output.table, table)
