@@ -109,6 +109,8 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
      "scenes.tiny_chirp.solver.method", "'yoshida4'", "add e.g. fixed_step_s: 2.5e-07"),
     ("symplectic_on_damped_scene", setting("scenes.tiny_chirp.solver", {"method": "verlet", "fixed_step_s": 2.5e-7}),
      "scenes.tiny_chirp.solver.method", "'verlet'", "model.damping: false"),
+    ("boolean_as_text_from_cli", setting("sweeps", {"full_size": "true"}), "sweeps.full_size", "'true'",
+     "--configfile overlay"),
     ("fixed_step_negative", setting("solver.fixed_step_s", -1.0e-7), "solver.fixed_step_s", "-1e-07", "must be > 0"),
 ]
 
@@ -221,3 +223,23 @@ def test_bad_input_end_to_end(tmp_path, name):
             assert part in out, f"{mode}: {part!r} missing from:\n{out[-3000:]}"
         assert result_files(wd) == [], f"{mode}: outputs left behind: {result_files(wd)}"
         assert not (wd / "logs").exists(), f"{mode}: a job started (logs/ exists)"
+
+
+def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
+    # Snakemake reads --configfile overlays itself and reports a malformed one without a place;
+    # `python -m granular_wsl.config OVERLAY` names line and column and validates the merge
+    from granular_wsl.config import check_files, main
+
+    repo = Path(__file__).resolve().parents[1]
+    base = repo / "config.yaml"
+    assert check_files([repo / "workflow" / "config" / "sweeps_full_size.yaml"], base)["sweeps"]["full_size"] is True
+    tabbed = tmp_path / "tabbed.yaml"
+    tabbed.write_text("sweeps:\n\tfull_size: true\n")
+    with pytest.raises(ConfigError, match="line 2, column 1"):
+        check_files([tabbed], base)
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("sweeps:\n  full_size: maybe\n")
+    assert main(["--base", str(base), str(wrong)]) == 1
+    assert "sweeps.full_size: got 'maybe'" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="no such file"):
+        check_files([tmp_path / "missing.yaml"], base)

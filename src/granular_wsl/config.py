@@ -132,6 +132,10 @@ def _explain(err: jsonschema.ValidationError) -> str:
 def _type_fix(typ: Any, inst: Any) -> str:
     """How to write a value of JSON-schema type ``typ`` (the fix part of a type error)."""
     types = typ if isinstance(typ, list) else [typ]
+    if "boolean" in types and isinstance(inst, str) and inst.lower() in ("true", "false", "yes", "no"):
+        return ("Fix: a YAML file reads true/false as a boolean, but Snakemake's --config passes values "
+                "inside {...} as text: put the setting in a --configfile overlay instead (e.g. "
+                "snakemake --configfile workflow/config/sweeps_full_size.yaml), or in config.yaml.")
     if any(t in ("number", "integer") for t in types) and isinstance(inst, str):
         try:
             float(inst)
@@ -338,3 +342,53 @@ def resolve_scene(config: Mapping[str, Any], name: str) -> dict[str, Any]:
 def is_simplified(scene: Mapping[str, Any]) -> bool:
     """True when a resolved scene drops part of Eq. (4) (linear contacts or no damping)."""
     return scene["model"]["contact"] != "hertz" or scene["model"]["damping_tau_s"] is None
+
+
+# ------------------------------------------------------------------------------ command line
+def check_files(files: list[str | Path], base: str | Path = "config.yaml",
+                schema: str | Path | None = None) -> MutableMapping[str, Any]:
+    """What ``snakemake --configfile FILE ...`` would run with, checked before Snakemake sees it.
+
+    Snakemake loads ``--configfile`` overlays before the Snakefile runs and reports a malformed
+    one without line or column; this checks each file's YAML syntax (naming line and column),
+    merges them onto ``base`` in order, as Snakemake does, and validates the result. Returns the
+    validated configuration; raises ConfigError."""
+    base = Path(base)
+    schema = Path(schema) if schema is not None else base.resolve().parent / "workflow" / "schemas" / "config.schema.yaml"
+    for f in [base, *files]:
+        if not Path(f).is_file():
+            raise ConfigError(f"{f}: no such file. Fix: give the path of a YAML config file.")
+        check_yaml_file(f)
+    merged: dict[str, Any] = {}
+    for f in [base, *files]:
+        with open(f, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh) or {}
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{f}: the top level must be a mapping of 'key: value' entries, got "
+                              f"{type(data).__name__}. Fix: write e.g. 'sweeps:' followed by indented keys.")
+        merged = _merge(merged, data)
+    return validate_config(merged, schema)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m granular_wsl.config [--base config.yaml] [OVERLAY.yaml ...]``: exit 0 and say so
+    when the merged configuration is valid, else print every problem and exit 1."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m granular_wsl.config",
+                                 description="Check config.yaml and --configfile overlays before running Snakemake.")
+    ap.add_argument("overlays", nargs="*", help="overlay files, in the order given to --configfile")
+    ap.add_argument("--base", default="config.yaml", help="the workflow's config file (default: config.yaml)")
+    args = ap.parse_args(argv)
+    try:
+        check_files(args.overlays, args.base)
+    except ConfigError as err:
+        print(f"granular-wsl: {err}", file=sys.stderr)
+        return 1
+    print(f"granular-wsl: {' + '.join([args.base, *args.overlays])}: valid configuration")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
