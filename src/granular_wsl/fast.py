@@ -1,9 +1,16 @@
 """Compiled integrator for Eq. (4) with the boundary equations (6a)/(6b): DOP853 in numba.
 
 This is the fast path behind ``dynamics.simulate(..., Solver(method="dop853-numba"))`` and the
-batch path :func:`simulate_batch` (M chains in one call, ``numba.prange`` over chains).
+batch path :func:`simulate_batch` (M chains in one call: groups of L chains in lock step,
+``numba.prange`` over the groups); also ``radau-numba``, SciPy's Radau driven by the compiled
+right-hand side (the stiff path, :func:`_simulate_radau`).
 
-Algorithm. Dormand-Prince 8(5,3) with Hairer's 7th-order dense output, a literal transcription
+Layout. One kernel, :func:`_dop853`, integrates L chains at once on flat lane-major arrays
+(index i*L + l: state component i of chain l); L = 1 is the single-chain path. The stage sums,
+the solution, the error estimates and the dense-output coefficients are the fused loops of the
+generated module ``_dop853_stages`` (``dop853_codegen``: SciPy's tableau as literals).
+
+Algorithm. Dormand-Prince 8(5,3) with Hairer's 7th-order dense output, a transcription
 of SciPy's ``DOP853`` (same Butcher tableau, imported from SciPy; same error norm
 ``|h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n)``, same step-size control SAFETY = 0.9,
 factor in [0.2, 10], same initial-step selection). Given the same right-hand side the two
@@ -20,7 +27,7 @@ expm1(1.5 log1p(max(x, -1))); here we use the algebraically identical, cancellat
 
 (from s^3 - 1 = (s - 1)(s^2 + s + 1) and s - 1 = x_c/(1 + s)), one square root and one division
 instead of a log and an exp, which LLVM vectorises; and when every contact of the chain is within
-|x| < 0.05 of the static state (the paper's drives: |x| ~ 1e-3), the binomial series of g to 11
+|x| < 0.05 of the static state (the paper's drives: |x| <= 0.012), the binomial series of g to 11
 terms (Horner, no sqrt or division; truncation < 3.3e-18 relative). All three forms agree to
 3 ulp (tested). The clamp
 is exact: x <= -1 gives s = 0 and g = -1 (the contact carries no force, F_j = 0). The clamp is
@@ -28,7 +35,8 @@ written ``if x < -1: x = -1``, which leaves NaN untouched, so a NaN overlap is n
 open contact; any non-finite state stops the run with ``SimulationError``.
 
 Excitations. ``Chirp`` and ``GaussianPulse`` of ``excitation.py`` are re-implemented inside
-numba with the same formulas, coded as a parameter vector (see :func:`excitation_params`);
+numba with the same formulas, coded as a parameter vector (see :func:`excitation_params`), the
+sine by a branch-free polynomial so that the lanes' sines vectorise (:func:`_sin_reduced`);
 ``tests/test_fast.py`` checks them against ``excitation.actuator_displacement``.
 
 Floating point. Every kernel is compiled with ``fastmath={"contract"}`` only: LLVM may fuse a
@@ -37,8 +45,9 @@ reassociation, no assumption that values are finite, so NaN checks keep working)
 differ from SciPy's by that rounding; the steps taken are still SciPy's (tested).
 
 Compile cost. Everything is ``cache=True``: the first call in a fresh environment compiles
-(cold), later processes load the cache from ``__pycache__`` (warm). ``benchmarks/speed.py``
-prints both.
+(cold), later processes load the cache from ``__pycache__`` (warm).
+``benchmarks/compile_cost.py`` prints both. numba's cache does not follow changes in another
+file: after regenerating ``_dop853_stages.py`` delete ``src/granular_wsl/__pycache__``.
 """
 from __future__ import annotations
 
