@@ -1,11 +1,11 @@
-"""The stiff path: ``radau-numba`` (SciPy's Radau IIA with the compiled right-hand side and the
-analytic Jacobian) against SciPy ``Radau`` with the Python right-hand side and finite-difference
-Jacobian, on the stability suite's two stiff cases (0.5 ms, the paper's chain with k_wall = 1e12 N/m,
+"""The stiff path: ``radau-numba`` (the compiled Radau IIA of ``granular_wsl.radau``) against SciPy
+``Radau`` with the Python right-hand side and finite-difference Jacobian (and with the analytic
+Jacobian), on the stability suite's two stiff cases (0.5 ms, the paper's chain with k_wall = 1e12 N/m,
 and with tau = 1e-8 s), side by side, at rtol = 1e-8 and 1e-10. Prints wall time (best of 3),
 steps, right-hand sides, Jacobians and the velocity difference between the two; the last line
 is the smallest speed-up.
 
-    python benchmarks/stiff.py          # ~30 s
+    python benchmarks/stiff.py          # ~15 s (+10 s compile on a cold cache)
 """
 from __future__ import annotations
 

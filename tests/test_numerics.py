@@ -169,16 +169,23 @@ def test_analytic_jacobian_matches_finite_differences(method):
     assert sim.extra["n_jac"] >= (0 if method == "LSODA" else 1)
 
 
-def test_radau_numba_agrees_with_the_reference_radau():
-    # the stiff path (compiled rhs + analytic Jacobian) against plain SciPy Radau (Python rhs):
-    # same algorithm, so the same steps and states to rounding, on the stiff-wall case
+@pytest.mark.parametrize("case", ["k_wall_1e12", "tau_1e-8", "linear", "undamped"])
+def test_radau_numba_agrees_with_the_reference_radau(case):
+    # the compiled Radau IIA (granular_wsl.radau: SciPy's algorithm, tridiagonal solves) against
+    # SciPy's Radau on the Python rhs: the same steps and states to rounding
+    from granular_wsl import radau
+
+    radau._check_tableau()
     chain, exc, model = numerics.paper_problem(duration_s=1e-3)
-    stiff = chain.with_(k_wall=1e12)
-    a = dynamics.simulate(stiff, exc, model, dynamics.Solver("radau-numba", 1e-8, 1e-8), 0.2e-3)
-    b = dynamics.simulate(stiff, exc, model, dynamics.Solver("Radau", 1e-8, 1e-8), 0.2e-3)
+    c, m = {"k_wall_1e12": (chain.with_(k_wall=1e12), model), "tau_1e-8": (chain, dynamics.Model("hertz", 1e-8)),
+            "linear": (chain, dynamics.Model("linear", 12.5e-3)), "undamped": (chain, dynamics.Model("hertz", None))}[case]
+    a = dynamics.simulate(c, exc, m, dynamics.Solver("radau-numba", 1e-8, 1e-8), 0.3e-3)
+    b = dynamics.simulate(c, exc, m, dynamics.Solver("Radau", 1e-8, 1e-8), 0.3e-3)
     assert a.solver == "granular_wsl.fast.radau-numba" and b.solver == "scipy.Radau"
     assert abs(a.n_steps - b.n_steps) <= 2
-    assert numerics.rel_velocity_error(a.v, b.v) < 1e-8
+    assert numerics.rel_velocity_error(a.v, b.v) < 1e-7
+    assert np.max(np.abs(a.u - b.u)) < 1e-7 * np.max(np.abs(b.u))
+    chain, exc, model = numerics.paper_problem(duration_s=1e-3)
     with pytest.raises(ValueError, match="dop853-numba"):
         fast.simulate_batch([chain], [exc], model, dynamics.Solver("radau-numba"), 1e-4)
 

@@ -263,8 +263,7 @@ def integrate_scipy(method: str, rhs: Callable, jac: Callable | None, t_grid: ND
     """Step SciPy's ``method`` from y = 0 at t = 0 and sample its dense output on ``t_grid``.
 
     Returns the (n_t, 2N) samples and {n_steps, n_rhs, n_jac, wall_s}. Raises SimulationError
-    if the solver fails or a state is non-finite. Shared by the reference path and the
-    compiled-rhs implicit path (``fast``, ``radau-numba``)."""
+    if the solver fails or a state is non-finite."""
     n2 = atol.size
     n_t = t_grid.size
     cls = integrate._ivp.ivp.METHODS[method]  # type: ignore[attr-defined]

@@ -2,8 +2,7 @@
 
 This is the fast path behind ``dynamics.simulate(..., Solver(method="dop853-numba"))`` and the
 batch path :func:`simulate_batch` (M chains in one call: groups of L chains in lock step,
-``numba.prange`` over the groups); also ``radau-numba``, SciPy's Radau driven by the compiled
-right-hand side (the stiff path, :func:`_simulate_radau`).
+``numba.prange`` over the groups); ``radau-numba`` (the stiff path) lives in ``radau``.
 
 Layout. One kernel, :func:`_dop853`, integrates L chains at once on flat lane-major arrays
 (index i*L + l: state component i of chain l); L = 1 is the single-chain path. The stage sums,
@@ -67,8 +66,8 @@ from .excitation import Chirp, Excitation, GaussianPulse, drive_max_frequency_hz
 from ._dop853_stages import dense_coefficients, error_estimates, stage_state, step_solution
 
 #: methods served by this module (``dynamics.simulate`` dispatches every non-SciPy name here):
-#: the compiled DOP853, and SciPy's L-stable Radau driven by the compiled right-hand side and
-#: the analytic Jacobian (the stiff path; plain ``Radau`` with the Python rhs is its reference)
+#: the compiled DOP853, and the compiled L-stable Radau IIA of ``granular_wsl.radau`` (the stiff
+#: path; SciPy's ``Radau`` with the Python rhs is its reference)
 FAST_METHODS: tuple[str, ...] = ("dop853-numba", "radau-numba")
 
 # Butcher tableau of DOP853 (SciPy's copy of Hairer's coefficients), contiguous float64.
@@ -616,40 +615,6 @@ def _ensure_compiled() -> None:
     _WARM = True
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _rhs_call(t, y, dy, f, inv_delta, klin_m, sc, ex):
-    """``_rhs`` as a function callable from Python (SciPy's implicit drivers)."""
-    _rhs(t, y, dy, f, inv_delta, klin_m, sc, ex)
-
-
-def _simulate_radau(chain: Chain, exc: Excitation, model: Model, solver: Solver,
-                    duration_s: float) -> Simulation:
-    """``radau-numba``: SciPy's Radau IIA (order 5, L-stable) with the compiled right-hand side
-    and the analytic Jacobian (``dynamics.make_jacobian``): the stiff path. About 2x faster than
-    ``Radau`` with the Python right-hand side (SciPy's Newton iterations and LU solves, in
-    Python, are the rest); same steps to rounding (tested)."""
-    from .dynamics import SPARSE_JACOBIAN_FROM, integrate_scipy, make_jacobian
-
-    n = chain.n_particles
-    n_t, t_grid = _grid(duration_s, solver.dt_sample_s)
-    inv_delta, klin_m, sc = chain_params(chain, model)
-    ex = excitation_params(exc)
-    scratch = np.empty(n - 1)
-
-    def rhs(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        dy = np.empty(2 * n)
-        _rhs_call(float(t), y, dy, scratch, inv_delta, klin_m, sc, ex)
-        return dy
-
-    jac = make_jacobian(chain, exc, model, sparse=n > SPARSE_JACOBIAN_FROM)
-    y, stats = integrate_scipy("Radau", rhs, jac, t_grid, atol_vector(chain, exc, solver), solver)
-    u, v = y[:, :n], y[:, n:]
-    return Simulation(t=t_grid, u=u, v=v, u0=u0_compiled(t_grid, ex), f_wall=wall_force(chain, u[:, -1], model),
-                      solver=f"granular_wsl.fast.{solver.method}", rtol=solver.rtol, atol=solver.atol,
-                      n_steps=stats["n_steps"], n_rhs=stats["n_rhs"], wall_time_s=stats["wall_s"],
-                      extra={"n_jac": stats["n_jac"]})
-
-
 def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
              max_steps: int = 20_000_000) -> Simulation:
     """Compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every ``dt_sample_s``.
@@ -657,11 +622,13 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     Same contract as ``dynamics.simulate`` (which dispatches here for ``method="dop853-numba"``).
     Raises SimulationError if the step size collapses, a state is non-finite or ``max_steps``
     is exceeded (stiff problem: see ``numerics.choose_method``). ``method="radau-numba"``
-    runs the stiff path (``_simulate_radau``).
+    runs the stiff path (the compiled Radau IIA of ``granular_wsl.radau``).
     """
     _check_method(solver)
     if solver.method == "radau-numba":
-        return _simulate_radau(chain, exc, model, solver, duration_s)
+        from . import radau
+
+        return radau.simulate(chain, exc, model, solver, duration_s, max_steps)
     n = chain.n_particles
     n_t, t_grid = _grid(duration_s, solver.dt_sample_s)
     inv_delta, klin_m, sc = chain_params(chain, model)

@@ -402,8 +402,8 @@ STIFFNESS_RATIO_LIMIT = 2.0
 #: DOP853 accuracy step: h * omega ~ C_ACC * rtol^(1/8) (measured on the paper's chain: rtol 1e-8 ->
 #: h = 7.7 us at omega_max = 1.33e5 rad/s, i.e. h omega = 1.0)
 C_ACC = 10.0
-#: stiff problems go to SciPy's L-stable Radau IIA with the compiled right-hand side and the
-#: analytic Jacobian; their reference runs use plain SciPy ``Radau`` (Python right-hand side)
+#: stiff problems go to the compiled L-stable Radau IIA (``granular_wsl.radau``); their reference
+#: runs use SciPy's ``Radau`` with the Python right-hand side
 STIFF_METHOD = "radau-numba"
 STIFF_REFERENCE_METHOD = "Radau"
 
