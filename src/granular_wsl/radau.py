@@ -165,7 +165,6 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
     tmp = np.empty(n2)
     scale = np.empty(n2)
     Z = np.zeros((3, n2))
-    Znew = np.zeros((3, n2))
     W = np.zeros((3, n2))
     F = np.empty((3, n2))
     dW = np.empty((3, n2))
