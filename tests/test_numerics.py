@@ -203,3 +203,24 @@ def test_symplectic_methods_run_through_dynamics_simulate():
     with pytest.raises(ValueError, match="undamped"):
         dynamics.simulate(chain, exc, dynamics.Model("hertz", 12.5e-3),
                           dynamics.Solver("verlet", fixed_step_s=0.25e-6), 1e-3)
+
+
+def test_compiled_tangent_stiffness_matches_the_reference():
+    # radau._tangent (compiled, per unit mass) against dynamics.tangent_stiffness (NumPy), with
+    # an open contact and an open wall spring
+    from granular_wsl import radau
+
+    chain, exc, model = numerics.paper_problem(duration_s=1e-3)
+    rng = np.random.default_rng(2)
+    u = rng.normal(0, 2e-8, chain.n_particles)
+    u[5] -= 2 * chain.delta[5]  # contact 6 open
+    u[-1] = -2 * chain.delta_wall  # wall spring open
+    for mdl in (model, dynamics.Model("linear", None)):
+        diag, off = dynamics.tangent_stiffness(chain, u, 1e-9, mdl)
+        inv_delta, klin_m, sc = fast.chain_params(chain, mdl)
+        kd, ko = np.empty(chain.n_particles), np.empty(chain.n_particles - 1)
+        radau._tangent(u, 1e-9, inv_delta, klin_m, sc, kd, ko)
+        assert np.allclose(kd, diag / chain.mass, rtol=1e-12, atol=0)
+        assert np.allclose(ko, off / chain.mass, rtol=1e-12, atol=0)
+        if mdl.contact == "hertz":  # the open contact and the open wall spring carry no stiffness
+            assert off[5] == 0.0 and diag[-1] == pytest.approx(-off[-1], rel=1e-12)
