@@ -144,7 +144,7 @@ def test_solver_enum_matches_the_package():
     from granular_wsl.fast import FAST_METHODS
 
     enum = load_schema(SCHEMA)["properties"]["solver"]["properties"]["method"]["enum"]
-    assert sorted(enum) == sorted(SCIPY_METHODS + FAST_METHODS + SYMPLECTIC_METHODS)
+    assert sorted(enum) == sorted(("auto",) + SCIPY_METHODS + FAST_METHODS + SYMPLECTIC_METHODS)
 
 
 MALFORMED = {

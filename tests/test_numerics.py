@@ -224,3 +224,29 @@ def test_compiled_tangent_stiffness_matches_the_reference():
         assert np.allclose(ko, off / chain.mass, rtol=1e-12, atol=0)
         if mdl.contact == "hertz":  # the open contact and the open wall spring carry no stiffness
             assert off[5] == 0.0 and diag[-1] == pytest.approx(-off[-1], rel=1e-12)
+
+
+def test_scene_refuses_explicit_on_a_stiff_chain_and_auto_routes_it():
+    # a pipeline scene with the stiff wall: dop853-numba is refused before integrating (it
+    # would be held at its stability limit); solver.method: auto routes to the compiled Radau
+    import pandas as pd
+    from wfcopy import SCHEMA, tiny_config
+
+    from granular_wsl.chain import build_chain, chain_table
+    from granular_wsl.config import resolve_scene, validate_config
+    from granular_wsl.params import Boundary, Material
+    from granular_wsl.scene import run_scene
+
+    cfg = tiny_config()
+    cfg["scenes"]["tiny_chirp"]["boundary"] = {"k_wall_N_per_m": 1.0e12}
+    cfg["scenes"]["tiny_chirp"]["duration_s"] = cfg["scenes"]["tiny_chirp"]["excitation"]["sweep_s"] = 0.5e-3
+    cfg = validate_config(cfg, SCHEMA)
+    scene = resolve_scene(cfg, "tiny_chirp")
+    chain = build_chain("tiny", cfg["chains"]["tiny"]["angles_deg"], Material.from_config(cfg["material"]),
+                        float(cfg["precompression_N"]), Boundary.from_config(scene["boundary"]))
+    table = pd.DataFrame(chain_table(chain, "approx"))
+    with pytest.raises(dynamics.SimulationError, match="'auto'"):
+        run_scene(scene, table)
+    scene["solver"]["method"] = "auto"
+    sim, attrs = run_scene(scene, table)
+    assert sim.solver.endswith("radau-numba") and attrs["routing"].startswith("auto: stiff")

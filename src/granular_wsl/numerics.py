@@ -458,13 +458,15 @@ def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> 
 
 
 def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, duration_s: float,
-                  max_explicit_steps: float = 5e6) -> tuple[str, StiffnessInfo, str]:
+                  max_explicit_steps: float = 5e6, strict: bool = False) -> tuple[str, StiffnessInfo, str]:
     """(method, info, reason): the integrator for this problem.
 
     ``solver.method == "auto"``: the compiled DOP853 unless the problem is stiff
-    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then the L-stable Radau IIA (``radau-numba``). An explicitly requested explicit
-    method is kept on a stiff problem while its stability-limited step count stays below
-    ``max_explicit_steps``; beyond that SimulationError says what to use instead.
+    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then the L-stable Radau IIA (``radau-numba``). An
+    explicitly requested explicit method is kept on a stiff problem while its stability-limited
+    step count stays below ``max_explicit_steps`` (``strict``: not at all, as in the pipeline's
+    scenes, where an explicit method held at its stability limit can ring spuriously, see the
+    stability suite's stiff-wall case); otherwise SimulationError says what to use instead.
     """
     info = stiffness_info(chain, model, exc, solver.rtol)
     explicit_steps = duration_s / min(info.h_stability_s, info.h_accuracy_s)
@@ -474,11 +476,12 @@ def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, d
                                         f"(|lambda|max = {info.lambda_max_abs_per_s:.3g}/s)")
         return FAST_METHOD, info, f"non-stiff: stiffness ratio {info.stiffness_ratio:.3g}"
     explicit = solver.method in ("RK45", "RK23", "DOP853", FAST_METHOD)
-    if explicit and info.stiff and explicit_steps > max_explicit_steps:
+    if explicit and info.stiff and (strict or explicit_steps > max_explicit_steps):
         raise SimulationError(
             f"solver.method = {solver.method!r} is explicit but the problem is stiff (stiffness ratio "
-            f"{info.stiffness_ratio:.3g}, stable step {info.h_stability_s:.3g} s -> ~{explicit_steps:.3g} steps). "
-            f"Fix: set solver.method to 'radau-numba' (or 'Radau', or 'auto' to route automatically)")
+            f"{info.stiffness_ratio:.3g} > {STIFFNESS_RATIO_LIMIT:g}, stable step {info.h_stability_s:.3g} s -> "
+            f"~{explicit_steps:.3g} steps). Fix: set solver.method to 'radau-numba' (or 'Radau', or 'auto' "
+            "to route automatically)")
     return solver.method, info, "as requested"
 
 

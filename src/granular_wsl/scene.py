@@ -85,13 +85,30 @@ def contact_opening(chain: Chain, sim: Simulation) -> dict[str, Any]:
     return {"min_relative_compression": zmin, "contacts_opened": int(zmin <= 0.0)}
 
 
+def _integrate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float
+               ) -> tuple[Simulation, str]:
+    """(simulation, routing note). ``solver.method: auto`` picks the method by the stiffness test
+    (``numerics.simulate_auto``: DOP853, or Radau IIA for stiff chains, refined where contacts
+    open); an explicit method on a stiff chain is refused with the fix; fixed-step symplectic
+    methods run as asked (their step is the user's choice)."""
+    from . import numerics
+
+    if solver.method == "auto":
+        sim, _, reason = numerics.simulate_auto(chain, exc, model, solver, duration_s)
+        return sim, f"auto: {reason}"
+    if solver.method in SYMPLECTIC_METHODS:
+        return simulate(chain, exc, model, solver, duration_s), "as requested (fixed step)"
+    _, _, reason = numerics.choose_method(chain, model, exc, solver, duration_s, strict=True)
+    return simulate(chain, exc, model, solver, duration_s), reason
+
+
 def run_scene(scene: Mapping[str, Any], chain_table: pd.DataFrame,
               wsl_freqs: Mapping[str, float] | None = None) -> tuple[Simulation, dict[str, Any]]:
     """Simulate a scene; returns the simulation and the attributes to store with it."""
     chain = chain_for_scene(scene, chain_table)
     model = model_for_scene(scene)
     exc, info = excitation_for_scene(scene, chain, model, wsl_freqs)
-    sim = simulate(chain, exc, model, solver_for_scene(scene), float(scene["duration_s"]))
+    sim, info["routing"] = _integrate(chain, exc, model, solver_for_scene(scene), float(scene["duration_s"]))
     attrs: dict[str, Any] = {
         "scene": scene["scene"], "chain": scene["chain"], "excitation": dict(scene["excitation"]),
         "excitation_kind": scene["excitation"]["kind"], "model_contact": model.contact,
