@@ -214,6 +214,7 @@ numerics:                  # granular_wsl.numerics: work-precision report + stab
     target_error: 1.0e-6   # the default tolerance is the loosest compiled rtol meeting this
     reference_rtol: 1.0e-13
     fast_rtols: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 3.0e-8, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11]
+    stiff_rtols: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]   # radau-numba, the compiled stiff path
     scipy_rtols:
       RK45: [1.0e-5, 1.0e-7, 1.0e-9]
       DOP853: [1.0e-5, 1.0e-7, 1.0e-9]

@@ -250,3 +250,15 @@ def test_scene_refuses_explicit_on_a_stiff_chain_and_auto_routes_it():
     scene["solver"]["method"] = "auto"
     sim, attrs = run_scene(scene, table)
     assert sim.solver.endswith("radau-numba") and attrs["routing"].startswith("auto: stiff")
+
+
+def test_work_precision_rows_include_the_stiff_path():
+    chain, exc, model = numerics.paper_problem(duration_s=1e-3)
+    rows = numerics.work_precision(chain, exc, model, 1e-3, scipy_rtols={}, fast_rtols=[1e-8],
+                                   symplectic_dts={}, stiff_rtols=[1e-5, 1e-9], repeats=3)
+    stiff = {r["rtol"]: r for r in rows if r["method"] == "radau-numba"}
+    assert set(stiff) == {1e-5, 1e-9} and all(r["problem"] == "damped" for r in stiff.values())
+    # converges towards the (DOP853) reference as the tolerance tightens
+    assert stiff[1e-9]["error_rel_max"] < 1e-2 * stiff[1e-5]["error_rel_max"]
+    assert stiff[1e-9]["error_rel_max"] < 1e-6
+    assert set(numerics.WP_COLUMNS) <= set(rows[0])

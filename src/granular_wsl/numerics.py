@@ -26,14 +26,14 @@ from numpy.typing import NDArray
 
 from . import fast
 from .chain import Chain, build_chain
-from .dynamics import Model, SCIPY_METHODS, Simulation, SimulationError, Solver, simulate, velocity_scale, wall_force
+from .dynamics import (SCIPY_METHODS, SYMPLECTIC_METHODS, Model, Simulation, SimulationError, Solver, simulate,  # noqa: F401
+                       velocity_scale, wall_force)
 from .excitation import (Chirp, Excitation, GaussianPulse, actuator_displacement, drive_max_frequency_hz,  # noqa: F401
                          with_amplitude)
 from .params import Boundary, Material
 
 #: the compiled default path (registered by ``granular_wsl.fast``)
 FAST_METHOD = "dop853-numba"
-SYMPLECTIC_METHODS: tuple[str, ...] = ("verlet", "yoshida4")
 
 # Stability limits of the explicit DOP853 stability polynomial (computed by
 # ``dop853_stability_limits``): real-axis interval [-R_REAL, 0], imaginary-axis [-i R_IMAG, i R_IMAG].
@@ -560,12 +560,13 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
                    scipy_rtols: dict[str, Sequence[float]], fast_rtols: Sequence[float],
                    symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
                    repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
-                   long_duration_s: float | None = None,
+                   long_duration_s: float | None = None, stiff_rtols: Sequence[float] = (),
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
     """Error against run time for every method (issue 3, Sec. 2), one row per (method, setting).
 
     Damped problem (``model``): SciPy methods of ``scipy_rtols`` ({method: [rtol, ...]}, Python
-    right-hand side) and the compiled path at ``fast_rtols``. Undamped problem (the same with
+    right-hand side), the compiled path at ``fast_rtols`` and the compiled Radau IIA
+    (``radau-numba``, the stiff path) at ``stiff_rtols``. Undamped problem (the same with
     damping off): the compiled path and the symplectic methods of ``symplectic_dts``
     ({"verlet"|"yoshida4": [dt_s, ...]}). Each problem's reference is the compiled path at
     ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
@@ -616,6 +617,10 @@ def work_precision(chain: Chain, exc: Excitation, model: Model, duration_s: floa
                     sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s),
                                                              duration_s), repeats)
                     add(f"scipy.{method}", r, math.nan, sim, wall, cpu)
+            for r in stiff_rtols:
+                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s),
+                                                         duration_s), repeats)
+                add(STIFF_METHOD, r, math.nan, sim, wall, cpu)
         else:
             for method, dts in symplectic_dts.items():
                 if method not in SYMPLECTIC_METHODS:

@@ -22,6 +22,11 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         default: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 3.0e-8, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11]
         description: "Tolerances (rtol = atol) of the compiled DOP853 path."
+      stiff_rtols:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [1.0e-4, 1.0e-6, 1.0e-8, 1.0e-10]
+        description: "Tolerances (rtol = atol) of the compiled Radau IIA (radau-numba, the stiff path) on the damped problem; [] leaves it out."
       scipy_rtols:
         type: object
         additionalProperties: false

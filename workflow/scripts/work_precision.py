@@ -15,6 +15,7 @@ rows = numerics.work_precision(
     chain, exc, model, float(wp["duration_s"]), scipy_rtols=dict(wp["scipy_rtols"]), fast_rtols=list(wp["fast_rtols"]),
     symplectic_dts=dict(wp["symplectic_dt_s"]), reference_rtol=float(wp["reference_rtol"]),
     repeats=int(wp["repeats"]), target_error=float(wp["target_error"]),
+    stiff_rtols=[float(r) for r in wp.get("stiff_rtols", [])],
     long_duration_s=None if wp.get("long_duration_s") is None else float(wp["long_duration_s"]), log=log.info)
 write_csv(snakemake.output.table, {c: [r[c] for r in rows] for c in numerics.WP_COLUMNS})
 fig = numerics.work_precision_figure(rows)
