@@ -251,3 +251,23 @@ def test_read_h5_refuses_incomplete_files_and_names_missing_datasets(tmp_path):
         h["t"] = np.arange(3.0)
     with pytest.raises(OSError, match="incomplete"):
         read_h5(bad, ["t"])
+
+
+def test_numba_cache_is_dropped_when_the_code_changes(tmp_path):
+    # numba checks a cached function against its own module's file only; the package drops its
+    # whole numba cache when the code fingerprint changes (so no stale inlined code is loaded)
+    from granular_wsl import _clear_stale_numba_cache
+
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    (cache / "fast._dop853-1.py311.nbi").write_bytes(b"index")
+    (cache / "fast._dop853-1.py311.1.nbc").write_bytes(b"code")
+    (cache / "fast.cpython-311.pyc").write_bytes(b"bytecode")
+    _clear_stale_numba_cache(cache, "aaaa")  # no stamp yet: cleared, stamped
+    assert sorted(p.name for p in cache.iterdir()) == ["fast.cpython-311.pyc", "numba-code-fingerprint"]
+    (cache / "radau._radau-1.py311.nbi").write_bytes(b"index")
+    _clear_stale_numba_cache(cache, "aaaa")  # same code: kept
+    assert (cache / "radau._radau-1.py311.nbi").exists()
+    _clear_stale_numba_cache(cache, "bbbb")  # code changed: dropped
+    assert not (cache / "radau._radau-1.py311.nbi").exists()
+    assert (cache / "numba-code-fingerprint").read_text().strip() == "bbbb"

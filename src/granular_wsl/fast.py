@@ -45,8 +45,8 @@ differ from SciPy's by that rounding; the steps taken are still SciPy's (tested)
 
 Compile cost. Everything is ``cache=True``: the first call in a fresh environment compiles
 (cold), later processes load the cache from ``__pycache__`` (warm).
-``benchmarks/compile_cost.py`` prints both. numba's cache does not follow changes in another
-file: after regenerating ``_dop853_stages.py`` delete ``src/granular_wsl/__pycache__``.
+``benchmarks/compile_cost.py`` prints both. numba checks a cached function against its own file
+only; the package drops its whole numba cache when any of its code changes (``__init__.py``).
 """
 from __future__ import annotations
 
