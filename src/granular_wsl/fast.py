@@ -644,16 +644,26 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
         inv_delta, klin_m, sc, ex[None, :], t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
         float(solver.max_step_s), int(max_steps), _C, rec, out_u[None], out_v[None], _DEST1, 1)
     wall = time.perf_counter() - start
+    return finish_run(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
+                      {"n_rejected": int(n_rej)}, hint="; for stiff cases use method 'radau-numba' or 'Radau' "
+                      "(method 'auto' routes automatically)")
+
+
+def finish_run(chain: Chain, model: Model, solver: Solver, t_grid: NDArray[np.float64], ex: NDArray[np.float64],
+               out_u: NDArray[np.float64], out_v: NDArray[np.float64], status: int, n_steps: int, n_rhs: int,
+               t_reached: float, wall: float, extra: dict, hint: str = "") -> Simulation:
+    """A compiled kernel's outputs as a ``Simulation``: SimulationError for a failed status or a
+    non-finite sample (nothing is returned then), else the drive record the kernel saw and the
+    wall force. Shared by ``dop853-numba`` and ``radau-numba``."""
     if status != OK:
         raise SimulationError(f"{solver.method}: {_STATUS_TEXT[status]} at t = {t_reached:.6g} s "
-                              f"after {n_steps} steps (chain {chain.name!r}); for stiff cases use "
-                              "method 'radau-numba' or 'Radau' (method 'auto' routes automatically)")
+                              f"after {n_steps} steps (chain {chain.name!r}){hint}")
     if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
         raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
-    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),  # the drive the kernel saw
+    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),
                       f_wall=wall_force(chain, out_u[:, -1], model), solver=f"granular_wsl.fast.{solver.method}",
                       rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
-                      wall_time_s=wall, extra={"n_rejected": int(n_rej)})
+                      wall_time_s=wall, extra=extra)
 
 
 @dataclass

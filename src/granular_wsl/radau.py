@@ -31,11 +31,10 @@ import time
 
 import numba as nb
 import numpy as np
-from numpy.typing import NDArray
 
 from . import fast
 from .chain import Chain
-from .dynamics import Model, Simulation, SimulationError, Solver, wall_force
+from .dynamics import Model, Simulation, Solver
 from .excitation import Excitation
 
 S6 = 6 ** 0.5
@@ -424,12 +423,5 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
         inv_delta, klin_m, sc, ex, float(t_grid[-1]), solver.dt_sample_s, n_t, solver.rtol, atol,
         float(solver.max_step_s), int(max_steps), C, E, T, TI, P, MU_REAL, MU_COMPLEX, out_u, out_v)
     wall = time.perf_counter() - start
-    if status != OK:
-        raise SimulationError(f"{solver.method}: {fast._STATUS_TEXT[status]} at t = {t_reached:.6g} s after "
-                              f"{n_steps} steps (chain {chain.name!r})")
-    if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
-        raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
-    return Simulation(t=t_grid, u=out_u, v=out_v, u0=fast.u0_compiled(t_grid, ex),
-                      f_wall=wall_force(chain, out_u[:, -1], model), solver=f"granular_wsl.fast.{solver.method}",
-                      rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
-                      wall_time_s=wall, extra={"n_rejected": int(n_rej), "n_jac": int(n_jac), "n_lu": int(n_lu)})
+    return fast.finish_run(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
+                           {"n_rejected": int(n_rej), "n_jac": int(n_jac), "n_lu": int(n_lu)})
