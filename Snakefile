@@ -6,7 +6,7 @@ min_version("9.0")
 
 # A malformed config.yaml: name the line and column (Snakemake's own message names neither).
 import sys
-from granular_wsl.config import ConfigError, check_yaml_file
+from granular_wsl.pipeline.config import ConfigError, check_yaml_file
 
 try:
     check_yaml_file("config.yaml")
@@ -18,16 +18,14 @@ configfile: "config.yaml"
 
 
 include: "workflow/rules/common.smk"
-include: "workflow/rules/contact.smk"
-include: "workflow/rules/chains.smk"
-include: "workflow/rules/linear.smk"
-include: "workflow/rules/simulate.smk"
-include: "workflow/rules/spectra.smk"
-include: "workflow/rules/experiment.smk"
-include: "workflow/rules/figures.smk"
-include: "workflow/rules/design.smk"
-include: "workflow/rules/studies.smk"
-include: "workflow/rules/numerics.smk"
+include: "workflow/rules/physics.smk"
+include: "workflow/rules/integrate.smk"
+include: "workflow/rules/analysis.smk"
+include: "workflow/rules/studies_design.smk"
+include: "workflow/rules/studies_experiment.smk"
+include: "workflow/rules/studies_sweeps.smk"
+include: "workflow/rules/studies_verification.smk"
+include: "workflow/rules/plotting.smk"
 
 
 rule all:

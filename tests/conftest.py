@@ -6,10 +6,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from granular_wsl.chain import build_chain
-from granular_wsl.config import validate_config
-from granular_wsl.io import read_csv
-from granular_wsl.params import Boundary, Material
+from granular_wsl.physics.chain import build_chain
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.config import validate_config
+from granular_wsl.pipeline.io import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"

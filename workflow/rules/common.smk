@@ -2,17 +2,18 @@
 import os
 import sys
 
-from granular_wsl.config import ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config
-from granular_wsl.provenance import code_fingerprint
+from granular_wsl.pipeline.config import ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config
+from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
 
 try:
     validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
 except ConfigError as err:  # stop before any job runs, with the message only
     sys.exit(f"granular-wsl: {err}")
 
-# The package's code fingerprint, passed as a param to every job so that Snakemake's params
-# rerun trigger reruns jobs after a change to granular_wsl's code (not only scripts/config).
-CODE = code_fingerprint()
+# The code fingerprint of each layer of the package (the layer, those below it and pipeline/),
+# passed as a param to every job so that Snakemake's params rerun trigger reruns exactly the jobs
+# whose code changed: an edit of plotting/ reruns figures, not simulations.
+CODE = {layer: code_fingerprint(layer=layer) for layer in LAYERS}
 
 SCENES = sorted(config["scenes"])
 CHAINS = sorted(config["chains"])

@@ -3,13 +3,13 @@ hypothesis, with sigma = angle-tolerance spread (+) reading floor, and with the 
 import numpy as np
 import pandas as pd
 
-from granular_wsl import calibration as cal
-from granular_wsl import plotting, study_figures
-from granular_wsl.io import read_csv, write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
-from granular_wsl.provenance import provenance
-from granular_wsl.sweeps import wsl_covariance
+from granular_wsl import plotting
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import read_csv, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
+from granular_wsl.studies import calibration as cal
+from granular_wsl.studies.sweeps import wsl_covariance
 
 log = script_logger(snakemake)
 ph, cfg = snakemake.params.physics, snakemake.params.calibration
@@ -55,7 +55,7 @@ write_csv(snakemake.output.residuals, pd.DataFrame(resid))
 write_csv(snakemake.output.sensitivity, pd.DataFrame(sens_rows))
 
 s0 = list(sigmas)[0]
-fig = study_figures.calibration_figure(labels, ref.freq_hz, exp, np.sqrt(np.diag(sigmas[s0])), [
+fig = plotting.calibration_figure(labels, ref.freq_hz, exp, np.sqrt(np.diag(sigmas[s0])), [
     (h["name"], fits[(h["name"], s0)].model_hz, fits[(h["name"], s0)].p_value) for h in cfg["experiment"]["hypotheses"]])
 plotting.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance(cfg), "Calibration of the WSL up-shifts")
 log.info("\n%s", pd.DataFrame(rows)[["case", "sigma_model", "parameter", "fitted", "std", "chi2", "p_value", "verdict"]].to_string())

@@ -1,8 +1,8 @@
 """Rule chain: contact table (angle, beta, delta, k) and local band edges (Eq. 6) of one chain."""
-from granular_wsl.chain import build_chain, chain_table, local_band_edges
-from granular_wsl.io import write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
+from granular_wsl.physics.chain import build_chain, chain_table, local_band_edges
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.logs import script_logger
 
 log = script_logger(snakemake)
 p = snakemake.params

@@ -1,10 +1,10 @@
 """Rule contact_law: beta(alpha) of Eq. (2) and k at F0 over (0, 90] deg, both eccentricity models."""
 import numpy as np
 
-from granular_wsl.contact import contact_law_table
-from granular_wsl.io import write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Material
+from granular_wsl.physics.contact import contact_law_table
+from granular_wsl.physics.params import Material
+from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.logs import script_logger
 
 log = script_logger(snakemake)
 p = snakemake.params

@@ -2,11 +2,11 @@
 (same columns as rule chain) and its local band edges (Eq. 6)."""
 import numpy as np
 
-from granular_wsl.chain import chain_table, local_band_edges
-from granular_wsl.design import DesignSpec, design_angles, design_chain
-from granular_wsl.io import write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
+from granular_wsl.physics.chain import chain_table, local_band_edges
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies.design import DesignSpec, design_angles, design_chain
 
 log = script_logger(snakemake)
 p = snakemake.params

@@ -5,11 +5,11 @@ import functools
 import numpy as np
 import pandas as pd
 
-from granular_wsl.design import DesignSpec, claim_mismatch, evaluate_design, grid_search, search_axes
-from granular_wsl.excitation import GaussianPulse
-from granular_wsl.io import read_csv, write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
+from granular_wsl.physics.excitation import GaussianPulse
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import read_csv, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies.design import DesignSpec, claim_mismatch, evaluate_design, grid_search, search_axes
 
 log = script_logger(snakemake)
 p = snakemake.params

@@ -1,11 +1,11 @@
 """Rule eigenmodes: eigenfrequencies and mode shapes of the linearised chain (Eq. 5, 6a/6b)."""
 import numpy as np
 
-from granular_wsl.io import read_csv, write_csv
-from granular_wsl.linear import eigenmodes
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
-from granular_wsl.chain import chain_from_table
+from granular_wsl.physics.chain import chain_from_table
+from granular_wsl.physics.linear import eigenmodes
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import read_csv, write_csv
+from granular_wsl.pipeline.logs import script_logger
 
 log = script_logger(snakemake)
 p = snakemake.params

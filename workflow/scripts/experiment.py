@@ -4,16 +4,17 @@ from pathlib import Path
 
 import numpy as np
 
-from granular_wsl import experiment as ex
-from granular_wsl.chain import local_band_edges
-from granular_wsl.io import read_csv, read_simulation, write_csv, write_h5, write_psd
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
-from granular_wsl.scene import chain_for_scene
-from granular_wsl.spacetime import spacetime_map
-from granular_wsl.spectra import psd_along_chain
-from granular_wsl.wsl import WSLCriteria, pick_wsl_from_psd
-from granular_wsl.wsl_table import peaks_to_rows
+from granular_wsl.analysis.spacetime import spacetime_map
+from granular_wsl.analysis.spectra import psd_along_chain
+from granular_wsl.analysis.wsl import WSLCriteria, pick_wsl_from_psd
+from granular_wsl.analysis.wsl_table import peaks_to_rows
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.pipeline.io import read_csv, read_simulation, write_csv, write_h5, write_psd
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
+from granular_wsl.pipeline.recordings import read_recordings, write_recordings
+from granular_wsl.pipeline.scene import chain_for_scene
+from granular_wsl.studies import experiment as ex
 
 log = script_logger(snakemake)
 
@@ -21,16 +22,16 @@ if snakemake.rule == "ldv_record":
     settings = ex.settings_from_config(snakemake.params.ldv)
     sim, attrs = read_simulation(snakemake.input.sim)
     recs = ex.acquire_chain(sim.t, sim.v, settings)
-    ex.write_recordings(Path(snakemake.output.manifest).parent, recs,
-                        header={"scene": attrs["scene"], "simulation_config_hash": attrs["config_hash"],
-                                **provenance(dict(snakemake.params.ldv))})
+    write_recordings(Path(snakemake.output.manifest).parent, recs,
+                     header={"scene": attrs["scene"], "simulation_config_hash": attrs["config_hash"],
+                             **provenance(dict(snakemake.params.ldv))})
     log.info("%s: %d recordings, %d samples at %.0f Hz, noise %s, jitter rms %.3g s", attrs["scene"],
              len(recs), recs[0].t_s.size, settings.sampling_rate_hz, settings.noise_mode,
              float(np.std([r.trigger_delay_s for r in recs])))
 else:
     sc = snakemake.params.scene
     chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
-    recs = ex.read_recordings(snakemake.input.manifest)
+    recs = read_recordings(snakemake.input.manifest)
     t, v = ex.assemble(recs, chain.n_particles)
     prov = provenance(dict(sc))
     meta = {"scene": sc["scene"], "chain": sc["chain"], "source": sc["source"],

@@ -2,9 +2,9 @@
 in the layout of the paper's Sec. IV A, with the paper's own numbers beside ours."""
 import pandas as pd
 
-from granular_wsl import experiment as ex
-from granular_wsl.io import read_csv, write_csv
-from granular_wsl.logs import script_logger
+from granular_wsl.pipeline.io import read_csv, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies import experiment as ex
 
 log = script_logger(snakemake)
 ref = ex.paper_reference(read_csv(snakemake.input.paper))

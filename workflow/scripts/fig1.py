@@ -1,8 +1,8 @@
 """Rule fig1e: beta(alpha) of Eq. (2) over (0, 90] deg with the chain's angles (paper Fig. 1e)."""
 from granular_wsl import plotting as pl
-from granular_wsl.io import read_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
+from granular_wsl.pipeline.io import read_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
 
 log = script_logger(snakemake)
 law = read_csv(snakemake.input.contact_law)

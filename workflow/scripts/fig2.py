@@ -3,12 +3,12 @@ graded chain (paper Fig. 2)."""
 import numpy as np
 
 from granular_wsl import plotting as pl
-from granular_wsl.chain import dimer_band_edges
-from granular_wsl.io import read_csv
-from granular_wsl.linear import dimer_dispersion
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Material
-from granular_wsl.provenance import provenance
+from granular_wsl.physics.chain import dimer_band_edges
+from granular_wsl.physics.linear import dimer_dispersion
+from granular_wsl.physics.params import Material
+from granular_wsl.pipeline.io import read_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
 
 log = script_logger(snakemake)
 dimer = read_csv(snakemake.input.dimer)

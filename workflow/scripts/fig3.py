@@ -1,12 +1,12 @@
 """Rule fig3: PSD maps of the chirp scene, simulation (a) and synthetic experiment (b), and the
 mode shapes |amplitude| at WSL1, WSL2 (c, d) (paper Fig. 3)."""
-from granular_wsl import experiment as ex
 from granular_wsl import plotting as pl
-from granular_wsl.chain import local_band_edges
-from granular_wsl.io import read_csv, read_psd
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
-from granular_wsl.scene import chain_for_scene
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.pipeline.io import read_csv, read_psd
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
+from granular_wsl.pipeline.scene import chain_for_scene
+from granular_wsl.studies import experiment as ex
 
 log = script_logger(snakemake)
 fc = snakemake.params.figures

@@ -1,9 +1,9 @@
 """Rule fig4: |v| space-time maps of the pulse scenes at WSL1 and WSL2, simulation (a, c) and
 synthetic experiment (b, d), localisation region from the chirp scene's WSL table (paper Fig. 4)."""
 from granular_wsl import plotting as pl
-from granular_wsl.io import read_csv, read_h5
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
+from granular_wsl.pipeline.io import read_csv, read_h5
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
 
 log = script_logger(snakemake)
 fc = snakemake.params.figures

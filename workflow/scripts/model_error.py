@@ -1,9 +1,9 @@
 """Rule model_error: what a simplified model (linear contacts, no damping) costs against Eq. (4)."""
 import pandas as pd
 
-from granular_wsl.io import read_simulation, write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.model_error import compare_models
+from granular_wsl.pipeline.io import read_simulation, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies.model_error import compare_models
 
 log = script_logger(snakemake)
 rows = []

@@ -1,13 +1,13 @@
 """Rule noise_sweep: the synthetic experiment at decreasing SNR, where WSL peak picking fails."""
 
-from granular_wsl import experiment as ex
 from granular_wsl import plotting as pl
-from granular_wsl.chain import local_band_edges
-from granular_wsl.io import read_csv, read_simulation, write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
-from granular_wsl.scene import chain_for_scene
-from granular_wsl.wsl import WSLCriteria
+from granular_wsl.analysis.wsl import WSLCriteria
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.pipeline.io import read_csv, read_simulation, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
+from granular_wsl.pipeline.scene import chain_for_scene
+from granular_wsl.studies import experiment as ex
 
 log = script_logger(snakemake)
 sc, sw = snakemake.params.scene, snakemake.params.sweep

@@ -1,7 +1,7 @@
 """Rule psd: PSD of the velocity at every particle (scipy.signal), frequency in Hz."""
-from granular_wsl.io import read_simulation, write_psd
-from granular_wsl.logs import script_logger
-from granular_wsl.spectra import psd_along_chain
+from granular_wsl.analysis.spectra import psd_along_chain
+from granular_wsl.pipeline.io import read_simulation, write_psd
+from granular_wsl.pipeline.logs import script_logger
 
 log = script_logger(snakemake)
 p = snakemake.params.psd

@@ -1,8 +1,8 @@
 """Rule simulate / simulate_full_model: integrate Eq. (4) for a scene, write results/sims/<scene>.h5."""
-from granular_wsl.io import read_csv, write_simulation
-from granular_wsl.logs import script_logger
-from granular_wsl.provenance import provenance
-from granular_wsl.scene import full_model_scene, run_scene
+from granular_wsl.pipeline.io import read_csv, write_simulation
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.provenance import provenance
+from granular_wsl.pipeline.simulation import full_model_scene, run_scene
 
 log = script_logger(snakemake)
 sc = snakemake.params.scene

@@ -1,9 +1,9 @@
 """Rule spacetime: |v| on a coarser time grid and per-particle energy share, for space-time maps."""
 import numpy as np
 
-from granular_wsl.io import read_simulation, write_h5
-from granular_wsl.logs import script_logger
-from granular_wsl.spacetime import spacetime_map
+from granular_wsl.analysis.spacetime import spacetime_map
+from granular_wsl.pipeline.io import read_simulation, write_h5
+from granular_wsl.pipeline.logs import script_logger
 
 log = script_logger(snakemake)
 sim, attrs = read_simulation(snakemake.input.sim)

@@ -1,12 +1,13 @@
 """Rule sweep_amplitude: one Paramspace point (WSL, drive) of the drive-amplitude study.
 drive = amplitude / (linear estimate of the amplitude at which a contact first opens)."""
-from granular_wsl.chain import build_chain
-from granular_wsl.dynamics import Model, Solver
-from granular_wsl.io import write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
-from granular_wsl.sweeps import amplitude_point, opening_scale, wsl_reference
-from granular_wsl.wsl import WSLCriteria
+from granular_wsl.analysis.wsl import WSLCriteria
+from granular_wsl.integrate import Solver
+from granular_wsl.physics.chain import build_chain
+from granular_wsl.physics.motion import Model
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies.sweeps import amplitude_point, opening_scale, wsl_reference
 
 log = script_logger(snakemake)
 ph, sw, pt = snakemake.params.physics, snakemake.params.sweep, snakemake.params.point

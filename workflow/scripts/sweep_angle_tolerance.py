@@ -2,12 +2,13 @@
 study: linear WSLs of `samples_per_seed` mis-set chains, a few of them also nonlinear."""
 import pandas as pd
 
-from granular_wsl.dynamics import Model, Solver
-from granular_wsl.io import write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.params import Boundary, Material
-from granular_wsl.sweeps import angle_tolerance_linear, angle_tolerance_nonlinear
-from granular_wsl.wsl import WSLCriteria
+from granular_wsl.analysis.wsl import WSLCriteria
+from granular_wsl.integrate import Solver
+from granular_wsl.physics.motion import Model
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.studies.sweeps import angle_tolerance_linear, angle_tolerance_nonlinear
 
 log = script_logger(snakemake)
 ph, sw, pt = snakemake.params.physics, snakemake.params.sweep, snakemake.params.point

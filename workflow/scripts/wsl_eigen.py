@@ -1,11 +1,11 @@
 """Rule wsl_eigen: WSL states among the eigenmodes of a scene's chain (scene's F0 and boundary)."""
-from granular_wsl.chain import local_band_edges
-from granular_wsl.io import read_csv, write_csv
-from granular_wsl.linear import eigenmodes
-from granular_wsl.logs import script_logger
-from granular_wsl.scene import chain_for_scene
-from granular_wsl.wsl import WSLCriteria, pick_wsl_from_modes
-from granular_wsl.wsl_table import peaks_to_rows
+from granular_wsl.analysis.wsl import WSLCriteria, pick_wsl_from_modes
+from granular_wsl.analysis.wsl_table import peaks_to_rows
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.physics.linear import eigenmodes
+from granular_wsl.pipeline.io import read_csv, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.scene import chain_for_scene
 
 log = script_logger(snakemake)
 sc = snakemake.params.scene

@@ -1,10 +1,10 @@
 """Rule wsl_psd: WSL peaks of a scene's PSD map."""
-from granular_wsl.chain import local_band_edges
-from granular_wsl.io import read_csv, read_psd, write_csv
-from granular_wsl.logs import script_logger
-from granular_wsl.scene import chain_for_scene
-from granular_wsl.wsl import WSLCriteria, pick_wsl_from_psd
-from granular_wsl.wsl_table import peaks_to_rows
+from granular_wsl.analysis.wsl import WSLCriteria, pick_wsl_from_psd
+from granular_wsl.analysis.wsl_table import peaks_to_rows
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.pipeline.io import read_csv, read_psd, write_csv
+from granular_wsl.pipeline.logs import script_logger
+from granular_wsl.pipeline.scene import chain_for_scene
 
 log = script_logger(snakemake)
 sc = snakemake.params.scene

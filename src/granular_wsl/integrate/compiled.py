@@ -1,0 +1,401 @@
+"""Compiled pieces shared by the compiled integrators (``dop853``, ``radau``, ``symplectic``):
+the right-hand side of Eq. (4) with (6a)/(6b) for one chain and for L chains in lock step, the
+drives, the packing of a chain and an excitation into parameter vectors, the status codes and
+the conversion of a kernel's output into a ``Simulation``.
+
+Right-hand side. As in ``physics.motion.make_rhs`` the forces are written relative to the
+static state, f_j = F_j - F0 = F0 g(x_j), x_j = (u_j - u_{j+1})/delta_j, so nothing of size F0
+cancels. ``physics.motion.hertz_dynamic_force`` evaluates g(x) = (1+x)_+^{3/2} - 1 as
+expm1(1.5 log1p(max(x, -1))); here we use the algebraically identical, cancellation-free
+
+    s = sqrt(1 + x_c),  g = x_c (2 + x_c + s) / (1 + s),     x_c = max(x, -1)
+
+(from s^3 - 1 = (s - 1)(s^2 + s + 1) and s - 1 = x_c/(1 + s)), one square root and one division
+instead of a log and an exp, which LLVM vectorises; and when every contact of the chain is within
+|x| < 0.05 of the static state (the paper's drives: |x| <= 0.012), the binomial series of g to 11
+terms (Horner, no sqrt or division; truncation < 3.3e-18 relative). All three forms agree to
+3 ulp (tested). The clamp is exact: x <= -1 gives s = 0 and g = -1 (the contact carries no
+force, F_j = 0). The clamp is written ``if x < -1: x = -1``, which leaves NaN untouched, so a
+NaN overlap is never read as an open contact; any non-finite state stops the run with
+``SimulationError``.
+
+Excitations. ``Chirp`` and ``GaussianPulse`` of ``physics.excitation`` are re-implemented inside
+numba with the same formulas, coded as a parameter vector (:func:`excitation_params`), the sine
+by a branch-free polynomial so that the lanes' sines vectorise (:func:`sin_reduced`); the tests
+check them against ``physics.excitation.actuator_displacement``.
+
+Floating point. Every kernel is compiled with ``fastmath={"contract"}`` only: LLVM may fuse a
+multiply and an add into one FMA (one rounding instead of two), nothing else (no reassociation,
+no assumption that values are finite, so NaN checks keep working).
+
+Compile cost and the cache. Everything is ``cache=True``: the first call in a fresh environment
+compiles (cold), later processes load the cache from ``integrate/__pycache__`` (warm). numba
+checks a cached function against its own file only, yet the kernels inline this module's
+functions; so importing this module drops the cache of ``integrate/`` whenever any of its files
+changed (:func:`drop_stale_cache`).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from ..physics.chain import Chain
+from ..physics.excitation import Chirp, Excitation, GaussianPulse
+from ..physics.motion import Model, wall_force
+from .base import Simulation, SimulationError, Solver
+
+# Layout of the scalar parameter vector of one chain.
+P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ = range(7)
+N_SCALARS = 7
+# Layout of the excitation vector: kind (0 chirp, 1 gmsp), A, then per kind
+#   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)
+N_EXC = 6
+
+# Status codes of the compiled integrators.
+OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS = 0, 1, 2, 3
+STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or singular problem)",
+               NON_FINITE: "non-finite state (NaN/inf): check the chain's stiffnesses and the drive",
+               MAX_STEPS: "exceeded max_steps"}
+
+
+def kernel_fingerprint(folder: Path | None = None) -> str:
+    """sha256 (16 hex digits) of the compiled integrators' sources (every ``*.py`` of ``integrate/``)."""
+    folder = Path(__file__).resolve().parent if folder is None else Path(folder)
+    h = hashlib.sha256()
+    for f in sorted(folder.glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def drop_stale_cache(cache: Path | None = None, current: str | None = None) -> bool:
+    """Delete numba's cache files (``*.nbi``, ``*.nbc``) of ``integrate/`` unless they were made
+    from the current sources (their fingerprint is kept in ``numba-code-fingerprint`` beside
+    them). Returns whether anything was dropped. A read-only install is left alone."""
+    cache = Path(__file__).resolve().parent / "__pycache__" if cache is None else Path(cache)
+    stamp = cache / "numba-code-fingerprint"
+    current = kernel_fingerprint() if current is None else current
+    try:
+        if stamp.is_file() and stamp.read_text().strip() == current:
+            return False
+        for f in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(current + "\n")
+        os.replace(tmp, stamp)
+    except OSError:  # read-only installation: nothing of ours can be stale there
+        return False
+    return True
+
+
+drop_stale_cache()  # before any kernel of integrate/ loads its cache (kernels compile on first call)
+
+
+# ----------------------------------------------------------------------------------------------
+# Excitation and right-hand side (compiled)
+# ----------------------------------------------------------------------------------------------
+#: Taylor coefficients (-1)^k / (2k+1)! of sin x / x in x^2, k = 1..10 (remainder on
+#: |x| <= pi/2 below (pi/2)^22 / 23! = 1.2e-18)
+SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 11))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def sin_reduced(x: float) -> float:
+    """sin(x) for |x| <= pi, branch-free so that loops over chains vectorise (libm's sine does
+    not): folded to |x| <= pi/2 by sin(pi - x) = sin(x), then the Taylor polynomial to x^21.
+    Within 2e-16 of libm's sine (the fold's rounding of pi; tested)."""
+    if x > 0.5 * np.pi:
+        x = np.pi - x
+    elif x < -0.5 * np.pi:
+        x = -np.pi - x
+    x2 = x * x
+    p = SIN_TAYLOR[9]
+    p = SIN_TAYLOR[8] + x2 * p
+    p = SIN_TAYLOR[7] + x2 * p
+    p = SIN_TAYLOR[6] + x2 * p
+    p = SIN_TAYLOR[5] + x2 * p
+    p = SIN_TAYLOR[4] + x2 * p
+    p = SIN_TAYLOR[3] + x2 * p
+    p = SIN_TAYLOR[2] + x2 * p
+    p = SIN_TAYLOR[1] + x2 * p
+    p = SIN_TAYLOR[0] + x2 * p
+    return x + x * (x2 * p)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # not inlined: inlining its branches slows rhs 2x
+def drive_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
+    """(amplitude, phase) with u0(t) = amplitude * sin(phase), phase in [-pi, pi].
+
+    Same formulas as ``excitation.actuator_displacement``, except that whole cycles are removed
+    from the phase before the sine; u0 then differs from NumPy's by the rounding of the phase
+    itself, a few ulp of 2 pi f t (tested).
+    """
+    A = ex[1]
+    if ex[0] == 0.0:  # chirp
+        f1 = ex[2]
+        f2 = ex[3]
+        T = ex[4]
+        r = ex[5]
+        if t < 0.0 or t > T:
+            return 0.0, 0.0
+        cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
+        w = 1.0
+        if r > 0.0:
+            if t < r:
+                w = np.sin(np.pi * t / (2 * r)) ** 2
+            if t > T - r:
+                w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
+        return A * w, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+    # Gaussian-modulated sine
+    fc = ex[2]
+    fwhm = ex[3]
+    s = t - ex[4]
+    env = np.exp(-4 * math.log(2.0) * s**2 / fwhm**2)
+    cycles = fc * s
+    return A * env, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def drive_u0(t: float, ex: NDArray[np.float64]) -> float:
+    """Actuator displacement u0(t) (Eqs. of ``excitation``; see ``drive_parts``)."""
+    amp, phase = drive_parts(t, ex)
+    return amp * sin_reduced(phase)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
+    the compiled path; tested against ``excitation.actuator_displacement``)."""
+    out = np.empty(t.size)
+    phase = np.empty(t.size)
+    for i in range(t.size):
+        out[i], phase[i] = drive_parts(t[i], ex)
+    for i in range(t.size):  # the sines at once (vectorises)
+        out[i] = out[i] * sin_reduced(phase[i])
+    return out
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def g_exact(x: float) -> float:
+    """(1 + x)_+^{3/2} - 1, cancellation-free; NaN stays NaN (a NaN is never an open contact)."""
+    if x < -1.0:
+        x = -1.0
+    s = np.sqrt(1.0 + x)
+    return x * (2.0 + x + s) / (1.0 + s)
+
+
+#: below this |x| the binomial series of g is used (remainder < 3.3e-18 relative, see g_series)
+X_SERIES = 0.05
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def g_series(x: float) -> float:
+    """g(x) = sum_{k=1}^{11} C(3/2, k) x^k for |x| < X_SERIES (Horner, 11 multiply-adds, no sqrt/div).
+
+    For k >= 2 the binomial terms alternate in sign and shrink, so the truncation error is below
+    the first omitted term, |C(3/2, 12)| |x|^12 <= 3.3e-18 |g(x)| at |x| = 0.05: the sum equals g
+    to rounding (tested against expm1(1.5 log1p(x)) to 2 ulp).
+    The coefficients (odd integers over powers of two) are exact in binary.
+    """
+    p = -0.0012645721435546875
+    p = 0.001636505126953125 + x * p
+    p = -0.0021820068359375 + x * p
+    p = 0.003021240234375 + x * p
+    p = -0.00439453125 + x * p
+    p = 0.0068359375 + x * p
+    p = -0.01171875 + x * p
+    p = 0.0234375 + x * p
+    p = -0.0625 + x * p
+    p = 0.375 + x * p
+    p = 1.5 + x * p
+    return x * p
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def hertz_g_series_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Vectorised compiled series form of g (tests; valid for |x| < X_SERIES)."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        out[i] = g_series(x[i])
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def hertz_g_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Vectorised compiled g(x) (for tests against ``dynamics.hertz_dynamic_force``)."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        out[i] = g_exact(x[i])
+    return out
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np.float64],
+         inv_delta: NDArray[np.float64], klin_m: NDArray[np.float64], sc: NDArray[np.float64],
+         ex: NDArray[np.float64]) -> None:
+    """dy = F(t, y) for y = [u_1..u_N, v_1..v_N]; ``f`` is scratch of length N-1 (dynamic forces / m)."""
+    n = y.size // 2
+    nc = n - 1
+    F0m = sc[P_F0M]
+    damp = sc[P_DAMP]
+    u0 = drive_u0(t, ex)
+    if sc[P_HERTZ] != 0.0:
+        # series form unless some contact is far from the static state (see rhs_lanes)
+        n_far = 0
+        for j in range(nc):
+            x = (y[j] - y[j + 1]) * inv_delta[j]
+            n_far += abs(x) >= X_SERIES
+            f[j] = F0m * g_series(x)
+        if n_far > 0:
+            for j in range(nc):
+                f[j] = F0m * g_exact((y[j] - y[j + 1]) * inv_delta[j])
+        xa = (u0 - y[0]) * sc[P_INVDA]
+        if xa < -1.0:
+            xa = -1.0
+        xe = y[nc] * sc[P_INVDE]
+        if xe < -1.0:
+            xe = -1.0
+        fa = F0m * xa
+        fe = F0m * xe
+    else:
+        for j in range(nc):
+            f[j] = klin_m[j] * (y[j] - y[j + 1])
+        fa = sc[P_KAM] * (u0 - y[0])
+        fe = sc[P_KEM] * y[nc]
+    for i in range(n):
+        dy[i] = y[n + i]
+    dy[n] = fa - f[0] - damp * y[n]
+    for i in range(1, nc):
+        dy[n + i] = f[i - 1] - f[i] - damp * y[n + i]
+    dy[n + nc] = f[nc - 1] - fe - damp * y[n + nc]
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
+    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
+
+    Same arithmetic as ``rhs`` lane by lane (the series/exact switch is taken per group)."""
+    n = y.size // L // 2
+    nc = n - 1
+    hertz = sc[P_HERTZ * L] != 0.0
+    for l in range(L):  # drive amplitude and phase per chain (branches), into fa/fe as scratch
+        fa[l], fe[l] = drive_parts(t, ex[l])
+    for l in range(L):  # the sines of all chains at once (vectorises)
+        fa[l] = fa[l] * sin_reduced(fe[l])
+    for l in range(L):
+        u0 = fa[l]
+        if hertz:
+            xa = (u0 - y[l]) * sc[P_INVDA * L + l]
+            if xa < -1.0:
+                xa = -1.0
+            xe = y[nc * L + l] * sc[P_INVDE * L + l]
+            if xe < -1.0:
+                xe = -1.0
+            fa[l] = sc[P_F0M * L + l] * xa
+            fe[l] = sc[P_F0M * L + l] * xe
+        else:
+            fa[l] = sc[P_KAM * L + l] * (u0 - y[l])
+            fe[l] = sc[P_KEM * L + l] * y[nc * L + l]
+    if hertz:
+        # series form unless some contact is far from the static state (then the exact form
+        # for the whole group), in one pass: the count of far contacts vectorises, a max does not
+        n_far = 0
+        for j in range(nc):
+            for l in range(L):
+                q = j * L + l
+                x = (y[q] - y[q + L]) * inv_delta[q]
+                n_far += abs(x) >= X_SERIES
+                f[q] = sc[P_F0M * L + l] * g_series(x)
+        if n_far > 0:
+            for j in range(nc):
+                for l in range(L):
+                    q = j * L + l
+                    f[q] = sc[P_F0M * L + l] * g_exact((y[q] - y[q + L]) * inv_delta[q])
+    else:
+        for q in range(nc * L):
+            f[q] = klin_m[q] * (y[q] - y[q + L])
+    off = n * L  # dy = [v, (f_{j-1} - f_j)/m - v/tau], first and last particle with fa, fe
+    for l in range(L):
+        dy[l] = y[off + l]
+        dy[off + l] = fa[l] - f[l] - sc[P_DAMP * L + l] * y[off + l]
+    for j in range(1, nc):
+        for l in range(L):
+            q = j * L + l
+            dy[q] = y[off + q]
+            dy[off + q] = f[q - L] - f[q] - sc[P_DAMP * L + l] * y[off + q]
+    for l in range(L):
+        q = nc * L + l
+        dy[q] = y[off + q]
+        dy[off + q] = f[q - L] - fe[l] - sc[P_DAMP * L + l] * y[off + q]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
+    """Right-hand side of one chain (L = 1, ``rhs``) or of L chains in lane-major layout."""
+    if L == 1:
+        rhs(t, y, dy, f, inv_delta, klin_m, sc, ex[0])
+    else:
+        rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L)
+
+
+
+# ----------------------------------------------------------------------------------------------
+# Python side: packing parameters, kernel output -> Simulation
+# ----------------------------------------------------------------------------------------------
+def excitation_params(exc: Excitation) -> NDArray[np.float64]:
+    """The compiled code's parameter vector of an excitation (layout in the module source)."""
+    if isinstance(exc, Chirp):
+        return np.array([0.0, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
+    if isinstance(exc, GaussianPulse):
+        return np.array([1.0, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
+    raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
+
+
+def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(inv_delta, k_lin/m, scalars) of one chain for the compiled right-hand side.
+
+    ``Chain`` refuses non-finite or non-positive beta, mass, F0 and springs at construction, so
+    a NaN stiffness never reaches the kernel (where it could be mistaken for an open contact)."""
+    m = chain.mass
+    sc = np.zeros(N_SCALARS)
+    sc[P_F0M] = chain.precompression_N / m
+    sc[P_INVDA] = 1.0 / chain.delta_actuator
+    sc[P_INVDE] = 1.0 / chain.delta_wall
+    sc[P_KAM] = chain.k_actuator / m
+    sc[P_KEM] = chain.k_wall / m
+    sc[P_DAMP] = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
+    sc[P_HERTZ] = 1.0 if model.contact == "hertz" else 0.0
+    return 1.0 / chain.delta, chain.k / m, sc
+
+
+def finish_run(chain: Chain, model: Model, solver: Solver, t_grid: NDArray[np.float64], ex: NDArray[np.float64],
+               out_u: NDArray[np.float64], out_v: NDArray[np.float64], status: int, n_steps: int, n_rhs: int,
+               t_reached: float, wall: float, extra: dict, hint: str = "") -> Simulation:
+    """A compiled kernel's outputs as a ``Simulation``: SimulationError for a failed status or a
+    non-finite sample (nothing is returned then), else the drive record the kernel saw and the
+    wall force. Shared by ``dop853-numba`` and ``radau-numba``."""
+    if status != OK:
+        raise SimulationError(f"{solver.method}: {STATUS_TEXT[status]} at t = {t_reached:.6g} s "
+                              f"after {n_steps} steps (chain {chain.name!r}){hint}")
+    if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
+        raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
+    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),
+                      f_wall=wall_force(chain, out_u[:, -1], model), solver=solver.method,
+                      rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
+                      wall_time_s=wall, extra=extra)
+
+
+def rhs_compiled(chain: Chain, exc: Excitation, model: Model, t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One evaluation of the compiled right-hand side (for tests against ``dynamics.make_rhs``)."""
+    inv_delta, klin_m, sc = chain_params(chain, model)
+    dy = np.empty_like(y, dtype=float)
+    rhs(float(t), np.asarray(y, float), dy, np.empty(chain.n_particles - 1), inv_delta, klin_m, sc,
+         excitation_params(exc))
+    return dy
+

@@ -1,0 +1,133 @@
+"""Stiffness of Eq. (4)-(6) for an explicit method, from the linearised spectrum (Eq. 5 with
+damping), and the routing of ``solver.method = "auto"``: the compiled DOP853 for non-stiff
+problems, the L-stable Radau IIA for stiff ones. An explicit method asked for on a stiff
+problem is refused with the fix (``integrate.simulate``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics.chain import Chain
+from ..physics.excitation import Excitation, drive_max_frequency_hz
+from ..physics.linear import eigenmodes
+from ..physics.motion import Model
+from .base import SimulationError, Solver
+from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, STIFF_METHOD
+from .tableau import N_STAGES, TABLEAU_A, TABLEAU_B
+
+# Stability limits of the explicit DOP853 stability polynomial (computed by
+# ``dop853_stability_limits``): real-axis interval [-R_REAL, 0], imaginary-axis [-i R_IMAG, i R_IMAG].
+R_REAL_DOP853 = 6.4
+
+
+R_IMAG_DOP853 = 5.9
+
+
+#: an explicit method is "stiff" here when stability, not accuracy, would set its step by more than
+#: this factor. Measured: at ratio 9 (k_wall = 1e12 N/m) DOP853's error control holds the step at the
+#: stability boundary and the wall mode rings spuriously (10 % velocity error at rtol 1e-8), so the
+#: limit is 2, not the textbook 10.
+STIFFNESS_RATIO_LIMIT = 2.0
+
+
+#: DOP853 accuracy step: h * omega ~ C_ACC * rtol^(1/8) (measured on the paper's chain: rtol 1e-8 ->
+#: h = 7.7 us at omega_max = 1.33e5 rad/s, i.e. h omega = 1.0)
+C_ACC = 10.0
+
+
+@dataclass(frozen=True)
+class StiffnessInfo:
+    """Linearised spectrum of Eq. (4)-(6) with damping, against the step DOP853 needs for accuracy."""
+
+    omega_max_rad_s: float  # highest undamped linear eigenfrequency
+    damping_rate_per_s: float  # 1/tau (0 undamped)
+    lambda_max_abs_per_s: float  # largest |eigenvalue| of the first-order linearised system
+    omega_accuracy_rad_s: float  # fastest motion that must be resolved (excited modes / drive)
+    h_stability_s: float  # largest stable explicit DOP853 step
+    h_accuracy_s: float  # step DOP853 needs for accuracy at rtol
+    stiffness_ratio: float  # h_accuracy / h_stability (> STIFFNESS_RATIO_LIMIT: stiff)
+
+    @property
+    def stiff(self) -> bool:
+        return self.stiffness_ratio > STIFFNESS_RATIO_LIMIT
+
+
+def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
+    """Stiffness of the problem for an explicit method, from the linearised spectrum (Eq. 5).
+
+    Each linear mode omega_k with damping rate gamma = 1/tau has eigenvalues
+    lambda = -gamma/2 +- sqrt(gamma^2/4 - omega_k^2): a damped oscillation (|lambda| = omega_k)
+    or, when overdamped, a fast real decay |lambda| ~ gamma. The explicit DOP853 step is stable
+    for h |lambda| <= 6.4 on the real axis and 5.97 on the imaginary axis
+    (:func:`dop853_stability_limits`). Accuracy needs
+    h omega_acc ~ C_ACC rtol^(1/8), with omega_acc the fastest *excited* motion: underdamped
+    modes up to 3x the top drive frequency (modes far above the drive band respond only
+    quasi-statically, with tiny amplitude) or the drive itself.
+    """
+    om = 2 * np.pi * eigenmodes(chain).freq_hz
+    gamma = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
+    disc = gamma**2 / 4 - om**2
+    under = disc < 0
+    lam_re = np.where(under, -gamma / 2, -gamma / 2 - np.sqrt(np.maximum(disc, 0.0)))
+    lam_im = np.where(under, np.sqrt(np.maximum(-disc, 0.0)), 0.0)
+    lam_abs = np.hypot(lam_re, lam_im)
+    radius = np.where(np.abs(lam_re) >= lam_im, R_REAL_DOP853, R_IMAG_DOP853)
+    h_stab = float(np.min(radius / lam_abs))
+    w_drive = 2 * np.pi * drive_max_frequency_hz(exc)
+    w_modes = om[under & (om <= 3 * w_drive)]
+    w_acc = float(max(w_modes.max() if w_modes.size else 0.0, w_drive))
+    h_acc = C_ACC * rtol ** (1 / 8) / w_acc
+    return StiffnessInfo(omega_max_rad_s=float(om.max()), damping_rate_per_s=gamma,
+                         lambda_max_abs_per_s=float(lam_abs.max()), omega_accuracy_rad_s=w_acc,
+                         h_stability_s=h_stab, h_accuracy_s=h_acc, stiffness_ratio=h_acc / h_stab)
+
+
+def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, duration_s: float,
+                  max_explicit_steps: float = 5e6, strict: bool = False) -> tuple[str, StiffnessInfo, str]:
+    """(method, info, reason): the integrator for this problem.
+
+    ``solver.method == "auto"``: the compiled DOP853 unless the problem is stiff
+    (stiffness_ratio > STIFFNESS_RATIO_LIMIT), then the L-stable Radau IIA (``radau-numba``). An
+    explicitly requested explicit method is kept on a stiff problem while its stability-limited
+    step count stays below ``max_explicit_steps`` (``strict``: not at all, as in the pipeline's
+    scenes, where an explicit method held at its stability limit can ring spuriously, see the
+    stability suite's stiff-wall case); otherwise SimulationError says what to use instead.
+    """
+    info = stiffness_info(chain, model, exc, solver.rtol)
+    explicit_steps = duration_s / min(info.h_stability_s, info.h_accuracy_s)
+    if solver.method == "auto":
+        if info.stiff:
+            return STIFF_METHOD, info, (f"stiff: stiffness ratio {info.stiffness_ratio:.3g} > {STIFFNESS_RATIO_LIMIT:g} "
+                                        f"(|lambda|max = {info.lambda_max_abs_per_s:.3g}/s)")
+        return DEFAULT_METHOD, info, f"non-stiff: stiffness ratio {info.stiffness_ratio:.3g}"
+    explicit = solver.method in EXPLICIT_METHODS
+    if explicit and info.stiff and (strict or explicit_steps > max_explicit_steps):
+        raise SimulationError(
+            f"solver.method = {solver.method!r} is explicit but the problem is stiff (stiffness ratio "
+            f"{info.stiffness_ratio:.3g} > {STIFFNESS_RATIO_LIMIT:g}, stable step {info.h_stability_s:.3g} s -> "
+            f"~{explicit_steps:.3g} steps). Fix: set solver.method to 'radau-numba' (or 'Radau', or 'auto' "
+            "to route automatically)")
+    return solver.method, info, "as requested"
+
+
+#: when Hertz contacts open, the compiled path is re-run at rtol / GAP_REFINEMENT
+GAP_REFINEMENT = 100.0
+
+
+def dop853_stability_limits(step: float = 1e-3) -> tuple[float, float]:
+    """(real, imaginary) extent of the stability region of DOP853's 12-stage method:
+    the first x > 0 with |R(-x)| > 1 and the first y > 0 with |R(iy)| > 1, where
+    R(z) = 1 + z b^T (I - z A)^{-1} 1 is the stability function of the tableau."""
+    A = TABLEAU_A[:N_STAGES, :N_STAGES]
+    b = TABLEAU_B
+    one = np.ones(N_STAGES)
+
+    def R(z: complex) -> complex:
+        return 1 + z * b @ np.linalg.solve(np.eye(N_STAGES) - z * A, one)
+
+    grid = np.arange(step, 10.0, step)
+    x = next(v for v in grid if abs(R(-v)) > 1)
+    y = next(v for v in grid if abs(R(1j * v)) > 1 + 1e-12)
+    return float(x), float(y)
+

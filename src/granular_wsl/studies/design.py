@@ -1,0 +1,377 @@
+"""Inverse design of contact angles for a target optical band-edge profile (paper Sec. III D, Fig. 5).
+
+The paper tilts the lower optical band edge f_b linearly or quadratically along the chain by
+choosing the contact angles, "back calculated from the desired stiffness distribution" through
+the contact law, Eq. (2), with angle steps as small as 0.3 deg; it does not list the angles
+(PAPER_NOTES 10). Here the chain is a dimer whose soft contacts keep one angle (90 deg by
+default, the softest contact) and whose hard contacts are graded:
+
+1. target f_b per unit cell (Eq. 6: omega_b = sqrt(2 k_h / m)) -> k_h = m (2 pi f_b)^2 / 2;
+2. k_h -> beta_h = (k_h / (3/2 F0^(1/3)))^(3/2) (PAPER_NOTES 1: k = 3/2 beta^(2/3) F0^(1/3));
+3. beta_h -> alpha by a bracketing root finder (``scipy.optimize.brentq``) on beta(alpha) of
+   Eq. (2).
+
+Step 3 is well posed because beta(alpha) decreases strictly and monotonically from +inf
+(alpha -> 0, line contact) to the Hertz sphere value at alpha = 90 deg, for both eccentricity
+models (checked on a dense grid in ``tests/unit/studies/test_design.py``): every k >= k(90 deg) has exactly
+one angle in (0, 90], and no k below k(90 deg) is reachable. So f_b can never fall below
+f_a = sqrt(2 k(90 deg) / m) / (2 pi) ~ 9.93 kHz for the paper's cylinders (the soft contacts
+also sit at 90 deg, so k_h >= k_s holds automatically).
+
+Rounding to an angle resolution (0.3 deg: the paper's finest step; 2.5 deg: its experiment's)
+happens after the inversion, on the angles, as a machinist would.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Literal, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from ..analysis import bloch
+from ..physics.chain import Chain, build_chain, local_band_edges
+from ..physics.contact import Eccentricity, check_angle, hertz_beta, linear_stiffness
+from ..physics.excitation import Excitation, GaussianPulse
+from ..physics.linear import eigenmodes
+from ..physics.params import Boundary, Material
+
+Profile = Literal["linear", "quadratic"]
+Graded = Literal["even", "odd"]
+PROFILES: tuple[str, ...] = ("linear", "quadratic")
+GRADED: tuple[str, ...] = ("even", "odd")
+ALPHA_MIN_DEG = 1e-4  # lower end of the root bracket; beta(1e-4 deg) ~ 1e15 N/m^1.5
+
+
+def stiffness_of_angle(alpha_deg: float, material: Material, precompression_N: float,
+                       model: Eccentricity = "approx") -> float:
+    """k(alpha) = 3/2 beta(alpha)^(2/3) F0^(1/3), N/m (Eq. 2 and the text after Eq. 5)."""
+    return float(linear_stiffness(hertz_beta(alpha_deg, material, model), precompression_N))
+
+
+def beta_for_stiffness(k_N_per_m: float, precompression_N: float) -> float:
+    """beta = (k / (3/2 F0^(1/3)))^(3/2), the inverse of ``contact.linear_stiffness``."""
+    return float((k_N_per_m / (1.5 * precompression_N ** (1.0 / 3.0))) ** 1.5)
+
+
+def angle_for_stiffness(k_N_per_m: float, material: Material, precompression_N: float,
+                        model: Eccentricity = "approx", *, key: str = "target stiffness") -> float:
+    """The unique contact angle alpha in (0, 90] deg with k(alpha) = k_N_per_m (inverse Eq. 2).
+
+    beta(alpha) is strictly decreasing on (0, 90] (module docstring), so ``brentq`` on
+    [ALPHA_MIN_DEG, 90] finds the single root to ~1e-12 deg.
+    """
+    k = float(k_N_per_m)
+    k90 = stiffness_of_angle(90.0, material, precompression_N, model)
+    if not math.isfinite(k) or k < k90 * (1 - 1e-12):
+        raise ValueError(
+            f"{key}: got k = {k!r} N/m, below k(90 deg) = {k90:.6g} N/m, the softest contact of "
+            "two crossed cylinders: no angle reaches it. Fix: raise the target (for a band edge, "
+            f"f_b >= {math.sqrt(2 * k90 / material.mass) / (2 * math.pi):.6g} Hz).")
+    if k <= k90:
+        return 90.0
+    kmax = stiffness_of_angle(ALPHA_MIN_DEG, material, precompression_N, model)
+    if k >= kmax:
+        raise ValueError(f"{key}: got k = {k!r} N/m, above k({ALPHA_MIN_DEG} deg) = {kmax:.6g} N/m "
+                         "(a near line contact). Fix: lower the target.")
+    log_beta = math.log(beta_for_stiffness(k, precompression_N))
+
+    def residual(a: float) -> float:
+        return math.log(hertz_beta(a, material, model)) - log_beta
+
+    return float(brentq(residual, ALPHA_MIN_DEG, 90.0, xtol=1e-13, rtol=1e-14, maxiter=200))
+
+
+def stiffness_for_band_edge(f_b_hz: ArrayLike, mass: float) -> NDArray[np.float64]:
+    """Hard stiffness k_h = m (2 pi f_b)^2 / 2 giving lower optical edge f_b (inverse Eq. 6)."""
+    f = np.asarray(f_b_hz, dtype=float)
+    return mass * (2 * np.pi * f) ** 2 / 2.0
+
+
+def band_edge_profile(profile: Profile, n_cells: int, f_b_start_hz: float, f_b_end_hz: float,
+                      f_b_mid_hz: float | None = None) -> NDArray[np.float64]:
+    """Target lower optical band edge f_b (Hz) of unit cells 1..n_cells.
+
+    ``linear``: straight line from f_b_start_hz (cell 1, actuator side) to f_b_end_hz (last cell).
+    ``quadratic``: the parabola through (0, start), (1/2, mid), (1, end) in x = (cell-1)/(n-1).
+    """
+    if n_cells < 2:
+        raise ValueError(f"band_edge_profile needs at least 2 unit cells, got n_cells={n_cells}")
+    x = np.linspace(0.0, 1.0, n_cells)
+    if profile == "linear":
+        if f_b_mid_hz is not None:
+            raise ValueError("designs.<name>.f_b_mid_hz is only for profile 'quadratic'; "
+                             f"got {f_b_mid_hz!r} with profile 'linear'. Fix: remove it.")
+        return f_b_start_hz + (f_b_end_hz - f_b_start_hz) * x
+    if profile == "quadratic":
+        if f_b_mid_hz is None:
+            raise ValueError("designs.<name>.f_b_mid_hz is required for profile 'quadratic' "
+                             "(the band edge at the middle cell). Fix: add it.")
+        # Lagrange basis on the nodes 0, 1/2, 1
+        return (f_b_start_hz * 2 * (x - 0.5) * (x - 1) - f_b_mid_hz * 4 * x * (x - 1)
+                + f_b_end_hz * 2 * x * (x - 0.5))
+    raise ValueError(f"designs.<name>.profile must be one of {PROFILES}, got {profile!r}")
+
+
+def round_angles(angles_deg: ArrayLike, resolution_deg: float | None) -> NDArray[np.float64]:
+    """Angles rounded to the nearest multiple of ``resolution_deg`` (None or 0: unchanged).
+
+    A result of 0 (a line contact, outside the model) is raised to one step.
+    """
+    a = np.asarray(angles_deg, dtype=float)
+    if resolution_deg is None or resolution_deg == 0:
+        return a.copy()
+    if not (math.isfinite(resolution_deg) and 0 < resolution_deg <= 90):
+        raise ValueError(f"angle_resolution_deg must lie in (0, 90], got {resolution_deg!r}")
+    r = np.round(a / resolution_deg) * resolution_deg
+    r = np.clip(r, resolution_deg, 90.0)
+    return np.round(r, 10)  # strip float noise such as 40.199999999
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """One Fig. 5 design: which contacts are graded and the target f_b profile along the chain."""
+
+    name: str
+    profile: Profile
+    f_b_start_hz: float
+    f_b_end_hz: float
+    f_b_mid_hz: float | None = None
+    graded_contacts: Graded = "even"
+    soft_angle_deg: float = 90.0
+    n_contacts: int = 20
+    angle_resolution_deg: float | None = None
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        key = f"designs.{self.name}"
+        if self.profile not in PROFILES:
+            raise ValueError(f"{key}.profile must be one of {PROFILES}, got {self.profile!r}")
+        if self.graded_contacts not in GRADED:
+            raise ValueError(f"{key}.graded_contacts must be one of {GRADED}, got {self.graded_contacts!r}")
+        if self.n_contacts < 2 or self.n_contacts % 2:
+            raise ValueError(f"{key}.n_contacts must be an even number >= 2 (whole dimer cells), "
+                             f"got {self.n_contacts!r}")
+        check_angle(self.soft_angle_deg, key=f"{key}.soft_angle_deg")
+
+    @classmethod
+    def from_config(cls, name: str, cfg: Mapping[str, Any]) -> "DesignSpec":
+        known = {"profile", "f_b_start_hz", "f_b_end_hz", "f_b_mid_hz", "graded_contacts",
+                 "soft_angle_deg", "n_contacts", "angle_resolution_deg"}
+        kw = {k: cfg[k] for k in known if k in cfg}
+        extra = {k: v for k, v in cfg.items() if k not in known}
+        return cls(name=name, extra=extra, **kw)
+
+    @property
+    def graded_index(self) -> NDArray[np.int64]:
+        """0-based indices of the graded (hard) contacts."""
+        start = 1 if self.graded_contacts == "even" else 0
+        return np.arange(start, self.n_contacts, 2)
+
+    def target_f_b_hz(self) -> NDArray[np.float64]:
+        return band_edge_profile(self.profile, self.n_contacts // 2, self.f_b_start_hz,
+                                 self.f_b_end_hz, self.f_b_mid_hz)
+
+
+def design_angles(spec: DesignSpec, material: Material, precompression_N: float,
+                  model: Eccentricity = "approx", *, rounded: bool = True) -> NDArray[np.float64]:
+    """Contact angles (deg, N-1 of them) realising ``spec``; rounded to its resolution if asked.
+
+    Soft contacts get ``soft_angle_deg``; graded contact i of cell c gets the angle whose
+    stiffness gives the target f_b of cell c (Eq. 6 inverted, then Eq. 2 inverted).
+    """
+    f_b = spec.target_f_b_hz()
+    k_h = stiffness_for_band_edge(f_b, material.mass)
+    angles = np.full(spec.n_contacts, float(spec.soft_angle_deg))
+    k_s = stiffness_of_angle(spec.soft_angle_deg, material, precompression_N, model)
+    for c, (j, k) in enumerate(zip(spec.graded_index, k_h), start=1):
+        if k < k_s:
+            raise ValueError(
+                f"designs.{spec.name}: target f_b = {f_b[c - 1]:.6g} Hz in cell {c} needs "
+                f"k_h = {k:.6g} N/m, softer than the soft contacts ({k_s:.6g} N/m at "
+                f"{spec.soft_angle_deg} deg); Eq. (6) needs k_s <= k_h. Fix: raise f_b there.")
+        angles[j] = angle_for_stiffness(k, material, precompression_N, model,
+                                        key=f"designs.{spec.name} cell {c} (contact {j + 1})")
+    return round_angles(angles, spec.angle_resolution_deg) if rounded else angles
+
+
+def design_chain(spec: DesignSpec, material: Material, precompression_N: float, boundary: Boundary,
+                 model: Eccentricity = "approx") -> Chain:
+    """The designed chain (angles rounded to ``spec.angle_resolution_deg``), via ``build_chain``."""
+    angles = design_angles(spec, material, precompression_N, model)
+    return build_chain(spec.name, angles, material, precompression_N, boundary, model)
+
+
+def achieved_band_edges(chain: Chain) -> dict[str, NDArray[np.float64]]:
+    """Eq. (6) band edges of the chain's disjoint unit cells (contacts 2c-1, 2c), in Hz."""
+    edges = local_band_edges(chain)
+    cell = edges["is_unit_cell"] == 1.0
+    return {k: v[cell] for k, v in edges.items()}
+
+
+def in_band_cells(chain: Chain, f_hz: float) -> NDArray[np.int64]:
+    """Unit cells c (1-based; centre particle 2c) whose local optical band [f_b, f_c] of Eq. (6)
+    contains f_hz: where a WSL at f_hz can live in the local-band picture (Fig. 2b)."""
+    e = achieved_band_edges(chain)
+    return np.flatnonzero((e["f_b_hz"] <= f_hz) & (f_hz <= e["f_c_hz"])) + 1
+
+
+def evaluate_design(spec: DesignSpec, material: Material, precompression_N: float, boundary: Boundary,
+                    exc: "Excitation", damping_tau_s: float | None, duration_s: float,
+                    model: Eccentricity = "approx", dt_s: float = 5e-6, fraction: float = 0.9,
+                    f_min_hz: float = 100.0, f_max_hz: float = 3000.0) -> dict[str, float]:
+    """Localisation range and BO period of a design under a pulse, from the linearised chain.
+
+    Uses ``bloch.modal_response`` (exact for Eq. 5 after the pulse) sampled every ``dt_s``;
+    the pipeline's figures and table use the full Hertz simulation instead.
+    """
+
+    chain = design_chain(spec, material, precompression_N, boundary, model)
+    modes = eigenmodes(chain)
+    t = np.arange(exc.end_s, duration_s + dt_s / 2, dt_s)
+    u, v = bloch.modal_response(chain, exc, damping_tau_s, t, modes)
+    e = bloch.particle_energy(chain, u, v)
+    first, last = bloch.localisation_range(e, fraction)
+    per = bloch.bo_period_from_centre(t, bloch.energy_centre(e), exc.end_s, f_min_hz, f_max_hz,
+                                      pad_factor=16)
+    mbo = bloch.bo_from_modes(chain, exc, modes)
+    band = in_band_cells(chain, getattr(exc, "f_center_hz", float("nan")))
+    return {"n_in_band_cells": float(band.size),
+            "in_band_first_particle": float(2 * band.min()) if band.size else float("nan"),
+            "in_band_last_particle": float(2 * band.max()) if band.size else float("nan"),
+            "loc_first_particle": float(first), "loc_last_particle": float(last),
+            "bo_period_s": per.period_s, "bo_period_uncertainty_s": per.uncertainty_s,
+            "bo_period_eigen_s": mbo.period_s, "min_angle_deg": float(chain.angles_deg.min()),
+            "max_graded_angle_deg": float(chain.angles_deg[spec.graded_index].max())}
+
+
+def claim_mismatch(metrics: Mapping[str, float], loc_first: int, loc_last: int, bo_period_s: float,
+                   period_weight: float = 0.05) -> float:
+    """|first - paper| + |last - paper| + |T/T_paper - 1| / period_weight (particles).
+
+    With the default weight a 5 % period error costs as much as one particle of range.
+    """
+    return (abs(metrics["loc_first_particle"] - loc_first) + abs(metrics["loc_last_particle"] - loc_last)
+            + abs(metrics["bo_period_s"] / bo_period_s - 1.0) / period_weight)
+
+
+def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]], evaluate: Callable[[DesignSpec], dict[str, float]]
+                ) -> list[dict[str, Any]]:
+    """Evaluate ``base`` with every combination of the ``grid`` values (DesignSpec fields).
+
+    Returns one row per design: the parameters, then the metrics of ``evaluate`` (a design
+    the contact law cannot realise gets ``feasible = 0`` and the reason instead).
+    """
+    import itertools
+    from dataclasses import replace
+
+    keys = list(grid)
+    rows: list[dict[str, Any]] = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        params = dict(zip(keys, values))
+        row: dict[str, Any] = dict(params)
+        try:
+            spec = replace(base, **params)
+            row.update(evaluate(spec))
+            row["feasible"] = 1
+        except ValueError as err:
+            row["feasible"] = 0
+            row["reason"] = str(err).split(".")[0]
+        rows.append(row)
+    return rows
+
+
+NOT_INHERITED = ("description", "search", "based_on")
+
+
+def resolve_design(designs: Mapping[str, Mapping[str, Any]], name: str) -> dict[str, Any]:
+    """The settings of design ``name`` with ``based_on`` parents merged in (child keys win;
+    description and search are not inherited)."""
+    if name not in designs:
+        raise ValueError(f"unknown design {name!r}; known designs: {sorted(designs)}")
+    out: dict[str, Any] = {}
+    seen: list[str] = []
+    cur: str | None = name
+    while cur is not None:
+        if cur in seen:
+            raise ValueError(f"designs.{name}.based_on: cycle {' -> '.join(seen + [cur])}. Fix: break it.")
+        if cur not in designs:
+            raise ValueError(f"designs.{seen[-1]}.based_on: unknown design {cur!r}; known: {sorted(designs)}")
+        seen.append(cur)
+        own = designs[cur]
+        for k, v in own.items():
+            if k not in out and (cur == name or k not in NOT_INHERITED):
+                out[k] = v
+        cur = own.get("based_on")
+    out.pop("based_on", None)
+    if "profile" not in out or "f_b_start_hz" not in out or "f_b_end_hz" not in out:
+        raise ValueError(f"designs.{name}: needs profile, f_b_start_hz and f_b_end_hz (own or via "
+                         "based_on). Fix: add them.")
+    return out
+
+
+def search_axes(search: Mapping[str, Any], profile: Profile) -> dict[str, Any]:
+    """Grid axes of a ``designs.<name>.search`` block: graded_contacts, soft_angle_deg (optional
+    list) and each profile parameter's [min, max, step]."""
+    axes: dict[str, Any] = {"graded_contacts": list(search["graded_contacts"])}
+    if "soft_angle_deg" in search:
+        axes["soft_angle_deg"] = [float(a) for a in search["soft_angle_deg"]]
+    keys = ["f_b_start_hz", "f_b_end_hz"] + (["f_b_mid_hz"] if profile == "quadratic" else [])
+    for k in keys:
+        if k not in search:
+            raise ValueError(f"designs.<name>.search.{k} is required for profile {profile!r} "
+                             "as [min, max, step] in Hz")
+        lo, hi, step = (float(x) for x in search[k])
+        if not (hi >= lo and step > 0):
+            raise ValueError(f"designs.<name>.search.{k}: got {search[k]!r}; need min <= max, step > 0")
+        axes[k] = np.round(np.arange(lo, hi + step / 2, step), 6)
+    return axes
+
+
+def band_edge_gradient(chain: Chain, first_particle: int, last_particle: int) -> float:
+    """Mean |f_b(c+1) - f_b(c)| (Hz per unit cell, Eq. 6) over the unit cells whose centre
+    particle 2c lies in [first_particle, last_particle] (all cells if fewer than two do).
+
+    In the Wannier-Stark picture the ladder spacing is Delta f ~ |d f_b / d n| per cell, so
+    1 / this is the BO period the local-band picture predicts.
+    """
+    f_b = achieved_band_edges(chain)["f_b_hz"]
+    centre = 2 * np.arange(1, f_b.size + 1)
+    sel = (centre >= first_particle) & (centre <= last_particle)
+    if sel.sum() < 2:
+        sel[:] = True
+    return float(np.mean(np.abs(np.diff(f_b[sel]))))
+
+
+def bloch_table_row(scene_name: str, chain: Chain, chain_table: Any, exc: GaussianPulse, t: NDArray[np.float64],
+                    u: NDArray[np.float64], v: NDArray[np.float64], u0: NDArray[np.float64],
+                    bloch_cfg: Mapping[str, Any], design: Mapping[str, Any], claim: Any | None,
+                    sim_attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """One row of ``results/tables/bloch_oscillations.csv``: the localisation range and BO period of
+    a GMSP response (``analysis.bloch.bo_row``), the cells whose local optical band contains f_c,
+    the f_b gradient over the range (Eq. 6) and its BO period 1/gradient, beside the paper's Fig. 5
+    claim (``claim``: a row of data_ref/fig5_claims.csv, or None) and the design's settings."""
+    paper_range = None if claim is None else (int(claim.loc_first_particle), int(claim.loc_last_particle))
+    b = bloch_cfg
+    row = {"scene": scene_name, "design": chain.name, "f_c_hz": exc.f_center_hz,
+           **bloch.bo_row(chain, exc, t, u, v, u0, float(b["fraction"]), float(b["f_min_hz"]), float(b["f_max_hz"]),
+                          paper_range, tuple(float(x) for x in b["other_fractions"]))}
+    band = in_band_cells(chain, exc.f_center_hz)
+    row["in_band_first_particle"] = float(2 * band.min()) if band.size else np.nan
+    row["in_band_last_particle"] = float(2 * band.max()) if band.size else np.nan
+    grad = band_edge_gradient(chain, int(row["loc_first_particle"]), int(row["loc_last_particle"]))
+    row["f_b_gradient_hz_per_cell"] = grad
+    row["bo_period_from_gradient_s"] = 1.0 / grad if grad > 0 else np.nan
+    row["paper_loc_first"] = np.nan if claim is None else int(claim.loc_first_particle)
+    row["paper_loc_last"] = np.nan if claim is None else int(claim.loc_last_particle)
+    row["paper_bo_period_s"] = np.nan if claim is None else float(claim.bo_period_s)
+    res = design.get("angle_resolution_deg")
+    row["angle_resolution_deg"] = np.nan if res is None else float(res)
+    row["graded_contacts"] = design.get("graded_contacts", "")
+    row["min_angle_deg"] = float(np.min(chain_table["angle_deg"]))
+    row["model_contact"] = sim_attrs.get("model_contact", "")
+    row["max_transmitted_force_N"] = float(sim_attrs.get("max_transmitted_force_N", np.nan))
+    row["min_relative_compression"] = float(sim_attrs.get("min_relative_compression", np.nan))
+    return row

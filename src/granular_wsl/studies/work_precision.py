@@ -1,0 +1,136 @@
+"""The work-precision study (``results/benchmarks/work_precision.csv``): error against run time
+of every integrator on a verification problem, and the tolerance the pipeline uses."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..analysis.errors import peak_frequency_error_hz, rel_velocity_error
+from ..integrate.base import Simulation, Solver
+from ..integrate.ivp import simulate
+from ..integrate.methods import DEFAULT_METHOD, FIXED_STEP_METHODS, SCIPY_METHODS, STIFF_METHOD
+from ..integrate.symplectic import simulate_symplectic
+from ..physics.excitation import Chirp, Excitation
+from ..physics.motion import Model
+from .problem import Problem
+
+WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s", "cpu_s",
+              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default")
+
+
+def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float, float]:
+    """Run ``fn`` ``repeats`` times: the last result, the median of its own (integrator) wall
+    times and the median CPU time of the whole call in this thread (robust on a busy machine)."""
+    walls, cpus, sim = [], [], None
+    for _ in range(max(1, repeats)):
+        c0 = time.thread_time()
+        sim = fn()
+        cpus.append(time.thread_time() - c0)
+        walls.append(sim.wall_time_s)
+    return sim, float(np.median(walls)), float(np.median(cpus))  # type: ignore[return-value]
+
+
+def warm_up(problem: Problem) -> None:
+    """Compile (or load from the numba cache) every compiled kernel, so that timings exclude it."""
+    chain, exc, model = problem.at(1e-3)
+    simulate(chain, exc, model, Solver(DEFAULT_METHOD, 1e-6, 1e-6), 1e-4)
+    simulate(chain, exc, model, Solver(STIFF_METHOD, 1e-6, 1e-6), 2e-6)
+    simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
+
+
+def work_precision(problem: Problem, duration_s: float,
+                   scipy_rtols: dict[str, Sequence[float]], fast_rtols: Sequence[float],
+                   symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
+                   repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
+                   long_duration_s: float | None = None, stiff_rtols: Sequence[float] = (),
+                   log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
+    """Error against run time for every method, one row per (method, setting), on ``problem``
+    run for ``duration_s`` (its chirp sweeping over the whole run).
+
+    Damped problem (the problem's model): SciPy methods of ``scipy_rtols`` ({method: [rtol, ...]}, Python
+    right-hand side), the compiled path at ``fast_rtols`` and the compiled Radau IIA
+    (``radau-numba``, the stiff path) at ``stiff_rtols``. Undamped problem (the same with
+    damping off): the compiled path and the symplectic methods of ``symplectic_dts``
+    ({"verlet"|"yoshida4": [dt_s, ...]}). Each problem's reference is the compiled path at
+    ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
+    ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
+    :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
+    of ``repeats`` runs of the integrator's own wall time, ``cpu_s`` the median thread CPU time
+    of the whole call (robust on a shared machine). ``chosen_default`` marks the loosest compiled tolerance with error
+    <= ``target_error`` (the pipeline default). The error grows with simulated time, so with
+    ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
+    that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
+    default is chosen there.
+    """
+    rows: list[dict[str, Any]] = []
+    warm_up(problem)
+    chain, exc, model = problem.at(duration_s)
+    undamped = replace(model, damping_tau_s=None)
+    problems: list[tuple[str, Model, Excitation, float]] = [("damped", model, exc, duration_s),
+                                                           ("undamped", undamped, exc, duration_s)]
+    if long_duration_s is not None and isinstance(exc, Chirp):
+        problems.append(("damped_long", model, replace(exc, sweep_s=long_duration_s), long_duration_s))
+    for problem, mdl, exc, duration_s in problems:
+        ref = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, reference_rtol, reference_rtol, dt_sample_s), duration_s)
+        ref10 = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s),
+                         duration_s)
+        bound = rel_velocity_error(ref10.v, ref.v)
+        log(f"{problem}: reference {DEFAULT_METHOD} rtol={reference_rtol:g}, error bound {bound:.2e}")
+
+        def add(method: str, rtol: float, dt: float, sim: Simulation, wall: float, cpu: float) -> None:
+            rows.append({"method": method, "problem": problem, "rtol": rtol, "dt_s": dt,
+                         "error_rel_max": rel_velocity_error(sim.v, ref.v),
+                         "wsl_freq_error_hz": peak_frequency_error_hz(sim.t, sim.v, ref.v),
+                         "wall_s": wall, "cpu_s": cpu, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
+                         "reference": f"{DEFAULT_METHOD} rtol={reference_rtol:g}",
+                         "reference_error_bound": bound, "chosen_default": False})
+            log(f"  {problem:8s} {method:12s} rtol={rtol:<8.2g} dt={dt:<8.2g} err={rows[-1]['error_rel_max']:.2e} "
+                f"wall={wall:.4f}s steps={sim.n_steps}")
+
+        for r in fast_rtols:
+            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, dt_sample_s),
+                                                     duration_s), max(repeats, 5))
+            add(DEFAULT_METHOD, r, math.nan, sim, wall, cpu)
+        if problem == "damped_long":
+            continue
+        if problem == "damped":
+            for method, rtols in scipy_rtols.items():
+                if method not in SCIPY_METHODS:
+                    raise ValueError(f"numerics.work_precision.scipy_methods: {method!r} is not one of {SCIPY_METHODS}")
+                for r in rtols:
+                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s),
+                                                             duration_s), repeats)
+                    add(f"scipy.{method}", r, math.nan, sim, wall, cpu)
+            for r in stiff_rtols:
+                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s),
+                                                         duration_s), repeats)
+                add(STIFF_METHOD, r, math.nan, sim, wall, cpu)
+        else:
+            for method, dts in symplectic_dts.items():
+                if method not in FIXED_STEP_METHODS:
+                    raise ValueError(f"numerics.work_precision.symplectic: {method!r} is not one of {FIXED_STEP_METHODS}")
+                order = 2 if method == "verlet" else 4
+                for dt in dts:
+                    sim, wall, cpu = _timed(lambda: simulate_symplectic(chain, exc, mdl, dt, duration_s, dt_sample_s,
+                                                                        order), repeats)
+                    add(method, math.nan, float(sim.extra["dt_s"]), sim, wall, cpu)
+    judge = "damped_long" if any(r["problem"] == "damped_long" for r in rows) else "damped"
+    fast_damped = [row for row in rows if row["method"] == DEFAULT_METHOD and row["problem"] == judge
+                   and row["error_rel_max"] <= target_error]
+    if fast_damped:
+        max(fast_damped, key=lambda row: row["rtol"])["chosen_default"] = True
+    return rows
+
+
+def default_tolerance(rows: Sequence[dict[str, Any]]) -> float:
+    """The compiled path's rtol marked ``chosen_default`` in a work-precision table."""
+    chosen = [float(r["rtol"]) for r in rows if str(r["chosen_default"]).lower() in ("true", "1")]
+    if not chosen:
+        raise ValueError("work-precision table has no row with chosen_default = True: no compiled "
+                         "tolerance met the target error; tighten numerics.work_precision.fast_rtols")
+    return chosen[0]
+

@@ -1,0 +1,127 @@
+"""Bloch-oscillation analysis (granular_wsl.bloch): energy, localisation, BO period vs eigenmodes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from granular_wsl.analysis import bloch
+from granular_wsl.integrate import Solver, simulate
+from granular_wsl.physics.excitation import GaussianPulse
+from granular_wsl.physics.motion import Model
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.studies.design import DesignSpec, design_chain
+
+MAT = Material(density=2187.0, youngs_modulus=7.2e10, poisson_ratio=0.17, radius=9e-3, height=18e-3)
+BND = Boundary(k_actuator=4.2e7, k_wall=1.5e8)
+EXC = GaussianPulse(amplitude_m=1e-9, f_center_hz=18e3, fwhm_s=0.82e-3)
+
+
+@pytest.fixture(scope="module")
+def chain():
+    return design_chain(DesignSpec("t", "linear", 19.2e3, 16.5e3, graded_contacts="odd"), MAT, 100.0, BND)
+
+
+def test_modal_response_matches_integrator(chain) -> None:
+    """Closed-form modal solution vs DOP853 on the same linearised damped chain (Eq. 5)."""
+    sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-10, 1e-10), 4e-3)
+    sel = sim.t >= EXC.end_s
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, sim.t[sel])
+    # trapezoid quadrature at 1 us of an 18 kHz integrand: relative error ~1e-5
+    assert np.max(np.abs(v - sim.v[sel])) < 1e-4 * np.max(np.abs(sim.v))
+    assert np.max(np.abs(u - sim.u[sel])) < 1e-4 * np.max(np.abs(sim.u))
+
+
+def test_energy_conserved_undamped_after_pulse(chain) -> None:
+    """sum_n E_n is the exact energy of the linear chain: constant without damping."""
+    t = np.arange(EXC.end_s, EXC.end_s + 3e-3, 2e-6)
+    u, v = bloch.modal_response(chain, EXC, None, t)
+    total = bloch.particle_energy(chain, u, v).sum(axis=1)
+    assert np.ptp(total) < 1e-9 * total.mean()
+
+
+def test_localisation_range_and_centre_synthetic() -> None:
+    e = np.zeros((3, 10))
+    e[:, 3:6] = [1.0, 8.0, 2.0]  # particles 4-6 hold everything: 9 %, 73 %, 18 %
+    assert bloch.localisation_range(e, 0.95) == (4, 6)
+    assert bloch.localisation_range(e, 0.9) == (5, 6)  # 91 %; (4, 5) holds only 82 %
+    assert bloch.localisation_range(e, 0.7) == (5, 5)
+    np.testing.assert_allclose(bloch.energy_centre(e), (4 + 40 + 12) / 11)
+
+
+def test_periodogram_recovers_known_period() -> None:
+    t = np.arange(0, 30e-3, 5e-6)
+    x = 12 + 2 * np.cos(2 * np.pi * 437.0 * t + 0.3) * np.exp(-t / 25e-3)
+    r = bloch.bo_period_from_centre(t, x, 2e-3)
+    assert abs(r.period_s - 1 / 437.0) < r.uncertainty_s
+
+
+def test_bo_period_equals_inverse_spacing_of_dominant_modes(chain) -> None:
+    """The energy-centre period of the simulated response equals 1/Delta f of the dominant
+    eigenmode pair (two independent routes: time series vs eigenvalues)."""
+    t = np.arange(EXC.end_s, 30e-3, 5e-6)
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
+    r = bloch.analyse(chain, EXC, t, u, v)
+    assert r.period.period_s == pytest.approx(r.modal.period_s, abs=r.period.uncertainty_s)
+    # and the dominant pair is adjacent in frequency: a ladder step, not a double one
+    assert r.modal.mode_high - r.modal.mode_low == 1
+
+
+@pytest.mark.slow
+def test_designed_chain_through_snakemake(tmp_path) -> None:
+    """A small design (8 contacts) as a scene's chain: design_chain -> simulate -> bloch_table."""
+    import shutil
+    import subprocess
+    import sys
+
+    import pandas as pd
+    import yaml
+    from conftest import ROOT
+
+    for item in ("Snakefile", "workflow", "data_ref"):
+        src = ROOT / item
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / item)
+    cfg = {
+        "material": {"density": 2187.0, "youngs_modulus": 7.2e10, "poisson_ratio": 0.17,
+                     "radius": 9e-3, "height": 1.8e-2},
+        "precompression_N": 100.0,
+        "boundary": {"k_actuator_N_per_m": 4.2e7, "k_wall_N_per_m": 1.5e8},
+        "damping_tau_s": 1.25e-2,
+        # numerics.smk reads chains.paper at parse time (as of 8506e7d), so a chain of that name
+        "chains": {"paper": {"angles_deg": [90, 40, 90, 40]}},
+        "designs": {"tilt": {"profile": "linear", "f_b_start_hz": 19000.0, "f_b_end_hz": 17000.0,
+                             "n_contacts": 8, "graded_contacts": "odd", "paper_claim": "linear"},
+                    "tilt_r": {"based_on": "tilt", "angle_resolution_deg": 2.5}},
+        "scenes": {s: {"chain": c, "duration_s": 0.016, "products": ["bloch"],
+                       "excitation": {"kind": "gmsp", "f_center_hz": 18000.0,
+                                      "amplitude": {"displacement_m": 3.8e-9}}}
+                   for s, c in (("bo", "tilt"), ("bo_r", "tilt_r"))},
+    }
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    res = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2",
+                          "results/tables/bloch_oscillations.csv"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    t = pd.read_csv(tmp_path / "results/tables/bloch_oscillations.csv").set_index("scene")
+    assert list(t.index) == ["bo", "bo_r"]
+    assert t.loc["bo_r", "angle_resolution_deg"] == 2.5 and np.isnan(t.loc["bo", "angle_resolution_deg"])
+    assert (t["paper_bo_period_s"] == 2.43e-3).all()
+    ch = pd.read_csv(tmp_path / "results/chains/tilt_r.csv")
+    assert len(ch) == 8 and np.allclose(ch["angle_deg"] / 2.5, np.round(ch["angle_deg"] / 2.5))
+    # the simulated (Hertz) period agrees with 1/Delta f of the linear modes
+    assert abs(t.loc["bo", "bo_period_s"] - t.loc["bo", "bo_period_eigen_s"]) < 2 * t.loc["bo", "bo_period_uncertainty_s"]
+
+
+def test_bo_row_other_fractions_nest(chain) -> None:
+    """The shortest run holding a larger energy fraction is never shorter (widths are monotonic
+    in the fraction; the runs themselves need not be nested)."""
+    t = np.arange(EXC.end_s, 20e-3, 5e-6)
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
+    row = bloch.bo_row(chain, EXC, t, u, v, other_fractions=(0.8, 0.95))
+    w80 = row["loc_last_80"] - row["loc_first_80"]
+    w90 = row["loc_last_particle"] - row["loc_first_particle"]
+    w95 = row["loc_last_95"] - row["loc_first_95"]
+    assert w80 <= w90 <= w95
+    e = bloch.particle_energy(chain, u, v).mean(axis=0)
+    for pct, frac in ((80, 0.8), (95, 0.95)):  # each run really holds its fraction
+        a, b = row[f"loc_first_{pct}"], row[f"loc_last_{pct}"]
+        assert e[a - 1:b].sum() >= frac * e.sum() * (1 - 1e-12)

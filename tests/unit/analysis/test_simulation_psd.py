@@ -1,0 +1,96 @@
+"""Nonlinear simulation (Eq. 4) -> PSD -> WSL peaks, against the eigenmodes and the paper."""
+import numpy as np
+import pytest
+
+from granular_wsl.analysis.spectra import psd_along_chain
+from granular_wsl.analysis.wsl import pick_wsl_from_modes, pick_wsl_from_psd
+from granular_wsl.analysis.wsl_table import parse_particles
+from granular_wsl.integrate import Solver, simulate
+from granular_wsl.physics.chain import local_band_edges
+from granular_wsl.physics.excitation import Chirp, GaussianPulse, actuator_displacement
+from granular_wsl.physics.linear import eigenmodes
+from granular_wsl.physics.motion import Model, hertz_dynamic_force, make_rhs
+
+
+@pytest.fixture(scope="module")
+def chirp_run(paper_chain, config):
+    sc = config["scenes"]["chirp"]["excitation"]
+    exc = Chirp(amplitude_m=3.8e-9, f_start_hz=sc["f_start_hz"], f_end_hz=sc["f_end_hz"], sweep_s=sc["sweep_s"])
+    sim = simulate(paper_chain, exc, Model(damping_tau_s=config["damping_tau_s"]),
+                   Solver(method=config["solver"]["method"], rtol=1e-8, atol=1e-8),
+                   config["scenes"]["chirp"]["duration_s"])
+    return sim, psd_along_chain(sim.t, sim.v)
+
+
+def test_psd_peaks_equal_eigenfrequencies_within_resolution(paper_chain, chirp_run):
+    sim, psd = chirp_run
+    be = local_band_edges(paper_chain)
+    from_psd = {p.label: p for p in pick_wsl_from_psd(psd, be)}
+    from_eig = {p.label: p for p in pick_wsl_from_modes(eigenmodes(paper_chain), be)}
+    assert {"WSL1", "WSL2", "WSL3"} <= set(from_psd)
+    for label in ("WSL1", "WSL2", "WSL3"):
+        # an independent check: a spectral peak of the time-domain solution vs the eigenvalue
+        assert abs(from_psd[label].freq_hz - from_eig[label].freq_hz) <= psd.resolution_hz
+        assert from_psd[label].peak_particles == from_eig[label].peak_particles
+
+
+def test_psd_peaks_match_paper(paper_chain, chirp_run, paper_wsl):
+    _, psd = chirp_run
+    got = {p.label: p for p in pick_wsl_from_psd(psd, local_band_edges(paper_chain))}
+    for _, row in paper_wsl[paper_wsl.source == "numerical"].iterrows():
+        assert got[row.label].freq_hz == pytest.approx(row.freq_hz, rel=5e-3)
+        if isinstance(row.peak_particles, str):
+            assert got[row.label].peak_particles == parse_particles(row.peak_particles)
+
+
+def test_psd_resolution_is_one_over_record(chirp_run):
+    sim, psd = chirp_run
+    assert psd.resolution_hz == pytest.approx(1 / (sim.t.size * (sim.t[1] - sim.t[0])), rel=1e-9)  # dt from np.arange rounding
+
+
+def test_static_state_is_an_equilibrium(paper_chain):
+    # with u0 = 0 the dynamic forces vanish identically: the chain stays at rest
+    rhs = make_rhs(paper_chain, GaussianPulse(amplitude_m=0.0, f_center_hz=1e4), Model())
+    assert np.all(rhs(0.0, np.zeros(2 * paper_chain.n_particles)) == 0.0)
+
+
+def test_hertz_force_is_exact_at_clamp_and_keeps_nan():
+    x = np.array([-2.0, -1.0, -0.5, 0.0, 1e-12, 0.3, np.nan])
+    g = hertz_dynamic_force(x)
+    assert g[0] == -1.0 and g[1] == -1.0  # open contact: total force zero
+    assert g[2] == pytest.approx(0.5**1.5 - 1, rel=1e-15)
+    assert g[3] == 0.0
+    assert g[4] == pytest.approx(1.5e-12, rel=1e-9)  # no cancellation against F0
+    assert np.isnan(g[6])  # a NaN is never an open contact
+
+
+def test_linear_model_matches_hertz_at_small_amplitude(paper_chain):
+    exc = GaussianPulse(amplitude_m=1e-10, f_center_hz=18.24e3)
+    s = Solver(rtol=1e-9, atol=1e-9)
+    a = simulate(paper_chain, exc, Model(contact="hertz"), s, 4e-3)
+    b = simulate(paper_chain, exc, Model(contact="linear"), s, 4e-3)
+    # the Hertz nonlinearity enters at relative order |du|/delta ~ 1e-3 here
+    assert np.max(np.abs(a.v - b.v)) / np.max(np.abs(b.v)) < 5e-3
+
+
+def test_excitation_conventions():
+    p = GaussianPulse(amplitude_m=1.0, f_center_hz=1e3, fwhm_s=1e-3, delay_s=5e-3)
+    t = np.linspace(0, 1e-2, 200001)
+    env = np.exp(-4 * np.log(2) * (t - 5e-3) ** 2 / 1e-6)
+    above = t[env >= 0.5]
+    assert above[-1] - above[0] == pytest.approx(1e-3, abs=1e-7)  # FWHM of the amplitude envelope
+    c = Chirp(amplitude_m=1.0, sweep_s=1e-2, taper_s=1e-3)
+    u = actuator_displacement(c, np.array([0.0, 1e-2, 2e-2]))
+    assert np.all(u == 0.0)
+
+
+def test_nonfinite_amplitude_is_refused():
+    with pytest.raises(ValueError, match="amplitude"):
+        GaussianPulse(amplitude_m=float("nan"), f_center_hz=1e4)
+
+
+def test_nonfinite_state_raises(paper_chain):
+    # a chain whose overlap is NaN (an invalid stiffness) must fail loudly, not run as "open"
+    nan_beta = paper_chain.beta * np.where(np.arange(paper_chain.beta.size) == 3, np.nan, 1.0)
+    with pytest.raises(ValueError, match=r"contact 4 is .*nan"):
+        paper_chain.with_(beta=nan_beta)

@@ -1,0 +1,219 @@
+"""The compiled DOP853 path (granular_wsl.integrate.dop853, dop853-numba) against the SciPy reference path and the
+package's own formulas (excitations, dynamic Hertz force, right-hand side)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from helpers.paper import paper_problem
+
+from granular_wsl import integrate
+from granular_wsl.analysis import errors
+from granular_wsl.integrate import compiled, tableau
+from granular_wsl.physics import motion
+from granular_wsl.physics.excitation import (
+    Chirp,
+    GaussianPulse,
+    actuator_displacement,
+    drive_max_frequency_hz,
+    with_amplitude,
+)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return paper_problem(duration_s=2e-3)
+
+
+@pytest.mark.parametrize("exc", [
+    Chirp(3e-9, 5e3, 30e3, 2e-3, 0.2e-3),
+    Chirp(1e-9, 1e3, 40e3, 1e-3, 0.0),
+    GaussianPulse(2e-9, 18e3, 0.82e-3),
+    GaussianPulse(2e-9, 11e3, 0.3e-3, delay_s=0.5e-3),
+])
+def test_compiled_excitation_matches_actuator_displacement(exc):
+    # same formulas; the compiled path removes whole cycles before the sine, so the two differ
+    # by the rounding of the phase: a few ulp of the largest phase (~200 rad here) times A
+    t = np.r_[np.linspace(-1e-4, 3e-3, 4001), 0.0, 0.2e-3, 1.8e-3, 2e-3, 1e-3]
+    ref = actuator_displacement(exc, t)
+    got = compiled.u0_compiled(t, compiled.excitation_params(exc))
+    assert np.max(np.abs(got - ref)) <= 8 * np.spacing(200.0) * exc.amplitude_m
+    assert np.all(got[t > getattr(exc, "sweep_s", np.inf)] == 0.0)
+
+
+def test_compiled_hertz_force_matches_expm1_log1p_form():
+    x = np.r_[-np.logspace(-12, 0, 200), np.logspace(-12, 1, 200), 0.0, -1.0, -1.5, -1e9]
+    ref = motion.hertz_dynamic_force(x)
+    got = compiled.hertz_g_compiled(x)
+    # both forms are cancellation-free: relative agreement to a few ulp even at |x| = 1e-12
+    assert np.allclose(got, ref, rtol=8 * np.finfo(float).eps, atol=0.0)
+    assert np.all(got[x <= -1.0] == -1.0)  # the clamp is exact: an open contact carries F = 0
+
+
+def test_nan_overlap_is_never_an_open_contact():
+    got = compiled.hertz_g_compiled(np.array([np.nan, -np.inf]))
+    assert math.isnan(got[0]) and got[1] == -1.0
+
+
+@pytest.mark.parametrize("contact,tau", [("hertz", 12.5e-3), ("hertz", None), ("linear", 12.5e-3)])
+def test_compiled_rhs_matches_python_rhs(paper, contact, tau):
+    chain, exc, _ = paper
+    model = motion.Model(contact, tau)
+    rng = np.random.default_rng(1)
+    rhs = motion.make_rhs(chain, exc, model)
+    for t in (0.1e-3, 0.7e-3, 1.95e-3):
+        y = np.r_[rng.normal(0, 5e-7, chain.n_particles), rng.normal(0, 5e-3, chain.n_particles)]
+        ref = rhs(t, y)
+        got = compiled.rhs_compiled(chain, exc, model, t, y)
+        scale = np.r_[np.full(chain.n_particles, np.abs(ref[:chain.n_particles]).max()),
+                      np.full(chain.n_particles, np.abs(ref[chain.n_particles:]).max())]
+        assert np.all(np.abs(got - ref) <= 1e-13 * scale)
+
+
+def test_fast_path_takes_scipy_dop853_steps(paper):
+    # a literal transcription of SciPy's DOP853: same steps, same states to rounding
+    chain, exc, model = paper
+    solver_fast = integrate.Solver("dop853-numba", 1e-6, 1e-6)
+    solver_ref = integrate.Solver("DOP853", 1e-6, 1e-6)
+    a = integrate.simulate(chain, exc, model, solver_fast, 2e-3)
+    b = integrate.simulate(chain, exc, model, solver_ref, 2e-3)
+    assert a.n_steps == b.n_steps and a.n_rhs == b.n_rhs
+    assert errors.rel_velocity_error(a.v, b.v) < 1e-10
+    assert np.max(np.abs(a.u - b.u)) < 1e-10 * np.max(np.abs(b.u))
+    assert np.max(np.abs(a.f_wall - b.f_wall)) < 1e-10 * np.max(np.abs(b.f_wall))
+
+
+def test_fast_path_meets_the_asked_tolerance(paper):
+    # the issue's error measure at the default tolerance (rtol = atol = 1e-8): <= 1e-6 against
+    # the compiled path at 1e-12 (whose own error is ~1e-10, see benchmarks/speed.py)
+    chain, exc, model = paper
+    ref = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-12, 1e-12), 2e-3)
+    run = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), 2e-3)
+    scipy_run = integrate.simulate(chain, exc, model, integrate.Solver("RK45", 1e-9, 1e-9), 2e-3)
+    assert errors.rel_velocity_error(run.v, ref.v) < 1e-6
+    # an independent integrator (RK45, other tableau and step sequence) agrees with the reference
+    assert errors.rel_velocity_error(scipy_run.v, ref.v) < 1e-6
+
+
+def test_gaussian_pulse_run_agrees_with_scipy(paper):
+    chain, _, model = paper
+    exc = GaussianPulse(3e-9, 18e3, 0.3e-3)
+    a = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-9, 1e-9), 1.5e-3)
+    b = integrate.simulate(chain, exc, model, integrate.Solver("DOP853", 1e-9, 1e-9), 1.5e-3)
+    assert errors.rel_velocity_error(a.v, b.v) < 1e-10
+
+
+def test_linear_model_matches_exact_state_space_response(paper):
+    # independent calculation: scipy.signal.lsim of Eq. (5) with damping (first-order hold,
+    # error ~ (omega dt)^2 / 12 ~ 2e-3 at 1 us)
+    chain, exc, _ = paper
+    model = motion.Model("linear", 12.5e-3)
+    unit = with_amplitude(exc, 1.0)
+    sim = integrate.simulate(chain, unit, model, integrate.Solver("dop853-numba", 1e-10, 1e-10), 2e-3)
+    expected = motion.linear_wall_force_per_metre(chain, unit, model, 2e-3)
+    assert np.max(np.abs(sim.f_wall)) == pytest.approx(expected, rel=5e-3)
+
+
+def test_batch_equals_single_chain_runs(paper):
+    chain, exc, model = paper
+    other = paper_problem(duration_s=1e-3, angles_deg=[90.0, 40.0] * 10)[0]
+    chains = [chain, other, chain]
+    excs = [exc, exc, with_amplitude(exc, 3 * exc.amplitude_m)]
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+    batch = integrate.simulate_batch(chains, excs, model, solver, 1e-3, lanes=1)  # independent steps: bit-equal
+    for m in range(3):
+        single = integrate.simulate(chains[m], excs[m], model, solver, 1e-3)
+        assert np.array_equal(batch.v[m], single.v)
+        assert batch.n_steps[m] == single.n_steps
+
+
+def test_non_finite_drive_raises_instead_of_opening_contacts(paper):
+    chain, exc, model = paper
+    # refused where it is made: a NaN amplitude never reaches the integrator
+    with pytest.raises(ValueError, match="finite"):
+        integrate.simulate(chain, with_amplitude(exc, math.nan), model,
+                          integrate.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
+
+
+def test_invalid_stiffness_is_an_error(paper):
+    chain, exc, model = paper
+    beta = chain.beta.copy()
+    beta[3] = np.nan
+    with pytest.raises(ValueError, match="contact 4"):
+        integrate.simulate(chain.with_(beta=beta), exc, model, integrate.Solver("dop853-numba"), 1e-3)
+
+
+def test_unknown_method_names_the_choices(paper):
+    chain, exc, model = paper
+    with pytest.raises(ValueError, match="dop853-numba"):
+        integrate.simulate(chain, exc, model, integrate.Solver("euler"), 1e-3)
+
+
+def test_generated_stage_code_is_current():
+    # _dop853_stages.py is written by dop853_codegen from SciPy's tableau; edits to either
+    # must be regenerated (python -m granular_wsl.integrate.dop853_codegen)
+    from granular_wsl.integrate import dop853_codegen
+
+    assert dop853_codegen.TARGET.read_text() == dop853_codegen.source()
+
+
+def test_generated_stage_sums_equal_the_tableau():
+    # the fused loops against a plain evaluation of the Butcher tableau (independent of codegen)
+    from granular_wsl.integrate import _dop853_stages as st
+
+    rng = np.random.default_rng(4)
+    K = rng.standard_normal((16, 37))
+    y = rng.standard_normal(37)
+    h = 3e-7
+    out = np.empty(37)
+    for s in list(range(1, 12)) + [13, 14, 15]:
+        st.stage_state(s, y, K, h, out)
+        assert np.allclose(out, y + h * (tableau.TABLEAU_A[s, :s] @ K[:s]), rtol=1e-15, atol=1e-22)
+    st.step_solution(y, K, h, out)
+    assert np.allclose(out, y + h * (tableau.TABLEAU_B @ K[:12]), rtol=1e-15, atol=1e-22)
+    e5, e3 = np.empty(37), np.empty(37)
+    st.error_estimates(K, e5, e3)
+    assert np.allclose(e5, tableau.TABLEAU_E5 @ K[:13], rtol=1e-13, atol=1e-13)
+    assert np.allclose(e3, tableau.TABLEAU_E3 @ K[:13], rtol=1e-13, atol=1e-13)
+    with pytest.raises(ValueError, match="stage index"):
+        st.stage_state(12, y, K, h, out)
+
+
+def test_compiled_sine_matches_libm():
+    import numba
+
+    @numba.njit
+    def sines(x):
+        out = np.empty(x.size)
+        for i in range(x.size):
+            out[i] = compiled.sin_reduced(x[i])
+        return out
+
+    x = np.r_[np.linspace(-np.pi, np.pi, 200_001), -np.pi, np.pi, 0.0, 0.5 * np.pi, -0.5 * np.pi]
+    assert np.max(np.abs(sines(x) - np.sin(x))) <= 2.3e-16  # the fold's rounding of pi, ~1 ulp
+
+
+def test_lock_step_groups_return_chains_in_input_order(paper):
+    # lanes > 1 regroups chains by drive frequency and pads the last group; every output row
+    # must still be its own chain's solution (checked against single-chain runs)
+    chain, exc, model = paper
+    excs = [Chirp(exc.amplitude_m * a, 5e3, f, 1e-3, 0.1e-3)
+            for a, f in ((1.0, 35e3), (0.5, 20e3), (2.0, 28e3), (1.0, 22e3), (1.5, 33e3))]
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+    out = np.full((5, 1001, 2), np.nan)
+    res = integrate.simulate_batch([chain] * 5, excs, model, solver, 1e-3, record=[0, 20], lanes=4, out=out)
+    assert res.v is out and np.all(np.isfinite(out))
+    for m, e in enumerate(excs):
+        single = integrate.simulate(chain, e, model, solver, 1e-3)
+        assert errors.rel_velocity_error(res.v[m], single.v[:, [0, 20]]) < 1e-6
+        assert res.n_steps[m] >= single.n_steps  # a group takes its chains' smallest steps
+    order = np.argsort([drive_max_frequency_hz(e) for e in excs], kind="stable")
+    assert res.n_steps[order[0]] == res.n_steps[order[3]]  # the first four share a group
+
+
+def test_batch_refuses_a_wrong_output_buffer(paper):
+    chain, exc, model = paper
+    with pytest.raises(ValueError, match=r"shape \(2, 1001, 21\)"):
+        integrate.simulate_batch([chain] * 2, [exc] * 2, model, integrate.Solver("dop853-numba"), 1e-3,
+                            out=np.empty((2, 1001, 20)))

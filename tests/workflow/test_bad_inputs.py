@@ -1,0 +1,243 @@
+"""Catalogue of bad inputs: each is refused before any job runs, with a message that names the
+key, the value and the fix, and leaves no output behind.
+
+Every case is checked at unit level (granular_wsl.config, milliseconds each); a handful go
+end to end through the Snakemake CLI in a private copy of the workflow, both as a dry run
+(`snakemake -n`) and as a real run (`snakemake --cores 1`).
+"""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Callable
+
+import pytest
+from wfcopy import SCHEMA, TINY_TARGETS, result_files, snakemake, tiny_config, workflow_copy
+
+from granular_wsl.pipeline.config import ConfigError, check_yaml_file, unknown_target_problems, validate_config
+
+DELETE = object()
+
+
+def setting(path: str, value: Any) -> Callable[[dict[str, Any]], None]:
+    """Mutation: set (or with DELETE remove) the dotted ``path`` of a config."""
+    keys = path.split(".")
+
+    def mutate(cfg: dict[str, Any]) -> None:
+        node = cfg
+        for k in keys[:-1]:
+            node = node[k]
+        if value is DELETE:
+            del node[keys[-1]]
+        else:
+            node[keys[-1]] = copy.deepcopy(value)
+
+    return mutate
+
+
+def both(*mutations: Callable[[dict[str, Any]], None]) -> Callable[[dict[str, Any]], None]:
+    """Mutation: several mutations in turn."""
+    def mutate(cfg: dict[str, Any]) -> None:
+        for m in mutations:
+            m(cfg)
+
+    return mutate
+
+
+# id, mutation, then three texts the message must contain: the key, the value, the fix.
+CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
+    ("density_negative", setting("material.density", -1.0), "material.density", "-1.0", "must be > 0"),
+    ("youngs_modulus_72e9_string", setting("material.youngs_modulus", "72e9"),
+     "material.youngs_modulus", "'72e9'", "write 7.2e+10"),
+    ("poisson_ratio_0.5", setting("material.poisson_ratio", 0.5), "material.poisson_ratio", "0.5", "must be < 0.5"),
+    ("poisson_ratio_-1.5", setting("material.poisson_ratio", -1.5), "material.poisson_ratio", "-1.5", "must be > -1"),
+    ("radius_zero", setting("material.radius", 0.0), "material.radius", "got 0.0", "must be > 0"),
+    ("height_negative", setting("material.height", -0.018), "material.height", "-0.018", "must be > 0"),
+    ("material_key_missing", setting("material.radius", DELETE), "material.radius", "missing", "Fix: add it. R in m"),
+    ("scene_chain_missing", setting("scenes.tiny_chirp.chain", DELETE), "scenes.tiny_chirp.chain", "missing",
+     "Fix: add it. Name of a chain"),
+    ("F0_zero", setting("precompression_N", 0.0), "precompression_N", "got 0.0", "must be > 0"),
+    ("tau_negative", setting("damping_tau_s", -1.0e-3), "damping_tau_s", "-0.001", "must be > 0"),
+    ("angle_zero", setting("chains.tiny.angles_deg", [90.0, 0.0, 90.0, 40.0]),
+     "chains.tiny.angles_deg[1]", "got 0.0", "must be > 0"),
+    ("angle_above_90", setting("chains.tiny.angles_deg", [90.0, 95.0, 90.0, 40.0]),
+     "chains.tiny.angles_deg[1]", "got 95.0", "must be <= 90"),
+    ("angle_count_too_few", setting("chains.tiny.n_particles", 6),
+     "chains.tiny.angles_deg", "4 angles for n_particles = 6", "Fix: give 5 angles or set n_particles: 5"),
+    ("angle_count_too_many", setting("chains.tiny.n_particles", 4),
+     "chains.tiny.angles_deg", "4 angles for n_particles = 4", "Fix: give 3 angles or set n_particles: 5"),
+    ("n_particles_text", setting("chains.tiny.n_particles", "five"),
+     "chains.tiny.n_particles", "'five'", "write a whole number"),
+    ("chains_as_list", setting("chains", [[90.0, 40.0]]), "chains: got", "[[90.0, 40.0]]", "write a mapping"),
+    ("unknown_chain_in_scene", setting("scenes.tiny_chirp.chain", "tinny"),
+     "scenes.tiny_chirp.chain", "'tinny'", "'tiny']. Fix: use one of them"),
+    ("unknown_top_level_key", setting("solvr", {"rtol": 1.0e-6}), "(top level)", "'solvr'", "correct the spelling"),
+    ("unknown_material_key", setting("material.densty", 2187.0), "in material", "'densty'", "correct the spelling"),
+    ("unknown_scene_key", setting("scenes.tiny_chirp.durations", 0.003),
+     "in scenes.tiny_chirp", "'durations'", "correct the spelling"),
+    ("unknown_excitation_key", setting("scenes.tiny_pulse.excitation.f_centre_hz", 1.4e4),
+     "in scenes.tiny_pulse.excitation", "'f_centre_hz'", "correct the spelling"),
+    ("unknown_scene_psd_override_key", setting("scenes.tiny_chirp.psd", {"f_maxhz": 1.0e4}),
+     "in scenes.tiny_chirp.psd", "'f_maxhz'", "'f_max_hz'"),
+    ("no_scenes", setting("scenes", {}), "scenes", "got {}", "add at least 1 entry"),
+    ("unknown_product", setting("scenes.tiny_chirp.products", ["psd", "wsl"]),
+     "scenes.tiny_chirp.products[1]", "'wsl'", "'wsl_peaks'"),
+    ("unknown_excitation_kind", setting("scenes.tiny_chirp.excitation.kind", "sine"),
+     "scenes.tiny_chirp.excitation.kind", "'sine'", "allowed values: ['chirp', 'gmsp']"),
+    ("wsl_peaks_on_gmsp_scene", setting("scenes.tiny_pulse.products", ["spacetime", "wsl_peaks"]),
+     "scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks' or use a chirp"),
+    ("gmsp_without_f_center", setting("scenes.tiny_pulse.excitation.f_center_hz", DELETE),
+     "scenes.tiny_pulse.excitation.f_center_hz", "'gmsp'", "Fix: add e.g. f_center_hz: WSL1"),
+    ("bad_wsl_label", setting("scenes.tiny_pulse.excitation.f_center_hz", "WSLx"),
+     "scenes.tiny_pulse.excitation.f_center_hz", "'WSLx'", "'WSL1'"),
+    ("negative_f_center", setting("scenes.tiny_pulse.excitation.f_center_hz", -5.0e3),
+     "scenes.tiny_pulse.excitation.f_center_hz", "-5000.0", "positive frequency"),
+    ("duration_shorter_than_sweep", setting("scenes.tiny_chirp.duration_s", 0.001),
+     "scenes.tiny_chirp.duration_s", "0.001", "make duration_s >= sweep_s"),
+    ("duration_with_unit_text", setting("scenes.tiny_chirp.duration_s", "3 ms"),
+     "scenes.tiny_chirp.duration_s", "'3 ms'", "plain number in SI units"),
+    ("two_amplitudes", setting("scenes.tiny_chirp.excitation.amplitude",
+                               {"displacement_m": 1.0e-9, "max_force_N": 0.5}),
+     "scenes.tiny_chirp.excitation.amplitude", "'max_force_N': 0.5", "Exactly one of"),
+    ("unknown_solver_method", setting("solver.method", "Euler"), "solver.method", "'Euler'", "'DOP853'"),
+    ("rtol_too_large", setting("solver.rtol", 0.5), "solver.rtol", "0.5", "must be <= 0.1"),
+    ("scene_solver_override_zero_rtol", setting("scenes.tiny_chirp.solver", {"rtol": 0.0}),
+     "scenes.tiny_chirp.solver.rtol", "got 0.0", "must be > 0"),
+    ("symplectic_without_step", both(setting("scenes.tiny_chirp.solver", {"method": "yoshida4"}),
+                                     setting("scenes.tiny_chirp.model", {"damping": False})),
+     "scenes.tiny_chirp.solver.method", "'yoshida4'", "add e.g. fixed_step_s: 2.5e-07"),
+    ("symplectic_on_damped_scene", setting("scenes.tiny_chirp.solver", {"method": "verlet", "fixed_step_s": 2.5e-7}),
+     "scenes.tiny_chirp.solver.method", "'verlet'", "model.damping: false"),
+    ("boolean_as_text_from_cli", setting("sweeps", {"full_size": "true"}), "sweeps.full_size", "'true'",
+     "--configfile overlay"),
+    ("fixed_step_negative", setting("solver.fixed_step_s", -1.0e-7), "solver.fixed_step_s", "-1e-07", "must be > 0"),
+]
+
+
+def _message(mutate: Callable[[dict[str, Any]], None]) -> str:
+    cfg = tiny_config()
+    mutate(cfg)
+    with pytest.raises(ConfigError) as err:
+        validate_config(cfg, SCHEMA)
+    return str(err.value)
+
+
+def test_catalogue_is_large_enough_and_base_is_valid():
+    assert len(CASES) >= 15 and len({c[0] for c in CASES}) == len(CASES)
+    validate_config(tiny_config(), SCHEMA)  # every failure below comes from its one mutation
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_message(case):
+    _, mutate, key, value, fix = case
+    msg = _message(mutate)
+    assert "(1 problem)" in msg, msg  # the injected problem and nothing else
+    for part in (key, value, fix):
+        assert part in msg, f"{part!r} missing from:\n{msg}"
+
+
+def test_solver_enum_matches_the_package():
+    """The schema's solver.method enum lists exactly the methods the package integrates."""
+    from granular_wsl.integrate import METHOD_NAMES
+    from granular_wsl.pipeline.config import load_schema
+
+    enum = load_schema(SCHEMA)["properties"]["solver"]["properties"]["method"]["enum"]
+    assert sorted(enum) == sorted(METHOD_NAMES)
+
+
+MALFORMED = {
+    "tab_indent": ("material:\n\tdensity: 2187.0\n", "line 2, column 1"),
+    "unclosed_bracket": ("material: {density: 2187.0\nchains: [\n", "line 2, column 7"),
+    "missing_space_after_colon": ("material:\n  density: 1\n  radius:[1\n", "line 4, column 1"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MALFORMED))
+def test_malformed_yaml_names_line_and_column(tmp_path, name):
+    text, where = MALFORMED[name]
+    path = tmp_path / "config.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        check_yaml_file(path)
+    msg = str(err.value)
+    assert str(path) in msg and where in msg and "Fix:" in msg, msg
+
+
+def test_unknown_targets_named():
+    cfg = tiny_config()
+    probs = unknown_target_problems(
+        ["results/sims/chirp.h5", "results/wsl/psd_tiny_chrip.csv", "results/tables/eigenmodes_papr.csv",
+         "results/sims/tiny_chirp.h5", "results/chains/tiny.csv", "all", "--cores"], cfg)
+    assert len(probs) == 2, probs
+    assert "results/wsl/psd_tiny_chrip.csv" in probs[0] and "'tiny_chrip'" in probs[0] and "'tiny_chirp'" in probs[0]
+    assert "Fix:" in probs[0] and "'papr'" in probs[1] and "'tiny'" in probs[1]
+
+
+# ------------------------------------------------------------------ end to end (Snakemake CLI)
+def _overlay(text: str) -> tuple[dict[str, Any] | str | None, list[str], str]:
+    return None, ["--configfile", "overlay.yaml"], text
+
+
+def _replaced(cfg_or_text: dict[str, Any] | str) -> tuple[dict[str, Any] | str | None, list[str], str]:
+    return cfg_or_text, [], ""
+
+
+def _mutated(mutate: Callable[[dict[str, Any]], None]) -> dict[str, Any]:
+    cfg = tiny_config()
+    mutate(cfg)
+    return cfg
+
+
+# id: (config.yaml or None for the tiny one, extra CLI args, overlay text), texts in stderr
+CLI_CASES: dict[str, tuple[tuple[Any, list[str], str], list[str]]] = {
+    "72e9_in_overlay": (_overlay("material:\n  youngs_modulus: 72e9\n"),
+                        ["material.youngs_modulus", "'72e9'", "7.2e+10"]),
+    "angle_count_in_overlay": (_overlay("chains:\n  tiny:\n    n_particles: 6\n"),
+                               ["chains.tiny.angles_deg", "n_particles = 6", "Fix: give 5 angles"]),
+    "wsl_peaks_on_gmsp_scene": (_replaced(_mutated(setting("scenes.tiny_pulse.products", ["wsl_peaks"]))),
+                                ["scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks'"]),
+    "malformed_config_yaml": (_replaced("material:\n\tdensity: 2187.0\n"),
+                              ["config.yaml is not valid YAML at line 2, column 1", "Fix:"]),
+    "unknown_scene_target": ((None, ["results/sims/tiny_chrip.h5"], ""),
+                             ["target results/sims/tiny_chrip.h5", "'tiny_chrip'", "'tiny_chirp'", "Fix:"]),
+    # Snakemake parses --configfile itself before the workflow runs: its message names no line.
+    "malformed_overlay_yaml": (_overlay("material: {density: 2187.0\n"), ["not valid JSON or YAML"]),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(CLI_CASES))
+def test_bad_input_end_to_end(tmp_path, name):
+    (config, args, overlay), expected = CLI_CASES[name]
+    wd = workflow_copy(tmp_path / "wf", config)
+    if overlay:
+        (wd / "overlay.yaml").write_text(overlay)
+    targets = [] if any(a.startswith("results/") for a in args) else TINY_TARGETS
+    for mode in (["-n"], ["--cores", "1"]):
+        proc = snakemake(wd, *mode, *targets, *args, timeout=120)  # --configfile takes 1+ values: last
+        out = proc.stdout + proc.stderr
+        assert proc.returncode != 0, f"{mode}: exit 0\n{out}"
+        for part in expected:
+            assert part in out, f"{mode}: {part!r} missing from:\n{out[-3000:]}"
+        assert result_files(wd) == [], f"{mode}: outputs left behind: {result_files(wd)}"
+        assert not (wd / "logs").exists(), f"{mode}: a job started (logs/ exists)"
+
+
+def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
+    # Snakemake reads --configfile overlays itself and reports a malformed one without a place;
+    # `python -m granular_wsl.config OVERLAY` names line and column and validates the merge
+    from granular_wsl.pipeline.config import check_files, main
+
+    repo = Path(__file__).resolve().parents[2]
+    base = repo / "config.yaml"
+    assert check_files([repo / "workflow" / "config" / "sweeps_full_size.yaml"], base)["sweeps"]["full_size"] is True
+    tabbed = tmp_path / "tabbed.yaml"
+    tabbed.write_text("sweeps:\n\tfull_size: true\n")
+    with pytest.raises(ConfigError, match="line 2, column 1"):
+        check_files([tabbed], base)
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("sweeps:\n  full_size: maybe\n")
+    assert main(["--base", str(base), str(wrong)]) == 1
+    assert "sweeps.full_size: got 'maybe'" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="no such file"):
+        check_files([tmp_path / "missing.yaml"], base)

@@ -1,0 +1,29 @@
+# Getters of the verification stage (kept apart from its rules: `snakemake --lint` wants rules and
+# functions in different files).
+
+
+def numerics_cfg(section):
+    """The validated numerics.<section> settings (defaults filled by the schema)."""
+    return dict(config["numerics"][section])
+
+
+def numerics_wp_params(wildcards):
+    return numerics_cfg("work_precision")
+
+
+def numerics_stability_params(wildcards):
+    return numerics_cfg("stability")
+
+
+def verification_scene(section):
+    """The resolved scene whose problem numerics.<section> runs on (numerics.<section>.scene),
+    with numerics.work_precision.chain replacing its chain where given."""
+    cfg = config["numerics"][section]
+    sc = dict(scene(cfg["scene"]))
+    if cfg.get("chain") is not None:
+        sc["chain"] = cfg["chain"]
+    return sc
+
+
+def verification_chain_csv(section):
+    return f"results/chains/{verification_scene(section)['chain']}.csv"

@@ -1,0 +1,81 @@
+# Stage: Fig. 5 tailored Bloch oscillations. Inverse-designed chains (results/chains/<design>.csv,
+# used by scenes like any chain), the design search behind them, the BO table and Fig. 5.
+
+
+include: "common_design.smk"
+
+
+rule design_chain:
+    output:
+        chain="results/chains/{chain}.csv",
+        band_edges="results/tables/band_edges_{chain}.csv",
+    wildcard_constraints:
+        chain="|".join(DESIGNS) or "(?!)",
+    params:
+        code=CODE["studies"],
+        design=design_settings,
+        material=config["material"],
+        precompression_N=config["precompression_N"],
+        boundary=config["boundary"],
+        eccentricity=config["contact_law"]["eccentricity"],
+    log:
+        "logs/design_chain/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/design_chain/{chain}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/design_chain.py"
+
+
+rule design_search:
+    input:
+        claims="data_ref/fig5_claims.csv",
+    output:
+        table=report("results/tables/design_search_{chain}.csv", caption="../report/design_search.rst",
+                     category="Tables"),
+    wildcard_constraints:
+        chain="|".join(DESIGNS_SEARCHED) or "(?!)",
+    params:
+        code=CODE["studies"],
+        design=design_settings,
+        material=config["material"],
+        precompression_N=config["precompression_N"],
+        boundary=config["boundary"],
+        eccentricity=config["contact_law"]["eccentricity"],
+        damping_tau_s=config["damping_tau_s"],
+    log:
+        "logs/design_search/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/design_search/{chain}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/design_search.py"
+
+
+rule bloch_table:
+    input:
+        sims=lambda w: [f"results/sims/{s}.h5" for s in bloch_scenes()],
+        chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in bloch_scenes()],
+        claims="data_ref/fig5_claims.csv",
+    output:
+        table=report("results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst",
+                     category="Tables"),
+    params:
+        code=CODE["studies"],
+        scenes=bloch_scene_params,
+        designs=bloch_designs,
+    log:
+        "logs/bloch_table.log",
+    benchmark:
+        "results/benchmarks/rules/bloch_table.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/bloch_table.py"
+
+
+ALL_TARGETS.extend(f"results/chains/{d}.csv" for d in DESIGNS)
+ALL_TARGETS.extend(f"results/tables/design_search_{d}.csv" for d in DESIGNS_SEARCHED)
+PRODUCTS["bloch"] = lambda s: ["results/tables/bloch_oscillations.csv"]

@@ -1,0 +1,58 @@
+# Stage: verification of the integrators (granular_wsl.studies.work_precision, .stability): error
+# against run time of every method, and the stiff and extreme cases, each on the problem of the
+# scene named by numerics.<section>.scene (its chain, material, F0, boundary, damping, drive).
+
+
+include: "common_verification.smk"
+
+
+rule work_precision:
+    input:
+        chain=verification_chain_csv("work_precision"),
+    output:
+        table="results/benchmarks/work_precision.csv",
+        png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
+        pdf="results/figures/work_precision.pdf",
+    params:
+        code=CODE["plotting"],
+        wp=numerics_wp_params,
+        scene=verification_scene("work_precision"),
+        eccentricity=config["contact_law"]["eccentricity"],
+    log:
+        "logs/numerics/work_precision.log",
+    benchmark:
+        "results/benchmarks/rules/work_precision.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/work_precision.py"
+
+
+rule stability:
+    input:
+        chain=verification_chain_csv("stability"),
+    output:
+        table="results/tables/stability.csv",
+    params:
+        code=CODE["studies"],
+        stability=numerics_stability_params,
+        scene=verification_scene("stability"),
+        eccentricity=config["contact_law"]["eccentricity"],
+    log:
+        "logs/numerics/stability.log",
+    benchmark:
+        "results/benchmarks/rules/stability.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/stability.py"
+
+
+ALL_TARGETS.extend(
+    [
+        "results/benchmarks/work_precision.csv",
+        "results/figures/work_precision.png",
+        "results/figures/work_precision.pdf",
+        "results/tables/stability.csv",
+    ]
+)
