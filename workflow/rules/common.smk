@@ -2,7 +2,8 @@
 import os
 import sys
 
-from granular_wsl.pipeline.config import ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config
+from granular_wsl.pipeline.config import (ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config,
+                                          verification_scene_name)
 from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
 
 try:

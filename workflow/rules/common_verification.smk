@@ -16,10 +16,10 @@ def numerics_stability_params(wildcards):
 
 
 def verification_scene(section):
-    """The resolved scene whose problem numerics.<section> runs on (numerics.<section>.scene),
+    """The resolved scene whose problem numerics.<section> runs on (numerics.<section>.scene, or its default: pipeline.config.verification_scene_name),
     with numerics.work_precision.chain replacing its chain where given."""
     cfg = config["numerics"][section]
-    sc = dict(scene(cfg["scene"]))
+    sc = dict(scene(verification_scene_name(config, section)))
     if cfg.get("chain") is not None:
         sc["chain"] = cfg["chain"]
     return sc

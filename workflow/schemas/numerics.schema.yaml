@@ -11,7 +11,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      scene: {type: string, default: chirp, description: "Scene whose problem (chain, material, F0, boundary, damping, contact law, drive kind and amplitude rule) the report runs on; its chirp sweeps over duration_s."}
+      scene: {type: [string, "null"], default: null, description: "Scene whose problem (chain, material, F0, boundary, damping, contact law, drive kind and amplitude rule) the report runs on; its chirp sweeps over duration_s. null: the scene 'chirp' if defined, else the first chirp scene (by name), else the first scene."}
       chain: {type: string, description: "Chain (under chains:) that replaces the scene's chain; default the scene's own chain."}
       duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time, s; the chirp sweeps 5-30 kHz over it (paper chain, 0.55 N)."}
       long_duration_s: {type: [number, "null"], exclusiveMinimum: 0, default: 4.0e-2, description: "Length of the compiled-only 'damped_long' problem on which the default tolerance is chosen (the pipeline's longest scene, 40 ms); null: choose on the short problem."}
@@ -54,7 +54,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      scene: {type: string, default: chirp, description: "Scene whose problem the stiff and extreme cases vary (its chain, material, F0, boundary, damping, contact law and drive)."}
+      scene: {type: [string, "null"], default: null, description: "Scene whose problem the stiff and extreme cases vary (its chain, material, F0, boundary, damping, contact law and drive). null: as for work_precision.scene."}
       duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time of the non-stiff cases, s."}
       stiff_duration_s: {type: number, exclusiveMinimum: 0, default: 5.0e-4, description: "Simulated time of the stiff cases (Radau, Python right-hand side), s."}
       undamped_duration_s: {type: number, exclusiveMinimum: 0, default: 5.0e-2, description: "Length of the undamped energy-drift run, s (issue: 50 ms)."}

@@ -241,6 +241,9 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
             problems.append(f"numerics.{section}.scene: unknown scene {vscene!r}. Known scenes: "
                             f"{sorted(config.get('scenes') or {})}. Fix: name the scene whose chain and drive "
                             f"the {section.replace('_', '-')} study should run on.")
+        elif vscene is None and verification_scene_name(config, section) is None:
+            problems.append(f"numerics.{section}.scene is not set and the config has no scene to run the "
+                            f"{section.replace('_', '-')} study on. Fix: add a scene under scenes:.")
     for sname, sc in (config.get("scenes") or {}).items():
         ch = sc.get("chain")
         if ch not in chain_names(config):
@@ -315,6 +318,20 @@ def _merge(base: Mapping[str, Any], over: Mapping[str, Any] | None) -> dict[str,
     for k, v in (over or {}).items():
         out[k] = _merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else copy.deepcopy(v)
     return out
+
+
+def verification_scene_name(config: Mapping[str, Any], section: str) -> str | None:
+    """The scene the verification study ``numerics.<section>`` runs on: the one it names, else the
+    scene ``chirp``, else the first chirp scene (by name), else the first scene; None if the
+    config has no scene."""
+    scenes = config.get("scenes") or {}
+    named = ((config.get("numerics") or {}).get(section) or {}).get("scene")
+    if named is not None:
+        return named
+    if "chirp" in scenes:
+        return "chirp"
+    chirps = [n for n, sc in sorted(scenes.items()) if (sc.get("excitation") or {}).get("kind") == "chirp"]
+    return (chirps or sorted(scenes) or [None])[0]
 
 
 def resolve_scene(config: Mapping[str, Any], name: str) -> dict[str, Any]:

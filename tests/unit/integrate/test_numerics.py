@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers.paper import paper_problem
+from helpers.paper import paper, paper_problem
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
@@ -33,8 +33,8 @@ def test_energy_is_the_potential_of_the_compiled_forces(undamped):
     for i in range(n):
         e = np.zeros(n)
         e[i] = h
-        grad[i] = (energy.energy(chain, model, u + e, np.zeros(n))[0]
-                   - energy.energy(chain, model, u - e, np.zeros(n))[0]) / (2 * h)
+        grad[i] = (energy(chain, model, u + e, np.zeros(n))[0]
+                   - energy(chain, model, u - e, np.zeros(n))[0]) / (2 * h)
     assert np.allclose(-grad, chain.mass * acc, rtol=1e-5, atol=1e-6 * np.abs(chain.mass * acc).max())
 
 
@@ -52,7 +52,7 @@ def test_symplectic_energy_error_is_bounded_and_order_four(undamped):
     for dt in (1e-6, 0.5e-6):
         s = symplectic.simulate_symplectic(chain, exc, model, dt, 3e-3, order=4)
         errs.append(errors.rel_velocity_error(s.v, ref.v))
-        H = energy.energy(chain, model, s.u, s.v, s.u0)[s.t >= exc.sweep_s]
+        H = energy(chain, model, s.u, s.v, s.u0)[s.t >= exc.sweep_s]
         first, second = np.ptp(H[: H.size // 2]), np.ptp(H[H.size // 2:])
         assert second < 2 * first + 1e-12 * H[0]  # bounded oscillation, no secular growth
     assert 10 < errs[0] / errs[1] < 24  # 2^4 = 16 for a 4th-order method
@@ -258,9 +258,8 @@ def test_scene_refuses_explicit_on_a_stiff_chain_and_auto_routes_it():
 
 
 def test_work_precision_rows_include_the_stiff_path():
-    chain, exc, model = paper_problem(duration_s=1e-3)
-    rows = work_precision.work_precision(chain, exc, model, 1e-3, scipy_rtols={}, fast_rtols=[1e-8],
-                                   symplectic_dts={}, stiff_rtols=[1e-5, 1e-9], repeats=3)
+    rows = work_precision.work_precision(paper(), 1e-3, scipy_rtols={}, fast_rtols=[1e-8],
+                                         symplectic_dts={}, stiff_rtols=[1e-5, 1e-9], repeats=3)
     stiff = {r["rtol"]: r for r in rows if r["method"] == "radau-numba"}
     assert set(stiff) == {1e-5, 1e-9} and all(r["problem"] == "damped" for r in stiff.values())
     # converges towards the (DOP853) reference as the tolerance tightens

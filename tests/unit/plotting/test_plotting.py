@@ -72,7 +72,7 @@ def test_spacetime_marks_localisation_region() -> None:
     fig, ax = pl.figure()
     t = np.arange(5000) * 1e-6
     v = np.random.default_rng(0).normal(size=(t.size, 21))
-    mesh = pl.spacetime(ax, t, v, pl.Normalize(0, 3), region=(2, 3))
+    mesh = pl.spacetime(ax, t, v, Normalize(0, 3), region=(2, 3))
     assert mesh.get_array().min() >= 0  # |v|
     ys = sorted(ln.get_ydata()[0] for ln in ax.get_lines())
     assert ys == [1.5, 3.5]
@@ -131,8 +131,8 @@ def test_spacetime_envelope_removes_the_carrier() -> None:
     t = np.arange(5000) * 1e-6
     v = np.sin(2 * np.pi * 20e3 * t)[:, None] * np.ones(3)
     fig, ax = pl.figure()
-    raw = pl.spacetime(ax, t, v, pl.Normalize(0, 1)).get_array()
-    env = pl.spacetime(ax, t, v, pl.Normalize(0, 1), envelope_s=5e-5).get_array()
+    raw = pl.spacetime(ax, t, v, Normalize(0, 1)).get_array()
+    env = pl.spacetime(ax, t, v, Normalize(0, 1), envelope_s=5e-5).get_array()
     assert raw.min() < 0.1
     assert env.min() > 0.99
     pl.plt.close(fig)
