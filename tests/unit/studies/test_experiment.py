@@ -15,6 +15,7 @@ from granular_wsl.physics.chain import build_chain, local_band_edges
 from granular_wsl.physics.excitation import Chirp, with_amplitude
 from granular_wsl.physics.motion import Model, linear_wall_force_per_metre
 from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.pipeline import recordings as rec_io
 from granular_wsl.studies import experiment as ex
 
 FS_SIM = 1.0e6
@@ -109,8 +110,8 @@ def test_format_round_trip_and_missing_particle(tmp_path: Path) -> None:
     v = np.random.default_rng(2).normal(scale=1e-3, size=(t.size, 3))
     recs = ex.acquire_chain(t, v, ex.LDVSettings(sampling_rate_hz=5e5, noise_mode="floor",
                                                  noise_floor_m_per_s=1e-5, trigger_jitter_s=1e-6))
-    ex.write_recordings(tmp_path / "rec", recs, header={"scene": "unit"})
-    back = ex.read_recordings(tmp_path / "rec")
+    rec_io.write_recordings(tmp_path / "rec", recs, header={"scene": "unit"})
+    back = rec_io.read_recordings(tmp_path / "rec")
     assert [r.particle for r in back] == [1, 2, 3]
     for a, b in zip(recs, back):
         np.testing.assert_allclose(b.v_beam_m_per_s, a.v_beam_m_per_s, rtol=1e-9, atol=0)
@@ -146,7 +147,7 @@ def _hand_made_folder(root: Path) -> tuple[Path, float]:
 
 def test_hand_made_real_recordings_go_through_the_same_chain(tmp_path: Path) -> None:
     folder, f0 = _hand_made_folder(tmp_path / "real")
-    recs = ex.read_recordings(folder)
+    recs = rec_io.read_recordings(folder)
     t, v = ex.assemble(recs)
     # units (mm/s) and projection undone: particle 3 peaks at 1 mm/s = 1e-3 m/s axial
     assert np.max(np.abs(v[:, 2])) == pytest.approx(1e-3, rel=0.02)
