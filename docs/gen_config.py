@@ -108,6 +108,10 @@ def rows(node: dict[str, Any], path: str, required: bool, out: list[str]) -> Non
     if path and not (is_object and "." not in path):  # a section's own row repeats its heading
         req = "yes" if required else ""
         out.append(f"| `{path}` | {cell(kind)} | {cell(bounds(node))} | {default_of(node)} | {req} | {desc} |")
+    items = node.get("items")
+    if node.get("type") == "array" and isinstance(items, dict) and "properties" in resolve(items):
+        rows(items, f"{path}[]", False, out)
+        return
     if not is_object:
         return
     need = set(node.get("required", []))
