@@ -35,6 +35,11 @@ plugins:
             members_order: source
             docstring_style: sphinx
             show_if_no_docstring: false
+            filters: ["!^_"]
+            merge_init_into_class: true
+            separate_signature: true
+            show_signature_annotations: true
+            signature_crossrefs: true
 markdown_extensions:
   - attr_list
   - admonition
