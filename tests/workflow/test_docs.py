@@ -186,7 +186,8 @@ def test_module_names_in_the_docs_exist():
     # the API pages name the refactored layers; they are checked once those packages exist
     names = {m for p in PAGES for m in re.findall(r"granular_wsl(?:\.[A-Za-z_]\w*)+", p.read_text())}
     if importlib.util.find_spec("granular_wsl.physics") is None:
-        names -= {"granular_wsl." + layer for layer in ("physics", "integrate", "analysis", "studies", "pipeline")}
+        layers = tuple(f"granular_wsl.{layer}" for layer in ("physics", "integrate", "analysis", "studies", "pipeline"))
+        names = {n for n in names if not (n in layers or n.startswith(tuple(f"{x}." for x in layers)))}
     bad = sorted(n for n in names if not _resolves(n))
     assert not bad, f"the docs name modules or functions the package does not have: {bad}"
 
