@@ -15,7 +15,7 @@ boundary:                  # linear end springs, Eqs. (6a)/(6b)
   k_actuator_N_per_m: 4.2e+7
   k_wall_N_per_m: 1.5e+8
 
-damping_tau_s: 1.25e-2     # 12.5 ms; the paper prints 0.0125 ms (PAPER_NOTES 5)
+damping_tau_s: 1.25e-2     # 12.5 ms; the paper prints 0.0125 ms (docs/paper_notes.md 5)
 
 contact_law:
   eccentricity: approx     # the paper's axis-ratio approximation; 'exact' solves Johnson's equation
@@ -39,14 +39,14 @@ wsl:
   prominence_decades: 0.5
 
 chains:
-  paper:                   # Sec. II: {90, 5, 90, 7.5, 90, 15}, then alternating 90, 40 (PAPER_NOTES 7)
+  paper:                   # Sec. II: {90, 5, 90, 7.5, 90, 15}, then alternating 90, 40 (docs/paper_notes.md 7)
     n_particles: 21
     angles_deg: [90, 5, 90, 7.5, 90, 15, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
   dimer:                   # the uniform {90, 40} dimer the paper starts from (Fig. 2a)
     angles_deg: [90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
 
 designs:                   # Fig. 5 inverse design (granular_wsl.design; designs.schema.yaml). The paper
-  # gives no angles (PAPER_NOTES 10): the profiles below are the best matches of the grid
+  # gives no angles (docs/paper_notes.md 10): the profiles below are the best matches of the grid
   # searches in results/tables/design_search_<design>.csv (linearised chain, f_c = 18 kHz).
   linear:
     description: >
@@ -126,7 +126,7 @@ scenes:
       f_start_hz: 5000.0
       f_end_hz: 30000.0
       sweep_s: 0.02
-      amplitude: {max_force_N: 0.55}   # the paper's max transmitted force (PAPER_NOTES 11)
+      amplitude: {max_force_N: 0.55}   # the paper's max transmitted force (docs/paper_notes.md 11)
     duration_s: 0.04                    # 20 ms sweep + 20 ms ring-down: resolution 25 Hz
     products: [eigen, psd, wsl_peaks, experiment]
     paper_ref: numerical

@@ -30,7 +30,7 @@ properties:
     default: 1.25e-2
     description: >
       Damping time tau in s of the viscous force -(m/tau) u' (Eq. 4). Default 12.5 ms; the paper
-      prints 0.0125 ms, which gives Q ~ 1.6 (PAPER_NOTES 5).
+      prints 0.0125 ms, which gives Q ~ 1.6 (docs/paper_notes.md 5).
   contact_law:
     type: object
     additionalProperties: false

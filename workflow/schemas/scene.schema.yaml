@@ -39,7 +39,7 @@ properties:
       f_center_hz:
         type: [number, string]
         description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes."
-      fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (PAPER_NOTES 9)."}
+      fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (docs/paper_notes.md 9)."}
       delay_s: {type: [number, "null"], default: null, description: "Envelope centre t0, s; null = 2 FWHM."}
   model:
     type: object

@@ -1,10 +1,10 @@
 """A chain of N cylinders: contacts, static state and local band edges (paper Eq. 6).
 
 Particles are numbered 1..N from the actuator side; contact j (1..N-1) joins particles j and
-j+1 (PAPER_NOTES 7). The actuator touches particle 1 through the linear spring k_a, the wall
+j+1 (docs/paper_notes.md 7). The actuator touches particle 1 through the linear spring k_a, the wall
 (force sensor) touches particle N through k_e (Eqs. 6a/6b). Without gravity every contact
 carries the same static force F0, so delta_j = (F0/beta_j)^(2/3), delta_a = F0/k_a,
-delta_e = F0/k_e (PAPER_NOTES 6).
+delta_e = F0/k_e (docs/paper_notes.md 6).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Hertz contact of two crossed cylinders: paper Eqs. (1)-(2) and the linearised stiffness.
 
-Conventions (see PAPER_NOTES 2-4):
+Conventions (see docs/paper_notes.md 2-4):
 
 * alpha is the angle between the axes of two neighbouring cylinders, in (0, 90] degrees.
 * The contact ellipse has semi-major axis r1 and semi-minor axis r2. The paper's
@@ -56,7 +56,7 @@ def curvature_ratio(alpha_deg: float) -> float:
 def eccentricity_parameter(alpha_deg: float, model: Eccentricity = "approx") -> float:
     """Squared eccentricity m = e^2 = 1 - (r2/r1)^2 of the contact ellipse.
 
-    ``approx``: the paper's r2/r1 = (B/A)^(-2/3) (PAPER_NOTES 2), evaluated with log1p/expm1
+    ``approx``: the paper's r2/r1 = (B/A)^(-2/3) (docs/paper_notes.md 2), evaluated with log1p/expm1
     so that m keeps full relative precision as alpha -> 90 deg.
     ``exact``: the root of Johnson's equation B/A = R_D(0,1,1-m) / R_D(0,1-m,1).
     """
@@ -90,8 +90,9 @@ def axis_ratio(alpha_deg: float, model: Eccentricity = "approx") -> float:
 def hertz_beta(alpha_deg: float, material: Material, model: Eccentricity = "approx") -> float:
     """Hertz coefficient beta(alpha) of Eq. (2), in N/m^1.5, so that F = beta z^(3/2) (Eq. 1).
 
-    beta = 2E/(3(1-nu^2)) sqrt(R / sin a) [2K/pi]^(-3/2)
-           { 4/(pi m) sqrt([(r1/r2)^2 E - K][K - E]) }^(1/2)
+        beta = 2E/(3(1-nu^2)) sqrt(R / sin a) [2K/pi]^(-3/2)
+               { 4/(pi m) sqrt([(r1/r2)^2 E - K][K - E]) }^(1/2)
+
     evaluated in the cancellation-free Carlson form of the module docstring.
     """
     a = check_angle(alpha_deg)
@@ -105,7 +106,7 @@ def hertz_beta(alpha_deg: float, material: Material, model: Eccentricity = "appr
 
 
 def hertz_beta_sphere(material: Material) -> float:
-    """beta at alpha = 90 deg: Hertz sphere-on-flat with radius R (PAPER_NOTES 4)."""
+    """beta at alpha = 90 deg: Hertz sphere-on-flat with radius R (docs/paper_notes.md 4)."""
     return material.hertz_prefactor * math.sqrt(material.radius)
 
 
@@ -119,7 +120,7 @@ def linear_stiffness(beta: ArrayLike, precompression_N: float) -> NDArray[np.flo
     """Linearised contact stiffness k = dF/dz at z = delta, in N/m (text after Eq. 5).
 
     k = 3/2 beta delta^(1/2) = 3/2 beta^(2/3) F0^(1/3). The paper prints beta^(1/2); that is a
-    misprint (PAPER_NOTES 1): it is not even dimensionally consistent.
+    misprint (docs/paper_notes.md 1): it is not even dimensionally consistent.
     """
     _check_force(precompression_N)
     return 1.5 * np.asarray(beta, dtype=float) ** (2.0 / 3.0) * precompression_N ** (1.0 / 3.0)

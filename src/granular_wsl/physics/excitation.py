@@ -6,7 +6,7 @@ Both are analytic in t, so any integrator can evaluate them between samples. Con
   zero after; w is a raised-cosine ramp of length ``taper_s`` at both ends so that u0 and its
   slope start and end at zero (no spurious broadband kick).
 * GMSP: u0 = A exp(-4 ln2 (t - t0)^2 / FWHM^2) sin(2 pi f_c (t - t0)); FWHM is the full width
-  at half maximum of the Gaussian *amplitude* envelope (PAPER_NOTES 9; paper: 0.82 ms), and
+  at half maximum of the Gaussian *amplitude* envelope (docs/paper_notes.md 9; paper: 0.82 ms), and
   sigma = FWHM / (2 sqrt(2 ln 2)).
 """
 from __future__ import annotations

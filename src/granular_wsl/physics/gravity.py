@@ -2,9 +2,9 @@
 
 The paper neglects gravity, "because the additional static compression at the bottom of the
 chain is about 2 % of the applied precompression, which leads to only 1.1 % variation in band
-edge frequencies" (PAPER_NOTES 12). This module recomputes both numbers.
+edge frequencies" (docs/paper_notes.md 12). This module recomputes both numbers.
 
-Geometry (paper Fig. 1a, PAPER_NOTES 7): the chain stands vertically, the actuator at the
+Geometry (paper Fig. 1a, docs/paper_notes.md 7): the chain stands vertically, the actuator at the
 bottom, the static force sensor at the upper bracket, and particles count from the actuator:
 particle 1 is the lowest. The sensor at the top measures F0, so the topmost spring (wall,
 k_e) carries F0, and contact j (between particles j and j+1) also carries the weight of the
@@ -14,7 +14,7 @@ N - j particles above it:
 
 Each Hertz contact then sits at its own static point (Eq. 1):
 
-    delta_j = (F_j / beta_j)^(2/3),   k_j = 3/2 beta_j^(2/3) F_j^(1/3)   (PAPER_NOTES 1),
+    delta_j = (F_j / beta_j)^(2/3),   k_j = 3/2 beta_j^(2/3) F_j^(1/3)   (docs/paper_notes.md 1),
 
 so k_j grows as F_j^(1/3) and every band edge of Eq. (6), sqrt(2 k/m), as F_j^(1/6). The
 boundary springs are linear: their stiffness does not change, only their overlap

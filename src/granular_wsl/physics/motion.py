@@ -159,7 +159,7 @@ def linear_wall_force_per_metre(chain: Chain, exc: Excitation, model: Model, dur
     """max |F_wall| / A of the linearised, damped chain for this excitation shape (N/m).
 
     Used to set the drive amplitude from a target transmitted force (the paper's ~0.55 N,
-    PAPER_NOTES 11). Exact linear response by scipy.signal.lsim on the state space of Eq. (5)
+    docs/paper_notes.md 11). Exact linear response by scipy.signal.lsim on the state space of Eq. (5)
     with the damping term kept.
     """
     n = chain.n_particles

@@ -56,7 +56,7 @@ def excitation_for_scene(scene: Mapping[str, Any], chain: Chain, model: Model,
                          wsl_freqs: Mapping[str, float] | None = None) -> tuple[Excitation, dict[str, float]]:
     """Excitation with its amplitude set: either ``amplitude.displacement_m`` or
     ``amplitude.max_force_N``, the target peak dynamic force on the wall sensor, reached in
-    the linearised damped chain (the paper's ~0.55 N, PAPER_NOTES 11)."""
+    the linearised damped chain (the paper's ~0.55 N, docs/paper_notes.md 11)."""
     shape = excitation_shape(scene, wsl_freqs)
     amp = scene["excitation"]["amplitude"]
     info: dict[str, float] = {}

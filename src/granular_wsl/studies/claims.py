@@ -79,7 +79,7 @@ def claims_table(chain: Chain, claims: pd.Series, parameters: pd.Series, paper_w
     tau_printed = float(parameters["damping_tau_printed"])
     w = 2 * math.pi * float(cfg["q_frequency_hz"])
     add("damping_tau_printed_quality_factor", tau_printed, w * tau_printed, "paper: s; recomputed: Q = omega tau (1)",
-        f"Q at {cfg['q_frequency_hz']:g} Hz; Q ~ 1.6 would wash out every WSL peak and BO (PAPER_NOTES 5); "
+        f"Q at {cfg['q_frequency_hz']:g} Hz; Q ~ 1.6 would wash out every WSL peak and BO (docs/paper_notes.md 5); "
         f"the pipeline uses tau = {damping_tau_s:g} s, Q = {w * damping_tau_s:.0f}", v="misprint (12.5 ms meant)")
 
     ref = wsl_reference(chain, WSLCriteria(**wsl))

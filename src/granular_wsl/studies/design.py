@@ -3,11 +3,11 @@
 The paper tilts the lower optical band edge f_b linearly or quadratically along the chain by
 choosing the contact angles, "back calculated from the desired stiffness distribution" through
 the contact law, Eq. (2), with angle steps as small as 0.3 deg; it does not list the angles
-(PAPER_NOTES 10). Here the chain is a dimer whose soft contacts keep one angle (90 deg by
+(docs/paper_notes.md 10). Here the chain is a dimer whose soft contacts keep one angle (90 deg by
 default, the softest contact) and whose hard contacts are graded:
 
 1. target f_b per unit cell (Eq. 6: omega_b = sqrt(2 k_h / m)) -> k_h = m (2 pi f_b)^2 / 2;
-2. k_h -> beta_h = (k_h / (3/2 F0^(1/3)))^(3/2) (PAPER_NOTES 1: k = 3/2 beta^(2/3) F0^(1/3));
+2. k_h -> beta_h = (k_h / (3/2 F0^(1/3)))^(3/2) (docs/paper_notes.md 1: k = 3/2 beta^(2/3) F0^(1/3));
 3. beta_h -> alpha by a bracketing root finder (``scipy.optimize.brentq``) on beta(alpha) of
    Eq. (2).
 

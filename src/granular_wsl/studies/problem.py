@@ -17,7 +17,7 @@ from ..physics.params import Boundary, Material
 class Problem:
     """A chain given by its contact angles (beta from Eq. 2), its model of Eq. (4) and a drive
     shape at unit amplitude, scaled either to ``displacement_m`` or so that the linearised
-    chain transmits ``max_force_N`` to the wall (the paper's ~0.55 N, PAPER_NOTES 11)."""
+    chain transmits ``max_force_N`` to the wall (the paper's ~0.55 N, docs/paper_notes.md 11)."""
 
     name: str
     angles_deg: tuple[float, ...]

@@ -19,7 +19,7 @@ from granular_wsl.physics.params import Material
 
 
 def test_beta_at_90_is_hertz_sphere_value(material):
-    # PAPER_NOTES 4: the 0/0 form of Eq. (2) has the sphere limit 2E sqrt(R) / (3 (1 - nu^2))
+    # docs/paper_notes.md 4: the 0/0 form of Eq. (2) has the sphere limit 2E sqrt(R) / (3 (1 - nu^2))
     expected = 2 * material.youngs_modulus * math.sqrt(material.radius) / (3 * (1 - material.poisson_ratio**2))
     assert hertz_beta(90.0, material) == pytest.approx(expected, rel=1e-14)
     assert hertz_beta(90.0, material, "exact") == pytest.approx(expected, rel=1e-14)
@@ -40,7 +40,7 @@ def test_beta_continuous_near_90(material, model):
 
 
 def test_beta_matches_naive_formula_away_from_90(material):
-    # The Carlson form equals Eq. (2) as printed (with r2/r1 read per PAPER_NOTES 2) where the
+    # The Carlson form equals Eq. (2) as printed (with r2/r1 read per docs/paper_notes.md 2) where the
     # printed form is well conditioned.
     for a in (5.0, 15.0, 40.0, 70.0):
         c = math.cos(math.radians(a))
@@ -84,7 +84,7 @@ def test_linear_stiffness_is_derivative_of_hertz_law(material):
     h = 1e-6 * delta
     k_num = beta * ((delta + h) ** 1.5 - (delta - h) ** 1.5) / (2 * h)
     assert linear_stiffness(beta, F0) == pytest.approx(k_num, rel=1e-9)
-    # PAPER_NOTES 1: the printed 3/2 beta^(1/2) F0^(1/3) is a different number
+    # docs/paper_notes.md 1: the printed 3/2 beta^(1/2) F0^(1/3) is a different number
     assert abs(1.5 * beta**0.5 * F0 ** (1 / 3) / linear_stiffness(beta, F0) - 1) > 0.5
 
 

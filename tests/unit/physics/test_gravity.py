@@ -1,4 +1,4 @@
-"""Gravity option (claim audit, PAPER_NOTES 12): static forces, overlaps, band edges."""
+"""Gravity option (claim audit, docs/paper_notes.md 12): static forces, overlaps, band edges."""
 from __future__ import annotations
 
 import numpy as np
