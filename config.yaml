@@ -22,7 +22,7 @@ contact_law:
   table_n_angles: 180
 
 solver:
-  method: dop853-numba     # compiled DOP853 (granular_wsl.fast), SciPy-identical steps; rtol 1e-8 from work_precision.csv
+  method: dop853-numba     # compiled DOP853 (granular_wsl.integrate.dop853), SciPy-identical steps; rtol 1e-8 from work_precision.csv
   rtol: 1.0e-8
   atol: 1.0e-8
   dt_sample_s: 1.0e-6      # the paper's sampling step
@@ -45,7 +45,7 @@ chains:
   dimer:                   # the uniform {90, 40} dimer the paper starts from (Fig. 2a)
     angles_deg: [90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
 
-designs:                   # Fig. 5 inverse design (granular_wsl.design; designs.schema.yaml). The paper
+designs:                   # Fig. 5 inverse design (granular_wsl.studies.design; designs.schema.yaml). The paper
   # gives no angles (docs/paper_notes.md 10): the profiles below are the best matches of the grid
   # searches in results/tables/design_search_<design>.csv (linearised chain, f_c = 18 kHz).
   linear:
@@ -206,7 +206,7 @@ scenes:
   bo_quadratic_r03: {description: "Angle resolution 0.3 deg, quadratic design.", chain: quadratic_r03, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
   bo_quadratic_r25: {description: "Angle resolution 2.5 deg, quadratic design.", chain: quadratic_r25, excitation: {kind: gmsp, f_center_hz: 18000.0, fwhm_s: 8.2e-4, amplitude: {displacement_m: 3.8e-9}}, duration_s: 0.03, products: [bloch]}
 
-numerics:                  # granular_wsl.numerics: work-precision report + stability suite (numerics.schema.yaml)
+numerics:                  # granular_wsl.studies.work_precision and .stability: work-precision report + stability suite (numerics.schema.yaml)
   work_precision:
     duration_s: 2.0e-3     # paper chain, 5-30 kHz chirp over 2 ms, 0.55 N
     long_duration_s: 4.0e-2  # compiled path only, 40 ms (the longest scene): the default is chosen here
@@ -236,7 +236,7 @@ numerics:                  # granular_wsl.numerics: work-precision report + stab
     psd_limit: 1.0e-2
     drift_limit: 1.0e-6
 
-experiment:                # synthetic LDV (granular_wsl.experiment), paper Sec. II
+experiment:                # synthetic LDV (granular_wsl.studies.experiment), paper Sec. II
   beam_angle_deg: 45.0     # beam from the chain axis; the 1D model has only the axial velocity, seen as v cos(45 deg)
   sampling_rate_hz: 5.0e+5
   record_length_s: null    # null = the whole simulated record
@@ -269,7 +269,7 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   amplitude:               # drive = amplitude / (linear estimate of the first contact opening)
     default: {wsl: [WSL1], drives: [0.0043, 0.3, 0.6, 0.9, 1.2]}
 
-calibration:               # granular_wsl.calibration; experimental WSLs from data_ref/wsl_frequencies.csv
+calibration:               # granular_wsl.studies.calibration; experimental WSLs from data_ref/wsl_frequencies.csv
   angle_half_width_deg: 1.25
   sigma_floor_hz: 25.0
   synthetic:

@@ -177,8 +177,11 @@ def _resolves(dotted: str) -> bool:
             return True
         if spec.origin is None or not spec.origin.endswith(".py") or len(rest) > 1:
             return False
-        return re.search(rf"^\s*(def|class)\s+{rest[0]}\b|^{rest[0]}\s*[:=]|\b{rest[0]}\b.*import|import.*\b{rest[0]}\b",
-                         Path(spec.origin).read_text(), flags=re.M) is not None
+        text = Path(spec.origin).read_text()
+        lazy = re.search(rf'^_LAZY = .*"{rest[0]}":', text, flags=re.M)  # a PEP 562 lazy attribute
+        return lazy is not None or re.search(
+            rf"^\s*(def|class)\s+{rest[0]}\b|^{rest[0]}\s*[:=]|\b{rest[0]}\b.*import|import.*\b{rest[0]}\b",
+            text, flags=re.M) is not None
     return False
 
 

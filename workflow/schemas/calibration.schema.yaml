@@ -2,7 +2,7 @@ type: object
 additionalProperties: false
 default: {}
 description: >
-  Fit of physical parameters to WSL frequencies (granular_wsl.calibration): synthetic recovery
+  Fit of physical parameters to WSL frequencies (granular_wsl.studies.calibration): synthetic recovery
   cases, then the paper's experimental WSLs (data_ref/wsl_frequencies.csv) under hypotheses.
   Parameters: youngs_modulus (Pa), exponent, stiffening, k_actuator, k_wall (N/m).
 properties:

@@ -64,7 +64,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: WSL peak-picking criteria (granular_wsl.wsl), the same for PSD and eigenmodes.
+    description: WSL peak-picking criteria (granular_wsl.analysis.wsl), the same for PSD and eigenmodes.
     properties:
       max_participation: {type: number, minimum: 1, default: 4.0, description: "Largest participation number of a localised mode."}
       amplitude_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "peak_particles: amplitude >= this fraction of the largest."}

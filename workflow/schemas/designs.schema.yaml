@@ -1,11 +1,11 @@
 title: designs (Fig. 5 inverse design)
 description: >
-  Inverse-designed chains of Fig. 5 (granular_wsl.design): a dimer whose soft contacts keep
+  Inverse-designed chains of Fig. 5 (granular_wsl.studies.design): a dimer whose soft contacts keep
   soft_angle_deg and whose graded (hard) contacts get the angles giving a target lower optical
   band edge f_b (Eq. 6) per unit cell, by inverting the monotonic k(alpha) of Eq. (2). Each
   design becomes results/chains/<name>.csv and can be used as a scene's chain. No defaults are
   filled here, so that a design 'based_on' another inherits the parent's values; the defaults
-  are those of granular_wsl.design.DesignSpec.
+  are those of granular_wsl.studies.design.DesignSpec.
 type: object
 default: {}
 additionalProperties:
@@ -41,7 +41,7 @@ additionalProperties:
       required: [graded_contacts, f_center_hz]
       description: >
         Grid search behind the chosen parameters (results/tables/design_search_<name>.csv), with the
-        linearised chain (granular_wsl.bloch.modal_response): each profile parameter given as
+        linearised chain (granular_wsl.analysis.bloch.modal_response): each profile parameter given as
         [min, max, step] in Hz.
       properties:
         graded_contacts: {type: array, minItems: 1, items: {enum: [even, odd]}}

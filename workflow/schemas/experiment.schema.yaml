@@ -1,4 +1,4 @@
-# Config section `experiment`: the synthetic laser Doppler vibrometer (granular_wsl.experiment)
+# Config section `experiment`: the synthetic laser Doppler vibrometer (granular_wsl.studies.experiment)
 # and the optional real recordings that replace it.
 type: object
 additionalProperties: false
@@ -57,7 +57,7 @@ properties:
     additionalProperties: {type: string}
     description: >
       scene -> folder of real LDV recordings in format granular-wsl-ldv/1 (manifest.csv + one CSV
-      per particle, see granular_wsl.experiment). A listed scene uses these instead of the synthetic
+      per particle, see granular_wsl.studies.experiment). A listed scene uses these instead of the synthetic
       recordings; PSD, WSL peaks, mode shapes, space-time maps and the comparison follow unchanged.
   match_rel_distance:
     type: number

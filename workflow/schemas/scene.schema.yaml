@@ -52,7 +52,7 @@ properties:
   damping_tau_s: {type: number, exclusiveMinimum: 0, description: "Override of the global damping_tau_s."}
   precompression_N: {type: number, exclusiveMinimum: 0, description: "Override of the global F0."}
   boundary: {type: object, additionalProperties: false, properties: {k_actuator_N_per_m: {type: number, exclusiveMinimum: 0}, k_wall_N_per_m: {type: number, exclusiveMinimum: 0}}}
-  solver: {type: object, description: "Overrides of the global solver settings; keys, types, ranges and method names are checked against solver.schema.yaml (granular_wsl.config)."}
+  solver: {type: object, description: "Overrides of the global solver settings; keys, types, ranges and method names are checked against solver.schema.yaml (granular_wsl.pipeline.config)."}
   psd: {type: object, description: "Overrides of the global psd settings."}
   wsl: {type: object, description: "Overrides of the global wsl settings."}
   paper_ref: {type: string, description: "Source label in data_ref/wsl_frequencies.csv to compare with (e.g. numerical)."}
@@ -60,7 +60,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: "Bloch-oscillation analysis (product bloch, granular_wsl.bloch): localisation range and BO period after the pulse."
+    description: "Bloch-oscillation analysis (product bloch, granular_wsl.analysis.bloch): localisation range and BO period after the pulse."
     properties:
       fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: "Energy fraction defining the localisation range."}
       f_min_hz: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Lowest BO frequency searched in the energy-centre periodogram, Hz."}

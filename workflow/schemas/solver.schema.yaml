@@ -7,7 +7,7 @@ properties:
     type: string
     enum: [auto, RK45, DOP853, LSODA, Radau, BDF, RK23, dop853-numba, radau-numba, verlet, yoshida4]  # = auto + dynamics.SCIPY_METHODS + fast.FAST_METHODS + dynamics.SYMPLECTIC_METHODS (tests/test_bad_inputs.py checks)
     default: dop853-numba
-    description: "auto (the stiffness test of granular_wsl.numerics picks dop853-numba or, for a stiff chain, radau-numba; re-run at rtol/100 where contacts open), dop853-numba (compiled DOP853, granular_wsl.fast; takes SciPy's steps exactly), radau-numba (compiled L-stable Radau IIA, SciPy's algorithm with the analytic Jacobian: stiff problems), the SciPy reference methods RK45, DOP853, LSODA, Radau, BDF, RK23 (Python right-hand side), or the fixed-step symplectic verlet / yoshida4 (undamped scenes only; need fixed_step_s)."
+    description: "auto (the stiffness test of granular_wsl.integrate.stiffness picks dop853-numba or, for a stiff chain, radau-numba; re-run at rtol/100 where contacts open), dop853-numba (compiled DOP853, granular_wsl.integrate.dop853; takes SciPy's steps exactly), radau-numba (compiled L-stable Radau IIA, SciPy's algorithm with the analytic Jacobian: stiff problems), the SciPy reference methods RK45, DOP853, LSODA, Radau, BDF, RK23 (Python right-hand side), or the fixed-step symplectic verlet / yoshida4 (undamped scenes only; need fixed_step_s)."
   rtol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-8, description: "Relative tolerance."}
   atol: {type: number, exclusiveMinimum: 0, default: 1.0e-8, description: "Absolute tolerance relative to the drive scale (A on u, A*omega_max on v)."}
   dt_sample_s: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: "Output sampling step, s (paper 1e-6)."}
