@@ -271,3 +271,65 @@ def result_rows(case: str, data: str, sigma_model: str, res: FitResult, model: C
               "model_hz": f, "residual_hz": f - y, "sigma_hz": s, "normalised_residual": (f - y) / s}
              for o, y, f, s in zip(obs, res.measured_hz, res.model_hz, res.sigma_hz)]
     return params, resid
+
+
+@dataclass
+class CalibrationStudy:
+    """Everything the calibration rule writes: fitted-parameter rows, residual rows, the
+    sensitivity rows d ln f / d ln p, and what the figure shows (labels, nominal and measured
+    WSL frequencies, their sigma and each hypothesis' model frequencies with its p-value)."""
+
+    rows: list[dict]
+    residuals: list[dict]
+    sensitivity_rows: list[dict]
+    labels: list[str]
+    nominal_hz: NDArray[np.float64]
+    measured_hz: NDArray[np.float64]
+    sigma_hz: NDArray[np.float64]
+    fits: list[tuple[str, NDArray[np.float64], float]] = field(default_factory=list)
+
+
+def calibration_study(model: ChainModel, measured_hz: Mapping[str, float], angle_covariance_hz2: NDArray[np.float64],
+                      cfg: Mapping) -> CalibrationStudy:
+    """The calibration of ``cfg`` (the config's ``calibration`` section): first the synthetic
+    recovery cases (``synthetic.cases``: data made with known parameters plus noise, fitted
+    back), then the experimental WSLs (``measured_hz``: label -> Hz) under each hypothesis of
+    ``experiment.hypotheses`` with three noise models: the angle-tolerance covariance
+    (``angle_covariance_hz2``, from the angle sweep) plus a reading floor, its diagonal plus the
+    floor, and the floor alone."""
+    ref = reference_for(model)
+    labels = list(ref.labels)
+    rows: list[dict] = []
+    resid: list[dict] = []
+    syn = cfg["synthetic"]
+    for case in syn["cases"]:
+        y = synthetic_measurement(model, case["truth"], ref, float(syn["noise_hz"]), int(syn["seed"]),
+                                  case["observable"])
+        sig = np.full(y.size, max(float(syn["noise_hz"]), 1e-3))
+        res = fit(model, y, sig, case["free"], ref, case["observable"],
+                  fixed={k: v for k, v in case["truth"].items() if k not in case["free"]})
+        p, r = result_rows(case["name"], "synthetic", f"noise {syn['noise_hz']:g} Hz", res, model, labels,
+                           case["truth"])
+        rows += p
+        resid += r
+    exp = np.array([float(measured_hz[lab]) for lab in labels])
+    hw = float(cfg["angle_half_width_deg"])
+    floor = float(cfg["sigma_floor_hz"])
+    sigmas = {f"angle cov +-{hw:g} deg + {floor:g} Hz": angle_covariance_hz2 + floor**2 * np.eye(len(labels)),
+              f"angle diag +-{hw:g} deg + {floor:g} Hz": np.sqrt(np.diag(angle_covariance_hz2) + floor**2),
+              f"{floor:g} Hz floor only": np.full(len(labels), floor)}
+    fits = {}
+    for hyp in cfg["experiment"]["hypotheses"]:
+        for sname, sig in sigmas.items():
+            res = fit(model, exp, sig, hyp["free"], ref)
+            p, r = result_rows(hyp["name"], "experiment", sname, res, model, labels)
+            rows += p
+            resid += r
+            fits[(hyp["name"], sname)] = res
+    sens = sensitivities(model, ref)
+    sens_rows = [{"observable": w, "parameter": n, "dlnf_dlnp": float(v[i]), "freq_nominal_hz": float(ref.freq_hz[i])}
+                 for n, v in sens.items() for i, w in enumerate(labels)]
+    s0 = list(sigmas)[0]
+    return CalibrationStudy(rows, resid, sens_rows, labels, ref.freq_hz, exp, np.sqrt(np.diag(sigmas[s0])),
+                            [(h["name"], fits[(h["name"], s0)].model_hz, fits[(h["name"], s0)].p_value)
+                             for h in cfg["experiment"]["hypotheses"]])

@@ -23,11 +23,13 @@ happens after the inversion, on the angles, as a machinist would.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
+import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
@@ -375,3 +377,31 @@ def bloch_table_row(scene_name: str, chain: Chain, chain_table: Any, exc: Gaussi
     row["max_transmitted_force_N"] = float(sim_attrs.get("max_transmitted_force_N", np.nan))
     row["min_relative_compression"] = float(sim_attrs.get("min_relative_compression", np.nan))
     return row
+
+
+def design_search_table(name: str, cfg: Mapping[str, Any], material: Material, precompression_N: float,
+                        boundary: Boundary, damping_tau_s: float, eccentricity: Eccentricity,
+                        claim: Any | None = None) -> pd.DataFrame:
+    """The grid search of a design (``cfg``: its ``designs.<name>`` settings, ``cfg["search"]``
+    the grid): localisation range and BO period of every design on the linearised chain
+    (:func:`evaluate_design`) and, when the paper states a claim for it (``claim``: a row of
+    data_ref/fig5_claims.csv), each feasible design's mismatch to that claim."""
+    s = cfg["search"]
+    base = DesignSpec.from_config(name, {k: v for k, v in cfg.items() if k != "angle_resolution_deg"})
+    exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(s["f_center_hz"]), fwhm_s=float(s["fwhm_s"]))
+    evaluate = functools.partial(
+        evaluate_design, material=material, precompression_N=float(precompression_N), boundary=boundary, exc=exc,
+        damping_tau_s=float(damping_tau_s), duration_s=float(s["duration_s"]), model=eccentricity,
+        dt_s=float(s["dt_s"]), fraction=float(s["fraction"]))
+    rows = pd.DataFrame(grid_search(base, search_axes(s, base.profile), evaluate))
+    if claim is not None:
+        ok = rows["feasible"] == 1
+        rows["mismatch"] = np.nan
+        rows.loc[ok, "mismatch"] = [claim_mismatch(r, int(claim.loc_first_particle), int(claim.loc_last_particle),
+                                                   float(claim.bo_period_s)) for _, r in rows[ok].iterrows()]
+    if "soft_angle_deg" not in rows:
+        rows["soft_angle_deg"] = base.soft_angle_deg
+    rows.insert(0, "design", name)
+    rows.insert(1, "profile", base.profile)
+    rows["f_center_hz"] = exc.f_center_hz
+    return rows
