@@ -126,25 +126,26 @@ def _check_chain(angles, setup, f_bo):
 
 
 def test_gradients_match_finite_differences_paper_chain(config, setup):
-    # Central differences with h = 1e-4 (deg, or relative): truncation ~ h^2 |Q'''/Q'| and
-    # round-off ~ 1e-16 |Q| / h both stay below ~1e-7 of the largest derivative; measured
-    # worst 2e-8 (paper chain), so 1e-6 is a margin of 50, yet an error in any term of the
-    # perturbation formulas (a factor 2/3, a sign, a missing boundary term) fails it by orders.
+    # Central differences with h = 1e-4 deg (2e-5 relative for the globals): truncation
+    # ~ h^2 |Q'''/Q'| and round-off ~ 1e-16 |Q| / h stay near 1e-7 (measured worst 1.3e-7 on
+    # the paper chain, 5e-8 on the design; a 5x larger global step gives 3.6e-7 on the design,
+    # the h^2 scaling of truncation). 1e-6 keeps a margin, yet an error in any term of the
+    # perturbation formulas (a factor 2/3, a sign, a missing boundary term) fails by orders.
     table, worst = _check_chain(config["chains"]["paper"]["angles_deg"], setup, None)
     assert {"WSL1_freq_hz", "WSL2_freq_hz", "WSL3_freq_hz", "bo_period_s",
             "WSL1_centre_particle", "f_b_cell4_hz"} <= set(table.quantity)
-    print(worst, WORST)
-    assert worst < 1e-6
+    assert worst < 1e-6, WORST
 
 
 def test_gradients_match_finite_differences_designed_chain(config, setup):
     # The Fig. 5 `linear` design, built from config through granular_wsl.design; same bound.
+    # It has no WSL under the pipeline's criteria (its BO at 18 kHz rides extended modes), so
+    # the BO pair's frequencies and centres stand in for the localisation.
     spec = DesignSpec.from_config("linear", resolve_design(config["designs"], "linear"))
     angles = design_angles(spec, setup["mat"], setup["F0"])
     table, worst = _check_chain(list(angles), setup, 18000.0)
     assert "bo_period_s" in set(table.quantity)
-    print(worst, WORST)
-    assert worst < 1e-6
+    assert worst < 1e-6, WORST
 
 
 @pytest.mark.parametrize("model", ["approx", "exact"])
