@@ -28,6 +28,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/design.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/numerics.smk"
+include: "workflow/rules/sensitivity.smk"
 
 
 rule all:

@@ -293,3 +293,32 @@ claims:                    # results/tables/claims.csv; the paper's values come 
   gravity_m_per_s2: 9.80665
   scene: chirp
   q_frequency_hz: 20000.0
+
+sensitivity:               # analytic sensitivities and angle tolerances (sensitivity.schema.yaml)
+  chains:                  # results/tables/sensitivities_<chain>.csv
+    paper: {bo_scene: pulse_wsl1}   # T_B from the pair the WSL1 pulse excites (WSL1-WSL2)
+    linear: {bo_scene: bo_linear}   # Fig. 5 linear design, 18 kHz GMSP
+  budgets:                 # scenes opting in: tolerance budget, first-order vs Monte Carlo, figure
+    pulse_wsl1:
+      targets:
+        WSL1_freq_hz: {relative: 0.01}
+        WSL2_freq_hz: {relative: 0.01}
+        WSL3_freq_hz: {relative: 0.01}
+        bo_period_s: {relative: 0.05}
+      monte_carlo_quantities: [WSL1_centre_particle, WSL2_centre_particle, WSL3_centre_particle]
+    bo_linear:             # Fig. 5c: the BO period and where its two modes sit
+      targets:
+        bo_period_s: {relative: 0.05}
+        bo_low_centre_particle: {absolute: 1.0}
+        bo_high_centre_particle: {absolute: 1.0}
+  monte_carlo:
+    sigmas_deg: [0.01, 0.03, 0.1, 0.2, 0.3, 0.5, 0.7217, 1.0, 1.5]
+    samples: 400
+    seed: 13
+    agree_rel: 0.1
+  budget:
+    allocation: sensitivity_weighted
+    coverage: 2.0
+    max_tolerance_deg: 5.0
+    check_samples: 2000
+    seed: 14

@@ -107,3 +107,5 @@ properties:
     $ref: calibration.schema.yaml
   claims:
     $ref: claims.schema.yaml
+  sensitivity:
+    $ref: sensitivity.schema.yaml

@@ -1,0 +1,372 @@
+"""Angle tolerances from the analytic sensitivities: first-order uncertainty against a Monte
+Carlo, and a per-contact tolerance budget for target accuracies of the WSLs and the BO period.
+
+Error model. As in the angle-tolerance sweep (``sweeps.perturbed_angles``), each contact angle
+is off by an independent error uniform in +-t_j (t_j the contact's *tolerance*, the half-width
+of the error; the experiment's 2.5 deg resolution is t = 1.25 deg), folded into (0, 90]. Its
+standard deviation is sigma_j = t_j / sqrt(3).
+
+First order. For a quantity Q with angle gradient g_j = dQ/d alpha_j (``analysis.sensitivity``),
+sigma_Q = sqrt(sum_j g_j^2 sigma_j^2). This is the linear (delta-method) propagation; it holds
+while the response is linear over the error range. It fails when (i) two modes come close and
+exchange character (an avoided crossing: the tracked mode is then a mixture and the modal-sum
+denominators lambda_r - lambda_s are small), (ii) the WSL label or the dominant BO pair jumps to
+another mode (``track_wsl`` MAC drops, ``bloch.bo_from_modes`` picks another pair), or
+(iii) the curvature of Eq. (2) matters: beta(alpha) is stationary at 90 deg, so a 90 deg contact
+has zero first-order effect and only a second-order shift of the mean, and beta varies steeply at
+5-15 deg, where a degree is a sizeable fraction of the angle. ``first_order_vs_mc`` measures where
+this happens by sampling the same error model with eigen-decompositions only.
+
+Budget. A target is a half-width T on Q (relative to Q or absolute) to be met with coverage
+factor k (k = 2: about 95 % of chains for a near-Gaussian sum), i.e. sigma_Q <= T / k, with
+sum_j g_j^2 t_j^2 / 3 = (T / k)^2. Two allocations:
+
+* ``equal``: one tolerance for every contact, t = sqrt(3) (T/k) / ||g||;
+* ``sensitivity_weighted`` (the default): t_j proportional to |g_j|^(-2/3). This is the
+  allocation that minimises the total setting effort sum_j 1/t_j (the usual reciprocal cost
+  model: halving a tolerance doubles the effort of setting that angle) under the variance
+  constraint: the Lagrange condition 1/t_j^2 = 2 mu g_j^2 t_j / 3 gives t_j^3 g_j^2 = const.
+  Contacts that barely matter (90 deg contacts, contacts far from the mode) get loose tolerances,
+  the few dominant ones tight ones, and no contact is asked for more precision than the target
+  needs. Equal tolerances are reported alongside: an experimenter with one setting precision for
+  all contacts needs the equal value.
+
+Each tolerance is capped at ``max_tolerance_deg`` and at half the contact's angle (an error of
+the angle's size folds through 0, outside Eq. 2); capped contacts leave more of the variance to
+the others (water filling). For several targets at once, a contact's tolerance is the smallest
+over the targets, which meets every target (each constraint only tightens as t_j shrinks).
+``budget_check`` samples the allocated tolerances to confirm the coverage.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from granular_wsl.analysis.sensitivity import angle_gradients
+from granular_wsl.bloch import bo_from_modes, drive_spectrum
+from granular_wsl.chain import Chain, build_chain
+from granular_wsl.contact import Eccentricity
+from granular_wsl.excitation import Excitation
+from granular_wsl.linear import Eigenmodes, eigenmodes
+from granular_wsl.params import Boundary, Material
+from granular_wsl.sweeps import fold_angle, track_wsl, wsl_reference
+from granular_wsl.wsl import WSLCriteria
+
+__all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities",
+           "first_order_vs_mc", "allocate", "tolerance_budget", "budget_check"]
+
+Allocation = Literal["equal", "sensitivity_weighted"]
+ALLOCATIONS: tuple[str, ...] = ("equal", "sensitivity_weighted")
+#: a tracked WSL whose shape overlaps the nominal one by less than this MAC has swapped label
+MAC_SWAP = 0.5
+
+
+@dataclass(frozen=True)
+class Target:
+    """Half-width of the accepted band of a quantity: ``relative`` (fraction of the nominal
+    value) or ``absolute`` (quantity units), met with coverage factor ``coverage``."""
+
+    quantity: str
+    half_width: float
+    relative: bool
+    coverage: float = 2.0
+
+    def absolute_half_width(self, nominal: float) -> float:
+        return self.half_width * abs(nominal) if self.relative else self.half_width
+
+    @classmethod
+    def from_config(cls, quantity: str, cfg: Mapping[str, float], coverage: float) -> "Target":
+        keys = set(cfg) & {"relative", "absolute"}
+        if len(keys) != 1:
+            raise ValueError(f"sensitivity.budgets.<scene>.targets.{quantity}: give exactly one of "
+                             f"'relative' or 'absolute', got {dict(cfg)!r}")
+        key = keys.pop()
+        v = float(cfg[key])
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"sensitivity.budgets.<scene>.targets.{quantity}.{key} must be > 0, got {v!r}")
+        return cls(quantity, v, key == "relative", float(coverage))
+
+
+def first_order_sigma(gradient: NDArray[np.float64], sigma_deg: float | NDArray[np.float64]
+                      ) -> NDArray[np.float64]:
+    """sigma_Q = sqrt(sum_j g_j^2 sigma_j^2) for gradients (Q, N-1) per degree and per-contact
+    angle sigma (deg, scalar or (N-1,))."""
+    g = np.atleast_2d(np.asarray(gradient, float))
+    s = np.broadcast_to(np.asarray(sigma_deg, float), g.shape[1:])
+    return np.sqrt((g**2 * s**2).sum(axis=1))
+
+
+def _uniform_errors(half_width_deg: NDArray[np.float64], n_samples: int, seed: int) -> NDArray[np.float64]:
+    """(n_samples, N-1) errors uniform in +-half_width_j: u in [-1, 1) from default_rng(seed),
+    scaled per contact, so every sigma of a study reuses the same draws (common random numbers)."""
+    rng = np.random.default_rng(int(seed))
+    u = rng.uniform(-1.0, 1.0, size=(int(n_samples), half_width_deg.size))
+    return u * half_width_deg[None, :]
+
+
+class _DriveSpectrum:
+    """|U0(f)| of ``bloch.drive_spectrum`` tabulated once on a grid of ``step_hz`` and
+    interpolated (cubic): the spectrum of a pulse of length T varies on the scale 1/T (300 Hz
+    for the paper's GMSP), so a 10 Hz grid leaves a relative error ~1e-6, far below what
+    changes the dominant pair except at an exact tie."""
+
+    def __init__(self, exc: Excitation, f_max_hz: float, step_hz: float = 10.0) -> None:
+        from scipy.interpolate import CubicSpline
+
+        f = np.arange(0.0, f_max_hz + 2 * step_hz, step_hz)
+        self._spline = CubicSpline(f, drive_spectrum(exc, f))
+        self.f_max_hz = float(f[-1])
+
+    def __call__(self, f_hz: NDArray[np.float64]) -> NDArray[np.float64]:
+        if np.max(f_hz) > self.f_max_hz:
+            raise ValueError(f"mode at {np.max(f_hz):.6g} Hz beyond the tabulated drive spectrum "
+                             f"({self.f_max_hz:.6g} Hz)")
+        return np.abs(self._spline(f_hz))
+
+
+def _bo_pair(chain: Chain, modes: Eigenmodes, spectrum: _DriveSpectrum) -> tuple[int, int, float]:
+    """(low, high, T_B) of the dominant pair, the selection of ``bloch.bo_from_modes`` with the
+    tabulated drive spectrum (c_i = k_a |phi_i(1)| |U0(f_i)| / m, argmax |c_i c_j X_ij|, i < j)."""
+    c = chain.k_actuator * np.abs(modes.shapes[0]) * spectrum(modes.freq_hz) / chain.mass
+    n = np.arange(1, chain.n_particles + 1)
+    X = modes.shapes.T @ (n[:, None] * modes.shapes)
+    A = np.abs(np.outer(c, c) * X)
+    np.fill_diagonal(A, 0.0)
+    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
+    lo, hi = (int(i), int(j)) if modes.freq_hz[i] < modes.freq_hz[j] else (int(j), int(i))
+    return lo, hi, 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
+
+
+def sample_quantities(angles_deg: Sequence[float], material: Material, precompression_N: float,
+                      boundary: Boundary, errors_deg: NDArray[np.float64], quantities: Sequence[str],
+                      model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+                      bo_excitation: Excitation | None = None) -> pd.DataFrame:
+    """Quantities of the mis-set chains (one row per sample): each chain rebuilt through
+    Eq. (2) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``sweeps.track_wsl``), the BO
+    period re-picked by ``bloch.bo_from_modes`` as the pipeline would.
+
+    Columns: sample, each quantity, ``<WSLn>_mac`` per tracked WSL and ``bo_pair_changed``
+    (1 where the dominant pair is not the nominal chain's modes).
+    """
+    base = np.asarray(angles_deg, float)
+    nominal = build_chain("nominal", base, material, precompression_N, boundary, model)
+    labels = sorted({q.split("_")[0] for q in quantities if q.startswith("WSL")})
+    ref = wsl_reference(nominal, criteria) if labels else None
+    unknown = [w for w in labels if ref is not None and w not in ref.labels]
+    if unknown:
+        raise ValueError(f"quantities {unknown}: chain has WSLs {list(ref.labels)} only")  # type: ignore[union-attr]
+    want_bo = any(q.startswith("bo_") for q in quantities)
+    if want_bo and bo_excitation is None:
+        raise ValueError("BO quantities need the excitation that defines the dominant pair (bo_excitation)")
+    pair0, spectrum = None, None
+    if want_bo:
+        modes0 = eigenmodes(nominal)
+        b0 = bo_from_modes(nominal, bo_excitation, modes0)  # type: ignore[arg-type]
+        pair0 = (b0.mode_low, b0.mode_high)
+        spectrum = _DriveSpectrum(bo_excitation, 2.0 * float(modes0.freq_hz.max()))  # type: ignore[arg-type]
+    n = np.arange(1, base.size + 2)
+    rows = []
+    for s, err in enumerate(np.atleast_2d(errors_deg)):
+        ch = build_chain(f"sample{s}", fold_angle(base + err), material, precompression_N, boundary, model)
+        modes = eigenmodes(ch)
+        row: dict[str, float] = {"sample": s}
+        if ref is not None:
+            idx, mac = track_wsl(modes, ref)
+            for w in labels:
+                i = int(idx[ref.index(w)])
+                row[f"{w}_freq_hz"] = float(modes.freq_hz[i])
+                row[f"{w}_centre_particle"] = float((n * modes.shapes[:, i] ** 2).sum())
+                row[f"{w}_mac"] = float(mac[ref.index(w)])
+        if want_bo:
+            lo, hi, row["bo_period_s"] = _bo_pair(ch, modes, spectrum)  # type: ignore[arg-type]
+            for tag, i in (("low", lo), ("high", hi)):
+                row[f"bo_{tag}_freq_hz"] = float(modes.freq_hz[i])
+                row[f"bo_{tag}_centre_particle"] = float((n * modes.shapes[:, i] ** 2).sum())
+            row["bo_pair_changed"] = float((lo, hi) != pair0)
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    missing = [q for q in quantities if q not in out.columns]
+    if missing:
+        raise ValueError(f"unknown quantities {missing}; the Monte Carlo gives WSL<n>_freq_hz, "
+                         "WSL<n>_centre_particle, bo_period_s, bo_low/high_freq_hz, bo_low/high_centre_particle")
+    return out
+
+
+def _std_error_of_std(x: NDArray[np.float64]) -> float:
+    """Standard error of the sample standard deviation, s sqrt((kappa - 1) / (4 n)) with the
+    sample kurtosis kappa (exact to first order for any distribution with a fourth moment)."""
+    x = np.asarray(x, float)
+    d = x - x.mean()
+    m2 = float(np.mean(d**2))
+    if m2 == 0:
+        return 0.0
+    kappa = float(np.mean(d**4)) / m2**2
+    return math.sqrt(m2 * x.size / (x.size - 1)) * math.sqrt(max(kappa - 1.0, 0.0) / (4 * x.size))
+
+
+def _swap_fraction(samples: pd.DataFrame, quantity: str) -> float:
+    if quantity.startswith("WSL"):
+        return float((samples[f"{quantity.split('_')[0]}_mac"] < MAC_SWAP).mean())
+    if quantity.startswith("bo_"):
+        return float(samples["bo_pair_changed"].mean())
+    return 0.0
+
+
+def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material: Material,
+                      precompression_N: float, boundary: Boundary, quantities: Sequence[str],
+                      sigmas_deg: Sequence[float], n_samples: int, seed: int,
+                      model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+                      bo_excitation: Excitation | None = None, agree_rel: float = 0.1) -> pd.DataFrame:
+    """First-order sigma of each quantity against the Monte Carlo sigma at the same angle sigma
+    (errors uniform in +-sqrt(3) sigma, independent per contact), one row per (quantity, sigma).
+
+    Columns: quantity, sigma_deg, half_width_deg, nominal, first_order_sigma, mc_sigma,
+    mc_sigma_se (standard error of the MC sigma), linear_sigma_same_draws (sigma of the
+    first-order prediction Q0 + sum_j g_j e_j on the very chains sampled: free of sampling
+    noise in the comparison), nonlinear_rms (rms of Q - that prediction: zero for a linear
+    response, so nonlinear_rms / mc_sigma measures the breakdown directly), mc_mean_shift (MC
+    mean minus nominal: the second-order bias the first order misses), ratio (mc_sigma /
+    first_order_sigma),
+    agree (1 if |ratio - 1| <= agree_rel + 2 mc_sigma_se / mc_sigma), swap_fraction (share of
+    chains whose tracked WSL has MAC < 0.5 with the nominal shape, or whose dominant BO pair
+    changed), n_samples.
+    """
+    qs, nominal, grad = angle_gradients(table, quantities)
+    base = np.asarray(angles_deg, float)
+    if grad.shape[1] != base.size:
+        raise ValueError(f"sensitivity table has {grad.shape[1]} contacts, the chain {base.size}")
+    rows = []
+    for sigma in sigmas_deg:
+        hw = math.sqrt(3.0) * float(sigma)
+        if hw >= base.min():
+            raise ValueError(f"sensitivity.monte_carlo.sigmas_deg: sigma {sigma!r} deg gives errors up to "
+                             f"{hw:.4g} deg, beyond the smallest angle {base.min():g} deg (a line contact). "
+                             "Fix: lower it.")
+        err = _uniform_errors(np.full(base.size, hw), n_samples, seed)
+        smp = sample_quantities(base, material, precompression_N, boundary, err, qs, model, criteria,
+                                bo_excitation)
+        fo = first_order_sigma(grad, float(sigma))
+        eff = fold_angle(base[None, :] + err) - base[None, :]  # the errors the chains carry
+        for q, q0, s1, g in zip(qs, nominal, fo, grad):
+            x = smp[q].to_numpy(float)
+            lin = q0 + eff @ g  # the first-order prediction of each sampled chain
+            sd = float(np.std(x, ddof=1))
+            se = _std_error_of_std(x)
+            ratio = sd / s1 if s1 > 0 else float("nan")
+            rows.append({"quantity": q, "sigma_deg": float(sigma), "half_width_deg": hw, "nominal": q0,
+                         "first_order_sigma": float(s1), "mc_sigma": sd, "mc_sigma_se": se,
+                         "linear_sigma_same_draws": float(np.std(lin, ddof=1)),
+                         "nonlinear_rms": float(np.sqrt(np.mean((x - lin) ** 2))),
+                         "mc_mean_shift": float(x.mean() - q0), "ratio": ratio,
+                         "agree": int(abs(ratio - 1.0) <= agree_rel + 2 * se / sd) if sd > 0 else 0,
+                         "swap_fraction": _swap_fraction(smp, q), "n_samples": int(n_samples)})
+    return pd.DataFrame(rows)
+
+
+def allocate(gradient: NDArray[np.float64], sigma_target: float, cap_deg: NDArray[np.float64],
+             allocation: Allocation = "sensitivity_weighted") -> NDArray[np.float64]:
+    """Tolerances t_j (deg, half-widths of uniform errors) with sum_j g_j^2 t_j^2 / 3 =
+    sigma_target^2, each at most cap_j (module docstring). If even the caps meet the target,
+    the caps are returned (the quantity then needs no more than they give)."""
+    g = np.abs(np.asarray(gradient, float))
+    cap = np.asarray(cap_deg, float)
+    if not (math.isfinite(sigma_target) and sigma_target > 0):
+        raise ValueError(f"target sigma must be > 0, got {sigma_target!r}")
+    if allocation not in ALLOCATIONS:
+        raise ValueError(f"sensitivity.allocation must be one of {ALLOCATIONS}, got {allocation!r}")
+
+    def var(t: NDArray[np.float64]) -> float:
+        return float((g**2 * t**2).sum() / 3.0)
+
+    if var(cap) <= sigma_target**2:
+        return cap.copy()
+    if allocation == "equal":
+        shape = np.ones_like(g)
+    else:
+        with np.errstate(divide="ignore"):
+            shape = np.where(g > 0, g ** (-2.0 / 3.0), np.inf)
+
+    def tol(log_lam: float) -> NDArray[np.float64]:
+        return np.minimum(cap, math.exp(log_lam) * shape)
+
+    # var(tol(.)) rises monotonically from 0 to var(cap) > target: one root in log lambda
+    lo, hi = -200.0, 200.0
+    log_lam = brentq(lambda x: math.log(var(tol(x)) + 1e-300) - 2 * math.log(sigma_target), lo, hi,
+                     xtol=1e-12, rtol=1e-14, maxiter=500)
+    return tol(log_lam)
+
+
+def tolerance_budget(table: pd.DataFrame, angles_deg: Sequence[float], targets: Sequence[Target],
+                     max_tolerance_deg: float, allocation: Allocation = "sensitivity_weighted"
+                     ) -> pd.DataFrame:
+    """Per-contact tolerances for each target and for all targets together (quantity ``all``).
+
+    Columns: quantity, contact, angle_deg, derivative (per deg), nominal, target_half_width
+    (quantity units), coverage, target_sigma (= half-width / coverage), variance_share (g_j^2 /
+    sum g^2: each contact's share of the variance at equal angle errors), rank (1 = dominant),
+    tolerance_deg (allocated half-width), tolerance_equal_deg (the one tolerance for all contacts
+    that meets the target, capped likewise), allocation, sigma_at_tolerance (first-order sigma of
+    the quantity with the combined tolerances: at most the target sigma).
+    """
+    angles = np.asarray(angles_deg, float)
+    cap = np.minimum(float(max_tolerance_deg), 0.5 * angles)
+    qs, nominal, grad = angle_gradients(table, [t.quantity for t in targets])
+    rows, tols = [], []
+    for t, q0, g in zip(targets, nominal, grad):
+        half = t.absolute_half_width(q0)
+        st = half / t.coverage
+        tol = allocate(g, st, cap, allocation)
+        teq = allocate(g, st, cap, "equal")
+        tols.append(tol)
+        share = g**2 / (g**2).sum() if np.any(g) else np.zeros_like(g)
+        rank = np.empty(g.size, int)
+        rank[np.argsort(-share, kind="stable")] = np.arange(1, g.size + 1)
+        for j in range(g.size):
+            rows.append({"quantity": t.quantity, "contact": j + 1, "angle_deg": angles[j], "derivative": g[j],
+                         "nominal": q0, "target_half_width": half, "coverage": t.coverage, "target_sigma": st,
+                         "variance_share": share[j], "rank": int(rank[j]), "tolerance_deg": tol[j],
+                         "tolerance_equal_deg": teq[j], "allocation": allocation})
+    combined = np.min(np.vstack(tols), axis=0)
+    sig = {t.quantity: float(s) for t, s in zip(targets, first_order_sigma(grad, combined / math.sqrt(3.0)))}
+    for j in range(angles.size):
+        rows.append({"quantity": "all", "contact": j + 1, "angle_deg": angles[j], "tolerance_deg": combined[j],
+                     "tolerance_equal_deg": float(np.min([r["tolerance_equal_deg"] for r in rows
+                                                          if r["contact"] == j + 1 and r["quantity"] != "all"])),
+                     "allocation": allocation})
+    out = pd.DataFrame(rows)
+    out["sigma_at_tolerance"] = out["quantity"].map(sig)
+    return out
+
+
+def budget_check(budget: pd.DataFrame, targets: Sequence[Target], angles_deg: Sequence[float],
+                 material: Material, precompression_N: float, boundary: Boundary, n_samples: int, seed: int,
+                 model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+                 bo_excitation: Excitation | None = None) -> pd.DataFrame:
+    """Monte Carlo of the combined budget (errors uniform in +-tolerance_deg of the ``all``
+    rows, and in +-tolerance_equal_deg for the equal allocation): per target and allocation,
+    the MC sigma, the first-order sigma and the share of chains inside the target band."""
+    angles = np.asarray(angles_deg, float)
+    comb = budget[budget["quantity"] == "all"].sort_values("contact")
+    qs = [t.quantity for t in targets]
+    rows = []
+    for name, col in (("allocated", "tolerance_deg"), ("equal", "tolerance_equal_deg")):
+        tol = comb[col].to_numpy(float)
+        smp = sample_quantities(angles, material, precompression_N, boundary,
+                                _uniform_errors(tol, n_samples, seed), qs, model, criteria, bo_excitation)
+        for t in targets:
+            q0 = float(budget.loc[budget["quantity"] == t.quantity, "nominal"].iloc[0])
+            g = budget.loc[budget["quantity"] == t.quantity].sort_values("contact")["derivative"].to_numpy(float)
+            x = smp[t.quantity].to_numpy(float)
+            half = t.absolute_half_width(q0)
+            rows.append({"quantity": t.quantity, "tolerances": name, "nominal": q0, "target_half_width": half,
+                         "coverage": t.coverage, "first_order_sigma": float(first_order_sigma(g, tol / math.sqrt(3.0))[0]),
+                         "mc_sigma": float(np.std(x, ddof=1)), "mc_sigma_se": _std_error_of_std(x),
+                         "mc_fraction_within_target": float(np.mean(np.abs(x - q0) <= half)),
+                         "n_samples": int(n_samples)})
+    return pd.DataFrame(rows)

@@ -1,0 +1,82 @@
+type: object
+additionalProperties: false
+default: {}
+description: >
+  Analytic sensitivities of the linear chain (granular_wsl.analysis.sensitivity) and the angle
+  tolerance study built on them (granular_wsl.studies.tolerance): first-order sigma against a
+  Monte Carlo, and a per-contact tolerance budget for target accuracies.
+properties:
+  chains:
+    type: object
+    default: {}
+    description: >
+      Chains (keys of `chains` or `designs`) whose sensitivity table
+      results/tables/sensitivities_<chain>.csv is built by default.
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        bo_scene:
+          type: ["string", "null"]
+          default: null
+          description: >
+            A GMSP scene on this chain (a key of `scenes`) whose pulse picks the dominant
+            eigenmode pair of the BO period (bloch.bo_from_modes); null: no bo_* rows.
+  budgets:
+    type: object
+    default: {}
+    description: >
+      Scenes (keys of `scenes`, GMSP excitation) opting in to the tolerance study:
+      results/tables/tolerance_budget_<scene>.csv, tolerance_mc_<scene>.csv,
+      tolerance_budget_check_<scene>.csv and results/figures/tolerance_budget_<scene>.png/.pdf.
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [targets]
+      properties:
+        targets:
+          type: object
+          minProperties: 1
+          description: >
+            Quantity (a `quantity` of the sensitivity table, e.g. WSL1_freq_hz, bo_period_s,
+            bo_low_centre_particle) -> the accepted half-width, relative or absolute.
+          additionalProperties:
+            type: object
+            additionalProperties: false
+            properties:
+              relative: {type: number, exclusiveMinimum: 0, description: "Half-width as a fraction of the nominal value (0.01: within +-1 %)."}
+              absolute: {type: number, exclusiveMinimum: 0, description: "Half-width in the quantity's units (particles for *_centre_particle)."}
+        monte_carlo_quantities:
+          type: array
+          items: {type: string}
+          default: []
+          description: "Quantities compared first-order vs Monte Carlo besides the targets (e.g. WSL1_centre_particle)."
+  monte_carlo:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: First-order sigma against sampled chains (eigen-decompositions only).
+    properties:
+      sigmas_deg:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        default: [0.01, 0.03, 0.1, 0.2, 0.3, 0.5, 0.7217, 1.0, 1.5]
+        description: "Angle-error standard deviations, deg; errors uniform in +-sqrt(3) sigma (0.7217: the sweep's +-1.25 deg). sqrt(3) sigma must stay below the smallest angle."
+      samples: {type: integer, minimum: 10, default: 400, description: "Sampled chains per sigma (the same draws scaled for every sigma)."}
+      seed: {type: integer, minimum: 0, default: 13, description: "numpy default_rng seed of the draws."}
+      agree_rel: {type: number, exclusiveMinimum: 0, default: 0.1, description: "The two sigmas agree when |MC / first order - 1| <= this + 2 standard errors of the MC sigma."}
+  budget:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: How the tolerance of each contact is allocated (studies.tolerance docstring).
+    properties:
+      allocation:
+        enum: [sensitivity_weighted, equal]
+        default: sensitivity_weighted
+        description: "sensitivity_weighted: t_j ~ |dQ/d alpha_j|^(-2/3), least total setting effort; equal: one tolerance for all contacts."
+      coverage: {type: number, exclusiveMinimum: 0, default: 2.0, description: "Coverage factor k: the target half-width is k first-order sigmas (2: ~95 % of chains)."}
+      max_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: "Largest tolerance granted to any contact, deg (also capped at half the contact's angle)."}
+      check_samples: {type: integer, minimum: 10, default: 2000, description: "Sampled chains checking the allocated tolerances against the targets."}
+      seed: {type: integer, minimum: 0, default: 14, description: "numpy default_rng seed of the budget check."}
