@@ -84,11 +84,11 @@ def calibration_figure(labels: Sequence[str], nominal_hz: np.ndarray, measured_h
     return fig
 
 
-def tolerance_budget_figure(budget: pd.DataFrame, mc: pd.DataFrame, cap_deg: float) -> Figure:
-    """(a) allocated angle tolerance per contact for each target (bars, log scale) and for all
-    targets together (black ticks); (b) Monte Carlo sigma / first-order sigma against the angle
-    sigma for each quantity compared (grey: +-10 %)."""
-    fig, (a, b) = plotting.figure(2, width="double", aspect=0.36)
+def tolerance_budget_figure(budget: pd.DataFrame, mc: pd.DataFrame) -> Figure:
+    """(a) allocated angle tolerance per contact for each target (bars, log scale), for all
+    targets together (black ticks) and the cap (dotted); (b) Monte Carlo sigma / first-order
+    sigma against the angle sigma for each quantity compared (grey: +-10 %)."""
+    fig, (a, b) = plotting.figure(2, width="double", aspect=0.4, gridspec_kw={"width_ratios": [1.7, 1]})
     per = budget[budget["quantity"] != "all"]
     qs = list(dict.fromkeys(per["quantity"]))
     comb = budget[budget["quantity"] == "all"].sort_values("contact")
@@ -97,22 +97,22 @@ def tolerance_budget_figure(budget: pd.DataFrame, mc: pd.DataFrame, cap_deg: flo
     for k, q in enumerate(qs):
         d = per[per["quantity"] == q].sort_values("contact")
         a.bar(x - 0.4 + w * (k + 0.5), d["tolerance_deg"], width=w, label=q, color=f"C{k}")
-    a.plot(x, comb["tolerance_deg"], "_", color="black", ms=9, mew=1.5, label="all targets")
-    a.axhline(cap_deg, color="black", lw=0.6, ls=":")
+    a.plot(x, comb["tolerance_deg"], "_", color="black", ms=7, mew=1.5, label="all targets")
+    a.plot(x, comb["cap_deg"], ":", color="black", lw=0.8, label="cap")
     a.set_yscale("log")
-    a.set_xticks(x, [f"{c}\n{ang:g}°" for c, ang in zip(x, comb["angle_deg"])], fontsize=5)
-    a.set_xlabel("contact (from the actuator) and its angle")
+    a.set_ylim(top=3 * float(comb["cap_deg"].max()))
+    a.set_xticks(x, [f"{c}\n{ang:.3g}" for c, ang in zip(x, comb["angle_deg"])], fontsize=5)
+    a.set_xlabel("contact from the actuator (top) and its angle in deg (bottom)")
     a.set_ylabel("allowed angle error, half-width (deg)")
-    a.legend(fontsize=5.5, ncol=2)
+    a.legend(fontsize=5.5, ncol=3, loc="upper center")
     b.axhspan(0.9, 1.1, color="0.9", lw=0)
     for k, (q, d) in enumerate(mc.groupby("quantity", sort=False)):
-        b.plot(d["sigma_deg"], d["ratio"], "o-", ms=3, color=f"C{qs.index(q)}" if q in qs else f"C{len(qs) + k}",
-               label=q)
+        b.plot(d["sigma_deg"], d["ratio"], "o-", ms=3, color=f"C{k}", label=q)
     b.axhline(1.0, color="black", lw=0.6)
     b.set_xscale("log")
     b.set_xlabel("angle error σ per contact (deg)")
     b.set_ylabel("Monte Carlo σ / first-order σ (1)")
-    b.legend(fontsize=5.5)
+    b.legend(fontsize=5)
     plotting.panel_label(a, "a")
     plotting.panel_label(b, "b")
     return fig

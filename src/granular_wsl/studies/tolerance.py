@@ -31,9 +31,12 @@ sum_j g_j^2 t_j^2 / 3 = (T / k)^2. Two allocations:
   needs. Equal tolerances are reported alongside: an experimenter with one setting precision for
   all contacts needs the equal value.
 
-Each tolerance is capped at ``max_tolerance_deg`` and at half the contact's angle (an error of
-the angle's size folds through 0, outside Eq. 2); capped contacts leave more of the variance to
-the others (water filling). For several targets at once, a contact's tolerance is the smallest
+Each tolerance is capped at ``max_tolerance_deg``, at half the contact's angle (an error of
+the angle's size folds through 0, outside Eq. 2) and at the range over which first order holds
+(``linear_range_deg``, from ``first_order_vs_mc``) when ``budget_check`` shows the budget
+without it missing a target: the weighted allocation grants loose tolerances to contacts with
+small first-order effect, and these can reach errors where the dominant BO pair changes (the
+Fig. 5 linear design then keeps only 90 % of chains within +-5 % of T_B instead of 95 %). Capped contacts leave more of the variance to the others (water filling). For several targets at once, a contact's tolerance is the smallest
 over the targets, which meets every target (each constraint only tightens as t_j shrinks).
 ``budget_check`` samples the allocated tolerances to confirm the coverage.
 """
@@ -59,7 +62,8 @@ from granular_wsl.sweeps import fold_angle, track_wsl, wsl_reference
 from granular_wsl.wsl import WSLCriteria
 
 __all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities",
-           "first_order_vs_mc", "allocate", "tolerance_budget", "budget_check"]
+           "first_order_vs_mc", "linear_range_deg", "allocate", "tolerance_budget", "budget_check",
+           "ToleranceStudy", "tolerance_study"]
 
 Allocation = Literal["equal", "sensitivity_weighted"]
 ALLOCATIONS: tuple[str, ...] = ("equal", "sensitivity_weighted")
@@ -113,10 +117,10 @@ def _uniform_errors(half_width_deg: NDArray[np.float64], n_samples: int, seed: i
 class _DriveSpectrum:
     """|U0(f)| of ``bloch.drive_spectrum`` tabulated once on a grid of ``step_hz`` and
     interpolated (cubic): the spectrum of a pulse of length T varies on the scale 1/T (300 Hz
-    for the paper's GMSP), so a 10 Hz grid leaves a relative error ~1e-6, far below what
-    changes the dominant pair except at an exact tie."""
+    for the paper's GMSP), so a 20 Hz grid leaves a relative error ~(20/300)^4 ~ 2e-5, far
+    below what changes the dominant pair except at a near tie (tests compare the picks)."""
 
-    def __init__(self, exc: Excitation, f_max_hz: float, step_hz: float = 10.0) -> None:
+    def __init__(self, exc: Excitation, f_max_hz: float, step_hz: float = 20.0) -> None:
         from scipy.interpolate import CubicSpline
 
         f = np.arange(0.0, f_max_hz + 2 * step_hz, step_hz)
@@ -169,7 +173,7 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
         modes0 = eigenmodes(nominal)
         b0 = bo_from_modes(nominal, bo_excitation, modes0)  # type: ignore[arg-type]
         pair0 = (b0.mode_low, b0.mode_high)
-        spectrum = _DriveSpectrum(bo_excitation, 2.0 * float(modes0.freq_hz.max()))  # type: ignore[arg-type]
+        spectrum = _DriveSpectrum(bo_excitation, 1.5 * float(modes0.freq_hz.max()))  # type: ignore[arg-type]
     n = np.arange(1, base.size + 2)
     rows = []
     for s, err in enumerate(np.atleast_2d(errors_deg)):
@@ -269,6 +273,23 @@ def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material
     return pd.DataFrame(rows)
 
 
+def linear_range_deg(comparison: pd.DataFrame, quantities: Sequence[str]) -> float:
+    """The largest error half-width (deg) over which first order holds for every quantity:
+    sqrt(3) x the largest sigma up to which every row of ``first_order_vs_mc`` agrees."""
+    ok = []
+    for q in quantities:
+        d = comparison[comparison["quantity"] == q].sort_values("sigma_deg")
+        if d.empty:
+            raise ValueError(f"no first-order vs Monte Carlo rows for {q!r}")
+        bad = np.flatnonzero(d["agree"].to_numpy() == 0)
+        n_ok = int(bad[0]) if bad.size else len(d)
+        if n_ok == 0:
+            raise ValueError(f"{q}: first order and Monte Carlo disagree already at sigma = "
+                             f"{d['sigma_deg'].iloc[0]:g} deg. Fix: add smaller sensitivity.monte_carlo.sigmas_deg.")
+        ok.append(float(d["sigma_deg"].iloc[n_ok - 1]))
+    return math.sqrt(3.0) * min(ok)
+
+
 def allocate(gradient: NDArray[np.float64], sigma_target: float, cap_deg: NDArray[np.float64],
              allocation: Allocation = "sensitivity_weighted") -> NDArray[np.float64]:
     """Tolerances t_j (deg, half-widths of uniform errors) with sum_j g_j^2 t_j^2 / 3 =
@@ -303,8 +324,8 @@ def allocate(gradient: NDArray[np.float64], sigma_target: float, cap_deg: NDArra
 
 
 def tolerance_budget(table: pd.DataFrame, angles_deg: Sequence[float], targets: Sequence[Target],
-                     max_tolerance_deg: float, allocation: Allocation = "sensitivity_weighted"
-                     ) -> pd.DataFrame:
+                     max_tolerance_deg: float, allocation: Allocation = "sensitivity_weighted",
+                     linear_range: float | None = None) -> pd.DataFrame:
     """Per-contact tolerances for each target and for all targets together (quantity ``all``).
 
     Columns: quantity, contact, angle_deg, derivative (per deg), nominal, target_half_width
@@ -312,10 +333,14 @@ def tolerance_budget(table: pd.DataFrame, angles_deg: Sequence[float], targets: 
     sum g^2: each contact's share of the variance at equal angle errors), rank (1 = dominant),
     tolerance_deg (allocated half-width), tolerance_equal_deg (the one tolerance for all contacts
     that meets the target, capped likewise), allocation, sigma_at_tolerance (first-order sigma of
-    the quantity with the combined tolerances: at most the target sigma).
+    the quantity with the combined tolerances: at most the target sigma), cap_deg (the cap:
+    ``max_tolerance_deg``, half the angle, and ``linear_range`` (deg, from ``linear_range_deg``)
+    if given, so that no tolerance reaches where first order stops holding).
     """
     angles = np.asarray(angles_deg, float)
     cap = np.minimum(float(max_tolerance_deg), 0.5 * angles)
+    if linear_range is not None:
+        cap = np.minimum(cap, float(linear_range))
     qs, nominal, grad = angle_gradients(table, [t.quantity for t in targets])
     rows, tols = [], []
     for t, q0, g in zip(targets, nominal, grad):
@@ -341,6 +366,7 @@ def tolerance_budget(table: pd.DataFrame, angles_deg: Sequence[float], targets: 
                      "allocation": allocation})
     out = pd.DataFrame(rows)
     out["sigma_at_tolerance"] = out["quantity"].map(sig)
+    out["cap_deg"] = np.tile(cap, len(targets) + 1)
     return out
 
 
@@ -370,3 +396,49 @@ def budget_check(budget: pd.DataFrame, targets: Sequence[Target], angles_deg: Se
                          "mc_fraction_within_target": float(np.mean(np.abs(x - q0) <= half)),
                          "n_samples": int(n_samples)})
     return pd.DataFrame(rows)
+
+
+def _misses(check: pd.DataFrame, n_samples: int) -> bool:
+    """True if the allocated tolerances keep fewer chains inside a target than the coverage
+    promises for a Gaussian sum, erf(k / sqrt 2) (95.4 % for k = 2), by more than two binomial
+    standard errors of the Monte Carlo."""
+    a = check[check["tolerances"] == "allocated"]
+    p = np.array([math.erf(k / math.sqrt(2.0)) for k in a["coverage"]])
+    se = np.sqrt(p * (1 - p) / n_samples)
+    return bool(np.any(a["mc_fraction_within_target"].to_numpy() < p - 2 * se))
+
+
+@dataclass(frozen=True)
+class ToleranceStudy:
+    """The three tables of one scene's tolerance study and the range where first order holds."""
+
+    comparison: pd.DataFrame  # first_order_vs_mc
+    budget: pd.DataFrame  # tolerance_budget
+    check: pd.DataFrame  # budget_check
+    linear_range_deg: float
+
+
+def tolerance_study(table: pd.DataFrame, angles_deg: Sequence[float], targets: Sequence[Target],
+                    extra_quantities: Sequence[str], sigmas_deg: Sequence[float], mc_samples: int, mc_seed: int,
+                    agree_rel: float, max_tolerance_deg: float, allocation: Allocation, check_samples: int,
+                    check_seed: int, material: Material, precompression_N: float, boundary: Boundary,
+                    model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+                    bo_excitation: Excitation | None = None) -> ToleranceStudy:
+    """First order vs Monte Carlo for the targets and ``extra_quantities``, the budget and its
+    Monte Carlo check; if the check misses a target's coverage, the budget again with every
+    tolerance capped at the first-order range (``linear_range_deg``), and its check."""
+    physics = dict(material=material, precompression_N=precompression_N, boundary=boundary, model=model,
+                   criteria=criteria, bo_excitation=bo_excitation)
+    qs = list(dict.fromkeys([t.quantity for t in targets] + list(extra_quantities)))
+    cmp = first_order_vs_mc(table, angles_deg, quantities=qs, sigmas_deg=sigmas_deg, n_samples=mc_samples,
+                            seed=mc_seed, agree_rel=agree_rel, **physics)  # type: ignore[arg-type]
+    lin = linear_range_deg(cmp, [t.quantity for t in targets])
+    budget = tolerance_budget(table, angles_deg, targets, max_tolerance_deg, allocation)
+    check = budget_check(budget, targets, angles_deg, n_samples=check_samples, seed=check_seed,
+                         **physics)  # type: ignore[arg-type]
+    if _misses(check, check_samples):  # loose tolerances reached the nonlinear range: cap them there
+        budget = tolerance_budget(table, angles_deg, targets, max_tolerance_deg, allocation, lin)
+        check = budget_check(budget, targets, angles_deg, n_samples=check_samples, seed=check_seed,
+                             **physics)  # type: ignore[arg-type]
+    budget["linear_cap_applied"] = int(bool(np.any(budget["cap_deg"] <= lin)))
+    return ToleranceStudy(cmp, budget, check, lin)
