@@ -25,6 +25,7 @@ include: "workflow/rules/studies_design.smk"
 include: "workflow/rules/studies_experiment.smk"
 include: "workflow/rules/studies_sweeps.smk"
 include: "workflow/rules/studies_verification.smk"
+include: "workflow/rules/studies_tolerance.smk"
 include: "workflow/rules/plotting.smk"
 
 

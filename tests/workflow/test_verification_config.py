@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 import yaml
+from wfcopy import snakemake, tiny_config, workflow_copy
 
 from granular_wsl.pipeline.io import read_csv
-from wfcopy import snakemake, tiny_config, workflow_copy
 
 pytestmark = pytest.mark.slow
 
