@@ -30,11 +30,11 @@ set-resources:
   simulate_full_model:
     runtime: "30 * attempt"
     mem_mb: "2000 * attempt"
-  sweep_amplitude:
-    runtime: "30 * attempt"
+  sweep_amplitude:             # per point; a group job asks for the sum over its points
+    runtime: "10 * attempt"
     mem_mb: "2000 * attempt"
   sweep_angle_tolerance:
-    runtime: "30 * attempt"
+    runtime: "10 * attempt"
     mem_mb: "2000 * attempt"
   design_search:
     runtime: "60 * attempt"
@@ -46,10 +46,20 @@ set-resources:
     runtime: "60 * attempt"
     mem_mb: "2000 * attempt"
 
-# Thousands of sweep points: each job is a few seconds of work after ~2 s of Python start-up, so
-# submit them in batches of 50 per SLURM job (one `group` job runs its members one after another).
+# Thousands of sweep points: each job is a few seconds of work after several seconds of Snakemake
+# and Python start-up, so submit them in batches of 20 per SLURM job (`group-components`).
+# Snakemake sizes a group job for its members running side by side (20 CPUs, 20 x mem_mb) unless
+# a per-job limit is given, but the plugin (2.8.0) runs a group's members one after another
+# (it starts the job's Snakemake with --jobs 1). So `resources` caps every SLURM job at 1 CPU and
+# `set-resource-scopes` makes that a per-job cap (not one on all running jobs together): a group
+# job then asks for 1 CPU, the largest member's mem_mb and the sum of the members' runtimes
+# (20 x 10 min). Rules asking for more than 1 CPU would need this cap raised.
 groups:
   - sweep_amplitude=sweeps
   - sweep_angle_tolerance=sweeps
 group-components:
-  - sweeps=50
+  - sweeps=20
+resources:
+  - cpus_per_task=1
+set-resource-scopes:
+  - cpus_per_task=local

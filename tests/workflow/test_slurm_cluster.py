@@ -1,0 +1,270 @@
+"""Real runs on a SLURM cluster through `--profile profiles/slurm` (marked `slurm`, `slow`).
+
+Needs a running cluster: `tests/cluster/local_slurm.sh start` (root; .ci/run does it) starts a
+one-node one on this machine. Without sbatch, a cluster or the executor plugin, every test here
+skips with the reason.
+
+Three Snakemake runs of one pipeline slice (contact law table, the paper chain's eigenmodes, the
+chirp scene's WSL tables, the angle-tolerance sweep grown to 8 points by a --configfile overlay),
+started side by side, each in its own copy of the workflow:
+  * `local`: `--cores 2`, the reference;
+  * `faults`: through the profile, while a watcher cancels the contact_law job with `scancel`
+    once it runs and SIGKILLs the simulate job's script process on the node; the profile's
+    `retries` must resubmit both and the tables must equal the local ones byte for byte;
+  * `fail`: contact_law only, in a copy whose script writes part of its table and then exits 1
+    on every attempt; the run must stop naming the rule, the SLURM job id and its log, with no
+    table left behind.
+The cluster runs are given the test overrides of tests/cluster/profile (status checks 1 s after
+submission instead of the plugin's 40 s, squeue instead of sacct: there is no accounting daemon).
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import shutil
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from wfcopy import ROOT, SNAKEMAKE, workflow_copy
+
+PROFILE = ROOT / "profiles" / "slurm"
+TEST_PROFILE = ROOT / "tests" / "cluster" / "profile"
+CLUSTER_SCRIPT = ROOT / "tests" / "cluster" / "local_slurm.sh"
+
+N_SWEEP = 8
+OVERLAY = {"sweeps": {"angle_tolerance": {"default": {
+    "half_widths_deg": [1.25], "seeds": list(range(N_SWEEP)), "samples_per_seed": 20, "nonlinear_per_seed": 0}}}}
+TABLES = [
+    "results/tables/contact_law.csv",
+    "results/tables/eigenmodes_paper.csv",
+    "results/wsl/psd_chirp.csv",
+    "results/wsl/eigen_chirp.csv",
+    "results/tables/angle_tolerance.csv",
+    "results/tables/angle_tolerance_summary.csv",
+]
+TARGETS = [t for t in TABLES if not t.endswith("_summary.csv")]
+#: jobs of the slice besides the sweep points (chain, contact_law, eigenmodes, simulate, psd,
+#: wsl_psd, wsl_eigen, angle_tolerance_table): one SLURM job each
+N_SINGLE_JOBS = 8
+RUN_TIMEOUT_S = 600
+
+FAILING_SCRIPT = '''"""Fault injection (tests/workflow/test_slurm_cluster.py): part of the table, then exit 1."""
+from pathlib import Path
+
+Path(snakemake.output.table).write_text("alpha_deg,beta\\n1.0,")
+raise SystemExit("injected failure: contact_law fails on every attempt")
+'''
+
+
+def _cluster_problem() -> str | None:
+    """Why the cluster tests cannot run here, or None."""
+    if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
+        return "snakemake-executor-plugin-slurm not installed (pip install -e '.[test]')"
+    if shutil.which("sbatch") is None or shutil.which("squeue") is None:
+        return ("no SLURM client (sbatch/squeue) on PATH; as root, start a local cluster with "
+                f"{CLUSTER_SCRIPT.relative_to(ROOT)} start")
+    st = subprocess.run(["bash", str(CLUSTER_SCRIPT), "status"], capture_output=True, text=True, timeout=60)
+    if st.returncode != 0:
+        return (f"no SLURM cluster answering ({(st.stderr or st.stdout).strip()}); as root, start one with "
+                f"{CLUSTER_SCRIPT.relative_to(ROOT)} start")
+    return None
+
+
+_PROBLEM = _cluster_problem()
+pytestmark = [pytest.mark.slurm, pytest.mark.slow,
+              pytest.mark.skipif(_PROBLEM is not None, reason=_PROBLEM or "")]
+
+
+# ---------------------------------------------------------------- cluster helpers
+
+def _squeue(wd: Path) -> list[dict[str, str]]:
+    """Jobs (any state slurmctld still remembers) whose working directory is ``wd``."""
+    out = subprocess.run(["squeue", "-h", "-t", "all", "-o", "%i|%T|%k|%Z"], capture_output=True,
+                         text=True, timeout=30).stdout
+    jobs = []
+    for line in out.splitlines():
+        jid, state, comment, workdir = line.split("|", 3)
+        if Path(workdir) == wd:
+            jobs.append({"id": jid, "state": state, "comment": comment})
+    return jobs
+
+
+def _job_processes(job_id: str) -> list[tuple[int, str]]:
+    """(pid, command line) of the processes on this node that run inside SLURM job ``job_id``."""
+    procs = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            env = (d / "environ").read_bytes().split(b"\0")
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if f"SLURM_JOB_ID={job_id}".encode() in env:
+            procs.append((int(d.name), cmd))
+    return procs
+
+
+class FaultInjector(threading.Thread):
+    """Watches the jobs of one run: `scancel`s the first contact_law job once it has run 1 s,
+    SIGKILLs the script process (`...simulate.py`) of the first simulate job. Records what it did."""
+
+    def __init__(self, wd: Path):
+        super().__init__(daemon=True)
+        self.wd, self.done = wd, threading.Event()
+        self.cancelled: str | None = None
+        self.killed: tuple[str, int] | None = None
+        self.running_since: dict[str, float] = {}
+
+    def run(self) -> None:
+        while not self.done.is_set() and not (self.cancelled and self.killed):
+            for job in _squeue(self.wd):
+                if job["state"] != "RUNNING":
+                    continue
+                t0 = self.running_since.setdefault(job["id"], time.monotonic())
+                if job["comment"] == "rule_contact_law" and self.cancelled is None \
+                        and time.monotonic() - t0 > 1.0:
+                    subprocess.run(["scancel", job["id"]], check=True, timeout=30)
+                    self.cancelled = job["id"]
+                elif job["comment"].startswith("rule_simulate") and self.killed is None:
+                    for pid, cmd in _job_processes(job["id"]):
+                        if cmd.rstrip().endswith("simulate.py"):
+                            os.kill(pid, signal.SIGKILL)
+                            self.killed = (job["id"], pid)
+                            break
+            time.sleep(0.2)
+
+
+# ---------------------------------------------------------------- the three runs
+
+def _start(wd: Path, *args: str) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    return subprocess.Popen([*SNAKEMAKE, *args], cwd=wd, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+
+
+def _cluster_args() -> list[str]:
+    return ["--profile", str(PROFILE), "--workflow-profile", str(TEST_PROFILE)]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("slurm_cluster")
+    overlay = base / "overlay.yaml"
+    overlay.write_text(yaml.safe_dump(OVERLAY, sort_keys=False))
+    shipped = (ROOT / "config.yaml").read_text()
+    wds = {name: workflow_copy(base / name, shipped) for name in ("local", "faults", "fail")}
+    (wds["fail"] / "workflow" / "scripts" / "contact_law.py").write_text(FAILING_SCRIPT)
+    conf = ["--configfile", str(overlay)]
+    t0 = time.monotonic()
+    procs = {
+        "local": _start(wds["local"], *TARGETS, "--cores", "2", *conf),
+        "faults": _start(wds["faults"], *TARGETS, *_cluster_args(), *conf),
+        "fail": _start(wds["fail"], "results/tables/contact_law.csv", *_cluster_args(), *conf),
+    }
+    injector = FaultInjector(wds["faults"])
+    injector.start()
+    out, wall = {}, {}
+    try:
+        for name, p in procs.items():
+            out[name] = p.communicate(timeout=RUN_TIMEOUT_S)[0]
+            wall[name] = time.monotonic() - t0
+    finally:
+        injector.done.set()
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)  # snakemake cancels its SLURM jobs
+                p.wait(timeout=120)
+    return {name: {"wd": wds[name], "rc": procs[name].returncode, "out": out[name], "wall_s": wall[name]}
+            for name in procs} | {"injector": injector}
+
+
+SUBMIT = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: (\S+)\)\.")
+
+
+def _submissions(out: str) -> list[tuple[str, str, Path]]:
+    """(name, SLURM job id, SLURM log) of every sbatch call the run reports: name is the rule,
+    or `group_<group>` for a group job (read from the plugin's log directory layout)."""
+    subs = []
+    for jid, log in SUBMIT.findall(out):
+        m = re.search(r"/slurm_logs/(rule_(\w+?)|group_(\w+?)_\w+)/", log)
+        name = m.group(2) if m and m.group(2) else f"group_{m.group(3)}" if m else "?"
+        subs.append((name, jid, Path(log)))
+    return subs
+
+
+def _assert_ok(run: dict) -> None:
+    assert run["rc"] == 0, run["out"][-4000:]
+
+
+# ---------------------------------------------------------------- tests
+
+def test_local_reference_run_completes(runs):
+    _assert_ok(runs["local"])
+    for t in TABLES:
+        assert (runs["local"]["wd"] / t).is_file(), t
+
+
+def test_cluster_tables_equal_local_tables_byte_for_byte(runs):
+    """Through SLURM, with a cancelled and a killed job on the way, the slice gives the same CSVs."""
+    _assert_ok(runs["faults"])
+    local, cluster = runs["local"]["wd"], runs["faults"]["wd"]
+    parts = sorted(p.relative_to(local) for p in (local / "results" / "sweeps").rglob("*.csv"))
+    assert len(parts) == N_SWEEP
+    for t in [*TABLES, *map(str, parts)]:
+        a, b = (local / t).read_bytes(), (cluster / t).read_bytes()
+        assert a == b, f"{t}: cluster table differs from the local one"
+
+
+def test_cancelled_job_is_retried(runs):
+    inj, run = runs["injector"], runs["faults"]
+    assert inj.cancelled is not None, "the watcher never saw contact_law running"
+    subs = [s for s in _submissions(run["out"]) if s[0] == "contact_law"]
+    assert [s[1] for s in subs][0] == inj.cancelled and len(subs) == 2, subs
+    assert f"SLURM-job '{inj.cancelled}' failed, SLURM status is: 'CANCELLED'" in run["out"]
+    _assert_ok(run)
+
+
+def test_killed_process_is_retried(runs):
+    inj, run = runs["injector"], runs["faults"]
+    assert inj.killed is not None, "the watcher never saw simulate's script process"
+    subs = [s for s in _submissions(run["out"]) if s[0] == "simulate"]
+    assert subs[0][1] == inj.killed[0] and len(subs) == 2, subs
+    assert f"SLURM-job '{inj.killed[0]}' failed, SLURM status is: 'FAILED'" in run["out"]
+    _assert_ok(run)
+
+
+def test_sweep_points_share_one_slurm_job(runs):
+    """Counts the sbatch calls: one per single job, one for all 8 sweep points, one per retry;
+    slurmctld's own list of the run's jobs agrees, and the group job's SLURM log ran all 8."""
+    run = runs["faults"]
+    subs = _submissions(run["out"])
+    groups = [s for s in subs if s[0] == "group_sweeps"]
+    assert len(groups) == 1, subs
+    assert len(subs) == N_SINGLE_JOBS + 1 + 2, subs  # + the two retries
+    assert len(_squeue(run["wd"])) == len(subs)
+    group_log = groups[0][2].read_text()
+    points = set(re.findall(r"wildcards: half_width_deg=1\.25, seed=(\d+)", group_log))
+    assert points == {str(i) for i in range(N_SWEEP)}, group_log[-3000:]
+    assert group_log.count("(Rule: sweep_angle_tolerance)") >= N_SWEEP
+
+
+def test_job_failing_every_attempt_stops_the_run_with_its_id_and_log(runs):
+    run = runs["fail"]
+    assert run["rc"] != 0
+    subs = _submissions(run["out"])
+    assert [s[0] for s in subs] == ["contact_law"] * 3, subs  # retries: 2
+    last_id, last_log = subs[-1][1], subs[-1][2]
+    out = run["out"]
+    assert "Error in rule contact_law:" in out
+    assert f"SLURM-job '{last_id}' failed" in out
+    assert str(last_log) in out and last_log.is_file()
+    assert "injected failure" in last_log.read_text()
+    assert not (run["wd"] / "results" / "tables" / "contact_law.csv").exists()
