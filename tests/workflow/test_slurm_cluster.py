@@ -256,6 +256,21 @@ def test_sweep_points_share_one_slurm_job(runs):
     assert group_log.count("(Rule: sweep_angle_tolerance)") >= N_SWEEP
 
 
+def test_group_job_asks_for_one_cpu_and_the_summed_runtime(runs):
+    """The group job's members run one after another (the plugin gives the job's Snakemake
+    --jobs 1): the profile's per-job CPU cap makes the request 1 CPU, one member's memory and
+    N_SWEEP x one member's runtime, not N_SWEEP CPUs side by side."""
+    (_, jid, _), = [s for s in _submissions(runs["faults"]["out"]) if s[0] == "group_sweeps"]
+    info = subprocess.run(["scontrol", "show", "job", jid], capture_output=True, text=True, timeout=30).stdout
+    with open(PROFILE / "config.yaml") as f:
+        member = yaml.safe_load(f)["set-resources"]["sweep_angle_tolerance"]
+    at1 = lambda expr: int(eval(str(expr), {"__builtins__": {}}, {"attempt": 1}))  # noqa: E731
+    assert re.search(r"\bNumCPUs=1\b", info), info
+    assert f"mem={at1(member['mem_mb'])}M" in info, info
+    h, m = divmod(N_SWEEP * at1(member["runtime"]), 60)
+    assert f"TimeLimit={h:02d}:{m:02d}:00" in info, info
+
+
 def test_job_failing_every_attempt_stops_the_run_with_its_id_and_log(runs):
     run = runs["fail"]
     assert run["rc"] != 0
