@@ -1,47 +1,73 @@
-"""Speed of the compiled DOP853 path against scipy's solve_ivp(RK45) with a Python right-hand side.
+"""Speed of the compiled DOP853 path against scipy's solve_ivp with a Python right-hand side.
 
 Problem: the paper's chain (21 cylinders, F0 = 100 N, tau = 12.5 ms), a 5-30 kHz chirp over
 10 ms whose amplitude makes the linearised chain transmit 0.55 N, sampled every 1 us.
-Error: max |v - v_ref| / max |v_ref| against the compiled path at rtol = atol = 1e-13 (its own
-error is bounded by its difference to rtol = 1e-12, printed). For each method the loosest
-tolerance on a half-decade grid that reaches 1e-6 is found, then both are timed side by side
-(median CPU time of the calling thread over several runs, which a busy shared machine
-distorts far less than wall time) and the ratio is printed on the last line.
+Error: max |v - v_ref| / max |v_ref| against one reference for every method, the compiled path
+at rtol = atol = 1e-13 (its own error is bounded by its difference to rtol = 1e-12, printed).
+For each method the loosest tolerance on a half-decade grid that reaches 1e-6 is found.
+
+Baselines, both with the Python right-hand side ``dynamics.make_rhs``:
+- SciPy RK45 at its own loosest tolerance (what solve_ivp does by default);
+- SciPy DOP853 at the compiled path's tolerance: the same tableau, error norm and step control,
+  so the same steps (checked: steps and right-hand-side counts printed side by side); the ratio
+  to it is what compilation alone buys, the rest of the RK45 ratio is the better algorithm.
+
+Timing (CPU time of the calling thread, which a busy shared machine distorts less than wall
+time): the compiled path is warmed first (the first calls fault in fresh output memory and
+settle the allocator; the page faults per call are printed), then ROUNDS interleaved rounds,
+each timing the compiled whole call CALLS times (median) and each baseline once, so a change
+of load hits all of them alike. Printed per round and as median [min-max] over the rounds; the
+speed-up on the last line is the median of the per-round ratios.
 
 Also printed: a flop-count lower bound for DOP853 at the step count it takes (op counts times
 the best throughput of each kind of operation measured on this machine), see README
 "Numerics" section.
 
-    python benchmarks/speed.py            # ~30 s
+    python benchmarks/speed.py            # ~1 min
 """
 from __future__ import annotations
 
+import resource
 import statistics
 import sys
 import time
 
 import numpy as np
+from scipy import integrate
 from scipy.integrate import solve_ivp
 
-from granular_wsl import dynamics, fast, numerics
+from granular_wsl import dynamics, numerics
 
 TARGET = 1e-6
 DURATION = 10e-3
 RTOLS = [10 ** (-k / 2) for k in range(10, 23)]  # 1e-5 ... 1e-11
+ROUNDS = 5
+CALLS = 9  # compiled whole calls per round
+WARM = 5
 
 
-def rk45(chain, exc, model, t_grid, rtol):
+def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
+    """(v, CPU s, steps, rhs) of solve_ivp(method) with the Python right-hand side."""
     n = chain.n_particles
     A, om = dynamics.velocity_scale(chain, exc)
     atol = np.r_[np.full(n, rtol * A), np.full(n, rtol * A * om)]
     rhs = dynamics.make_rhs(chain, exc, model)
+    n_steps = 0
+
+    class Counting(getattr(integrate, method)):  # counts accepted steps
+        def step(self):
+            nonlocal n_steps
+            msg = super().step()
+            n_steps += 1
+            return msg
+
     c0 = time.thread_time()
-    sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method="RK45", t_eval=t_grid,
+    sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method=Counting, t_eval=t_grid,
                     rtol=rtol, atol=atol)
     cpu = time.thread_time() - c0
     if not sol.success:
         raise RuntimeError(sol.message)
-    return sol.y[n:].T, cpu, int(sol.nfev)
+    return sol.y[n:].T, cpu, n_steps, int(sol.nfev)
 
 
 def fast_run(chain, exc, model, rtol, with_cpu=False):
@@ -49,6 +75,14 @@ def fast_run(chain, exc, model, rtol, with_cpu=False):
     sim = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", rtol, rtol), DURATION)
     cpu = time.thread_time() - c0
     return (sim, cpu) if with_cpu else sim
+
+
+def minor_faults() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
+def span(xs, scale=1.0, fmt=".2f") -> str:
+    return f"{statistics.median(xs) * scale:{fmt}} [{min(xs) * scale:{fmt}}-{max(xs) * scale:{fmt}}]"
 
 
 def main() -> None:
@@ -67,35 +101,68 @@ def main() -> None:
         if e <= TARGET:
             r_fast, e_fast, sim_fast = r, e, s
             break
-    kernel, whole = [], []
-    for _ in range(21):
-        sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
-        kernel.append(sim.wall_time_s)
-        whole.append(cpu)
-    t_kernel = statistics.median(kernel)
-    t_fast = statistics.median(whole)
 
     # loosest tolerance reaching the target, scipy RK45 with the Python right-hand side
     for r in RTOLS[2:]:
-        v, w, nfev = rk45(chain, exc, model, ref.t, r)
+        v, w, st, nfev = scipy_python_rhs("RK45", chain, exc, model, ref.t, r)
         e = numerics.rel_velocity_error(v, ref.v)
-        print(f"  scipy RK45    rtol={r:.1e}: error {e:.2e}, {nfev} rhs, {w:.2f} s")
+        print(f"  scipy RK45    rtol={r:.1e}: error {e:.2e}, {st} steps, {nfev} rhs, {w:.2f} s")
         if e <= TARGET:
-            r_rk, e_rk = r, e
+            r_rk, e_rk, st_rk, nfev_rk = r, e, st, nfev
             break
-    t_rk = statistics.median([w] + [rk45(chain, exc, model, ref.t, r_rk)[1] for _ in range(2)])
+    # scipy DOP853 with the Python right-hand side at the compiled path's tolerance
+    v, w, st_dp, nfev_dp = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)
+    e_dp = numerics.rel_velocity_error(v, ref.v)
+    same = "same steps as dop853-numba" if (st_dp, nfev_dp) == (sim_fast.n_steps, sim_fast.n_rhs) else \
+        f"DIFFERENT steps from dop853-numba ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)"
+    print(f"  scipy DOP853  rtol={r_fast:.1e}: error {e_dp:.2e}, {st_dp} steps, {nfev_dp} rhs, {w:.2f} s ({same})")
 
+    # warm the compiled whole call: its first calls fault in fresh output memory
+    faults = []
+    for _ in range(WARM):
+        f0 = minor_faults()
+        fast_run(chain, exc, model, r_fast)
+        faults.append(minor_faults() - f0)
+    print(f"page faults of the first {WARM} whole calls: {faults} (3.4 MB of output = 820 pages of 4 KiB)")
+    rounds = []
+    fault_timed = 0
+    for k in range(ROUNDS):
+        whole, kernel = [], []
+        for _ in range(CALLS):
+            f0 = minor_faults()
+            sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
+            fault_timed += minor_faults() - f0
+            whole.append(cpu)
+            kernel.append(sim.wall_time_s)
+            del sim
+        t_rk = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
+        t_dp = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
+        rnd = dict(fast=statistics.median(whole), kernel=statistics.median(kernel), rk=t_rk, dp=t_dp)
+        rounds.append(rnd)
+        print(f"  round {k + 1}: dop853-numba {rnd['fast'] * 1e3:.2f} ms (kernel {rnd['kernel'] * 1e3:.2f} ms), "
+              f"RK45 {t_rk:.3f} s, DOP853-python {t_dp:.3f} s -> {t_rk / rnd['fast']:.0f}x, {t_dp / rnd['fast']:.0f}x")
+    t_fast = statistics.median(r["fast"] for r in rounds)
+    t_kernel = statistics.median(r["kernel"] for r in rounds)
     lb = numerics.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
-    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine), median")
-    print(f"dop853-numba: rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call {t_fast * 1e3:.2f} ms, "
-          f"compiled kernel alone {t_kernel * 1e3:.2f} ms (wall) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
-    print(f"scipy RK45  : rtol={r_rk:.1e} error {e_rk:.2e}  solve_ivp call {t_rk:.3f} s")
+    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
+          f"median [min-max] over {ROUNDS} interleaved rounds; page faults in the timed calls: {fault_timed}")
+    print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call "
+          f"{span([r['fast'] for r in rounds], 1e3)} ms, compiled kernel alone "
+          f"{span([r['kernel'] for r in rounds], 1e3)} ms (wall) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+    print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
+          f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
+    print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
+          f"{span([r['rk'] for r in rounds], 1, '.3f')} s ({st_rk} steps, {nfev_rk} rhs)")
     print(f"flop-count lower bound at {sim_fast.n_steps} steps: {lb['total_s'] * 1e3:.2f} ms "
           f"(rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
           f"kernel/bound = {t_kernel / lb['total_s']:.2f}, whole call/bound = {t_fast / lb['total_s']:.2f}")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
-    print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {t_rk / t_fast:.0f}")
+    dp_ratio = [r["dp"] / r["fast"] for r in rounds]
+    print(f"speed-up vs scipy DOP853 (same steps, Python rhs): {span(dp_ratio, 1, '.0f')} (compilation alone)")
+    rk_ratio = [r["rk"] / r["fast"] for r in rounds]
+    print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {statistics.median(rk_ratio):.0f} "
+          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f})")
     sys.stdout.flush()
 
 
