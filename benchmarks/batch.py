@@ -1,16 +1,23 @@
 """Batch path: M = 256 chains (a sweep over drive amplitude, the 40-degree contact angle and the
-chirp's end frequency) advanced in one call of ``fast.simulate_batch`` on all cores.
+chirp's end frequency) advanced in one call of ``fast.simulate_batch``.
 
 Same problem as benchmarks/speed.py (10 ms chirp, 1 us sampling, velocities of all 21 particles
 stored), default tolerance rtol = atol = 1e-8 (relative velocity error ~3e-7 < 1e-6, checked
-here on the hardest chain against rtol = 1e-12). Prints per-chain wall time and per-chain CPU
-time (all threads), for lock-step groups (lanes=16, the default) and independent steps
-(lanes=1), each run 3 times; the last line is the median per-chain wall time of lanes=16.
+here on the strongest-driven chain against rtol = 1e-12). Every run times the WHOLE call
+(packing the chains' parameters and fresh output memory included) and prints, per chain, its
+wall time, the compiled kernel's wall time and the process CPU time (all threads), and the
+effective parallelism CPU / wall (about the thread count when every thread had a core of its
+own; about 1 when other work held the other core). Configurations: lock-step groups (lanes=16,
+the default) on all numba threads and on one thread, and independent steps (lanes=1) on all
+threads, in REPEATS interleaved rounds; medians [min-max] are printed. The per-chain CPU time
+is the figure a rerun on a busy shared machine reproduces best; the wall time follows how many
+cores were free. The last line is the median whole-call wall time per chain of lanes=16.
 
-    python benchmarks/batch.py          # ~20 s, 430 MB of output arrays
+    python benchmarks/batch.py          # ~1 min, 430 MB of output arrays per call
 """
 from __future__ import annotations
 
+import os
 import statistics
 import time
 
@@ -61,31 +68,49 @@ def main() -> None:
     # time the integrator on memory the machine has touched before (as any long-running host).
     print(f"first touch of {out_bytes / 1e6:.0f} MB (output size): {first_touch_s(out_bytes):.3f} s; "
           f"again: {first_touch_s(out_bytes):.3f} s")
-    print(f"numba threads: {numba.get_num_threads()}")
-    medians = {}
+    threads = numba.get_num_threads()
+    print(f"numba threads: {threads}; load average {os.getloadavg()[0]:.1f} "
+          f"(on a shared machine other work takes cores: see the effective parallelism)")
+    configs = [(16, threads), (16, 1), (1, threads)] if threads > 1 else [(16, 1), (1, 1)]
     for lanes in (16, 1):
         fast.simulate_batch(chains[:2], excs[:2], model, solver, 1e-3, lanes=lanes)  # load/compile
-        walls = []
-        for rep in range(REPEATS):
+    runs = {c: [] for c in configs}
+    res = None
+    for rep in range(REPEATS):
+        for lanes, nth in configs:
+            numba.set_num_threads(nth)
             res = None  # free the previous output first, so every run reuses the same memory
             c0 = time.process_time()
+            w0 = time.perf_counter()
             res = fast.simulate_batch(chains, excs, model, solver, DURATION, lanes=lanes)
+            wall = time.perf_counter() - w0
             cpu = time.process_time() - c0
-            walls.append(res.wall_time_s)
-            print(f"  lanes={lanes:2d}: wall {res.wall_time_s:.3f} s -> {res.wall_time_s / M * 1e3:.2f} ms per chain "
-                  f"(CPU {cpu / M * 1e3:.2f} ms per chain over {res.n_threads} threads); "
-                  f"steps {res.n_steps.min()}-{res.n_steps.max()}")
-        worst = int(np.argmax(np.abs(res.v).max(axis=(1, 2))))
-        ref = dynamics.simulate(chains[worst], excs[worst], model,
-                                dynamics.Solver("dop853-numba", 1e-12, 1e-12), DURATION)
-        err = numerics.rel_velocity_error(res.v[worst], ref.v)
-        medians[lanes] = statistics.median(walls) / M
-        print(f"lanes={lanes:2d}: median {medians[lanes] * 1e3:.2f} ms per chain; error of the strongest-driven "
-              f"chain {err:.1e} (against rtol 1e-12)")
-        del res
-    print(f"threading layer: {numba.threading_layer()}")
-    print(f"per-chain wall time at M={M}, all {chains[0].n_particles} velocities stored (lanes=16, default), "
-          f"median of {REPEATS}: {medians[16] * 1e3:.2f} ms (target <= 2 ms)")
+            runs[(lanes, nth)].append((wall / M, res.wall_time_s / M, cpu / M))
+            print(f"  round {rep + 1} lanes={lanes:2d} threads={nth}: whole call {wall / M * 1e3:.2f} ms per chain "
+                  f"(kernel {res.wall_time_s / M * 1e3:.2f}), CPU {cpu / M * 1e3:.2f} ms per chain, "
+                  f"parallelism {cpu / wall:.2f}; steps {res.n_steps.min()}-{res.n_steps.max()}")
+            if rep == REPEATS - 1 and nth == threads:
+                worst = int(np.argmax(np.abs(res.v).max(axis=(1, 2))))
+                ref = dynamics.simulate(chains[worst], excs[worst], model,
+                                        dynamics.Solver("dop853-numba", 1e-12, 1e-12), DURATION)
+                err = numerics.rel_velocity_error(res.v[worst], ref.v)
+                print(f"  lanes={lanes:2d}: error of the strongest-driven chain {err:.1e} (against rtol 1e-12)")
+    numba.set_num_threads(threads)
+    del res
+
+    def span(xs):
+        return f"{statistics.median(xs) * 1e3:.2f} [{min(xs) * 1e3:.2f}-{max(xs) * 1e3:.2f}]"
+
+    print(f"per chain, median [min-max] of {REPEATS} rounds (ms):")
+    for (lanes, nth), r in runs.items():
+        print(f"  lanes={lanes:2d} threads={nth}: whole call wall {span([x[0] for x in r])}, kernel wall "
+              f"{span([x[1] for x in r])}, CPU {span([x[2] for x in r])}, parallelism "
+              f"{statistics.median(x[2] / x[0] for x in r):.2f}")
+    print(f"threading layer: {numba.threading_layer()}; load average {os.getloadavg()[0]:.1f}")
+    head = runs[configs[0]]
+    print(f"per-chain wall time at M={M}, all {chains[0].n_particles} velocities stored (lanes=16, default, "
+          f"{configs[0][1]} threads, whole call), median of {REPEATS}: {statistics.median(x[0] for x in head) * 1e3:.2f} ms "
+          f"(CPU {statistics.median(x[2] for x in head) * 1e3:.2f} ms per chain; target <= 2 ms)")
 
 
 if __name__ == "__main__":
