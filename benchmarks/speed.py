@@ -16,8 +16,12 @@ Timing (CPU time of the calling thread, which a busy shared machine distorts les
 time): the compiled path is warmed first (the first calls fault in fresh output memory and
 settle the allocator; the page faults per call are printed), then ROUNDS interleaved rounds,
 each timing the compiled whole call CALLS times (median) and each baseline once, so a change
-of load hits all of them alike. Printed per round and as median [min-max] over the rounds; the
-speed-up on the last line is the median of the per-round ratios.
+of load hits all of them alike. The whole call is timed twice per round with glibc's malloc
+put in a known state (``allocator``): output memory reused from the heap (no page faults) and
+fresh pages every call (820 page faults per call, the first-call case); left alone, glibc
+switches between the two with the allocation history and the whole-call time is bimodal.
+Printed per round and as median [min-max] over the rounds; the speed-up on the last line is
+the median of the per-round ratios, with fresh output memory (the conservative case).
 
 Also printed: a flop-count lower bound for DOP853 at the step count it takes (op counts times
 the best throughput of each kind of operation measured on this machine), see README
@@ -27,6 +31,8 @@ the best throughput of each kind of operation measured on this machine), see REA
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import resource
 import statistics
 import sys
@@ -77,6 +83,31 @@ def fast_run(chain, exc, model, rtol, with_cpu=False):
     return (sim, cpu) if with_cpu else sim
 
 
+_LIBC = ctypes.CDLL(ctypes.util.find_library("c") or None)
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc malloc.h
+
+
+def allocator(fresh: bool) -> bool:
+    """Put glibc's malloc in a known state for the 3.4 MB of output a whole call allocates:
+    ``fresh`` = every block over 128 KiB is a new mapping (each call faults in its output pages,
+    as the first call of a process does); else freed memory stays in the heap and is reused (no
+    page faults). By default glibc moves between the two with its allocation history (dynamic
+    mmap threshold, heap trimming), which makes whole-call timings bimodal. False if not glibc.
+    With ``fresh`` call ``release()`` before each timed call (outside the timing)."""
+    try:
+        if fresh:
+            return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 128 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 128 * 1024))
+        return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 1 << 30))
+    except AttributeError:
+        return False
+
+
+def release() -> None:
+    """Return the heap's free memory to the system (glibc malloc_trim), so that the next
+    allocation gets fresh pages."""
+    _LIBC.malloc_trim(0)
+
+
 def minor_faults() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 
@@ -124,31 +155,47 @@ def main() -> None:
         fast_run(chain, exc, model, r_fast)
         faults.append(minor_faults() - f0)
     print(f"page faults of the first {WARM} whole calls: {faults} (3.4 MB of output = 820 pages of 4 KiB)")
+    glibc = allocator(False)
+    modes = ("reused", "fresh") if glibc else ("default",)
     rounds = []
-    fault_timed = 0
     for k in range(ROUNDS):
-        whole, kernel = [], []
-        for _ in range(CALLS):
-            f0 = minor_faults()
-            sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
-            fault_timed += minor_faults() - f0
-            whole.append(cpu)
-            kernel.append(sim.wall_time_s)
-            del sim
-        t_rk = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
-        t_dp = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
-        rnd = dict(fast=statistics.median(whole), kernel=statistics.median(kernel), rk=t_rk, dp=t_dp)
+        rnd = {}
+        for mode in modes:
+            if glibc:
+                allocator(mode == "fresh")
+            whole, kernel, flt = [], [], 0
+            for _ in range(CALLS):
+                if glibc and mode == "fresh":
+                    release()
+                f0 = minor_faults()
+                sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
+                flt += minor_faults() - f0
+                whole.append(cpu)
+                kernel.append(sim.wall_time_s)
+                del sim
+            rnd[mode] = statistics.median(whole)
+            rnd["kernel_" + mode] = statistics.median(kernel)
+            rnd["faults_" + mode] = flt / CALLS
+        if glibc:
+            allocator(False)
+        rnd["rk"] = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
+        rnd["dp"] = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
+        rnd["fast"] = rnd[modes[-1]]
+        rnd["kernel"] = rnd["kernel_" + modes[-1]]
         rounds.append(rnd)
-        print(f"  round {k + 1}: dop853-numba {rnd['fast'] * 1e3:.2f} ms (kernel {rnd['kernel'] * 1e3:.2f} ms), "
-              f"RK45 {t_rk:.3f} s, DOP853-python {t_dp:.3f} s -> {t_rk / rnd['fast']:.0f}x, {t_dp / rnd['fast']:.0f}x")
+        mem = ", ".join(f"{m} memory {rnd[m] * 1e3:.2f} ms ({rnd['faults_' + m]:.0f} faults/call)" for m in modes)
+        print(f"  round {k + 1}: dop853-numba {mem}; RK45 {rnd['rk']:.3f} s, DOP853-python {rnd['dp']:.3f} s "
+              f"-> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
     t_fast = statistics.median(r["fast"] for r in rounds)
     t_kernel = statistics.median(r["kernel"] for r in rounds)
     lb = numerics.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
     print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
-          f"median [min-max] over {ROUNDS} interleaved rounds; page faults in the timed calls: {fault_timed}")
-    print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call "
-          f"{span([r['fast'] for r in rounds], 1e3)} ms, compiled kernel alone "
-          f"{span([r['kernel'] for r in rounds], 1e3)} ms (wall) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+          f"median [min-max] over {ROUNDS} interleaved rounds")
+    for mode in modes:
+        print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call, {mode} output memory "
+              f"{span([r[mode] for r in rounds], 1e3)} ms, compiled kernel alone "
+              f"{span([r['kernel_' + mode] for r in rounds], 1e3)} ms (wall clock) "
+              f"({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
     print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
           f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
     print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
@@ -161,8 +208,11 @@ def main() -> None:
     dp_ratio = [r["dp"] / r["fast"] for r in rounds]
     print(f"speed-up vs scipy DOP853 (same steps, Python rhs): {span(dp_ratio, 1, '.0f')} (compilation alone)")
     rk_ratio = [r["rk"] / r["fast"] for r in rounds]
+    if glibc:
+        reused = [r["rk"] / r["reused"] for r in rounds]
+        print(f"speed-up vs scipy RK45 with reused output memory: {span(reused, 1, '.0f')}")
     print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {statistics.median(rk_ratio):.0f} "
-          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f})")
+          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f}; whole call with {modes[-1]} output memory)")
     sys.stdout.flush()
 
 
