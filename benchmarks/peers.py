@@ -11,25 +11,33 @@ a scalar atol, integrates the state divided by those scales: the same error weig
 method runs at the loosest tolerance of a half-decade ladder (1e-5 ... 1e-12) reaching 1e-6.
 
 Peers (each with the project's right-hand side, same formulas):
-- diffrax (JAX, 64-bit): Dopri8 and Tsit5, jit-compiled (compile time printed apart), SaveAt on
-  the grid; single chain, and ``jax.vmap`` over the M = 256 chains of benchmarks/batch.py;
-- SUNDIALS CVODE through scikit-sundae, BDF and Adams; scikit-sundae calls a Python callable
-  for the right-hand side, the fastest such callable is a numba-compiled function with the
-  chain's parameters frozen in (no Python between CVODE and the compiled code but the call);
+- diffrax (JAX, 64-bit): Dopri8 and Tsit5, jit-compiled (first call = compile + one run, printed
+  apart), SaveAt on the grid; single chain; for M = 256 chains (those of benchmarks/batch.py)
+  Dopri8 under ``jax.vmap`` (each chain its own steps) and the M chains stacked into one system
+  (one step size, accepted when every chain's own error norm is below 1, as our lanes);
+- SUNDIALS CVODE through scikit-sundae, BDF and Adams (dense linear solver for BDF's Newton
+  iteration, finite-difference Jacobian); scikit-sundae takes a Python callable for the
+  right-hand side (no C-function option), the fastest such callable is a numba-compiled
+  function with the chain's parameters frozen in;
 - SciPy ``solve_ivp`` DOP853 and LSODA and ``odeint`` (ODEPACK's LSODA driven from Fortran),
-  each calling the same numba-compiled right-hand side.
-Ours: ``dynamics.simulate(..., Solver("dop853-numba"))`` and ``fast.simulate_batch`` (M = 256),
-timed as the whole call (per-chain setup and fresh output memory included).
+  each calling the same numba-compiled right-hand side; for M chains, ``odeint`` in a loop.
+Ours: ``dynamics.simulate(..., Solver("dop853-numba"))`` and ``fast.simulate_batch`` (M = 256,
+lanes = 16), timed as the whole call (per-chain setup and fresh output memory included).
+Batch tolerances are chosen on 33 of the chains (every 8th and the strongest-driven) from each
+method's single-chain tolerance down; the batch error is measured on those 33 chains.
 
 Timing: methods run in interleaved rounds (ours, then every peer, repeated), so a change of the
-load on a shared machine hits all of them alike; each time is the median over the rounds of
-the process CPU time (all threads: what the run costs), wall time beside it. Single-chain
-figures use one thread everywhere; the batch table gives ours on 1 and on all threads.
-The ratio column is method time / ours (CPU), so > 1 means ours is faster. The last line is
-``fastest peer / ours: single <r1>x, batch <r2>x`` (one-thread CPU times; batch per M chains).
+load on a shared machine hits all of them alike (runs over 20 s are timed once). Times are the
+process CPU time (all threads: what the run costs), median [min-max] over the rounds, wall
+time beside. Ours and the numba callables run on one thread; JAX/XLA keeps its default thread
+pool (its CPU time over all threads is what is compared); the batch table also gives ours on
+all numba threads. Ratio = median over the rounds of (method time / ours in the same round),
+so > 1 means ours is faster; batch ratios are against ours on one thread. The last line is
+``fastest peer / ours: single <r1>x, batch <r2>x`` (the smallest ratio of each table).
+The table also goes to ``--out`` (CSV).
 
     pip install -e ".[bench]"
-    python benchmarks/peers.py [--out results/benchmarks/peers.csv] [--rounds 5]   # ~5 min
+    python benchmarks/peers.py [--out results/benchmarks/peers.csv] [--rounds 5]   # ~10 min quiet, 20+ under load
 """
 from __future__ import annotations
 

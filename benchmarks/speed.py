@@ -27,7 +27,7 @@ Also printed: a flop-count lower bound for DOP853 at the step count it takes (op
 the best throughput of each kind of operation measured on this machine), see README
 "Numerics" section.
 
-    python benchmarks/speed.py            # ~1 min
+    python benchmarks/speed.py            # ~1 min on a quiet machine, several under load
 """
 from __future__ import annotations
 
@@ -202,7 +202,7 @@ def main() -> None:
           f"{span([r['rk'] for r in rounds], 1, '.3f')} s ({st_rk} steps, {nfev_rk} rhs)")
     print(f"flop-count lower bound at {sim_fast.n_steps} steps: {lb['total_s'] * 1e3:.2f} ms "
           f"(rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
-          f"kernel/bound = {t_kernel / lb['total_s']:.2f}, whole call/bound = {t_fast / lb['total_s']:.2f}")
+          f"kernel (wall clock)/bound = {t_kernel / lb['total_s']:.2f}, whole call (CPU)/bound = {t_fast / lb['total_s']:.2f}")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
     dp_ratio = [r["dp"] / r["fast"] for r in rounds]
