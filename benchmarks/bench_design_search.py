@@ -1,6 +1,6 @@
 """Why the design search uses the closed-form modal response: time per design evaluated with
 granular_wsl.bloch.modal_response vs integrating the same linearised chain with
-granular_wsl.dynamics.simulate (DOP853), measured side by side; also their BO periods agree.
+granular_wsl.integrate.simulate (DOP853), measured side by side; also their BO periods agree.
 
     .venv/bin/python benchmarks/bench_design_search.py
 """
@@ -8,11 +8,12 @@ import time
 
 import numpy as np
 
-from granular_wsl import bloch
-from granular_wsl.design import DesignSpec, design_chain
-from granular_wsl.dynamics import Model, Solver, simulate
-from granular_wsl.excitation import GaussianPulse
-from granular_wsl.params import Boundary, Material
+from granular_wsl.analysis import bloch
+from granular_wsl.integrate import Solver, simulate
+from granular_wsl.physics.excitation import GaussianPulse
+from granular_wsl.physics.motion import Model
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.studies.design import DesignSpec, design_chain
 
 MAT = Material(2187.0, 7.2e10, 0.17, 9e-3, 18e-3)
 BND = Boundary(4.2e7, 1.5e8)

@@ -1,5 +1,5 @@
-"""Angle-tolerance nonlinear checks: SciPy reference path (one dynamics.simulate per chain)
-against the batch integrator (fast.simulate_batch, all chains in one call), side by side.
+"""Angle-tolerance nonlinear checks: SciPy reference path (one integrate.simulate per chain)
+against the batch integrator (integrate.simulate_batch, all chains in one call), side by side.
 
 Same study, same realisations (seed 0, +-1.25 deg), one GMSP per WSL: 3 * N_SAMPLES chains,
 7.3 ms each. Prints both wall times, their ratio, and the largest frequency difference between
@@ -13,10 +13,13 @@ import time
 
 import numpy as np
 
-from granular_wsl import fast  # noqa: F401  (registers the compiled method)
-from granular_wsl.dynamics import Model, Solver
-from granular_wsl.params import Boundary, Material
-from granular_wsl.sweeps import angle_tolerance_nonlinear
+from granular_wsl import (
+    fast,  # noqa: F401  (registers the compiled method)
+    )
+from granular_wsl.integrate import Solver
+from granular_wsl.physics.motion import Model
+from granular_wsl.physics.params import Boundary, Material
+from granular_wsl.studies.sweeps import angle_tolerance_nonlinear
 
 N_SAMPLES = 8
 ANGLES = [90, 5, 90, 7.5, 90, 15] + [90, 40] * 7
@@ -38,6 +41,6 @@ if __name__ == "__main__":
     n = len(ref)
     print(f"{n} chains, 7.3 ms each")
     print(f"scipy DOP853 loop      : {t_ref:8.3f} s  ({t_ref / n * 1e3:.1f} ms/chain)")
-    print(f"fast.simulate_batch    : {t_fast:8.3f} s  ({t_fast / n * 1e3:.1f} ms/chain)")
+    print(f"integrate.simulate_batch    : {t_fast:8.3f} s  ({t_fast / n * 1e3:.1f} ms/chain)")
     print(f"speed-up               : {t_ref / t_fast:8.1f}x")
     print(f"max |f_fast - f_scipy| : {np.max(np.abs(fst['freq_hz'].to_numpy() - ref['freq_hz'].to_numpy())):.3g} Hz")

@@ -2,7 +2,7 @@
 
 Runs two fresh Python processes sharing an empty NUMBA_CACHE_DIR: the first compiles (cold),
 the second loads the cache (warm). Each times ``import granular_wsl.fast`` plus the first
-``dynamics.simulate`` of a 1 ms chirp, minus the same call once compiled.
+``integrate.simulate`` of a 1 ms chirp, minus the same call once compiled.
 
     python benchmarks/compile_cost.py    # ~1 min cold on a busy 2-core machine
 """
@@ -15,16 +15,17 @@ import tempfile
 
 CHILD = r"""
 import time
+from granular_wsl import integrate
+from granular_wsl.integrate import compiled
+from paper import paper, paper_angles, paper_problem
 t0 = time.perf_counter()
-from granular_wsl import dynamics, fast, numerics
-chain, exc, model = numerics.paper_problem(1e-3)
+chain, exc, model = paper_problem(1e-3)
 t1 = time.perf_counter()
-s = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
+s = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
 t2 = time.perf_counter()
-s = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
+s = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
 t3 = time.perf_counter()
-from granular_wsl import fast as f
-f.simulate_batch([chain] * 2, [exc] * 2, model, dynamics.Solver("dop853-numba"), 1e-3)
+f.simulate_batch([chain] * 2, [exc] * 2, model, integrate.Solver("dop853-numba"), 1e-3)
 t4 = time.perf_counter()
 print(f"{t1 - t0:.3f} {t2 - t1 - (t3 - t2):.3f} {t4 - t3:.3f}")
 """

@@ -2,7 +2,7 @@
 
 N = 21, 210, 2100 (the paper's head {90,5,90,7.5,90,15} then alternating 90/40), T = 10 ms; and
 T = 5, 10, 20 ms at N = 21. One thread, rtol = atol = 1e-8, velocities of all particles on the
-1 us grid (the single-chain kernel, through ``fast.simulate_batch`` with lanes = 1 so that the
+1 us grid (the single-chain kernel, through ``integrate.simulate_batch`` with lanes = 1 so that the
 output buffer can be allocated and touched once: on a VM whose memory the host backs lazily,
 fresh memory costs seconds per 100 MB on first touch, which would swamp the N = 2100 run; that
 cost is printed apart). Prints the whole call's CPU time and the kernel's time (best of 3),
@@ -16,9 +16,9 @@ import time
 
 import numba
 import numpy as np
+from paper import paper, paper_angles, paper_problem
 
-from granular_wsl import dynamics, fast, numerics
-from granular_wsl.chain import build_chain
+from granular_wsl import integrate
 
 N_MAX = 2100
 DT = 1e-6
@@ -27,16 +27,15 @@ DT = 1e-6
 def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
     # drive amplitude of the 21-particle chain for every N (the amplitude rule of paper_problem
     # needs a dense state-space response, far too costly at N = 2100)
-    _, exc, model = numerics.paper_problem(T)
-    chain = build_chain("paper", numerics.paper_angles(n_contacts), numerics.PAPER_MATERIAL, 100.0,
-                        numerics.PAPER_BOUNDARY)
-    solver = dynamics.Solver("dop853-numba", 1e-8, 1e-8)
+    _, exc, model = paper_problem(T)
+    chain = paper().chain_with(paper_angles(n_contacts))
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
     n_t = int(round(T / DT)) + 1
     out = buf[: n_t * chain.n_particles].reshape(1, n_t, chain.n_particles)
     best, kernel, res = float("inf"), float("inf"), None
     for _ in range(reps):
         c0 = time.thread_time()
-        res = fast.simulate_batch([chain], [exc], model, solver, T, lanes=1, out=out)
+        res = integrate.simulate_batch([chain], [exc], model, solver, T, lanes=1, out=out)
         best = min(best, time.thread_time() - c0)
         kernel = min(kernel, res.wall_time_s)
     return best, kernel, res

@@ -1,101 +1,222 @@
-"""Speed of the compiled DOP853 path against scipy's solve_ivp(RK45) with a Python right-hand side.
+"""Speed of the compiled DOP853 path against scipy's solve_ivp with a Python right-hand side.
 
 Problem: the paper's chain (21 cylinders, F0 = 100 N, tau = 12.5 ms), a 5-30 kHz chirp over
 10 ms whose amplitude makes the linearised chain transmit 0.55 N, sampled every 1 us.
-Error: max |v - v_ref| / max |v_ref| against the compiled path at rtol = atol = 1e-13 (its own
-error is bounded by its difference to rtol = 1e-12, printed). For each method the loosest
-tolerance on a half-decade grid that reaches 1e-6 is found, then both are timed side by side
-(median CPU time of the calling thread over several runs, which a busy shared machine
-distorts far less than wall time) and the ratio is printed on the last line.
+Error: max |v - v_ref| / max |v_ref| against one reference for every method, the compiled path
+at rtol = atol = 1e-13 (its own error is bounded by its difference to rtol = 1e-12, printed).
+For each method the loosest tolerance on a half-decade grid that reaches 1e-6 is found.
+
+Baselines, both with the Python right-hand side ``motion.make_rhs``:
+- SciPy RK45 at its own loosest tolerance (what solve_ivp does by default);
+- SciPy DOP853 at the compiled path's tolerance: the same tableau, error norm and step control,
+  so the same steps (checked: steps and right-hand-side counts printed side by side); the ratio
+  to it is what compilation alone buys, the rest of the RK45 ratio is the better algorithm.
+
+Timing (CPU time of the calling thread, which a busy shared machine distorts less than wall
+time): the compiled path is warmed first (the first calls fault in fresh output memory and
+settle the allocator; the page faults per call are printed), then ROUNDS interleaved rounds,
+each timing the compiled whole call CALLS times (median) and each baseline once, so a change
+of load hits all of them alike. The whole call is timed twice per round with glibc's malloc
+put in a known state (``allocator``): output memory reused from the heap (no page faults) and
+fresh pages every call (820 page faults per call, the first-call case); left alone, glibc
+switches between the two with the allocation history and the whole-call time is bimodal.
+Printed per round and as median [min-max] over the rounds; the speed-up on the last line is
+the median of the per-round ratios, with fresh output memory (the conservative case).
 
 Also printed: a flop-count lower bound for DOP853 at the step count it takes (op counts times
 the best throughput of each kind of operation measured on this machine), see README
 "Numerics" section.
 
-    python benchmarks/speed.py            # ~30 s
+    python benchmarks/speed.py            # ~1 min on a quiet machine, several under load
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import resource
 import statistics
 import sys
 import time
 
 import numpy as np
+import scipy.integrate
+from paper import paper_problem
 from scipy.integrate import solve_ivp
 
-from granular_wsl import dynamics, fast, numerics
+from granular_wsl import integrate
+from granular_wsl.analysis import errors
+from granular_wsl.integrate import cost_model
+from granular_wsl.physics import motion
 
 TARGET = 1e-6
 DURATION = 10e-3
 RTOLS = [10 ** (-k / 2) for k in range(10, 23)]  # 1e-5 ... 1e-11
+ROUNDS = 5
+CALLS = 9  # compiled whole calls per round
+WARM = 5
 
 
-def rk45(chain, exc, model, t_grid, rtol):
+def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
+    """(v, CPU s, steps, rhs) of solve_ivp(method) with the Python right-hand side."""
     n = chain.n_particles
-    A, om = dynamics.velocity_scale(chain, exc)
+    A, om = motion.velocity_scale(chain, exc)
     atol = np.r_[np.full(n, rtol * A), np.full(n, rtol * A * om)]
-    rhs = dynamics.make_rhs(chain, exc, model)
+    rhs = motion.make_rhs(chain, exc, model)
+    n_steps = 0
+
+    class Counting(getattr(scipy.integrate, method)):  # counts accepted steps
+        def step(self):
+            nonlocal n_steps
+            msg = super().step()
+            n_steps += 1
+            return msg
+
     c0 = time.thread_time()
-    sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method="RK45", t_eval=t_grid,
+    sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method=Counting, t_eval=t_grid,
                     rtol=rtol, atol=atol)
     cpu = time.thread_time() - c0
     if not sol.success:
         raise RuntimeError(sol.message)
-    return sol.y[n:].T, cpu, int(sol.nfev)
+    return sol.y[n:].T, cpu, n_steps, int(sol.nfev)
 
 
 def fast_run(chain, exc, model, rtol, with_cpu=False):
     c0 = time.thread_time()
-    sim = dynamics.simulate(chain, exc, model, dynamics.Solver("dop853-numba", rtol, rtol), DURATION)
+    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION)
     cpu = time.thread_time() - c0
     return (sim, cpu) if with_cpu else sim
 
 
+_LIBC = ctypes.CDLL(ctypes.util.find_library("c") or None)
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc malloc.h
+
+
+def allocator(fresh: bool) -> bool:
+    """Put glibc's malloc in a known state for the 3.4 MB of output a whole call allocates:
+    ``fresh`` = every block over 128 KiB is a new mapping (each call faults in its output pages,
+    as the first call of a process does); else freed memory stays in the heap and is reused (no
+    page faults). By default glibc moves between the two with its allocation history (dynamic
+    mmap threshold, heap trimming), which makes whole-call timings bimodal. False if not glibc.
+    With ``fresh`` call ``release()`` before each timed call (outside the timing)."""
+    try:
+        if fresh:
+            return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 128 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 128 * 1024))
+        return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 1 << 30))
+    except AttributeError:
+        return False
+
+
+def release() -> None:
+    """Return the heap's free memory to the system (glibc malloc_trim), so that the next
+    allocation gets fresh pages."""
+    _LIBC.malloc_trim(0)
+
+
+def minor_faults() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
+def span(xs, scale=1.0, fmt=".2f") -> str:
+    return f"{statistics.median(xs) * scale:{fmt}} [{min(xs) * scale:{fmt}}-{max(xs) * scale:{fmt}}]"
+
+
 def main() -> None:
-    chain, exc, model = numerics.paper_problem(DURATION)
+    chain, exc, model = paper_problem(DURATION)
     fast_run(chain, exc, model, 1e-6)  # load/compile
     ref = fast_run(chain, exc, model, 1e-13)
     ref12 = fast_run(chain, exc, model, 1e-12)
-    bound = numerics.rel_velocity_error(ref12.v, ref.v)
+    bound = errors.rel_velocity_error(ref12.v, ref.v)
     print(f"reference: dop853-numba rtol=atol=1e-13, {ref.n_steps} steps; |ref(1e-12) - ref(1e-13)| = {bound:.2e}")
 
     # loosest tolerance reaching the target, compiled path
     for r in RTOLS:
         s = fast_run(chain, exc, model, r)
-        e = numerics.rel_velocity_error(s.v, ref.v)
+        e = errors.rel_velocity_error(s.v, ref.v)
         print(f"  dop853-numba rtol={r:.1e}: error {e:.2e}, {s.n_steps} steps, {s.n_rhs} rhs")
         if e <= TARGET:
             r_fast, e_fast, sim_fast = r, e, s
             break
-    kernel, whole = [], []
-    for _ in range(21):
-        sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
-        kernel.append(sim.wall_time_s)
-        whole.append(cpu)
-    t_kernel = statistics.median(kernel)
-    t_fast = statistics.median(whole)
 
     # loosest tolerance reaching the target, scipy RK45 with the Python right-hand side
     for r in RTOLS[2:]:
-        v, w, nfev = rk45(chain, exc, model, ref.t, r)
-        e = numerics.rel_velocity_error(v, ref.v)
-        print(f"  scipy RK45    rtol={r:.1e}: error {e:.2e}, {nfev} rhs, {w:.2f} s")
+        v, w, st, nfev = scipy_python_rhs("RK45", chain, exc, model, ref.t, r)
+        e = errors.rel_velocity_error(v, ref.v)
+        print(f"  scipy RK45    rtol={r:.1e}: error {e:.2e}, {st} steps, {nfev} rhs, {w:.2f} s")
         if e <= TARGET:
-            r_rk, e_rk = r, e
+            r_rk, e_rk, st_rk, nfev_rk = r, e, st, nfev
             break
-    t_rk = statistics.median([w] + [rk45(chain, exc, model, ref.t, r_rk)[1] for _ in range(2)])
+    # scipy DOP853 with the Python right-hand side at the compiled path's tolerance
+    v, w, st_dp, nfev_dp = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)
+    e_dp = errors.rel_velocity_error(v, ref.v)
+    same = "same steps as dop853-numba" if (st_dp, nfev_dp) == (sim_fast.n_steps, sim_fast.n_rhs) else \
+        f"DIFFERENT steps from dop853-numba ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)"
+    print(f"  scipy DOP853  rtol={r_fast:.1e}: error {e_dp:.2e}, {st_dp} steps, {nfev_dp} rhs, {w:.2f} s ({same})")
 
-    lb = numerics.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
-    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine), median")
-    print(f"dop853-numba: rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call {t_fast * 1e3:.2f} ms, "
-          f"compiled kernel alone {t_kernel * 1e3:.2f} ms (wall) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
-    print(f"scipy RK45  : rtol={r_rk:.1e} error {e_rk:.2e}  solve_ivp call {t_rk:.3f} s")
+    # warm the compiled whole call: its first calls fault in fresh output memory
+    faults = []
+    for _ in range(WARM):
+        f0 = minor_faults()
+        fast_run(chain, exc, model, r_fast)
+        faults.append(minor_faults() - f0)
+    print(f"page faults of the first {WARM} whole calls: {faults} (3.4 MB of output = 820 pages of 4 KiB)")
+    glibc = allocator(False)
+    modes = ("reused", "fresh") if glibc else ("default",)
+    rounds = []
+    for k in range(ROUNDS):
+        rnd = {}
+        for mode in modes:
+            if glibc:
+                allocator(mode == "fresh")
+            whole, kernel, flt = [], [], 0
+            for _ in range(CALLS):
+                if glibc and mode == "fresh":
+                    release()
+                f0 = minor_faults()
+                sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
+                flt += minor_faults() - f0
+                whole.append(cpu)
+                kernel.append(sim.wall_time_s)
+                del sim
+            rnd[mode] = statistics.median(whole)
+            rnd["kernel_" + mode] = statistics.median(kernel)
+            rnd["faults_" + mode] = flt / CALLS
+        if glibc:
+            allocator(False)
+        rnd["rk"] = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
+        rnd["dp"] = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
+        rnd["fast"] = rnd[modes[-1]]
+        rnd["kernel"] = rnd["kernel_" + modes[-1]]
+        rounds.append(rnd)
+        mem = ", ".join(f"{m} memory {rnd[m] * 1e3:.2f} ms ({rnd['faults_' + m]:.0f} faults/call)" for m in modes)
+        print(f"  round {k + 1}: dop853-numba {mem}; RK45 {rnd['rk']:.3f} s, DOP853-python {rnd['dp']:.3f} s "
+              f"-> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
+    t_fast = statistics.median(r["fast"] for r in rounds)
+    t_kernel = statistics.median(r["kernel"] for r in rounds)
+    lb = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
+    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
+          f"median [min-max] over {ROUNDS} interleaved rounds")
+    for mode in modes:
+        print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call, {mode} output memory "
+              f"{span([r[mode] for r in rounds], 1e3)} ms, compiled kernel alone "
+              f"{span([r['kernel_' + mode] for r in rounds], 1e3)} ms (wall clock) "
+              f"({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+    print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
+          f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
+    print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
+          f"{span([r['rk'] for r in rounds], 1, '.3f')} s ({st_rk} steps, {nfev_rk} rhs)")
     print(f"flop-count lower bound at {sim_fast.n_steps} steps: {lb['total_s'] * 1e3:.2f} ms "
           f"(rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
-          f"kernel/bound = {t_kernel / lb['total_s']:.2f}, whole call/bound = {t_fast / lb['total_s']:.2f}")
+          f"kernel (wall clock)/bound = {t_kernel / lb['total_s']:.2f}, whole call (CPU)/bound = {t_fast / lb['total_s']:.2f}")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
-    print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {t_rk / t_fast:.0f}")
+    dp_ratio = [r["dp"] / r["fast"] for r in rounds]
+    print(f"speed-up vs scipy DOP853 (same steps, Python rhs): {span(dp_ratio, 1, '.0f')} (compilation alone)")
+    rk_ratio = [r["rk"] / r["fast"] for r in rounds]
+    if glibc:
+        reused = [r["rk"] / r["reused"] for r in rounds]
+        print(f"speed-up vs scipy RK45 with reused output memory: {span(reused, 1, '.0f')}")
+    print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {statistics.median(rk_ratio):.0f} "
+          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f}; whole call with {modes[-1]} output memory)")
     sys.stdout.flush()
 
 
