@@ -94,6 +94,8 @@ rule fig5:
     output:
         png=report("results/figures/fig5.png", caption="../report/fig5.rst", category="Figures"),
         pdf="results/figures/fig5.pdf",
+        png_raw="results/figures/fig5_raw.png",
+        pdf_raw="results/figures/fig5_raw.pdf",
     params:
         code=CODE["plotting"],
         psd_scenes=lambda w: fig5_scenes("chirp"),
@@ -112,4 +114,4 @@ rule fig5:
         "../scripts/fig5.py"
 
 
-PRODUCTS["fig5"] = lambda s: ["results/figures/fig5.png", "results/figures/fig5.pdf"]
+PRODUCTS["fig5"] = lambda s: [f"results/figures/{f}.{e}" for f in ("fig5", "fig5_raw") for e in ("png", "pdf")]

@@ -9,10 +9,12 @@ from granular_wsl.pipeline.provenance import provenance
 
 log = script_logger(snakemake)
 p, inp = snakemake.params, snakemake.input
-fig = plotting.fig5([read_csv(f) for f in inp.chains], [Path(f).stem for f in inp.chains],
-                    [read_csv(f) for f in inp.band_edges], [read_psd(f)[0] for f in inp.psd],
-                    [read_simulation(f)[0] for f in inp.sims], read_csv(inp.bloch).set_index("scene"),
-                    list(p.pulse_scenes), tuple(p.f_range_hz), float(p.psd_decades), p.t_max_s)
-plotting.save(fig, [snakemake.output.png, snakemake.output.pdf], provenance(p.provenance),
-              "Fig. 5: tailored Bloch oscillations")
+data = ([read_csv(f) for f in inp.chains], [Path(f).stem for f in inp.chains], [read_csv(f) for f in inp.band_edges],
+        [read_psd(f)[0] for f in inp.psd], [read_simulation(f)[0] for f in inp.sims],
+        read_csv(inp.bloch).set_index("scene"), list(p.pulse_scenes), tuple(p.f_range_hz), float(p.psd_decades),
+        p.t_max_s)
+out = snakemake.output
+for raw, paths in ((False, [out.png, out.pdf]), (True, [out.png_raw, out.pdf_raw])):
+    plotting.save(plotting.fig5(*data, raw=raw), paths, provenance(p.provenance),
+                  "Fig. 5: tailored Bloch oscillations" + (" (raw |v|)" if raw else ""))
 log.info("fig5: %s / %s", p.psd_scenes, p.pulse_scenes)

@@ -103,13 +103,27 @@ def fig4(rows: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64], NDA
 
 
 
+def velocity_centre(t_s: NDArray[np.float64], v: NDArray[np.float64], window_s: float) -> NDArray[np.float64]:
+    """Centre of the kinetic energy along the chain, sum_j j v_j^2 / sum_j v_j^2 (particles
+    1-based), each sum averaged over a running window of ``window_s`` so the carrier's
+    oscillation between kinetic and potential energy cancels; its swing is the Bloch oscillation."""
+    e = v**2
+    width = max(1, int(round(window_s / (t_s[1] - t_s[0]))))
+    kernel = np.ones(width) / width
+    num = np.convolve(e @ np.arange(1, v.shape[1] + 1), kernel, mode="same")
+    den = np.convolve(e.sum(axis=1), kernel, mode="same")
+    return num / np.where(den > 0, den, np.nan)
+
+
 def fig5(chains: Sequence[pd.DataFrame], chain_names: Sequence[str], band_edges: Sequence[pd.DataFrame],
          psds: Sequence[Any], sims: Sequence[Any], bloch: pd.DataFrame, pulse_scenes: Sequence[str],
-         f_range_hz: tuple[float, float], psd_decades: float, t_max_s: float | None) -> Figure:
+         f_range_hz: tuple[float, float], psd_decades: float, t_max_s: float | None, raw: bool = False) -> Figure:
     """Fig. 5, tailored Bloch oscillations, one column per design: the graded angles above,
     (a)-(b) the PSD map under the chirp with the analytic band edges (Eq. 6, dashed) and f_c,
-    (c)-(d) |v| space-time maps under the GMSP at f_c with the localisation range (90 % energy,
-    dashed). ``bloch``: ``results/tables/bloch_oscillations.csv`` indexed by scene; ``psds`` and
+    (c)-(d) space-time maps under the GMSP at f_c with the localisation range (90 % energy,
+    dashed): the envelope of |v| (running maximum over two carrier periods), the kinetic-energy
+    centre (:func:`velocity_centre`, white) and ticks every T_B after the pulse, so the period
+    shows at a glance; ``raw=True`` draws |v| itself with its carrier instead. ``bloch``: ``results/tables/bloch_oscillations.csv`` indexed by scene; ``psds`` and
     ``sims`` per column (``analysis.spectra.PSD``, ``integrate.Simulation``)."""
     ncol = len(chains)
     if ncol == 0 or not (len(pulse_scenes) == len(psds) == len(sims) == len(band_edges) == ncol):
@@ -145,10 +159,20 @@ def fig5(chains: Sequence[pd.DataFrame], chain_names: Sequence[str], band_edges:
         region = (int(bloch.loc[sc, "loc_first_particle"]), int(bloch.loc[sc, "loc_last_particle"]))
         after = sim.t >= float(bloch.loc[sc, "analysis_start_s"])  # the pulse itself would swamp the BO
         vnorm = Normalize(0.0, float(np.abs(sim.v[after]).max()))
-        m2 = spacetime(ax2, sim.t, sim.v, vnorm, region, t_max_s)
+        m2 = spacetime(ax2, sim.t, sim.v, vnorm, region, t_max_s, 0.0 if raw else 2.0 / fc)
+        if not raw:
+            t0 = float(bloch.loc[sc, "analysis_start_s"])
+            t_bo = float(bloch.loc[sc, "bo_period_s"])
+            t_end = float(sim.t[-1] if t_max_s is None else min(t_max_s, sim.t[-1]))
+            show = after & (sim.t <= t_end)
+            ax2.plot(sim.t[show] * 1e3, velocity_centre(sim.t, sim.v, 2.0 / fc)[show], color="white", lw=0.8,
+                     label="energy centre")
+            if np.isfinite(t_bo) and t_bo > 0:
+                for k in range(int((t_end - t0) / t_bo) + 1):
+                    ax2.axvline((t0 + k * t_bo) * 1e3, ymin=0.93, ymax=1.0, color="white", lw=1.0)
         ax2.set_title(f"{fc / 1e3:g} kHz: particles {region[0]}-{region[1]}, "
                       f"$T_B$ = {bloch.loc[sc, 'bo_period_s'] * 1e3:.2f} ms", loc="right", pad=2, fontsize=7)
-        cb = colorbar(fig, m2, ax2, r"$|v|$ ($\mu$m/s, clipped)")
+        cb = colorbar(fig, m2, ax2, r"$|v|$ ($\mu$m/s, clipped)" if raw else r"envelope of $|v|$ ($\mu$m/s, clipped)")
         cb.formatter = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v * 1e6:g}")
         cb.update_ticks()
         panel_label(ax2, "cd"[c])

@@ -149,3 +149,17 @@ def test_saved_files_are_byte_reproducible(tmp_path: Path) -> None:
         out.append(pl.save(fig, [tmp_path / f"r{k}.png", tmp_path / f"r{k}.pdf"], PROV, title="repro"))
     for a, b in zip(*out):
         assert a.read_bytes() == b.read_bytes(), a.suffix
+
+
+def test_velocity_centre_is_the_energy_weighted_particle() -> None:
+    # v_2 = sin, v_4 = sqrt(3) sin: kinetic energies 1 : 3, centre (2*1 + 4*3) / 4 = 3.5 at every time
+    # once the window holds whole carrier periods (the running mean of sin^2 is then exactly 1/2)
+    t = np.arange(4000) * 1e-6
+    s = np.sin(2 * np.pi * 20e3 * t)
+    v = np.zeros((t.size, 5))
+    v[:, 1], v[:, 3] = s, np.sqrt(3.0) * s
+    c = pl.paper_figures.velocity_centre(t, v, 1e-4)  # two periods of 50 us
+    assert np.allclose(c[100:-100], 3.5, rtol=1e-9)
+    v[:2000, 3] = 0.0  # the energy jumps from particle 2 alone to the mix
+    c = pl.paper_figures.velocity_centre(t, v, 1e-4)
+    assert np.allclose(c[100:1900], 2.0) and np.allclose(c[2100:-100], 3.5)
