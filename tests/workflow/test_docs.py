@@ -375,3 +375,18 @@ def test_figure_copies_are_current():
     r = subprocess.run([sys.executable, str(ROOT / "docs" / "copy_figures.py"), "--check"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.needs_results
+@needs_results
+def test_quoted_angle_sensitivity_is_the_pipelines():
+    import pandas as pd
+
+    t = pd.read_csv(TABLES / "sensitivities_paper.csv", comment="#")
+    t = t[(t["quantity"] == "WSL1_freq_hz") & (t["parameter"] == "angle_deg")].set_index("contact")
+    quoted = re.search(r"WSL1 depends almost only\s+on contact (\d+) \(the [\d.]+° contact, −(\d+) Hz per degree\)",
+                       (ROOT / "README.md").read_text())
+    assert quoted, "README no longer quotes the dominant contact of WSL1"
+    contact, hz = int(quoted.group(1)), quoted.group(2)
+    assert int(t["derivative"].abs().idxmax()) == contact
+    assert agrees(hz, -float(t.loc[contact, "derivative"]))
