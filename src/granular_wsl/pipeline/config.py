@@ -241,7 +241,19 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
             problems.append(f"numerics.{section}.scene: unknown scene {vscene!r}. Known scenes: "
                             f"{sorted(config.get('scenes') or {})}. Fix: name the scene whose chain and drive "
                             f"the {section.replace('_', '-')} study should run on.")
-        elif vscene is None and verification_scene_name(config, section) is None:
+        name = verification_scene_name(config, section)
+        exc = ((config.get("scenes") or {}).get(name) or {}).get("excitation") or {}
+        if exc.get("kind") == "chirp":  # the study's runs sweep the chirp over their own durations
+            taper = float(exc.get("taper_s", 2.0e-4))
+            keys = ("duration_s",) if section == "work_precision" else ("duration_s", "stiff_duration_s",
+                                                                         "undamped_sweep_s")
+            for key in keys:
+                value = ((config.get("numerics") or {}).get(section) or {}).get(key)
+                if isinstance(value, (int, float)) and value < 2 * taper:
+                    problems.append(f"numerics.{section}.{key} = {value!r} is shorter than twice the chirp's taper "
+                                    f"(scene {name!r}: taper_s = {taper!r}); the study sweeps the chirp over it. "
+                                    f"Fix: make it >= {2 * taper:g} s or shorten the scene's excitation.taper_s.")
+        if vscene is None and name is None:
             problems.append(f"numerics.{section}.scene is not set and the config has no scene to run the "
                             f"{section.replace('_', '-')} study on. Fix: add a scene under scenes:.")
     for sname, sc in (config.get("scenes") or {}).items():
