@@ -33,3 +33,8 @@ rule all:
     input:
         ALL_TARGETS,
         scene_targets(),
+
+
+# `snakemake --report` after a partial run: one message naming every missing file.
+check_report_inputs(ALL_TARGETS + scene_targets())
+

@@ -111,6 +111,16 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("boolean_as_text_from_cli", setting("sweeps", {"full_size": "true"}), "sweeps.full_size", "'true'",
      "--configfile overlay"),
     ("fixed_step_negative", setting("solver.fixed_step_s", -1.0e-7), "solver.fixed_step_s", "-1e-07", "must be > 0"),
+    ("scene_name_with_paren", lambda cfg: cfg["scenes"].__setitem__("x(1", cfg["scenes"].pop("tiny_pulse")),
+     "scenes.x(1", "'x(1'", "Fix: rename it, e.g. 'x_1'"),
+    ("recordings_key_typo", setting("experiment", {"recordings": {"tiny_chrip": "lab"}}),
+     "experiment.recordings.tiny_chrip", "'tiny_chrip'", "Fix: key the folder by the scene"),
+    ("gmsp_label_not_in_eigenmodes", setting("scenes.tiny_pulse.excitation.f_center_hz", "WSL7"),
+     "scenes.tiny_pulse.excitation.f_center_hz", "'WSL7'", "Fix: use one of ['WSL1']"),
+    ("psd_start_after_duration", setting("scenes.tiny_chirp.psd", {"t_start_s": 0.01}),
+     "scenes.tiny_chirp.psd.t_start_s", "0.01", "Allowed: 0 <= t_start_s < 0.003"),
+    ("one_angle", setting("chains.tiny", {"angles_deg": [40.0]}),
+     "chains.tiny.angles_deg", "got [40.0] (1 item)", "needs at least 2 items. Fix: give at least 2 items"),
 ]
 
 

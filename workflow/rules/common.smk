@@ -1,10 +1,21 @@
 # Shared by every stage: validation, registries of targets and scene products, getters.
 import os
+import re
 import sys
 
-from granular_wsl.pipeline.config import (ConfigError, is_simplified, resolve_scene, unknown_target_problems, validate_config,
-                                          verification_scene_name)
+from granular_wsl.pipeline.config import (ConfigError, is_simplified, merge_files, resolve_scene, unknown_target_problems,
+                                          validate_config, verification_scene_name)
 from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
+
+# --configfile overlays (Snakemake has merged them already): say which overlay redefines which
+# scene key, and refuse a merge that mixes two excitation kinds in one scene.
+try:
+    _overlays = [str(f) for f in (workflow.overwrite_configfiles or [])]
+    if _overlays and os.path.isfile("config.yaml"):
+        for _note in merge_files(_overlays, "config.yaml")[1]:
+            print(f"granular-wsl: {_note}", file=sys.stderr)
+except ConfigError as err:
+    sys.exit(f"granular-wsl: {err}")
 
 try:
     validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
@@ -27,9 +38,14 @@ if _target_problems:
     sys.exit("granular-wsl: " + "\n".join(_target_problems))
 
 
+def _one_of(names):
+    """A wildcard regex matching exactly these names (escaped: a name is text, not a pattern)."""
+    return "|".join(re.escape(n) for n in names) or "(?!)"
+
+
 wildcard_constraints:
-    scene="|".join(SCENES) or "(?!)",
-    chain="|".join(CHAINS + DESIGNS) or "(?!)",
+    scene=_one_of(SCENES),
+    chain=_one_of(CHAINS + DESIGNS),
 
 
 # Each scene resolved once (global settings merged with the scene's own); getters share it.
@@ -78,3 +94,19 @@ def scene_targets():
                 raise ValueError(f"scenes.{s}.products: no rule provides product {p!r}")
             out.extend(PRODUCTS[p](s))
     return sorted(set(out))
+
+
+def check_report_inputs(targets):
+    """`snakemake --report` on a partial run: stop with one message listing every missing output
+    of the default target and the command that builds them (Snakemake stops at the first)."""
+    args = sys.argv[1:]
+    if not any(a == "--report" or a.startswith("--report=") for a in args):
+        return
+    if any(a.startswith(("results/", "./results/")) for a in args):
+        return  # explicit targets: Snakemake checks their own inputs
+    missing = [t for t in sorted(set(targets)) if not os.path.exists(t)]
+    if missing:
+        sys.exit(f"granular-wsl: the report needs the outputs of a complete run; {len(missing)} file"
+                 f"{'s are' if len(missing) > 1 else ' is'} missing:\n" + "\n".join(f"  - {m}" for m in missing)
+                 + "\nFix: build them with `snakemake --cores 2` (with the same --configfile/--config "
+                 "options), then run `snakemake --report report.html` again.")

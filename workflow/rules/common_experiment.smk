@@ -1,5 +1,7 @@
 # Getters of the experiment and figures stages (kept apart from the rules, as snakemake --lint asks).
 # Included by experiment.smk.
+from granular_wsl.pipeline.recordings import RecordingError, recording_files
+
 
 def ldv_settings(wildcards):
     """The vibrometer settings of config section `experiment` (without the folders)."""
@@ -11,12 +13,28 @@ def ldv_real_folder(scene_name):
     return (config["experiment"].get("recordings") or {}).get(scene_name)
 
 
+# Every file a configured recordings folder's manifest names, read once before any job runs: a
+# missing or malformed manifest stops here with the reader's message; each file is an input of
+# rule experiment, so editing any recording reruns it.
+try:
+    _LDV_FILES = {s: [str(p) for p in recording_files(os.path.join(d, "manifest.csv"))]
+                  for s, d in (config["experiment"].get("recordings") or {}).items()}
+except RecordingError as err:
+    sys.exit(f"granular-wsl: experiment.recordings: {err}")
+
+
 def ldv_manifest(wildcards):
     """Real recordings configured for the scene, else the synthetic ones."""
     real = ldv_real_folder(wildcards.scene)
     if real:
         return os.path.join(real, "manifest.csv")
     return f"results/experiment/recordings/{wildcards.scene}/manifest.csv"
+
+
+def ldv_data_files(wildcards):
+    """The data files the real recordings' manifest names (none for the synthetic ones, whose
+    manifest, written last by rule ldv_record, carries each file's sha256)."""
+    return _LDV_FILES.get(wildcards.scene, [None])[1:]
 
 
 def _experiment_scene(name):

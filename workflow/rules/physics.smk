@@ -28,7 +28,7 @@ rule chain:
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
     wildcard_constraints:
-        chain="|".join(CHAINS) or "(?!)",
+        chain=_one_of(CHAINS),
     params:
         code=CODE["physics"],
         angles_deg=lambda w: config["chains"][w.chain]["angles_deg"],

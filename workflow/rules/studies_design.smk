@@ -10,7 +10,7 @@ rule design_chain:
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
     wildcard_constraints:
-        chain="|".join(DESIGNS) or "(?!)",
+        chain=_one_of(DESIGNS),
     params:
         code=CODE["studies"],
         design=design_settings,
@@ -35,7 +35,7 @@ rule design_search:
         table=report("results/tables/design_search_{chain}.csv", caption="../report/design_search.rst",
                      category="Tables"),
     wildcard_constraints:
-        chain="|".join(DESIGNS_SEARCHED) or "(?!)",
+        chain=_one_of(DESIGNS_SEARCHED),
     params:
         code=CODE["studies"],
         design=design_settings,

@@ -29,6 +29,7 @@ rule experiment:
     # Recordings (synthetic or real) -> axial velocity -> the simulation's PSD, WSL picking and space-time map.
     input:
         manifest=ldv_manifest,
+        files=ldv_data_files,
         chain=scene_chain_csv,
     output:
         data="results/experiment/{scene}.h5",

@@ -57,7 +57,7 @@ properties:
     additionalProperties: {type: string}
     description: >
       scene -> folder of real LDV recordings in format granular-wsl-ldv/1 (manifest.csv + one CSV
-      per particle, see granular_wsl.studies.experiment). A listed scene uses these instead of the synthetic
+      per particle, see granular_wsl.pipeline.recordings); the key names a scene whose products include experiment. A listed scene uses these instead of the synthetic
       recordings; PSD, WSL peaks, mode shapes, space-time maps and the comparison follow unchanged.
   match_rel_distance:
     type: number

@@ -15,9 +15,15 @@ from typing import Any, Mapping, MutableMapping
 import jsonschema
 import yaml
 
+from ..analysis.wsl import WSLCriteria, pick_wsl_from_modes
 from ..integrate.methods import FIXED_STEP_METHODS
+from ..physics.chain import build_chain, local_band_edges
+from ..physics.linear import eigenmodes
+from ..physics.params import Boundary, Material
 
 WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
+#: names of chains, designs and scenes: they become file names and Snakemake wildcard values
+SAFE_NAME = re.compile(r"^[A-Za-z0-9_]+$")
 
 
 class ConfigError(ValueError):
@@ -51,6 +57,18 @@ def load_schema(path: str | Path) -> dict[str, Any]:
     with open(path) as f:
         schema = yaml.safe_load(f)
     return _inline_refs(schema, path.parent)
+
+
+_SCHEMAS: dict[Any, dict[str, Any]] = {}
+
+
+def _schema(path: str | Path) -> dict[str, Any]:
+    """:func:`load_schema`, parsed once per state of the schema folder (file names and mtimes)."""
+    path = Path(path).resolve()
+    key = (str(path), tuple(sorted((f.name, f.stat().st_mtime_ns) for f in path.parent.glob("*.y*ml"))))
+    if key not in _SCHEMAS:
+        _SCHEMAS[key] = load_schema(path)
+    return copy.deepcopy(_SCHEMAS[key])
 
 
 def _inline_refs(node: Any, base: Path) -> Any:
@@ -117,7 +135,11 @@ def _explain(err: jsonschema.ValidationError) -> str:
     if v == "enum":
         return f"{where}: got {inst!r}; allowed values: {err.validator_value}. Fix: use one of them."
     if v in ("minItems", "maxItems"):
-        return f"{where}: {err.message}."
+        n = err.validator_value
+        items = f"{n} item{'' if n == 1 else 's'}"
+        need, fix = (f"needs at least {items}", f"give at least {items}") if v == "minItems" else \
+            (f"allows at most {items}", f"keep at most {items}")
+        return f"{where}: got {inst!r} ({len(inst)} item{'' if len(inst) == 1 else 's'}); {need}. Fix: {fix}. {hint}".strip()
     if v in ("minProperties", "maxProperties"):
         keys = sorted((sch.get("properties") or {}).keys())
         n = err.validator_value
@@ -159,7 +181,7 @@ def validate_config(config: MutableMapping[str, Any], schema_path: str | Path) -
 
     Raises ConfigError listing every problem found (each once).
     """
-    schema = load_schema(schema_path)
+    schema = _schema(schema_path)
     validator = _DefaultingValidator(schema)
     unique = {(tuple(map(str, e.absolute_path)), e.validator): e  # an override error twice: keep one
               for e in list(validator.iter_errors(config)) + _override_errors(config, schema)}
@@ -215,11 +237,53 @@ def chain_names(config: Mapping[str, Any]) -> set[str]:
     return set((config.get("chains") or {}).keys()) | set((config.get("designs") or {}).keys())
 
 
+def name_problems(config: Mapping[str, Any]) -> list[str]:
+    """Chain, design and scene names that are unsafe as file names and wildcard values."""
+    out = []
+    for section in ("chains", "designs", "scenes"):
+        for name in (config.get(section) or {}):
+            if not SAFE_NAME.match(str(name)):
+                fixed = re.sub(r"[^A-Za-z0-9_]", "_", str(name))
+                out.append(f"{section}.{name}: the name {str(name)!r} may contain only letters, digits "
+                           f"and '_' (it becomes a file name under results/ and a Snakemake wildcard). "
+                           f"Fix: rename it, e.g. {fixed!r}.")
+    return out
+
+
+def _wsl_labels(config: Mapping[str, Any], sname: str, cache: dict[Any, list[str]]) -> list[str] | None:
+    """WSL labels among the eigenmodes of scene ``sname``'s chain (what rule wsl_eigen finds), or
+    None for a designed chain (its angles exist only after the design is built)."""
+    sc = resolve_scene(config, sname)
+    ch = (config.get("chains") or {}).get(sc["chain"])
+    if ch is None:
+        return None
+    key = (sc["chain"], repr(sc["precompression_N"]), repr(sorted(sc["boundary"].items())), repr(sorted(sc["wsl"].items())))
+    if key not in cache:
+        chain = build_chain(sc["chain"], ch["angles_deg"], Material.from_config(config["material"]),
+                            float(sc["precompression_N"]), Boundary.from_config(sc["boundary"]),
+                            config["contact_law"]["eccentricity"])
+        peaks = pick_wsl_from_modes(eigenmodes(chain), local_band_edges(chain), WSLCriteria(**sc["wsl"]))
+        cache[key] = [p.label for p in peaks]
+    return cache[key]
+
+
 def semantic_problems(config: Mapping[str, Any]) -> list[str]:
-    """Checks a schema cannot express: cross-references and counts."""
-    problems: list[str] = []
+    """Checks a schema cannot express: cross-references, counts, names, what the scenes' own
+    chains and durations allow (WSL labels from the eigenmodes, PSD windows)."""
+    problems: list[str] = name_problems(config)
     chains = config.get("chains") or {}
     designs = config.get("designs") or {}
+    scenes_cfg = config.get("scenes") or {}
+    for sname, folder in ((config.get("experiment") or {}).get("recordings") or {}).items():
+        if sname not in scenes_cfg:
+            problems.append(f"experiment.recordings.{sname}: unknown scene {sname!r} (folder {folder!r}); "
+                            f"the recordings would be ignored. Known scenes: {sorted(scenes_cfg)}. Fix: "
+                            "key the folder by the scene it measures.")
+        elif "experiment" not in (scenes_cfg[sname].get("products") or []):
+            problems.append(f"experiment.recordings.{sname}: scene {sname!r} does not list the product "
+                            f"'experiment' (products: {list(scenes_cfg[sname].get('products') or [])}), so "
+                            f"the recordings in {folder!r} would be ignored. Fix: add 'experiment' to "
+                            f"scenes.{sname}.products.")
     for name in set(chains) & set(designs):
         problems.append(f"chains.{name} and designs.{name}: a name may be used once. Fix: rename one.")
     for name, ch in chains.items():
@@ -284,6 +348,28 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
         if end is not None and dur is not None and end > dur:
             problems.append(f"scenes.{sname}.duration_s = {dur!r} is shorter than excitation.sweep_s "
                             f"= {end!r}. Fix: make duration_s >= sweep_s.")
+        t0 = {**(config.get("psd") or {}), **(sc.get("psd") or {})}.get("t_start_s")
+        if isinstance(t0, (int, float)) and isinstance(dur, (int, float)) and not t0 < dur:
+            where = f"scenes.{sname}.psd" if "t_start_s" in (sc.get("psd") or {}) else "psd"
+            problems.append(f"{where}.t_start_s = {t0!r} s is not before the end of scene {sname!r} "
+                            f"(duration_s = {dur!r} s): its PSD window would be empty. Allowed: "
+                            f"0 <= t_start_s < {dur!r}. Fix: lower t_start_s or lengthen duration_s.")
+    if not problems:  # WSL labels need a valid chain and scene: after every other check
+        cache: dict[Any, list[str]] = {}
+        for sname, sc in scenes_cfg.items():
+            fc = (sc.get("excitation") or {}).get("f_center_hz")
+            if (sc.get("excitation") or {}).get("kind") != "gmsp" or not isinstance(fc, str):
+                continue
+            try:
+                labels = _wsl_labels(config, sname, cache)
+            except (ValueError, ArithmeticError) as err:
+                problems.append(f"scenes.{sname}.chain: the WSL states of chain {sc.get('chain')!r} cannot be "
+                                f"computed ({err}). Fix: check the chain's angles and the material.")
+                continue
+            if labels is not None and fc not in labels:
+                problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}, but the eigenmodes of "
+                                f"chain {sc['chain']!r} (this scene's F0 and boundary) hold "
+                                f"{labels or 'no WSL'}. Fix: use one of {labels} or a frequency in Hz.")
     return problems
 
 
@@ -384,15 +470,53 @@ def check_files(files: list[str | Path], base: str | Path = "config.yaml",
         if not Path(f).is_file():
             raise ConfigError(f"{f}: no such file. Fix: give the path of a YAML config file.")
         check_yaml_file(f)
+    merged, _ = merge_files(files, base)
+    return validate_config(merged, schema)
+
+
+def _leaves(node: Any, prefix: str = "") -> list[str]:
+    """Dotted paths of the leaf values of a nested mapping."""
+    if not isinstance(node, Mapping) or not node:
+        return [prefix]
+    return [p for k, v in node.items() for p in _leaves(v, f"{prefix}.{k}" if prefix else str(k))]
+
+
+def merge_files(files: list[str | Path], base: str | Path = "config.yaml") -> tuple[dict[str, Any], list[str]]:
+    """``base`` and the overlays ``files`` deep-merged in order, as Snakemake merges
+    ``--configfile`` overlays, and one note per scene an overlay redefines (which file, which
+    keys). Refuses (ConfigError) a merge that would mix two excitation kinds in one scene: the
+    keys of both drives would survive the merge, a drive neither file contains."""
     merged: dict[str, Any] = {}
-    for f in [base, *files]:
+    notes: list[str] = []
+    origin: dict[str, str] = {}  # scene -> file that defined it first
+    for f in [Path(base), *map(Path, files)]:
         with open(f, encoding="utf-8") as fh:
             data = yaml.safe_load(fh) or {}
         if not isinstance(data, Mapping):
             raise ConfigError(f"{f}: the top level must be a mapping of 'key: value' entries, got "
                               f"{type(data).__name__}. Fix: write e.g. 'sweeps:' followed by indented keys.")
+        new_scenes = data.get("scenes")
+        old_scenes = merged.get("scenes")
+        if isinstance(new_scenes, Mapping) and isinstance(old_scenes, Mapping):
+            for name, sc in new_scenes.items():
+                if name not in old_scenes or not isinstance(sc, Mapping):
+                    continue
+                old = old_scenes[name] if isinstance(old_scenes[name], Mapping) else {}
+                k_old = (old.get("excitation") or {}).get("kind") if isinstance(old.get("excitation"), Mapping) else None
+                k_new = (sc.get("excitation") or {}).get("kind") if isinstance(sc.get("excitation"), Mapping) else None
+                if k_old and k_new and k_old != k_new:
+                    raise ConfigError(
+                        f"{f}: scenes.{name}.excitation.kind = {k_new!r} redefines scene {name!r} of "
+                        f"{origin.get(name, base)}, whose excitation is a {k_old!r}; overlays are deep-merged, so "
+                        f"the scene would mix the keys of both drives. Fix: give the {k_new} scene a new name "
+                        f"in {f} (e.g. {name}_{k_new}), or change the scene in {origin.get(name, base)}.")
+                keys = [f"scenes.{name}.{k}" for k in _leaves(sc)]
+                notes.append(f"{f} redefines scene {name!r} of {origin.get(name, base)}: {', '.join(keys)}")
+        if isinstance(new_scenes, Mapping):
+            for name in new_scenes:
+                origin.setdefault(name, str(f))
         merged = _merge(merged, data)
-    return validate_config(merged, schema)
+    return merged, notes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -408,6 +532,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         check_files(args.overlays, args.base)
+        for note in merge_files(args.overlays, args.base)[1]:
+            print(f"granular-wsl: {note}", file=sys.stderr)
     except ConfigError as err:
         print(f"granular-wsl: {err}", file=sys.stderr)
         return 1

@@ -41,8 +41,10 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 from scipy.signal import butter, sosfiltfilt
 
+from ..analysis.spacetime import spacetime_map
 from ..analysis.spectra import PSD, psd_along_chain
 from ..analysis.wsl import WSLCriteria, WSLPeak, pick_wsl_from_psd
+from ..physics.chain import Chain, local_band_edges
 
 NoiseMode = Literal["none", "floor", "snr"]
 VELOCITY_UNITS: dict[str, float] = {"m/s": 1.0, "mm/s": 1e-3, "um/s": 1e-6}
@@ -201,7 +203,8 @@ def assemble(recordings: Sequence[Recording], n_particles: int | None = None
     """(t (n_t,), v (n_t, N)): the reconstructed axial velocities stacked by particle 1..N.
 
     The records must cover particles 1..N once each (N = ``n_particles`` if given, e.g. the
-    chain's) and share one sampling rate; they are cut to the shortest record. Input for
+    chain's) and share one sampling rate, one length and one time axis (to 1e-3 of a sample):
+    records are stacked sample by sample, never cut or shifted. Input for
     ``spectra.psd_along_chain`` (the simulation's own function).
     """
     if not recordings:
@@ -219,10 +222,54 @@ def assemble(recordings: Sequence[Recording], n_particles: int | None = None
     fs = {r.sampling_rate_hz for r in recs}
     if max(fs) - min(fs) > 1e-9 * max(fs):
         raise ValueError(f"recordings have different sampling rates {sorted(fs)} Hz; resample them first")
-    n_t = min(r.t_s.size for r in recs)
-    t = recs[0].t_s[:n_t]
-    v = np.column_stack([axial_velocity(r)[:n_t] for r in recs])
+    t = recs[0].t_s
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    for r in recs[1:]:
+        if r.t_s.size != t.size:
+            raise ValueError(f"recording of particle {r.particle} has {r.t_s.size} samples, particle "
+                             f"{recs[0].particle} has {t.size}; every record must cover the same time "
+                             "window (they are not cut to the shortest). Fix: record the same window.")
+        if np.max(np.abs(r.t_s - t)) > 1e-3 * abs(dt):
+            raise ValueError(f"recording of particle {r.particle} starts at t = {float(r.t_s[0]):.10g} s, particle "
+                             f"{recs[0].particle} at {float(t[0]):.10g} s: the records do not share one time axis. "
+                             "Fix: give every record's time relative to the same trigger.")
+    v = np.column_stack([axial_velocity(r) for r in recs])
     return t, v
+
+
+@dataclass(frozen=True)
+class ExperimentAnalysis:
+    """What rule ``experiment`` writes: the stacked axial velocities, their PSD along the chain,
+    the WSL peaks picked from it and the space-time map."""
+
+    t: NDArray[np.float64]
+    v: NDArray[np.float64]
+    trigger_delay_s: NDArray[np.float64]
+    psd: PSD
+    peaks: list[WSLPeak]
+    spacetime: dict[str, NDArray[np.float64]]
+
+
+def analyse_recordings(recordings: Sequence[Recording], chain: Chain, psd_settings: Mapping[str, Any],
+                       wsl_settings: Mapping[str, Any], block_s: float) -> ExperimentAnalysis:
+    """Recordings (synthetic or real) of every particle of ``chain`` -> axial velocity (assemble),
+    the simulation's own PSD (``psd_along_chain`` with the scene's ``psd`` settings), WSL peak
+    picking against the chain's local band edges (scene's ``wsl`` criteria) and the space-time
+    map over blocks of ``block_s`` seconds.
+
+    Refuses, naming the key and the fix, a PSD window that starts after the record ends."""
+    t, v = assemble(recordings, chain.n_particles)
+    t_start = float(psd_settings["t_start_s"])
+    if not t_start < t[-1]:
+        raise ValueError(f"psd.t_start_s = {t_start!r} s is not before the end of the recordings "
+                         f"(t = {float(t[-1]):.10g} s). Fix: lower psd.t_start_s below {float(t[-1]):.10g} s.")
+    psd = psd_along_chain(t, v, window=psd_settings["window"], nperseg=psd_settings["nperseg"],
+                          t_start_s=t_start, f_max_hz=float(psd_settings["f_max_hz"]))
+    peaks = pick_wsl_from_psd(psd, local_band_edges(chain), WSLCriteria(**wsl_settings))
+    fs = float(recordings[0].sampling_rate_hz)
+    st = spacetime_map(t, v, max(1, int(round(float(block_s) * fs))))
+    delays = np.array([r.trigger_delay_s for r in sorted(recordings, key=lambda r: r.particle)], float)
+    return ExperimentAnalysis(t=t, v=v, trigger_delay_s=delays, psd=psd, peaks=list(peaks), spacetime=st)
 
 
 def psd_mode_shape(psd: PSD, freq_hz: float) -> NDArray[np.float64]:

@@ -250,3 +250,27 @@ def test_comparison_reproduces_the_papers_relative_errors(paper_wsl) -> None:
     assert [e.freq_hz if e else None for _, e in pairs] == [22800, None, 17200]
     # and the frequency window still bounds the search
     assert all(e is None for _, e in ex.match_peaks(sim, exp, 0.05))
+
+
+def test_analyse_recordings_is_the_simulations_own_chain(tmp_path: Path) -> None:
+    """analyse_recordings = assemble -> psd_along_chain -> pick_wsl_from_psd -> spacetime_map,
+    composed here by hand; a PSD window after the end of the record is refused with the key."""
+    from granular_wsl.analysis.spacetime import spacetime_map
+
+    folder, f0 = _hand_made_folder(tmp_path / "real")
+    recs = rec_io.read_recordings(folder)
+    mat = Material(2187.0, 7.2e10, 0.17, 9e-3, 18e-3)
+    chain = build_chain("five", [90.0, 40.0, 90.0, 40.0], mat, 100.0, Boundary(4.2e7, 1.5e8))
+    psd_cfg = {"window": "hann", "nperseg": None, "t_start_s": 0.0, "f_max_hz": 40e3}
+    a = ex.analyse_recordings(recs, chain, psd_cfg, {}, block_s=1e-4)
+    t, v = ex.assemble(recs, 5)
+    np.testing.assert_array_equal(a.t, t)
+    np.testing.assert_array_equal(a.v, v)
+    psd = psd_along_chain(t, v, window="hann", nperseg=None, t_start_s=0.0, f_max_hz=40e3)
+    np.testing.assert_array_equal(a.psd.psd, psd.psd)
+    assert a.peaks == pick_wsl_from_psd(psd, local_band_edges(chain))
+    st = spacetime_map(t, v, 10)  # 1e-4 s at 100 kHz
+    np.testing.assert_array_equal(a.spacetime["abs_v"], st["abs_v"])
+    assert np.isnan(a.trigger_delay_s).all() and a.trigger_delay_s.size == 5
+    with pytest.raises(ValueError, match=r"psd.t_start_s = 0.2 s is not before the end .*Fix: lower"):
+        ex.analyse_recordings(recs, chain, {**psd_cfg, "t_start_s": 0.2}, {}, block_s=1e-4)

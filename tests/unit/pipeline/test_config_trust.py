@@ -1,0 +1,129 @@
+"""Validation that covers what can be known before any job runs: recordings keys, names safe
+for paths and wildcards, WSL labels from the eigenmodes, PSD windows against durations, list
+lengths with their minimum; overlay merging that says what it redefined and refuses hybrids."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+from wfcopy import ROOT, SCHEMA, tiny_config
+
+from granular_wsl.pipeline.config import ConfigError, check_files, main, merge_files, validate_config
+
+
+def _problems(cfg) -> str:
+    with pytest.raises(ConfigError) as err:
+        validate_config(cfg, SCHEMA)
+    return str(err.value)
+
+
+def test_recordings_key_must_name_a_scene_with_the_experiment_product(tmp_path: Path) -> None:
+    cfg = tiny_config()
+    cfg["experiment"] = {"recordings": {"tiny_chrip": str(tmp_path)}}
+    msg = _problems(cfg)
+    assert "(1 problem)" in msg and "experiment.recordings.tiny_chrip: unknown scene 'tiny_chrip'" in msg
+    assert "'tiny_chirp'" in msg and "Fix:" in msg
+    cfg = tiny_config()
+    cfg["experiment"] = {"recordings": {"tiny_pulse": str(tmp_path)}}  # no `experiment` product
+    msg = _problems(cfg)
+    assert "scene 'tiny_pulse' does not list the product 'experiment'" in msg
+    assert "Fix: add 'experiment' to scenes.tiny_pulse.products" in msg
+    cfg["scenes"]["tiny_pulse"]["products"].append("experiment")
+    validate_config(cfg, SCHEMA)
+
+
+@pytest.mark.parametrize("section, bad", [("chains", "x(1"), ("chains", "a/b"), ("scenes", "my scene"),
+                                          ("scenes", "a.b"), ("designs", "lin-ear")])
+def test_names_must_be_safe_for_paths_and_wildcards(section: str, bad: str) -> None:
+    cfg = tiny_config()
+    if section == "chains":
+        cfg["chains"][bad] = cfg["chains"].pop("tiny")
+        for sc in ("tiny_chirp", "tiny_pulse"):
+            cfg["scenes"][sc]["chain"] = bad
+    elif section == "scenes":
+        cfg["scenes"][bad] = cfg["scenes"].pop("tiny_chirp")
+    else:
+        cfg["designs"][bad] = cfg["designs"].pop("linear")
+        for sc in cfg["scenes"].values():
+            if sc["chain"] == "linear":
+                sc["chain"] = bad
+    msg = _problems(cfg)
+    assert f"{section}.{bad}: the name {bad!r} may contain only letters, digits and '_'" in msg, msg
+    assert "Fix: rename it" in msg
+
+
+def test_wildcard_constraints_escape_the_names() -> None:
+    text = (ROOT / "workflow" / "rules" / "common.smk").read_text()
+    assert "re.escape(n) for n in names" in text
+    for f in (ROOT / "workflow" / "rules").glob("*.smk"):
+        assert '"|".join(' not in f.read_text().replace('"|".join(re.escape', ""), f.name
+
+
+def test_unknown_wsl_label_is_found_from_the_eigenmodes() -> None:
+    cfg = tiny_config()
+    cfg["scenes"]["tiny_pulse"]["excitation"]["f_center_hz"] = "WSL7"
+    msg = _problems(cfg)
+    assert "(1 problem)" in msg
+    assert "scenes.tiny_pulse.excitation.f_center_hz: got 'WSL7'" in msg and "['WSL1']" in msg and "Fix:" in msg
+    cfg["scenes"]["tiny_pulse"]["excitation"]["f_center_hz"] = "WSL1"
+    validate_config(cfg, SCHEMA)
+
+
+def test_shipped_config_labels_resolve() -> None:
+    with open(ROOT / "config.yaml") as f:
+        validate_config(yaml.safe_load(f), SCHEMA)  # pulse_wsl1, pulse_wsl2 on the paper chain
+
+
+@pytest.mark.parametrize("where", ["global", "scene"])
+def test_psd_window_after_the_end_of_the_scene(where: str) -> None:
+    cfg = tiny_config()
+    if where == "global":
+        cfg["psd"]["t_start_s"] = 0.5  # beyond every scene of the config
+    else:
+        cfg["scenes"]["tiny_chirp"]["psd"] = {"t_start_s": 0.004}
+    msg = _problems(cfg)
+    key = "psd.t_start_s = 0.5" if where == "global" else "scenes.tiny_chirp.psd.t_start_s = 0.004"
+    assert key in msg and "0 <= t_start_s < 0.003" in msg and "Fix:" in msg, msg
+
+
+def test_too_short_list_names_the_minimum() -> None:
+    cfg = tiny_config()
+    cfg["chains"]["tiny"] = {"angles_deg": [40.0]}
+    msg = _problems(cfg)
+    assert "is too short" not in msg
+    assert "chains.tiny.angles_deg: got [40.0] (1 item); needs at least 2 items. Fix: give at least 2 items" in msg, msg
+
+
+# ------------------------------------------------------------------------------------ overlays
+def _overlay(tmp_path: Path, name: str, data) -> Path:
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_overlay_redefining_a_scene_is_reported(tmp_path: Path, capsys) -> None:
+    a = _overlay(tmp_path, "a.yaml", {"scenes": {"chirp": {"duration_s": 0.03}}})
+    b = _overlay(tmp_path, "b.yaml", {"scenes": {"chirp": {"excitation": {"sweep_s": 0.025}}}})
+    merged, notes = merge_files([a, b], ROOT / "config.yaml")
+    assert merged["scenes"]["chirp"]["duration_s"] == 0.03
+    assert len(notes) == 2
+    assert f"{a} redefines scene 'chirp' of {ROOT / 'config.yaml'}: scenes.chirp.duration_s" in notes[0]
+    assert f"{b} redefines scene 'chirp'" in notes[1] and "scenes.chirp.excitation.sweep_s" in notes[1]
+    assert main(["--base", str(ROOT / "config.yaml"), str(a), str(b)]) == 0
+    err = capsys.readouterr().err
+    assert "b.yaml redefines scene 'chirp'" in err and "excitation.sweep_s" in err
+
+
+def test_overlays_mixing_two_excitation_kinds_are_refused(tmp_path: Path) -> None:
+    a = _overlay(tmp_path, "a.yaml", {"scenes": {"drive": {
+        "chain": "paper", "duration_s": 0.03, "products": ["psd"],
+        "excitation": {"kind": "chirp", "sweep_s": 0.02, "amplitude": {"max_force_N": 0.55}}}}})
+    b = _overlay(tmp_path, "b.yaml", {"scenes": {"drive": {"excitation": {
+        "kind": "gmsp", "f_center_hz": 1.8e4, "fwhm_s": 8.2e-4}}}})
+    with pytest.raises(ConfigError) as err:
+        check_files([a, b], ROOT / "config.yaml")
+    msg = str(err.value)
+    assert f"{b}: scenes.drive.excitation.kind = 'gmsp' redefines scene 'drive' of {a}" in msg
+    assert "'chirp'" in msg and "Fix: give the gmsp scene a new name" in msg
+    check_files([a], ROOT / "config.yaml")  # the first alone is fine
