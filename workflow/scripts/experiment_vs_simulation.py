@@ -10,10 +10,13 @@ log = script_logger(snakemake)
 ref = ex.paper_reference(read_csv(snakemake.input.paper))
 frames = []
 for scene, sim_csv, exp_csv in zip(snakemake.params.scenes, snakemake.input.sim, snakemake.input.exp):
-    t = ex.comparison_table(ex.peaks_from_table(read_csv(sim_csv)), ex.peaks_from_table(read_csv(exp_csv)),
+    exp = read_csv(exp_csv)
+    t = ex.comparison_table(ex.peaks_from_table(read_csv(sim_csv)), ex.peaks_from_table(exp),
                             ref, float(snakemake.params.match_rel_distance))
     t.insert(0, "scene", scene)
     t.insert(1, "exp_source", snakemake.params.sources[scene])
+    for col in ("recordings", "recordings_digest"):  # which files the experimental peaks came from
+        t[col] = exp[col].iloc[0] if col in exp.columns and len(exp) else ""
     frames.append(t)
 table = pd.concat(frames, ignore_index=True)
 write_csv(snakemake.output.table, table)

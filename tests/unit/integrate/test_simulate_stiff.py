@@ -34,7 +34,7 @@ def test_explicit_method_on_stiff_chain_raises_with_the_fix(config, material, ca
 def test_explicit_method_on_the_shipped_chain_runs_as_asked(config, material) -> None:
     chain, exc, model = _problem(config, material)
     sim = simulate(chain, exc, model, Solver("DOP853", 1e-6, 1e-9, 1e-5), 2e-4)
-    assert sim.solver == "DOP853" and sim.routing == "as requested"
+    assert sim.solver == "scipy.DOP853" and sim.routing == "as requested"
 
 
 def test_auto_routes_a_stiff_chain_to_radau(config, material) -> None:
