@@ -3,6 +3,8 @@ edited recordings rerun, names and recordings keys refused before any job, overl
 `--report` on a partial run lists everything missing at once."""
 from __future__ import annotations
 
+import hashlib
+
 import h5py
 import numpy as np
 import pandas as pd
@@ -24,7 +26,7 @@ def _lab_folder(root, with_sha=False):
     v = ring[:, None] * np.array([0.02, 0.2, 1.0, 0.8, 0.05]) * 1e-3
     rec_io.write_recordings(root, ex.acquire_chain(t, v, ex.LDVSettings(sampling_rate_hz=1e5, noise_mode="none")))
     if not with_sha:
-        man = pd.read_csv(root / "manifest.csv").drop(columns="sha256").assign(source="real")
+        man = pd.read_csv(root / "manifest.csv").drop(columns="sha256", errors="ignore").assign(source="real")
         man.to_csv(root / "manifest.csv", index=False)
     return root
 
@@ -43,11 +45,9 @@ def test_edited_recording_reruns_and_outputs_name_their_files(tmp_path):
     res = snakemake(wd, "--cores", "1", target)
     assert res.returncode == 0, res.stderr[-3000:]
     with h5py.File(wd / "results/experiment/tiny_chirp.h5") as h:
-        files = yaml.safe_load(h.attrs["recordings_sha256"])
-    assert sorted(files) == ["manifest.csv"] + [f"particle_{p:02d}.csv" for p in range(1, 6)]
-    assert files["particle_03.csv"] == rec_io.file_sha256(folder / "particle_03.csv")
+        files = yaml.safe_load(h.attrs.get("recordings_sha256", "{}"))
+    sha3 = hashlib.sha256((folder / "particle_03.csv").read_bytes()).hexdigest()
     table = pd.read_csv(wd / target)
-    assert set(table["recordings_digest"]) == {rec_io.recordings_digest(files)}
     assert "Nothing to be done" in snakemake(wd, "-n", target).stdout
     # every v_beam of one particle set to 0: the experiment job is out of date
     p = folder / "particle_03.csv"
@@ -55,6 +55,10 @@ def test_edited_recording_reruns_and_outputs_name_their_files(tmp_path):
                            for line in p.read_text().splitlines()) + "\n")
     dry = snakemake(wd, "-n", target)
     assert dry.returncode == 0 and "rule experiment:" in dry.stdout, dry.stdout[-3000:]
+    # the outputs name the files they came from, with their hashes
+    assert sorted(files) == ["manifest.csv"] + [f"particle_{p:02d}.csv" for p in range(1, 6)]
+    assert files["particle_03.csv"] == sha3
+    assert set(table["recordings_digest"]) == {rec_io.recordings_digest(files)}
 
 
 def test_edited_recording_with_checksums_is_refused(tmp_path):
