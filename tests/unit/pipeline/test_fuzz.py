@@ -1,7 +1,8 @@
 """Fuzz: seeded random perturbations of a valid configuration and of a valid recordings folder.
 
 Each case ends either in a clean result (the configuration validates, every scene resolves and
-every chain builds; the recordings read and assemble) or in a clear refusal (ConfigError /
+every chain builds; the recordings read and go through rule experiment's analysis: assemble,
+PSD, WSL peaks, space-time map) or in a clear refusal (ConfigError /
 RecordingError naming the place and the fix); never another exception. The readers write
 nothing, so a refusal leaves no output. Bounded: N_CONFIG + N_RECORDINGS cases, stops early at
 TIME_BUDGET_S.
@@ -107,6 +108,7 @@ def test_fuzz_config() -> None:
 
 
 # -------------------------------------------------------------------------------- recordings
+PSD_SETTINGS = {"window": "hann", "nperseg": None, "t_start_s": 0.0, "f_max_hz": 4.0e4}
 RECORDING_TOKENS = ["", "nan", "inf", "abc", "0", "-1", "5.7", "1e400", "0.5", "2", "3", "mm/s", "km/s",
                     "1,2", "deadbeef", "particle_01.csv", "../manifest.csv", "45", "90", " "]
 
@@ -151,6 +153,8 @@ def test_fuzz_recordings(tmp_path: Path) -> None:
     v = np.sin(2 * np.pi * 1.2e4 * t)[:, None] * np.array([1.0, 0.5, 0.2]) * 1e-4
     good = tmp_path / "good"
     rec_io.write_recordings(good, ex.acquire_chain(t, v, ex.LDVSettings(sampling_rate_hz=1e5, noise_mode="none")))
+    chain = build_chain("three", [90.0, 40.0], Material(2187.0, 7.2e10, 0.17, 9e-3, 18e-3), 100.0,
+                        Boundary(4.2e7, 1.5e8))
     start = time.perf_counter()
     counts = {"valid": 0, "refused": 0}
     for case in range(N_RECORDINGS):
@@ -165,7 +169,8 @@ def test_fuzz_recordings(tmp_path: Path) -> None:
         before = sorted(p.name for p in folder.iterdir())
         try:
             recs = rec_io.read_recordings(folder)
-            ex.assemble(recs, 3)
+            a = ex.analyse_recordings(recs, chain, PSD_SETTINGS, {}, block_s=1e-4)
+            assert np.all(np.isfinite(a.psd.psd)), (case, what)
         except rec_io.RecordingError as err:
             assert "Fix:" in str(err), (case, what, str(err))
             counts["refused"] += 1
