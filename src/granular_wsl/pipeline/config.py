@@ -17,9 +17,10 @@ import yaml
 
 from ..analysis.wsl import WSLCriteria, pick_wsl_from_modes
 from ..integrate.methods import FIXED_STEP_METHODS
-from ..physics.chain import build_chain, local_band_edges
+from ..physics.chain import build_chain, chain_from_table, local_band_edges
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
+from ..studies.design import DesignSpec, design_chain, resolve_design
 
 WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
 #: names of chains, designs and scenes: they become file names and Snakemake wildcard values
@@ -250,18 +251,25 @@ def name_problems(config: Mapping[str, Any]) -> list[str]:
     return out
 
 
-def _wsl_labels(config: Mapping[str, Any], sname: str, cache: dict[Any, list[str]]) -> list[str] | None:
-    """WSL labels among the eigenmodes of scene ``sname``'s chain (what rule wsl_eigen finds), or
-    None for a designed chain (its angles exist only after the design is built)."""
+def _wsl_labels(config: Mapping[str, Any], sname: str, cache: dict[Any, list[str]]) -> list[str]:
+    """WSL labels among the eigenmodes of scene ``sname``'s chain, as rules chain (or
+    design_chain) and wsl_eigen find them: the chain's angles and beta at the global F0 and
+    boundary, then the scene's F0 and boundary (``scene.chain_for_scene``). A designed chain is
+    built from its design (closed-form inverse of Eq. 2/6, milliseconds)."""
     sc = resolve_scene(config, sname)
-    ch = (config.get("chains") or {}).get(sc["chain"])
-    if ch is None:
-        return None
-    key = (sc["chain"], repr(sc["precompression_N"]), repr(sorted(sc["boundary"].items())), repr(sorted(sc["wsl"].items())))
+    name = sc["chain"]
+    key = (name, repr(sc["precompression_N"]), repr(sorted(sc["boundary"].items())), repr(sorted(sc["wsl"].items())))
     if key not in cache:
-        chain = build_chain(sc["chain"], ch["angles_deg"], Material.from_config(config["material"]),
-                            float(sc["precompression_N"]), Boundary.from_config(sc["boundary"]),
-                            config["contact_law"]["eccentricity"])
+        mat = Material.from_config(config["material"])
+        f0, bnd, ecc = float(config["precompression_N"]), Boundary.from_config(config["boundary"]), \
+            config["contact_law"]["eccentricity"]
+        if name in (config.get("chains") or {}):
+            base = build_chain(name, config["chains"][name]["angles_deg"], mat, f0, bnd, ecc)
+        else:
+            spec = DesignSpec.from_config(name, resolve_design(config["designs"], name))
+            base = design_chain(spec, mat, f0, bnd, ecc)
+        chain = chain_from_table(name, base.angles_deg, base.beta, mat.mass, float(sc["precompression_N"]),
+                                 Boundary.from_config(sc["boundary"]))
         peaks = pick_wsl_from_modes(eigenmodes(chain), local_band_edges(chain), WSLCriteria(**sc["wsl"]))
         cache[key] = [p.label for p in peaks]
     return cache[key]
@@ -366,10 +374,11 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
                 problems.append(f"scenes.{sname}.chain: the WSL states of chain {sc.get('chain')!r} cannot be "
                                 f"computed ({err}). Fix: check the chain's angles and the material.")
                 continue
-            if labels is not None and fc not in labels:
+            if fc not in labels:
                 problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}, but the eigenmodes of "
                                 f"chain {sc['chain']!r} (this scene's F0 and boundary) hold "
-                                f"{labels or 'no WSL'}. Fix: use one of {labels} or a frequency in Hz.")
+                                f"{labels or 'no WSL'}. Fix: "
+                                + (f"use one of {labels} or a frequency in Hz." if labels else "give the centre frequency in Hz."))
     return problems
 
 

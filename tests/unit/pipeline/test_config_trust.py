@@ -3,6 +3,7 @@ for paths and wildcards, WSL labels from the eigenmodes, PSD windows against dur
 lengths with their minimum; overlay merging that says what it redefined and refuses hybrids."""
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import pytest
@@ -67,6 +68,18 @@ def test_unknown_wsl_label_is_found_from_the_eigenmodes() -> None:
     assert "(1 problem)" in msg
     assert "scenes.tiny_pulse.excitation.f_center_hz: got 'WSL7'" in msg and "['WSL1']" in msg and "Fix:" in msg
     cfg["scenes"]["tiny_pulse"]["excitation"]["f_center_hz"] = "WSL1"
+    validate_config(cfg, SCHEMA)
+
+
+def test_wsl_label_on_a_designed_chain_is_checked_too() -> None:
+    """The 'linear' design (Fig. 5) is built from its design in validation; its eigenmodes hold
+    no state that passes the WSL criteria, so a pulse centred at 'WSL1' on it is refused."""
+    cfg = tiny_config()
+    cfg["scenes"]["on_design"] = copy.deepcopy({**cfg["scenes"]["tiny_pulse"], "chain": "linear"})
+    msg = _problems(cfg)
+    assert "(1 problem)" in msg and "scenes.on_design.excitation.f_center_hz: got 'WSL1'" in msg
+    assert "chain 'linear'" in msg and "no WSL" in msg and "Fix: give the centre frequency in Hz" in msg
+    cfg["scenes"]["on_design"]["excitation"]["f_center_hz"] = 1.8e4
     validate_config(cfg, SCHEMA)
 
 
