@@ -59,7 +59,7 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("F0_zero", setting("precompression_N", 0.0), "precompression_N", "got 0.0", "must be > 0"),
     ("tau_negative", setting("damping_tau_s", -1.0e-3), "damping_tau_s", "-0.001", "must be > 0"),
     ("angle_zero", setting("chains.tiny.angles_deg", [90.0, 0.0, 90.0, 40.0]),
-     "chains.tiny.angles_deg[1]", "got 0.0", "must be > 0"),
+     "chains.tiny.angles_deg[1]", "got 0.0", "must be >= 0.001"),
     ("angle_above_90", setting("chains.tiny.angles_deg", [90.0, 95.0, 90.0, 40.0]),
      "chains.tiny.angles_deg[1]", "got 95.0", "must be <= 90"),
     ("angle_count_too_few", setting("chains.tiny.n_particles", 6),

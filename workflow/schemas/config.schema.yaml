@@ -81,8 +81,8 @@ properties:
         angles_deg:
           type: array
           minItems: 2
-          items: {type: number, exclusiveMinimum: 0, maximum: 90}
-          description: Contact angles in degrees, in (0, 90], contact 1 at the actuator.
+          items: {type: number, minimum: 1.0e-3, maximum: 90}
+          description: "Contact angles in degrees, in [0.001, 90], contact 1 at the actuator (below 0.001 deg Eq. (2) cannot be evaluated in double precision)."
         n_particles:
           type: integer
           minimum: 3

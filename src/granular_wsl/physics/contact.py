@@ -36,13 +36,20 @@ Eccentricity = Literal["approx", "exact"]
 ECCENTRICITY_MODELS: tuple[str, ...] = ("approx", "exact")
 
 
+#: smallest contact angle accepted, deg: below ~9.2e-5 deg the eccentricity parameter m rounds to
+#: 1 in double precision and Eq. (2) has no finite value (1e-3 deg leaves a margin of ten)
+MIN_ANGLE_DEG = 1e-3
+
+
 def check_angle(alpha_deg: float, *, key: str = "contact angle") -> float:
-    """Return alpha as float or raise: the model holds for alpha in (0, 90] degrees only."""
+    """Return alpha as float or raise: the model holds for alpha in (0, 90] degrees, and Eq. (2)
+    is evaluable in double precision for alpha >= MIN_ANGLE_DEG."""
     a = float(alpha_deg)
-    if not (math.isfinite(a) and 0.0 < a <= 90.0):
+    if not (math.isfinite(a) and MIN_ANGLE_DEG <= a <= 90.0):
         raise ValueError(
-            f"{key} must lie in (0, 90] degrees (0 is a line contact, where the point-contact "
-            f"law of Eq. (2) diverges; angles beyond 90 repeat by symmetry), got {alpha_deg!r}"
+            f"{key} must lie in [{MIN_ANGLE_DEG:g}, 90] degrees (0 is a line contact, where the point-contact "
+            f"law of Eq. (2) diverges, and below {MIN_ANGLE_DEG:g} deg it cannot be evaluated in double "
+            f"precision; angles beyond 90 repeat by symmetry), got {alpha_deg!r}"
         )
     return a
 

@@ -88,10 +88,21 @@ def test_linear_stiffness_is_derivative_of_hertz_law(material):
     assert abs(1.5 * beta**0.5 * F0 ** (1 / 3) / linear_stiffness(beta, F0) - 1) > 0.5
 
 
-@pytest.mark.parametrize("bad", [0.0, -1.0, 90.0001, 180.0, float("nan"), float("inf")])
+@pytest.mark.parametrize("bad", [0.0, -1.0, 5e-4, 90.0001, 180.0, float("nan"), float("inf")])
 def test_bad_angles_raise(material, bad):
-    with pytest.raises(ValueError, match=r"\(0, 90\]"):
+    with pytest.raises(ValueError, match=r"\[0.001, 90\]"):
         hertz_beta(bad, material)
+
+
+@pytest.mark.parametrize("model", ["approx", "exact"])
+def test_beta_is_finite_down_to_the_smallest_accepted_angle(material, model):
+    # below ~9.2e-5 deg the eccentricity parameter rounds to 1 and Eq. (2) is NaN; the accepted
+    # range starts ten times higher, and beta grows monotonically towards the line contact there
+    from granular_wsl.physics.contact import MIN_ANGLE_DEG
+
+    angles = np.geomspace(MIN_ANGLE_DEG, 1.0, 13)
+    beta = np.array([hertz_beta(a, material, model) for a in angles])
+    assert np.all(np.isfinite(beta)) and np.all(np.diff(beta) < 0)
 
 
 def test_bad_material_raises():
