@@ -35,7 +35,7 @@ from scipy.optimize import brentq
 
 from ..analysis import bloch
 from ..physics.chain import Chain, build_chain, local_band_edges
-from ..physics.contact import Eccentricity, check_angle, hertz_beta, linear_stiffness
+from ..physics.contact import MIN_ANGLE_DEG, Eccentricity, check_angle, hertz_beta, linear_stiffness
 from ..physics.excitation import Excitation, GaussianPulse
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
@@ -44,7 +44,8 @@ Profile = Literal["linear", "quadratic"]
 Graded = Literal["even", "odd"]
 PROFILES: tuple[str, ...] = ("linear", "quadratic")
 GRADED: tuple[str, ...] = ("even", "odd")
-ALPHA_MIN_DEG = 1e-4  # lower end of the root bracket; beta(1e-4 deg) ~ 1e15 N/m^1.5
+#: lower end of the root bracket: the smallest angle at which Eq. (2) is evaluated
+ALPHA_MIN_DEG = MIN_ANGLE_DEG
 
 
 def stiffness_of_angle(alpha_deg: float, material: Material, precompression_N: float,
@@ -394,6 +395,10 @@ def design_search_table(name: str, cfg: Mapping[str, Any], material: Material, p
         damping_tau_s=float(damping_tau_s), duration_s=float(s["duration_s"]), model=eccentricity,
         dt_s=float(s["dt_s"]), fraction=float(s["fraction"]))
     rows = pd.DataFrame(grid_search(base, search_axes(s, base.profile), evaluate))
+    if not (rows["feasible"] == 1).any():
+        raise ValueError(f"designs.{name}.search: none of the {len(rows)} designs of the grid is feasible "
+                         "(every one failed to build or gave no localisation). Fix: widen the grid of "
+                         f"designs.{name}.search or check its f_b ranges against the chain's band edges.")
     if claim is not None:
         ok = rows["feasible"] == 1
         rows["mismatch"] = np.nan
