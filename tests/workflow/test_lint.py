@@ -68,4 +68,7 @@ def test_conda_environments_exist_and_match_the_package():
         # `-e ../..` is resolved by conda from the env file's copy in <workdir>/.snakemake/conda/:
         # that is the working directory, i.e. the repository root the workflow runs in.
         assert "-e ../.." in pip
-        assert (ROOT / ".snakemake" / "conda" / ".." / "..").resolve() == ROOT.resolve()
+        # so `../..` is the workdir, and the workdir must hold the installable package itself
+        with open(ROOT / "pyproject.toml", "rb") as fh:
+            assert tomllib.load(fh)["project"]["name"] == "granular-wsl"
+        assert (ROOT / "src" / "granular_wsl" / "__init__.py").is_file()

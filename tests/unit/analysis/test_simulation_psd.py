@@ -1,6 +1,7 @@
 """Nonlinear simulation (Eq. 4) -> PSD -> WSL peaks, against the eigenmodes and the paper."""
 import numpy as np
 import pytest
+from helpers.drive import zero_crossing_frequency
 
 from granular_wsl.analysis.spectra import psd_along_chain
 from granular_wsl.analysis.wsl import pick_wsl_from_modes, pick_wsl_from_psd
@@ -43,6 +44,25 @@ def test_psd_peaks_match_paper(paper_chain, chirp_run, paper_wsl):
             assert got[row.label].peak_particles == parse_particles(row.peak_particles)
 
 
+def test_calibration_recovers_the_nominal_chain_from_simulated_psd_peaks(paper_chain, chirp_run, config, material):
+    # the calibration's forward model is the linearised chain; its "measurement" here is the
+    # nonlinear time-domain simulation's PSD peaks (another model: Eq. 4, a chirp, a PSD):
+    # fitting the stiffening must return s = 1 within the peaks' resolution (uniform error,
+    # sigma = resolution / sqrt(12))
+    from granular_wsl.physics.params import Boundary
+    from granular_wsl.studies import calibration as cal
+
+    _, psd = chirp_run
+    model = cal.ChainModel(tuple(config["chains"]["paper"]["angles_deg"]), material,
+                           config["precompression_N"], Boundary.from_config(config["boundary"]))
+    ref = cal.reference_for(model)
+    got = {p.label: p.freq_hz for p in pick_wsl_from_psd(psd, local_band_edges(paper_chain))}
+    y = np.array([got[label] for label in ref.labels])
+    r = cal.fit(model, y, np.full(y.size, psd.resolution_hz / np.sqrt(12)), ["stiffening"], ref)
+    assert abs(r.values[0] - 1.0) < max(3 * r.std[0], 1e-4)
+    assert r.std[0] < 2e-3
+
+
 def test_psd_resolution_is_one_over_record(chirp_run):
     sim, psd = chirp_run
     assert psd.resolution_hz == pytest.approx(1 / (sim.t.size * (sim.t[1] - sim.t[0])), rel=1e-9)  # dt from np.arange rounding
@@ -73,15 +93,35 @@ def test_linear_model_matches_hertz_at_small_amplitude(paper_chain):
     assert np.max(np.abs(a.v - b.v)) / np.max(np.abs(b.v)) < 5e-3
 
 
-def test_excitation_conventions():
-    p = GaussianPulse(amplitude_m=1.0, f_center_hz=1e3, fwhm_s=1e-3, delay_s=5e-3)
-    t = np.linspace(0, 1e-2, 200001)
-    env = np.exp(-4 * np.log(2) * (t - 5e-3) ** 2 / 1e-6)
-    above = t[env >= 0.5]
-    assert above[-1] - above[0] == pytest.approx(1e-3, abs=1e-7)  # FWHM of the amplitude envelope
-    c = Chirp(amplitude_m=1.0, sweep_s=1e-2, taper_s=1e-3)
-    u = actuator_displacement(c, np.array([0.0, 1e-2, 2e-2]))
-    assert np.all(u == 0.0)
+def test_gaussian_pulse_envelope_is_half_at_t0_plus_minus_half_fwhm():
+    # through the package's own u0(t): with f_c FWHM / 2 = 1/4 + 7 the carrier is +-1 at
+    # t0 +- FWHM/2, so u0 there is the amplitude envelope itself: A/2 for an amplitude FWHM
+    # (A/sqrt(2) would mean an intensity FWHM; A exp(-1/8) a sigma-width convention)
+    fwhm, t0, amp = 0.82e-3, 2.0e-3, 3.0e-9
+    p = GaussianPulse(amplitude_m=amp, f_center_hz=14.5 / fwhm, fwhm_s=fwhm, delay_s=t0)
+    u = actuator_displacement(p, np.array([t0 - fwhm / 2, t0 + fwhm / 2, t0 - fwhm, t0 + fwhm]))
+    assert u[0] == pytest.approx(-amp / 2, rel=1e-12) and u[1] == pytest.approx(amp / 2, rel=1e-12)
+    assert abs(u[2]) < 1e-12 * amp and abs(u[3]) < 1e-12 * amp  # carrier zero at t0 +- FWHM
+    # the envelope maximum is at t0: the first carrier crest after t0 is the largest sample
+    t = t0 + (np.arange(-20, 21) + 0.25) / p.f_center_hz
+    crest = actuator_displacement(p, t)
+    assert np.argmax(crest) == 20 and 0.999 * amp < crest[20] < amp
+
+
+def test_chirp_sweeps_5_to_30_khz_linearly_over_the_sweep(config):
+    sc = config["scenes"]["chirp"]["excitation"]
+    c = Chirp(amplitude_m=1.0, f_start_hz=sc["f_start_hz"], f_end_hz=sc["f_end_hz"], sweep_s=sc["sweep_s"],
+              taper_s=0.0)
+    t = np.linspace(0.0, c.sweep_s, 4_000_001)
+    tm, f = zero_crossing_frequency(actuator_displacement(c, t), t)
+    slope, f_start = np.polyfit(tm, f, 1)  # the measured line, extrapolated to both ends
+    assert f_start == pytest.approx(5e3, rel=1e-5) and f_start + slope * c.sweep_s == pytest.approx(30e3, rel=1e-5)
+    np.testing.assert_allclose(f, 5e3 + 25e3 * tm / c.sweep_s, rtol=1e-4)
+    # 2 (f_start + f_end) / 2 T zero crossings: the phase is 2 pi (f_start t + (f_end - f_start) t^2 / 2T)
+    assert tm.size + 1 == pytest.approx((5e3 + 30e3) * c.sweep_s, abs=2)
+    tapered = Chirp(amplitude_m=1.0, sweep_s=1e-2, taper_s=1e-3)
+    u = actuator_displacement(tapered, np.array([0.0, 1e-2, 1e-2 + 1e-9, 2e-2]))
+    assert np.all(u == 0.0)  # the taper closes both ends; nothing after the sweep
 
 
 def test_nonfinite_amplitude_is_refused():

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers.drive import zero_crossing_frequency
 from helpers.paper import paper_problem
 
 from granular_wsl import integrate
@@ -49,6 +50,61 @@ def test_compiled_hertz_force_matches_expm1_log1p_form():
     # both forms are cancellation-free: relative agreement to a few ulp even at |x| = 1e-12
     assert np.allclose(got, ref, rtol=8 * np.finfo(float).eps, atol=0.0)
     assert np.all(got[x <= -1.0] == -1.0)  # the clamp is exact: an open contact carries F = 0
+
+
+def test_compiled_drive_conventions_without_the_formula():
+    # the compiled drives measured, not compared with the Python formula they transcribe:
+    # the pulse envelope is A/2 at t0 +- FWHM/2 (carrier at +-1 there), the chirp's zero
+    # crossings give a linear 5 -> 30 kHz instantaneous frequency
+    fwhm, t0, amp = 0.82e-3, 2.0e-3, 3.0e-9
+    p = compiled.excitation_params(GaussianPulse(amp, 14.5 / fwhm, fwhm, delay_s=t0))
+    u = compiled.u0_compiled(np.array([t0 - fwhm / 2, t0 + fwhm / 2]), p)
+    np.testing.assert_allclose(u, [-amp / 2, amp / 2], rtol=1e-12)
+    c = Chirp(1.0, 5e3, 30e3, 20e-3, 0.0)
+    t = np.linspace(0.0, c.sweep_s, 4_000_001)
+    tm, f = zero_crossing_frequency(compiled.u0_compiled(t, compiled.excitation_params(c)), t)
+    np.testing.assert_allclose(f, 5e3 + 25e3 * tm / c.sweep_s, rtol=1e-4)
+    slope, f0 = np.polyfit(tm, f, 1)
+    assert f0 == pytest.approx(5e3, rel=1e-5) and f0 + slope * c.sweep_s == pytest.approx(30e3, rel=1e-5)
+
+
+def test_compiled_series_branch_matches_expm1_log1p():
+    # the branch the paper's drives run (|x| <= 0.012): the 11-term binomial series against
+    # expm1(1.5 log1p(x)) (numpy, an independent form), to a few ulp of g
+    x = np.r_[np.linspace(-0.0499, 0.0499, 20001), -1e-12, 1e-12, 0.0, 0.012, -0.012]
+    ref = np.expm1(1.5 * np.log1p(x))
+    got = compiled.hertz_g_series_compiled(x)
+    assert np.all(np.abs(got - ref) <= 4 * np.spacing(np.abs(ref)) + 1e-300)
+    # and the series is not valid far out (the switch at X_SERIES is needed)
+    far = compiled.hertz_g_series_compiled(np.array([-0.9]))[0]
+    assert abs(far - np.expm1(1.5 * np.log1p(-0.9))) > 1e-6
+
+
+@pytest.mark.parametrize("scale", [0.02, 0.045])
+def test_compiled_rhs_in_the_series_branch_matches_python_rhs(paper, scale):
+    # states near the static state (|x| < 0.05 at every contact): the compiled rhs takes its
+    # series branch, the Python rhs evaluates expm1(1.5 log1p(x)); forces agree to rounding
+    chain, exc, _ = paper
+    model = motion.Model("hertz", 12.5e-3)
+    rng = np.random.default_rng(7)
+    rhs = motion.make_rhs(chain, exc, model)
+    n = chain.n_particles
+    for t in (0.1e-3, 0.7e-3):
+        x = rng.uniform(-scale, scale, n - 1)
+        u = np.r_[0.0, -np.cumsum(x * chain.delta)]  # u_j - u_{j+1} = x_j delta_j
+        u -= u.mean()
+        y = np.r_[u, rng.normal(0, 1e-4, n)]
+        xs = (y[:n - 1] - y[1:n]) / chain.delta
+        assert np.max(np.abs(xs)) < compiled.X_SERIES
+        ref = rhs(t, y)
+        got = compiled.rhs_compiled(chain, exc, model, t, y)
+        acc = np.abs(ref[n:]).max()
+        assert np.all(np.abs(got[n:] - ref[n:]) <= 1e-12 * acc)
+        np.testing.assert_array_equal(got[:n], y[n:])
+        # the force is Hertzian, not its linearisation: F0 g(x) differs from F0 * 1.5 x by ~x^2
+        lin = chain.precompression_N / chain.mass * 1.5 * xs
+        g = compiled.hertz_g_series_compiled(xs) * chain.precompression_N / chain.mass
+        assert np.max(np.abs(g - lin)) > 1e-3 * np.max(np.abs(lin))
 
 
 def test_nan_overlap_is_never_an_open_contact():

@@ -147,8 +147,7 @@ def test_solver_error_hz_prefers_the_long_problem_and_accepts_solver_names():
     assert errors.solver_error_hz(rows, "dop853-numba", 1e-8, problem="damped") == 0.006
 
 
-@pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
-def test_analytic_jacobian_matches_finite_differences(method):
+def test_analytic_jacobian_matches_finite_differences():
     # make_jacobian against central differences of the Python right-hand side, with one
     # contact open (its stiffness must drop to zero) and dense/sparse forms
     chain, exc, model = paper_problem(duration_s=1e-3)
@@ -168,10 +167,20 @@ def test_analytic_jacobian_matches_finite_differences(method):
         assert np.max(np.abs(J - fd)) <= 1e-8 * np.max(np.abs(J))
     assert J[n + 6, 5] == 0.0 and J[n + 5, 6] == 0.0  # the open contact couples nothing
     assert J[n + 5, 4] > 0.0  # its closed neighbour does
-    # the Jacobian is what the implicit SciPy runs use: they now count Jacobian evaluations
-    sim = integrate.simulate(chain, exc, model, integrate.Solver(method, 1e-6, 1e-6), 0.2e-3)
-    # (LSODA needs one only after it switches to its stiff BDF mode, which this run never does)
-    assert sim.extra["n_jac"] >= (0 if method == "LSODA" else 1)
+
+
+@pytest.mark.parametrize("method,bound", [("Radau", 1e-4), ("BDF", 1e-4), ("LSODA", 3e-2)])
+def test_implicit_scipy_runs_use_the_jacobian_and_agree(method, bound):
+    # the SciPy implicit methods get make_jacobian and count its evaluations; on a stiff chain
+    # (k_wall = 1e12 N/m, period of the wall contact ~ 1e-7 s) LSODA switches to its BDF
+    # mode, so every method must evaluate it, and all agree with the compiled Radau IIA
+    chain, exc, model = paper_problem(duration_s=1e-3)
+    stiff = chain.with_(k_wall=1e12)
+    ref = integrate.simulate(stiff, exc, model, integrate.Solver("radau-numba", 1e-9, 1e-9), 0.2e-3)
+    sim = integrate.simulate(stiff, exc, model, integrate.Solver(method, 1e-7, 1e-7), 0.2e-3)
+    assert sim.extra["n_jac"] >= 1
+    # (LSODA at atol 1e-7 m/s: ~1 % error, at the wall-end particle whose velocity is ~atol)
+    assert errors.rel_velocity_error(sim.v, ref.v) < bound
 
 
 @pytest.mark.parametrize("case", ["k_wall_1e12", "tau_1e-8", "linear", "undamped"])

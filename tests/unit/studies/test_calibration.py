@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granular_wsl.physics.contact import hertz_beta
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
 from granular_wsl.studies import sweeps
@@ -51,6 +52,23 @@ def test_noise_free_synthetic_recovery_is_exact(model, ref):
     r = cal.fit(model, y, [10.0] * 3, list(truth), ref)
     np.testing.assert_allclose(r.values, [truth[n] for n in r.names], rtol=1e-6)
     assert r.chi2 < 1e-8
+
+
+def test_recovery_from_data_of_another_contact_model(model, ref, material):
+    # not an inverse crime: the "measurement" comes from the exact (Johnson) eccentricity, the
+    # fits use either model. The exact model recovers the truth; the paper's approximation,
+    # which softens the hard contacts by up to 6 % (k_exact/k_approx = 0.942 at 5 deg), returns
+    # a stiffening biased between the extreme ratios, and its chi^2 flags the misfit
+    exact = cal.ChainModel(model.angles_deg, material, model.precompression_N, model.boundary, "exact")
+    y = cal.wsl_frequencies(exact, {"stiffening": 1.09}, ref)
+    good = cal.fit(exact, y, [10.0] * 3, ["stiffening"], ref)
+    assert good.values[0] == pytest.approx(1.09, rel=1e-6) and good.chi2 < 1e-6
+    biased = cal.fit(model, y, [10.0] * 3, ["stiffening"], ref)
+    ratio = [(hertz_beta(a, material, "exact") / hertz_beta(a, material, "approx")) ** (2 / 3)
+             for a in set(model.angles_deg)]
+    assert 1.09 * min(ratio) < biased.values[0] < 1.09 * max(ratio)
+    assert biased.values[0] < 1.09 - 3 * biased.std[0]  # a real bias, far outside its error bar
+    assert biased.p_value < 1e-6
 
 
 def test_noisy_synthetic_recovery_within_uncertainty(model, ref):

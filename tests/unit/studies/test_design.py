@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.contact import hertz_beta
 from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.studies.design import (
@@ -64,11 +63,32 @@ def test_design_realises_target_band_edge() -> None:
         assert np.all(chain.angles_deg[soft] == 90.0)
 
 
-def test_designed_chain_equals_build_chain_of_its_angles() -> None:
-    spec = DesignSpec("t", "linear", 19e3, 16e3, angle_resolution_deg=0.3)
-    chain = design_chain(spec, MAT, F0, BND)
-    again = build_chain("t", chain.angles_deg, MAT, F0, BND)
-    np.testing.assert_array_equal(chain.k, again.k)
+@pytest.mark.parametrize("graded", ["even", "odd"])
+def test_designed_chain_against_an_independent_construction(graded: str) -> None:
+    """The designed chain's stiffnesses from the formulas, not from design.py: graded contact
+    of cell c carries k_h = m (2 pi f_b,c)^2 / 2 (Eq. 6 inverted, f_b on the straight line from
+    19 to 16 kHz), soft contacts the Hertz sphere value k(90) = 3/2 beta90^(2/3) F0^(1/3) with
+    beta90 = 2E sqrt(R) / (3 (1 - nu^2)); rounding to 0.3 deg moves k by the slope of k(alpha)."""
+    m = MAT.density * np.pi * MAT.radius**2 * MAT.height
+    f_b = 19e3 + (16e3 - 19e3) * np.arange(10) / 9
+    k_h = m * (2 * np.pi * f_b) ** 2 / 2
+    beta90 = 2 * MAT.youngs_modulus * np.sqrt(MAT.radius) / (3 * (1 - MAT.poisson_ratio**2))
+    k90 = 1.5 * beta90 ** (2 / 3) * F0 ** (1 / 3)
+    hard = np.arange(1 if graded == "even" else 0, 20, 2)
+    soft = np.setdiff1d(np.arange(20), hard)
+    exact = design_chain(DesignSpec("t", "linear", 19e3, 16e3, graded_contacts=graded), MAT, F0, BND)
+    np.testing.assert_allclose(exact.k[hard], k_h, rtol=1e-9)
+    np.testing.assert_allclose(exact.k[soft], k90, rtol=1e-12)
+    assert exact.mass == pytest.approx(m, rel=1e-15) and exact.precompression_N == F0
+    rounded = design_chain(DesignSpec("t", "linear", 19e3, 16e3, graded_contacts=graded,
+                                      angle_resolution_deg=0.3), MAT, F0, BND)
+    steps = rounded.angles_deg[hard] / 0.3
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+    assert np.all(np.abs(rounded.angles_deg[hard] - exact.angles_deg[hard]) <= 0.15 + 1e-9)
+    # |dk/dalpha| * 0.15 deg bounds the stiffness error of the rounding (a few per cent here)
+    dk = [abs(stiffness_of_angle(a + 1e-3, MAT, F0) - stiffness_of_angle(a - 1e-3, MAT, F0)) / 2e-3
+          for a in exact.angles_deg[hard]]
+    assert np.all(np.abs(rounded.k[hard] - k_h) <= 0.16 * np.array(dk))
 
 
 def test_rounding_grid_and_error_bound() -> None:
