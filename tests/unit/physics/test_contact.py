@@ -99,3 +99,25 @@ def test_bad_material_raises():
         Material(2187, 7.2e10, 0.5, 9e-3, 18e-3)
     with pytest.raises(ValueError, match="density"):
         Material(-1, 7.2e10, 0.17, 9e-3, 18e-3)
+
+
+def test_contact_law_table_is_finite_and_physical(material):
+    # every column of results/tables/contact_law.csv: finite, an ellipse (0 <= e < 1, r1/r2 >= 1),
+    # and the paper's approximate ratio r2/r1 = (B/A)^(-2/3) close to Johnson's exact one
+    # (a flipped ratio leaves beta unchanged but makes e imaginary: NaN here)
+    alphas = np.r_[np.linspace(0.5, 90.0, 60), 5.0, 7.5, 15.0, 40.0]
+    tab = contact_law_table(alphas, material, 100.0)
+    for name, col in tab.items():
+        assert np.all(np.isfinite(col)), name
+    for tag in ("approx", "exact"):
+        e = tab[f"eccentricity_{tag}"]
+        assert np.all((e >= 0) & (e < 1)), tag
+        assert np.all(tab[f"axis_ratio_{tag}"] >= 1.0), tag
+        np.testing.assert_allclose(tab[f"axis_ratio_{tag}"], 1 / np.sqrt(1 - e**2), rtol=1e-12)
+    # the approximation r1/r2 = (B/A)^(2/3) against the exact root: it overestimates the
+    # elongation, by < 10 % from 20 deg up (by 38 % at 5 deg, 135 % at 0.5 deg)
+    ba = np.array([curvature_ratio(a) for a in alphas])
+    np.testing.assert_allclose(tab["axis_ratio_approx"], ba ** (2 / 3), rtol=1e-12)
+    over = tab["axis_ratio_approx"] / tab["axis_ratio_exact"] - 1
+    assert np.all(over >= -1e-12) and np.all(over[alphas >= 20.0] < 0.1)
+    assert np.all(np.diff(tab["eccentricity_exact"][:60]) <= 0)  # rounder as alpha -> 90 deg
