@@ -113,7 +113,7 @@ def test_contact_law_table_is_finite_and_physical(material):
         e = tab[f"eccentricity_{tag}"]
         assert np.all((e >= 0) & (e < 1)), tag
         assert np.all(tab[f"axis_ratio_{tag}"] >= 1.0), tag
-        np.testing.assert_allclose(tab[f"axis_ratio_{tag}"], 1 / np.sqrt(1 - e**2), rtol=1e-12)
+        np.testing.assert_allclose(tab[f"axis_ratio_{tag}"], 1 / np.sqrt(1 - e**2), rtol=1e-9)  # 1 - e^2 ~ 5e-7 at 0.5 deg
     # the approximation r1/r2 = (B/A)^(2/3) against the exact root: it overestimates the
     # elongation, by < 10 % from 20 deg up (by 38 % at 5 deg, 135 % at 0.5 deg)
     ba = np.array([curvature_ratio(a) for a in alphas])
