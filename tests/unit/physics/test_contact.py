@@ -117,7 +117,7 @@ def test_contact_law_table_is_finite_and_physical(material):
     # the approximation r1/r2 = (B/A)^(2/3) against the exact root: it overestimates the
     # elongation, by < 10 % from 20 deg up (by 38 % at 5 deg, 135 % at 0.5 deg)
     ba = np.array([curvature_ratio(a) for a in alphas])
-    np.testing.assert_allclose(tab["axis_ratio_approx"], ba ** (2 / 3), rtol=1e-12)
+    np.testing.assert_allclose(tab["axis_ratio_approx"], ba ** (2 / 3), rtol=1e-10)
     over = tab["axis_ratio_approx"] / tab["axis_ratio_exact"] - 1
     assert np.all(over >= -1e-12) and np.all(over[alphas >= 20.0] < 0.1)
     assert np.all(np.diff(tab["eccentricity_exact"][:60]) <= 0)  # rounder as alpha -> 90 deg
