@@ -97,6 +97,10 @@ def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref,
     assert loose.p_value > 0.05  # but they are within the +-1.25 deg angle spread
     assert corr.p_value > 0.05  # also with the WSL1-WSL2 correlation of shared contacts
     assert 1.1 < loose.values[0] < 1.3
+    # regression pins of our own output (200 angle draws, seed 0; the pipeline's table uses
+    # 2 x 250 draws and quotes s = 1.190 +- 0.017): a change here is a change of the result
+    assert loose.values[0] == pytest.approx(1.18797, abs=5e-5) and loose.std[0] == pytest.approx(0.01545, abs=5e-5)
+    assert corr.values[0] == pytest.approx(1.18520, abs=5e-5) and corr.std[0] == pytest.approx(0.01666, abs=5e-5)
 
 
 def test_covariance_fit_equals_weighted_fit_when_diagonal(model, ref):
