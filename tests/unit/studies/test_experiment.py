@@ -41,6 +41,17 @@ def test_projection_is_cos_theta_and_reconstruction_inverts_it() -> None:
     assert ex.beam_projection(np.array([1.0]), 45.0)[0] == pytest.approx(1 / math.sqrt(2), rel=1e-15)
 
 
+def test_reconstruction_of_a_45_degree_recording_scales_by_sqrt2() -> None:
+    # a real vibrometer file at 45 deg: the axial velocity is sqrt(2) x the beam reading, a number
+    # typed here, not cos() of the module (a wrong reconstruction angle changes it)
+    rec = ex.Recording(particle=3, t_s=_grid(11), v_beam_m_per_s=np.linspace(-1.0, 1.0, 11), beam_angle_deg=45.0,
+                       sampling_rate_hz=FS_SIM, source="file")
+    np.testing.assert_allclose(ex.axial_velocity(rec), np.sqrt(2.0) * rec.v_beam_m_per_s, rtol=1e-15)
+    rec60 = ex.Recording(particle=3, t_s=_grid(11), v_beam_m_per_s=np.ones(11), beam_angle_deg=60.0,
+                         sampling_rate_hz=FS_SIM, source="file")
+    np.testing.assert_allclose(ex.axial_velocity(rec60), 2.0, rtol=1e-15)  # 1 / cos 60 deg
+
+
 def test_noise_floor_statistics_independence_and_seeding() -> None:
     t = _grid(40001)
     v = np.zeros((t.size, 6))
