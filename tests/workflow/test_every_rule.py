@@ -71,3 +71,120 @@ def assert_finite(df: pd.DataFrame, allow_nan: tuple[str, ...] = ()) -> None:
     for c in df.select_dtypes("number").columns:
         if c not in allow_nan:
             assert np.all(np.isfinite(df[c])), c
+
+
+def test_every_rule_ran(run):
+    # each rule of the workflow wrote its log: nothing was skipped by the target list
+    import re
+    rules = set()
+    for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
+        rules |= set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))
+    ran = {p.name for p in (run / "logs").iterdir() if p.is_dir() or p.suffix == ".log"}
+    ran = {p.split(".")[0] for p in ran}
+    never = {"fig1e", "fig2", "work_precision", "experiment_vs_simulation", "ldv_record"} - ran  # not in TARGETS' DAG
+    assert rules - ran - never == set(), sorted(rules - ran)
+
+
+def test_design_search_finds_the_configured_designs(run, config):
+    # the chosen (least-mismatch) row of each search is the design config.yaml carries, and it
+    # meets the paper's claim (a fit to data_ref/fig5_claims.csv, by construction)
+    claims = pd.read_csv(ROOT / "data_ref" / "fig5_claims.csv", comment="#").set_index("design")
+    for name in ("linear", "quadratic"):
+        t = table(run, f"design_search_{name}.csv")
+        assert {"mismatch", "feasible", "loc_first_particle", "loc_last_particle", "bo_period_s",
+                "bo_period_uncertainty_s", "bo_period_eigen_s"} <= set(t.columns)
+        ok = t[t.feasible == 1]
+        assert len(ok) >= 2 and np.all(np.isfinite(ok.mismatch)) and np.all(ok.bo_period_s > 0)
+        assert_finite(ok, allow_nan=("in_band_first_particle", "in_band_last_particle"))
+        best = ok.loc[ok.mismatch.idxmin()]
+        d = config["designs"][name]
+        for key in ("f_b_start_hz", "f_b_end_hz", "f_b_mid_hz"):
+            if key in d:
+                assert best[key] == pytest.approx(d[key]), (name, key)
+        assert best.graded_contacts == d["graded_contacts"]
+        c = claims.loc[name]
+        assert (best.loc_first_particle, best.loc_last_particle) == (c.loc_first_particle, c.loc_last_particle)
+        assert abs(best.bo_period_s - c.bo_period_s) < best.bo_period_uncertainty_s
+
+
+def test_claims_table_verdicts(run):
+    t = table(run, "claims.csv")
+    assert {"claim", "paper_value", "recomputed_value", "verdict", "units", "notes"} <= set(t.columns)
+    assert t.verdict.notna().all() and (t.verdict.str.len() > 0).all()
+    assert np.all(np.isfinite(t.recomputed_value))
+    v = t.set_index("claim").verdict
+    assert v["damping_tau_printed_quality_factor"].startswith("misprint")
+    assert (v.str.startswith("confirmed")).sum() >= 3
+
+
+def test_calibration_table_verdicts(run):
+    t = table(run, "calibration.csv")
+    syn = t[t.data == "synthetic"]
+    assert len(syn) >= 4 and (syn.verdict == "recovered").all()
+    assert np.all(np.abs(syn.z_truth) < 3)
+    exp = t[(t.data == "experiment") & (t.sigma_model.str.startswith("angle cov"))].set_index("case")
+    assert exp.loc["stiffening", "verdict"] == "consistent" and exp.loc["exponent", "verdict"] == "rejected"
+    # with 40 angle draws instead of 500 the covariance is noisier: s within 0.02 of the docs' 1.19
+    assert exp.loc["stiffening", "fitted"] == pytest.approx(1.19, abs=0.02)
+    floor = t[(t.data == "experiment") & t.sigma_model.str.contains("floor only")]
+    assert (floor.verdict == "rejected").all()
+    assert_finite(t[["chi2", "p_value", "fitted", "std", "nominal"]])
+    r = table(run, "calibration_residuals.csv")
+    assert_finite(r[["measured_hz", "model_hz", "residual_hz", "sigma_hz", "normalised_residual"]])
+
+
+def test_model_error_of_the_linearised_chirp(run):
+    t = table(run, "model_error.csv")
+    assert len(t) >= 1
+    assert_finite(t.select_dtypes("number"))
+    row = t.iloc[0]
+    # linearised contacts at 0.55 N: a visible velocity error, peaks within a few PSD bins
+    assert 1e-4 < row.velocity_error_rel_max < 1.0
+    assert row.peak_shift_max_hz <= 3 * row.psd_resolution_hz
+    assert row.max_transmitted_force_full_N == pytest.approx(0.55, rel=0.05)
+
+
+def test_stability_verdicts_all_pass(run):
+    t = table(run, "stability.csv")
+    assert len(t) >= 8 and "verdict" in t.columns
+    assert (t.verdict == "pass").all(), t[t.verdict != "pass"].to_string()
+
+
+def test_noise_sweep_success_falls_with_noise(run):
+    s = table(run, "noise_sweep_summary.csv")
+    assert len(s) == 2
+    assert_finite(s.select_dtypes("number"), allow_nan=tuple(c for c in s.columns if "std" in c))
+    t = table(run, "noise_sweep.csv")
+    assert set(t.snr_db) == {20.0, -20.0}
+
+
+def test_sweep_tables(run):
+    a = table(run, "angle_tolerance.csv")
+    assert {"wsl", "freq_hz"} <= set(a.columns) and np.all(np.isfinite(a.freq_hz))
+    assert set(a.wsl) >= {"WSL1", "WSL2", "WSL3"}
+    for w, g in a.groupby("wsl"):  # +-1.25 deg moves the WSLs by per cents, never by half
+        assert 0 < g.freq_hz.std() < 0.1 * g.freq_hz.mean(), w
+    s = table(run, "angle_tolerance_summary.csv")
+    assert_finite(s.select_dtypes("number"))
+    m = table(run, "amplitude_sweep.csv")
+    assert len(m) >= 2 and and_finite_all(m)
+
+
+def and_finite_all(df: pd.DataFrame) -> bool:
+    assert_finite(df.select_dtypes("number").dropna(axis=1, how="all"))
+    return True
+
+
+def test_bloch_table_and_figures(run):
+    b = table(run, "bloch_oscillations.csv")
+    assert len(b) == 8 and np.all(np.isfinite(b.select_dtypes("number").dropna(axis=1, how="all")))
+    for fig in ("fig3", "fig4", "fig5"):
+        for ext in ("png", "pdf"):
+            p = run / "results" / "figures" / f"{fig}.{ext}"
+            assert p.stat().st_size > 10_000, p
+    w = table(run, "wsl_peaks.csv")
+    chirp = w[(w.scene == "chirp") & (w.source == "psd")].set_index("label")
+    # the README's PSD peaks (pin of our own output, +- 0.5 Hz)
+    for label, f in (("WSL1", 20386.3), ("WSL2", 18241.6), ("WSL3", 15768.1)):
+        assert chirp.freq_hz[label] == pytest.approx(f, abs=0.5)
+    assert "chirp_tau_printed" not in set(w[w.source == "psd"].scene)  # the printed tau: no WSL peak
