@@ -10,7 +10,7 @@ mutant. Goal: every mutant killed, each by at least two tests.
     python benchmarks/mutants.py k_printed ...   # some of them, by name
     python benchmarks/mutants.py --list
 
-Writes the kill table to stdout and ``benchmarks/mutants_report.csv``. A mutant of
+Writes the kill table to stdout and ``results/benchmarks/mutants.csv``. A mutant of
 ``integrate/`` invalidates numba's cache of the copy (``compiled.drop_stale_cache``), so its
 kernels compile again: minutes per mutant on a loaded machine.
 """
@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("names", nargs="*", help="mutants to run (default: all)")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per pytest invocation")
-    ap.add_argument("--report", default=str(ROOT / "benchmarks" / "mutants_report.csv"))
+    ap.add_argument("--report", default=str(ROOT / "results" / "benchmarks" / "mutants.csv"))
     a = ap.parse_args(argv)
     if a.list:
         for m in MUTANTS:
@@ -196,6 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "SURVIVED" if r["n_killing_tests"] == 0 else ("weak (1 test)" if r["n_killing_tests"] == 1 else "killed")
         print(f"{m.name:28s} {verdict:14s} {r['n_killing_tests']:3d} tests {r['seconds']:7.1f} s"
               f"{'  (timed out)' if r['timed_out'] else ''}", flush=True)
+    Path(a.report).parent.mkdir(parents=True, exist_ok=True)
     with open(a.report, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

@@ -160,19 +160,25 @@ def test_noise_sweep_success_falls_with_noise(run):
 
 def test_sweep_tables(run):
     a = table(run, "angle_tolerance.csv")
-    assert {"wsl", "freq_hz"} <= set(a.columns) and np.all(np.isfinite(a.freq_hz))
-    assert set(a.wsl) >= {"WSL1", "WSL2", "WSL3"}
-    for w, g in a.groupby("wsl"):  # +-1.25 deg moves the WSLs by per cents, never by half
+    lin = a[a.method == "linear"]
+    assert set(lin.wsl) >= {"WSL1", "WSL2"}
+    assert_finite(lin[["freq_hz", "mode_index", "mac", "pair_energy_fraction", "participation", "centre_particle",
+                       "freq_nominal_hz", "rel_shift", "key_angle_error_deg"]])
+    assert np.all(np.abs(lin.key_angle_error_deg) <= 1.25)
+    for w, g in lin.groupby("wsl"):  # +-1.25 deg moves the WSLs by per cents, never by half
         assert 0 < g.freq_hz.std() < 0.1 * g.freq_hz.mean(), w
-    s = table(run, "angle_tolerance_summary.csv")
-    assert_finite(s.select_dtypes("number"))
-    m = table(run, "amplitude_sweep.csv")
-    assert len(m) >= 2 and and_finite_all(m)
-
-
-def and_finite_all(df: pd.DataFrame) -> bool:
-    assert_finite(df.select_dtypes("number").dropna(axis=1, how="all"))
-    return True
+    nl = a[a.method != "linear"]
+    assert len(nl) >= 1
+    assert_finite(nl[["freq_hz", "freq_linear_hz", "resolution_hz", "amplitude_m"]])
+    assert np.all(np.abs(nl.freq_hz - nl.freq_linear_hz) <= nl.resolution_hz)  # weak drive: the linear mode
+    assert_finite(table(run, "angle_tolerance_summary.csv").select_dtypes("number"))
+    m = table(run, "amplitude_sweep.csv").sort_values("drive")
+    assert len(m) == 2
+    assert_finite(m.select_dtypes("number"))
+    # the weakest drive rings at the linear WSL1; near opening the Hertz contact softens it
+    assert abs(m.rel_shift_vs_linear.iloc[0]) < 1e-5 and m.rel_shift_vs_linear.iloc[1] < -1e-3
+    s = table(run, "amplitude_sweep_summary.csv")
+    assert_finite(s.select_dtypes("number"), allow_nan=("opening_amplitude_interpolated_m",))
 
 
 def test_bloch_table_and_figures(run):
