@@ -25,6 +25,9 @@ TARGETS = [
     "results/tables/angle_tolerance.csv", "results/tables/amplitude_sweep.csv",
     "results/tables/bloch_oscillations.csv", "results/tables/wsl_peaks.csv",
     "results/figures/fig3.png", "results/figures/fig4.png", "results/figures/fig5.png",
+    "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
+    "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
+    "results/benchmarks/work_precision.csv",
 ]
 
 
@@ -36,7 +39,7 @@ def shrunk_config() -> dict:
     wp.update({"duration_s": 5.0e-4, "long_duration_s": 2.0e-3, "repeats": 3,
                "fast_rtols": [1.0e-6, 1.0e-8, 1.0e-10], "stiff_rtols": [1.0e-6, 1.0e-8],
                "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]}})
-    cfg["numerics"]["stability"].update({"duration_s": 5.0e-4, "stiff_duration_s": 2.0e-4,
+    cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
                                          "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
     cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})
     cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seeds": [0],
@@ -74,15 +77,13 @@ def assert_finite(df: pd.DataFrame, allow_nan: tuple[str, ...] = ()) -> None:
 
 
 def test_every_rule_ran(run):
-    # each rule of the workflow wrote its log: nothing was skipped by the target list
+    # each rule of the workflow ran: every rule writes a benchmark under results/benchmarks/rules/
     import re
     rules = set()
     for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
         rules |= set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))
-    ran = {p.name for p in (run / "logs").iterdir() if p.is_dir() or p.suffix == ".log"}
-    ran = {p.split(".")[0] for p in ran}
-    never = {"fig1e", "fig2", "work_precision", "experiment_vs_simulation", "ldv_record"} - ran  # not in TARGETS' DAG
-    assert rules - ran - never == set(), sorted(rules - ran)
+    ran = {p.name.split(".")[0] for p in (run / "results" / "benchmarks" / "rules").iterdir()}
+    assert rules - {"all"} - ran == set(), sorted(rules - ran)
 
 
 def test_design_search_finds_the_configured_designs(run, config):
@@ -146,14 +147,23 @@ def test_model_error_of_the_linearised_chirp(run):
 
 def test_stability_verdicts_all_pass(run):
     t = table(run, "stability.csv")
-    assert len(t) >= 8 and "verdict" in t.columns
-    assert (t.verdict == "pass").all(), t[t.verdict != "pass"].to_string()
+    assert len(t) >= 10 and {"case", "method", "error", "criterion", "passed"} <= set(t.columns)
+    assert t.passed.astype(bool).all(), t[~t.passed.astype(bool)].to_string()
+    ok = t[t.method != "refused"] if "refused" in set(t.method) else t
+    assert np.all(np.isfinite(ok.error.dropna())) and ok.error.notna().sum() >= 9
+    routes = t.set_index("case").method
+    assert routes["tau_1e-8"] == "radau-numba" and routes["k_wall_1e12"] == "radau-numba"  # stiff: routed
+    assert routes["paper"] == "dop853-numba"
 
 
 def test_noise_sweep_success_falls_with_noise(run):
-    s = table(run, "noise_sweep_summary.csv")
+    s = table(run, "noise_sweep_summary.csv").set_index("snr_db")
     assert len(s) == 2
-    assert_finite(s.select_dtypes("number"), allow_nan=tuple(c for c in s.columns if "std" in c))
+    assert_finite(s[["n_seeds", "success_rate", "n_exp_mean", "noise_rms_m_per_s"]])
+    # at 20 dB every draw finds the three WSLs within 0.1 Hz of the simulation; at -20 dB none
+    assert s.success_rate[20.0] == 1.0 and s.n_matched_mean[20.0] == 3 and s.max_freq_error_hz[20.0] < 1.0
+    assert s.success_rate[-20.0] == 0.0
+    assert s.noise_rms_m_per_s[-20.0] == pytest.approx(100 * s.noise_rms_m_per_s[20.0], rel=1e-6)  # 40 dB apart
     t = table(run, "noise_sweep.csv")
     assert set(t.snr_db) == {20.0, -20.0}
 
@@ -171,7 +181,9 @@ def test_sweep_tables(run):
     assert len(nl) >= 1
     assert_finite(nl[["freq_hz", "freq_linear_hz", "resolution_hz", "amplitude_m"]])
     assert np.all(np.abs(nl.freq_hz - nl.freq_linear_hz) <= nl.resolution_hz)  # weak drive: the linear mode
-    assert_finite(table(run, "angle_tolerance_summary.csv").select_dtypes("number"))
+    summ = table(run, "angle_tolerance_summary.csv")
+    assert_finite(summ[summ.method == "linear"].select_dtypes("number"))
+    assert_finite(summ[["freq_nominal_hz", "freq_mean_hz", "mac_min"]])  # (std of one nonlinear draw: NaN)
     m = table(run, "amplitude_sweep.csv").sort_values("drive")
     assert len(m) == 2
     assert_finite(m.select_dtypes("number"))
@@ -182,9 +194,19 @@ def test_sweep_tables(run):
 
 
 def test_bloch_table_and_figures(run):
-    b = table(run, "bloch_oscillations.csv")
-    assert len(b) == 8 and np.all(np.isfinite(b.select_dtypes("number").dropna(axis=1, how="all")))
-    for fig in ("fig3", "fig4", "fig5"):
+    b = table(run, "bloch_oscillations.csv").set_index("scene")
+    assert len(b) == 8
+    assert_finite(b[["loc_first_particle", "loc_last_particle", "bo_period_s", "bo_period_uncertainty_s",
+                     "bo_period_eigen_s", "centre_mean_particle", "max_transmitted_force_N", "min_relative_compression"]])
+    # the README's Fig. 5 numbers from the full Hertz simulation (pins of our own output)
+    assert (b.loc_first_particle["bo_linear"], b.loc_last_particle["bo_linear"]) == (10, 21)
+    assert (b.loc_first_particle["bo_quadratic"], b.loc_last_particle["bo_quadratic"]) == (7, 15)
+    assert b.bo_period_s["bo_linear"] == pytest.approx(2.436e-3, abs=5e-7)
+    assert b.bo_period_uncertainty_s["bo_linear"] == pytest.approx(0.111e-3, abs=5e-7)
+    assert b.bo_period_s["bo_quadratic"] == pytest.approx(1.561e-3, abs=5e-7)
+    assert b.bo_period_uncertainty_s["bo_quadratic"] == pytest.approx(0.046e-3, abs=5e-7)
+    assert np.all(b.min_relative_compression > 0.99)  # weak drive: contacts stay closed
+    for fig in ("fig1e", "fig2", "fig3", "fig4", "fig5"):
         for ext in ("png", "pdf"):
             p = run / "results" / "figures" / f"{fig}.{ext}"
             assert p.stat().st_size > 10_000, p
