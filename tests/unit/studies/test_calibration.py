@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granular_wsl.physics.contact import hertz_beta
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
 from granular_wsl.studies import sweeps
@@ -53,6 +54,23 @@ def test_noise_free_synthetic_recovery_is_exact(model, ref):
     assert r.chi2 < 1e-8
 
 
+def test_recovery_from_data_of_another_contact_model(model, ref, material):
+    # not an inverse crime: the "measurement" comes from the exact (Johnson) eccentricity, the
+    # fits use either model. The exact model recovers the truth; the paper's approximation,
+    # which softens the hard contacts by up to 6 % (k_exact/k_approx = 0.942 at 5 deg), returns
+    # a stiffening biased between the extreme ratios, and its chi^2 flags the misfit
+    exact = cal.ChainModel(model.angles_deg, material, model.precompression_N, model.boundary, "exact")
+    y = cal.wsl_frequencies(exact, {"stiffening": 1.09}, ref)
+    good = cal.fit(exact, y, [10.0] * 3, ["stiffening"], ref)
+    assert good.values[0] == pytest.approx(1.09, rel=1e-6) and good.chi2 < 1e-6
+    biased = cal.fit(model, y, [10.0] * 3, ["stiffening"], ref)
+    ratio = [(hertz_beta(a, material, "exact") / hertz_beta(a, material, "approx")) ** (2 / 3)
+             for a in set(model.angles_deg)]
+    assert 1.09 * min(ratio) < biased.values[0] < 1.09 * max(ratio)
+    assert biased.values[0] < 1.09 - 3 * biased.std[0]  # a real bias, far outside its error bar
+    assert biased.p_value < 1e-6
+
+
 def test_noisy_synthetic_recovery_within_uncertainty(model, ref):
     nom = model.nominal()
     truth = {"youngs_modulus": 1.1 * nom["youngs_modulus"], "exponent": 1.4,
@@ -79,6 +97,10 @@ def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref,
     assert loose.p_value > 0.05  # but they are within the +-1.25 deg angle spread
     assert corr.p_value > 0.05  # also with the WSL1-WSL2 correlation of shared contacts
     assert 1.1 < loose.values[0] < 1.3
+    # regression pins of our own output (200 angle draws, seed 0; the pipeline's table uses
+    # 2 x 250 draws and quotes s = 1.190 +- 0.017): a change here is a change of the result
+    assert loose.values[0] == pytest.approx(1.18797, abs=5e-5) and loose.std[0] == pytest.approx(0.01545, abs=5e-5)
+    assert corr.values[0] == pytest.approx(1.18520, abs=5e-5) and corr.std[0] == pytest.approx(0.01666, abs=5e-5)
 
 
 def test_covariance_fit_equals_weighted_fit_when_diagonal(model, ref):

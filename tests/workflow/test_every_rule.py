@@ -1,0 +1,218 @@
+"""Every rule of the workflow runs under test, on a shrunken configuration, and its tables
+are checked for their columns, finite values and verdicts (not only for existence).
+
+One snakemake invocation in one module-scoped fixture (a private workflow copy,
+``tests/wfcopy.py``): the paper's chain and scenes as shipped, with the studies shrunk
+(sweep samples, noise levels, design grids, stability and work-precision durations) so that
+the whole run takes minutes. Marked ``slow``.
+"""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from wfcopy import ROOT, result_files, snakemake, workflow_copy
+
+pytestmark = pytest.mark.slow
+
+TARGETS = [
+    "results/tables/design_search_linear.csv", "results/tables/design_search_quadratic.csv",
+    "results/tables/claims.csv", "results/tables/calibration.csv", "results/tables/model_error.csv",
+    "results/tables/stability.csv", "results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
+    "results/tables/angle_tolerance.csv", "results/tables/amplitude_sweep.csv",
+    "results/tables/bloch_oscillations.csv", "results/tables/wsl_peaks.csv",
+    "results/figures/fig3.png", "results/figures/fig4.png", "results/figures/fig5.png",
+    "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
+    "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
+    "results/benchmarks/work_precision.csv",
+]
+
+
+def shrunk_config() -> dict:
+    with open(ROOT / "config.yaml") as f:
+        cfg = yaml.safe_load(f)
+    cfg = copy.deepcopy(cfg)
+    wp = cfg["numerics"]["work_precision"]
+    wp.update({"duration_s": 5.0e-4, "long_duration_s": 2.0e-3, "repeats": 3,
+               "fast_rtols": [1.0e-6, 1.0e-8, 1.0e-10], "stiff_rtols": [1.0e-6, 1.0e-8],
+               "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]}})
+    cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
+                                         "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
+    cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})
+    cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seeds": [0],
+                                                   "samples_per_seed": 40, "nonlinear_per_seed": 1}
+    cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
+    for name, d in cfg["designs"].items():  # grids of two or three points around the chosen design
+        s = d.get("search")
+        if not s:
+            continue
+        for key in ("f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
+            if key in s:
+                s[key] = [d[key] - s[key][2], d[key] + s[key][2], s[key][2]]
+        s["graded_contacts"] = [d["graded_contacts"]]
+        if "soft_angle_deg" in s:
+            s["soft_angle_deg"] = [d["soft_angle_deg"]]
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    wd = workflow_copy(tmp_path_factory.mktemp("every_rule"), shrunk_config())
+    res = snakemake(wd, "--cores", "2", *TARGETS, timeout=1500)
+    assert res.returncode == 0, res.stderr[-4000:]
+    return wd
+
+
+def table(wd, name: str) -> pd.DataFrame:
+    return pd.read_csv(wd / "results" / "tables" / name, comment="#")
+
+
+def assert_finite(df: pd.DataFrame, allow_nan: tuple[str, ...] = ()) -> None:
+    for c in df.select_dtypes("number").columns:
+        if c not in allow_nan:
+            assert np.all(np.isfinite(df[c])), c
+
+
+def test_every_rule_ran(run):
+    # each rule of the workflow ran: every rule writes a benchmark under results/benchmarks/rules/
+    import re
+    rules = set()
+    for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
+        rules |= set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))
+    ran = {p.name.split(".")[0] for p in (run / "results" / "benchmarks" / "rules").iterdir()}
+    assert rules - {"all"} - ran == set(), sorted(rules - ran)
+
+
+def test_design_search_finds_the_configured_designs(run, config):
+    # the chosen (least-mismatch) row of each search is the design config.yaml carries, and it
+    # meets the paper's claim (a fit to data_ref/fig5_claims.csv, by construction)
+    claims = pd.read_csv(ROOT / "data_ref" / "fig5_claims.csv", comment="#").set_index("design")
+    for name in ("linear", "quadratic"):
+        t = table(run, f"design_search_{name}.csv")
+        assert {"mismatch", "feasible", "loc_first_particle", "loc_last_particle", "bo_period_s",
+                "bo_period_uncertainty_s", "bo_period_eigen_s"} <= set(t.columns)
+        ok = t[t.feasible == 1]
+        assert len(ok) >= 2 and np.all(np.isfinite(ok.mismatch)) and np.all(ok.bo_period_s > 0)
+        assert_finite(ok, allow_nan=("in_band_first_particle", "in_band_last_particle"))
+        best = ok.loc[ok.mismatch.idxmin()]
+        d = config["designs"][name]
+        for key in ("f_b_start_hz", "f_b_end_hz", "f_b_mid_hz"):
+            if key in d:
+                assert best[key] == pytest.approx(d[key]), (name, key)
+        assert best.graded_contacts == d["graded_contacts"]
+        c = claims.loc[name]
+        assert (best.loc_first_particle, best.loc_last_particle) == (c.loc_first_particle, c.loc_last_particle)
+        assert abs(best.bo_period_s - c.bo_period_s) < best.bo_period_uncertainty_s
+
+
+def test_claims_table_verdicts(run):
+    t = table(run, "claims.csv")
+    assert {"claim", "paper_value", "recomputed_value", "verdict", "units", "notes"} <= set(t.columns)
+    assert t.verdict.notna().all() and (t.verdict.str.len() > 0).all()
+    assert np.all(np.isfinite(t.recomputed_value))
+    v = t.set_index("claim").verdict
+    assert v["damping_tau_printed_quality_factor"].startswith("misprint")
+    assert (v.str.startswith("confirmed")).sum() >= 3
+
+
+def test_calibration_table_verdicts(run):
+    t = table(run, "calibration.csv")
+    syn = t[t.data == "synthetic"]
+    assert len(syn) >= 4 and (syn.verdict == "recovered").all()
+    assert np.all(np.abs(syn.z_truth) < 3)
+    exp = t[(t.data == "experiment") & (t.sigma_model.str.startswith("angle cov"))].set_index("case")
+    assert exp.loc["stiffening", "verdict"] == "consistent" and exp.loc["exponent", "verdict"] == "rejected"
+    # with 40 angle draws instead of 500 the covariance is noisier: s within 0.02 of the docs' 1.19
+    assert exp.loc["stiffening", "fitted"] == pytest.approx(1.19, abs=0.02)
+    floor = t[(t.data == "experiment") & t.sigma_model.str.contains("floor only")]
+    assert (floor.verdict == "rejected").all()
+    assert_finite(t[["chi2", "p_value", "fitted", "std", "nominal"]])
+    r = table(run, "calibration_residuals.csv")
+    assert_finite(r[["measured_hz", "model_hz", "residual_hz", "sigma_hz", "normalised_residual"]])
+
+
+def test_model_error_of_the_linearised_chirp(run):
+    t = table(run, "model_error.csv")
+    assert len(t) >= 1
+    assert_finite(t.select_dtypes("number"))
+    row = t.iloc[0]
+    # linearised contacts at 0.55 N: a visible velocity error, peaks within a few PSD bins
+    assert 1e-4 < row.velocity_error_rel_max < 1.0
+    assert row.peak_shift_max_hz <= 3 * row.psd_resolution_hz
+    assert row.max_transmitted_force_full_N == pytest.approx(0.55, rel=0.05)
+
+
+def test_stability_verdicts_all_pass(run):
+    t = table(run, "stability.csv")
+    assert len(t) >= 10 and {"case", "method", "error", "criterion", "passed"} <= set(t.columns)
+    assert t.passed.astype(bool).all(), t[~t.passed.astype(bool)].to_string()
+    ok = t[t.method != "refused"] if "refused" in set(t.method) else t
+    assert np.all(np.isfinite(ok.error.dropna())) and ok.error.notna().sum() >= 9
+    routes = t.set_index("case").method
+    assert routes["tau_1e-8"] == "radau-numba" and routes["k_wall_1e12"] == "radau-numba"  # stiff: routed
+    assert routes["paper"] == "dop853-numba"
+
+
+def test_noise_sweep_success_falls_with_noise(run):
+    s = table(run, "noise_sweep_summary.csv").set_index("snr_db")
+    assert len(s) == 2
+    assert_finite(s[["n_seeds", "success_rate", "n_exp_mean", "noise_rms_m_per_s"]])
+    # at 20 dB every draw finds the three WSLs within 0.1 Hz of the simulation; at -20 dB none
+    assert s.success_rate[20.0] == 1.0 and s.n_matched_mean[20.0] == 3 and s.max_freq_error_hz[20.0] < 1.0
+    assert s.success_rate[-20.0] == 0.0
+    assert s.noise_rms_m_per_s[-20.0] == pytest.approx(100 * s.noise_rms_m_per_s[20.0], rel=1e-6)  # 40 dB apart
+    t = table(run, "noise_sweep.csv")
+    assert set(t.snr_db) == {20.0, -20.0}
+
+
+def test_sweep_tables(run):
+    a = table(run, "angle_tolerance.csv")
+    lin = a[a.method == "linear"]
+    assert set(lin.wsl) >= {"WSL1", "WSL2"}
+    assert_finite(lin[["freq_hz", "mode_index", "mac", "pair_energy_fraction", "participation", "centre_particle",
+                       "freq_nominal_hz", "rel_shift", "key_angle_error_deg"]])
+    assert np.all(np.abs(lin.key_angle_error_deg) <= 1.25)
+    for w, g in lin.groupby("wsl"):  # +-1.25 deg moves the WSLs by per cents, never by half
+        assert 0 < g.freq_hz.std() < 0.1 * g.freq_hz.mean(), w
+    nl = a[a.method != "linear"]
+    assert len(nl) >= 1
+    assert_finite(nl[["freq_hz", "freq_linear_hz", "resolution_hz", "amplitude_m"]])
+    assert np.all(np.abs(nl.freq_hz - nl.freq_linear_hz) <= nl.resolution_hz)  # weak drive: the linear mode
+    summ = table(run, "angle_tolerance_summary.csv")
+    assert_finite(summ[summ.method == "linear"].select_dtypes("number"))
+    assert_finite(summ[["freq_nominal_hz", "freq_mean_hz", "mac_min"]])  # (std of one nonlinear draw: NaN)
+    m = table(run, "amplitude_sweep.csv").sort_values("drive")
+    assert len(m) == 2
+    assert_finite(m.select_dtypes("number"))
+    # the weakest drive rings at the linear WSL1; near opening the Hertz contact softens it
+    assert abs(m.rel_shift_vs_linear.iloc[0]) < 1e-5 and m.rel_shift_vs_linear.iloc[1] < -1e-3
+    s = table(run, "amplitude_sweep_summary.csv")
+    assert_finite(s.select_dtypes("number"), allow_nan=("opening_amplitude_interpolated_m",))
+
+
+def test_bloch_table_and_figures(run):
+    b = table(run, "bloch_oscillations.csv").set_index("scene")
+    assert len(b) == 8
+    assert_finite(b[["loc_first_particle", "loc_last_particle", "bo_period_s", "bo_period_uncertainty_s",
+                     "bo_period_eigen_s", "centre_mean_particle", "max_transmitted_force_N", "min_relative_compression"]])
+    # the README's Fig. 5 numbers from the full Hertz simulation (pins of our own output)
+    assert (b.loc_first_particle["bo_linear"], b.loc_last_particle["bo_linear"]) == (10, 21)
+    assert (b.loc_first_particle["bo_quadratic"], b.loc_last_particle["bo_quadratic"]) == (7, 15)
+    assert b.bo_period_s["bo_linear"] == pytest.approx(2.436e-3, abs=5e-7)
+    assert b.bo_period_uncertainty_s["bo_linear"] == pytest.approx(0.111e-3, abs=5e-7)
+    assert b.bo_period_s["bo_quadratic"] == pytest.approx(1.561e-3, abs=5e-7)
+    assert b.bo_period_uncertainty_s["bo_quadratic"] == pytest.approx(0.046e-3, abs=5e-7)
+    assert np.all(b.min_relative_compression > 0.99)  # weak drive: contacts stay closed
+    for fig in ("fig1e", "fig2", "fig3", "fig4", "fig5"):
+        for ext in ("png", "pdf"):
+            p = run / "results" / "figures" / f"{fig}.{ext}"
+            assert p.stat().st_size > 10_000, p
+    w = table(run, "wsl_peaks.csv")
+    chirp = w[(w.scene == "chirp") & (w.source == "psd")].set_index("label")
+    # the README's PSD peaks (pin of our own output, +- 0.5 Hz)
+    for label, f in (("WSL1", 20386.3), ("WSL2", 18241.6), ("WSL3", 15768.1)):
+        assert chirp.freq_hz[label] == pytest.approx(f, abs=0.5)
+    assert "chirp_tau_printed" not in set(w[w.source == "psd"].scene)  # the printed tau: no WSL peak
