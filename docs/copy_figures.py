@@ -3,6 +3,8 @@
     snakemake --cores 2 && python docs/copy_figures.py          # refresh the copies
     python docs/copy_figures.py --check                          # exit 1 if a copy is stale
 
+(a figure of measured run times, ``TIMED``, differs on every run: --check only requires its copy)
+
 Which figures: every ``figures/<name>.png`` an image link in README.md or docs/*.md points at;
 each comes from ``results/figures/<name>.png``. Copies wider than MAX_WIDTH_PX are resampled
 (Lanczos) to that width, and saved without metadata, so the same figure gives the same bytes.
@@ -21,6 +23,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "results" / "figures"
 TARGET = ROOT / "docs" / "figures"
 MAX_WIDTH_PX = 1200
+#: figures that plot measured run times: they differ on every run, so --check does not hold them
+#: to the current results (their copies are refreshed by this script like the others)
+TIMED = {"work_precision.png"}
 IMAGE = re.compile(r"!\[[^\]]*\]\((?:docs/)?figures/([A-Za-z0-9_.-]+\.png)\)")
 
 
@@ -64,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         data = small_copy(SOURCE / name)
         dst = TARGET / name
         if args.check:
-            if not dst.exists() or dst.read_bytes() != data:
+            if not dst.exists() or (name not in TIMED and dst.read_bytes() != data):
                 stale.append(name)
         else:
             dst.write_bytes(data)
