@@ -27,7 +27,8 @@ TARGETS = [
     "results/figures/fig3.png", "results/figures/fig4.png", "results/figures/fig5.png",
     "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
     "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
-    "results/benchmarks/work_precision.csv",
+    "results/benchmarks/work_precision.csv", "results/tables/sensitivities_paper.csv",
+    "results/tables/tolerance_budget_pulse_wsl1.csv",
 ]
 
 
@@ -45,6 +46,8 @@ def shrunk_config() -> dict:
     cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seeds": [0],
                                                    "samples_per_seed": 40, "nonlinear_per_seed": 1}
     cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
+    cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
+    cfg["sensitivity"]["budget"]["check_samples"] = 200
     for name, d in cfg["designs"].items():  # grids of two or three points around the chosen design
         s = d.get("search")
         if not s:
@@ -216,3 +219,19 @@ def test_bloch_table_and_figures(run):
     for label, f in (("WSL1", 20386.3), ("WSL2", 18241.6), ("WSL3", 15768.1)):
         assert chirp.freq_hz[label] == pytest.approx(f, abs=0.5)
     assert "chirp_tau_printed" not in set(w[w.source == "psd"].scene)  # the printed tau: no WSL peak
+
+
+def test_sensitivities_and_budget(run):
+    # the contract columns; the paper chain's WSL1 hangs on contact 2 (the 5 deg contact), a 90 deg
+    # contact has no first-order sensitivity (beta is stationary there), and every allowed
+    # tolerance is positive and no larger than the configured cap
+    s = table(run, "sensitivities_paper.csv")
+    assert {"quantity", "parameter", "contact", "value", "derivative"} <= set(s.columns)
+    w1 = s[(s.quantity == "WSL1_freq_hz") & (s.parameter == "angle_deg")].set_index("contact")
+    assert int(w1.derivative.abs().idxmax()) == 2 and w1.loc[2, "derivative"] < 0
+    assert abs(w1.loc[1, "derivative"]) < 1e-6 * abs(w1.loc[2, "derivative"])
+    assert set(s.parameter) >= {"angle_deg", "precompression_N", "youngs_modulus", "poisson_ratio", "density",
+                                "k_actuator_N_per_m", "k_wall_N_per_m"}
+    assert_finite(s, allow_nan=("contact",))
+    b = table(run, "tolerance_budget_pulse_wsl1.csv")
+    assert (b.tolerance_deg > 0).all() and (b.tolerance_deg <= 5.0 + 1e-12).all()
