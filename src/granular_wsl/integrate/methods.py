@@ -48,7 +48,6 @@ SCIPY_METHODS: tuple[str, ...] = tuple(n for n, m in METHODS.items() if m.module
 COMPILED_METHODS: tuple[str, ...] = tuple(n for n, m in METHODS.items() if m.compiled)
 #: fixed-step methods: they need ``Solver.fixed_step_s`` and ignore rtol/atol
 FIXED_STEP_METHODS: tuple[str, ...] = tuple(n for n, m in METHODS.items() if m.kind == "symplectic")
-SYMPLECTIC_METHODS = FIXED_STEP_METHODS
 EXPLICIT_METHODS: tuple[str, ...] = tuple(n for n, m in METHODS.items() if m.kind == "explicit")
 #: the method ``auto`` picks for a non-stiff and for a stiff problem
 DEFAULT_METHOD = "dop853-numba"
