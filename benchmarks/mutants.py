@@ -64,7 +64,7 @@ MUTANTS: list[Mutant] = [
     # --- parameters and contact law (physics/params, physics/contact) ---
     M("k_printed", "physics/contact.py", "return 1.5 * np.asarray(beta, dtype=float) ** (2.0 / 3.0)",
       "return 1.5 * np.asarray(beta, dtype=float) ** 0.5", "the paper's printed k = 3/2 beta^(1/2) F0^(1/3)", (PHYSICS,)),
-    M("ellipk_modulus", "physics/contact.py", "float(ellipk(m))", "float(ellipk(math.sqrt(m)))",
+    M("ellipk_modulus", "physics/contact.py", "float(scipy.special.ellipk(m))", "float(scipy.special.ellipk(math.sqrt(m)))",
       "K(e) for K(m): modulus for parameter", (PHYSICS,)),
     M("axis_ratio_flipped", "physics/contact.py", "return -math.expm1(-(4.0 / 3.0) * log_ratio)",
       "return -math.expm1((4.0 / 3.0) * log_ratio)", "approximate r2/r1 flipped to r1/r2 (beta unchanged)", (PHYSICS,)),

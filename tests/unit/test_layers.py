@@ -128,3 +128,22 @@ def test_importing_the_package_does_nothing():
     assert out.strip() == "[]", f"importing the data layers loaded {out.strip()}"
     after = {p: p.stat().st_mtime_ns for p in PKG.rglob("*") if p.is_file()}
     assert {p for p in after if before.get(p) != after[p]} == set()
+
+
+# Every job of the pipeline is a fresh Python process: what a module imports at the top, every job
+# pays (scipy.signal alone pulls in scipy.stats, ~0.5 s). SciPy's submodules are reached as
+# attributes of `scipy`, which loads them on first use.
+HEAVY = ("scipy.signal", "scipy.stats", "scipy.optimize", "scipy.interpolate", "scipy.ndimage", "scipy.integrate",
+         "numba", "matplotlib")
+
+
+@pytest.mark.parametrize("module, allowed", [
+    ("granular_wsl.physics", ()),
+    ("granular_wsl.analysis", ()),
+    ("granular_wsl.pipeline.io", ()),
+    ("granular_wsl.integrate", ()),
+])
+def test_data_layers_load_no_heavy_library(module, allowed):
+    code = f"import sys, {module}; print(sorted(m for m in {HEAVY!r} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert set(ast.literal_eval(out.strip())) <= set(allowed), f"importing {module} loaded {out.strip()}"

@@ -28,8 +28,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.signal import periodogram
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, actuator_displacement
@@ -108,7 +108,7 @@ def bo_period_from_centre(t: NDArray[np.float64], centre: NDArray[np.float64], t
                          f"1/T_w = {1 / record:.4g} Hz of a {record:.4g} s record. Fix: simulate "
                          "longer or raise f_min_hz.")
     nfft = int(2 ** math.ceil(math.log2(x.size * pad_factor)))
-    f, p = periodogram(x, fs=1.0 / dt, window="hann", nfft=nfft, detrend="linear")
+    f, p = scipy.signal.periodogram(x, fs=1.0 / dt, window="hann", nfft=nfft, detrend="linear")
     band = (f >= f_min_hz) & (f <= f_max_hz)
     if not band.any():
         raise ValueError(f"bo_period_from_centre: no frequencies in [{f_min_hz}, {f_max_hz}] Hz")

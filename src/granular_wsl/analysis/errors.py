@@ -8,8 +8,8 @@ import math
 from typing import Any, Sequence
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.signal import periodogram
 
 from ..integrate.base import Simulation
 from ..physics.chain import Chain
@@ -32,7 +32,7 @@ def rel_velocity_error(v: NDArray[np.float64], v_ref: NDArray[np.float64]) -> fl
 def chain_psd(t: NDArray[np.float64], v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(freq_hz, PSD summed over particles) of a Hann-windowed periodogram of v, (m/s)^2/Hz."""
     fs = 1.0 / float(t[1] - t[0])
-    f, p = periodogram(v, fs=fs, window="hann", axis=0, detrend=False)
+    f, p = scipy.signal.periodogram(v, fs=fs, window="hann", axis=0, detrend=False)
     return f, p.sum(axis=1)
 
 

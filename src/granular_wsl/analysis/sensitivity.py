@@ -50,8 +50,8 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
+import scipy
 from numpy.typing import NDArray
-from scipy.special import elliprd, elliprf
 
 from ..physics.chain import Chain, local_band_edges
 from ..physics.contact import Eccentricity, check_angle, eccentricity_parameter
@@ -77,8 +77,8 @@ _H = 1e-30  # complex step, rad
 def _beta_of(alpha_rad: complex, m: complex, material: Material) -> complex:
     """beta of Eq. (2) at angle alpha (rad) and eccentricity parameter m, complex-capable
     (the Carlson form of ``contact.hertz_beta``)."""
-    brace = 4.0 / (3.0 * math.pi) * np.sqrt(elliprd(0.0, 1.0, 1.0 - m) * elliprd(0.0, 1.0 - m, 1.0))
-    k_term = (2.0 / math.pi * elliprf(0.0, 1.0 - m, 1.0)) ** -1.5
+    brace = 4.0 / (3.0 * math.pi) * np.sqrt(scipy.special.elliprd(0.0, 1.0, 1.0 - m) * scipy.special.elliprd(0.0, 1.0 - m, 1.0))
+    k_term = (2.0 / math.pi * scipy.special.elliprf(0.0, 1.0 - m, 1.0)) ** -1.5
     return complex(material.hertz_prefactor * np.sqrt(material.radius / np.sin(alpha_rad)) * k_term
                    * np.sqrt(brace))
 
@@ -108,7 +108,7 @@ def dbeta_dalpha(alpha_deg: float, material: Material, model: Eccentricity = "ap
         c = math.cos(a)
         dratio = -2.0 * math.sin(a) / (1.0 - c) ** 2  # d/d alpha of B/A = (1 + c)/(1 - c)
         mz = m + 1j * _H
-        dG = float(np.imag(elliprd(0.0, 1.0, 1.0 - mz) / elliprd(0.0, 1.0 - mz, 1.0)) / _H)
+        dG = float(np.imag(scipy.special.elliprd(0.0, 1.0, 1.0 - mz) / scipy.special.elliprd(0.0, 1.0 - mz, 1.0)) / _H)
         dm = dratio / dG
         d = float(np.imag(_beta_of(a + 1j * _H, m + 1j * _H * dm, material)) / _H)
         return d * math.pi / 180.0

@@ -4,8 +4,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.signal import periodogram, welch
 
 
 @dataclass(frozen=True)
@@ -42,10 +42,10 @@ def psd_along_chain(t: NDArray[np.float64], v: NDArray[np.float64], *, window: s
     fs = 1.0 / dt
     if nperseg is None or nperseg >= vv.shape[0]:
         n = vv.shape[0]
-        f, p = periodogram(vv, fs=fs, window=window, axis=0, detrend=False)
+        f, p = scipy.signal.periodogram(vv, fs=fs, window=window, axis=0, detrend=False)
     else:
         n = int(nperseg)
-        f, p = welch(vv, fs=fs, window=window, nperseg=n, axis=0, detrend=False)
+        f, p = scipy.signal.welch(vv, fs=fs, window=window, nperseg=n, axis=0, detrend=False)
     if f_max_hz is not None:
         keep = f <= f_max_hz
         f, p = f[keep], p[keep]

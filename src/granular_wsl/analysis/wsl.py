@@ -18,8 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.signal import find_peaks
 
 from ..physics.linear import Eigenmodes
 from .spectra import PSD
@@ -94,7 +94,7 @@ def pick_wsl_from_psd(psd: PSD, band_edges: dict[str, NDArray[np.float64]],
         raise ValueError("PSD contains non-finite values")
     floor = total[total > 0].min() if np.any(total > 0) else 1.0
     logp = np.log10(np.maximum(total, floor))
-    idx, _ = find_peaks(logp, prominence=crit.prominence_decades)
+    idx, _ = scipy.signal.find_peaks(logp, prominence=crit.prominence_decades)
     df = float(psd.freq_hz[1] - psd.freq_hz[0])
     cands = []
     for i in idx:

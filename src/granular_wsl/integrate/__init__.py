@@ -9,7 +9,14 @@ The compiled families load numba when first used: ``simulate``, ``simulate_batch
 reads simulations does not pay for the compiler.
 """
 from .base import Simulation, SimulationError, Solver, atol_vector, sample_grid
-from .methods import COMPILED_METHODS, FIXED_STEP_METHODS, METHOD_NAMES, METHODS, SCIPY_METHODS, Method
+from .methods import (
+    COMPILED_METHODS,
+    FIXED_STEP_METHODS,
+    METHOD_NAMES,
+    METHODS,
+    SCIPY_METHODS,
+    Method,
+)
 
 __all__ = ["BatchResult", "COMPILED_METHODS", "FIXED_STEP_METHODS", "METHODS", "METHOD_NAMES", "Method",
            "SCIPY_METHODS", "Simulation", "SimulationError", "Solver", "atol_vector", "choose_method",

@@ -10,7 +10,15 @@ import numpy as np
 
 from .base import Simulation
 from .compiled import drive_u0, g_exact, g_series
-from .tableau import N_STAGES, N_STAGES_EXTENDED, TABLEAU_A, TABLEAU_B, TABLEAU_D, TABLEAU_E3, TABLEAU_E5
+from .tableau import (
+    N_STAGES,
+    N_STAGES_EXTENDED,
+    TABLEAU_A,
+    TABLEAU_B,
+    TABLEAU_D,
+    TABLEAU_E3,
+    TABLEAU_E5,
+)
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # as the kernels

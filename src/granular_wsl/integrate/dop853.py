@@ -32,7 +32,12 @@ from numpy.typing import NDArray
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
 from ..physics.motion import Model, velocity_scale
-from ._dop853_stages import dense_coefficients, error_estimates, stage_state, step_solution
+from ._dop853_stages import (
+    dense_coefficients,
+    error_estimates,
+    stage_state,
+    step_solution,
+)
 from .base import Simulation, SimulationError, Solver, atol_vector, sample_grid
 from .compiled import (
     MAX_STEPS,

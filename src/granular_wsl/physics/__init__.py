@@ -2,10 +2,22 @@
 crossed cylinders (Eq. 1-2), the statically compressed chain and its local band edges (Eq. 6),
 linear modes (Eq. 5), the excitations (chirp, GMSP), the equations of motion (Eq. 4 with
 6a/6b) and their energy. Lowest layer: imports nothing else of the package."""
-from .chain import Chain, build_chain, chain_from_table, dimer_band_edges, local_band_edges
+from .chain import (
+                     Chain,
+                     build_chain,
+                     chain_from_table,
+                     dimer_band_edges,
+                     local_band_edges,
+)
 from .contact import Eccentricity, hertz_beta, linear_stiffness, static_overlap
 from .energy import energy
-from .excitation import Chirp, Excitation, GaussianPulse, actuator_displacement, with_amplitude
+from .excitation import (
+                     Chirp,
+                     Excitation,
+                     GaussianPulse,
+                     actuator_displacement,
+                     with_amplitude,
+)
 from .linear import Eigenmodes, eigenmodes, max_frequency_hz, stiffness_matrix
 from .motion import (
                      Model,

@@ -15,7 +15,13 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import Eccentricity, check_angle, hertz_beta, linear_stiffness, static_overlap
+from .contact import (
+    Eccentricity,
+    check_angle,
+    hertz_beta,
+    linear_stiffness,
+    static_overlap,
+)
 from .params import Boundary, Material
 
 

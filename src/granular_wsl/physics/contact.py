@@ -26,9 +26,8 @@ import math
 from typing import Literal
 
 import numpy as np
+import scipy
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
-from scipy.special import ellipk, elliprd
 
 from .params import Material
 
@@ -79,13 +78,13 @@ def eccentricity_parameter(alpha_deg: float, model: Eccentricity = "approx") -> 
         target = math.exp(log_ratio)
 
         def residual(m: float) -> float:
-            return float(elliprd(0.0, 1.0, 1.0 - m) / elliprd(0.0, 1.0 - m, 1.0)) - target
+            return float(scipy.special.elliprd(0.0, 1.0, 1.0 - m) / scipy.special.elliprd(0.0, 1.0 - m, 1.0)) - target
 
         # residual(0) = 1 - target < 0, residual -> +inf as m -> 1: a bracket always exists.
         hi = 1.0 - 1e-16
         if residual(hi) <= 0.0:
             return hi
-        return brentq(residual, 0.0, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+        return scipy.optimize.brentq(residual, 0.0, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
     raise ValueError(f"eccentricity model must be one of {ECCENTRICITY_MODELS}, got {model!r}")
 
 
@@ -106,9 +105,9 @@ def hertz_beta(alpha_deg: float, material: Material, model: Eccentricity = "appr
     m = eccentricity_parameter(a, model)
     sin_a = 1.0 if a == 90.0 else math.sin(math.radians(a))
     brace = 4.0 / (3.0 * math.pi) * math.sqrt(
-        float(elliprd(0.0, 1.0, 1.0 - m)) * float(elliprd(0.0, 1.0 - m, 1.0))
+        float(scipy.special.elliprd(0.0, 1.0, 1.0 - m)) * float(scipy.special.elliprd(0.0, 1.0 - m, 1.0))
     )
-    k_term = (2.0 / math.pi * float(ellipk(m))) ** -1.5
+    k_term = (2.0 / math.pi * float(scipy.special.ellipk(m))) ** -1.5
     return material.hertz_prefactor * math.sqrt(material.radius / sin_a) * k_term * math.sqrt(brace)
 
 

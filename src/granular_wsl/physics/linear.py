@@ -9,8 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.linalg import eigh_tridiagonal, eigvalsh_tridiagonal
 
 from .chain import Chain
 
@@ -54,7 +54,7 @@ def eigenmodes(chain: Chain) -> Eigenmodes:
     as the frequency uncertainty.
     """
     diag, off = _tridiagonal(chain)
-    lam, vec = eigh_tridiagonal(diag, off)
+    lam, vec = scipy.linalg.eigh_tridiagonal(diag, off)
     if np.any(lam <= 0):
         raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam.min():g}; "
                          "the linearised chain is not stable (check k_a, k_e and the angles)")
@@ -72,7 +72,7 @@ def max_frequency_hz(chain: Chain) -> float:
     bisection, O(N), instead of all modes and shapes (the tolerance scale of every simulation)."""
     diag, off = _tridiagonal(chain)
     n = chain.n_particles
-    lam = float(eigvalsh_tridiagonal(diag, off, select="i", select_range=(n - 1, n - 1))[0])
+    lam = float(scipy.linalg.eigvalsh_tridiagonal(diag, off, select="i", select_range=(n - 1, n - 1))[0])
     if not lam > 0:
         raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam:g}; "
                          "the linearised chain is not stable (check k_a, k_e and the angles)")

@@ -23,9 +23,8 @@ from dataclasses import dataclass
 from typing import Callable, Literal
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy import sparse as sp
-from scipy.signal import StateSpace, lsim
 
 from .chain import Chain
 from .excitation import Excitation, actuator_displacement, with_amplitude
@@ -129,7 +128,7 @@ def make_jacobian(chain: Chain, exc: Excitation, model: Model, sparse: bool = Fa
             rows = np.r_[eye, n + eye, n + eye, n + eye[:-1], n + eye[1:]]
             cols = np.r_[n + eye, n + eye, eye, eye[1:], eye[:-1]]
             vals = np.r_[np.ones(n), np.full(n, -damp), -diag / m, -off / m, -off / m]
-            return sp.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+            return scipy.sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
         J = np.zeros((2 * n, 2 * n))
         J[eye, n + eye] = 1.0
         J[n + eye, n + eye] = -damp
@@ -172,7 +171,7 @@ def linear_wall_force_per_metre(chain: Chain, exc: Excitation, model: Model, dur
     C[0, n - 1] = chain.k_wall
     t = np.arange(int(round(duration_s / dt_s)) + 1) * dt_s
     u0 = actuator_displacement(with_amplitude(exc, 1.0), t)
-    _, yout, _ = lsim(StateSpace(Amat, B, C, np.zeros((1, 1))), u0, t)
+    _, yout, _ = scipy.signal.lsim(scipy.signal.StateSpace(Amat, B, C, np.zeros((1, 1))), u0, t)
     return float(np.max(np.abs(yout)))
 
 

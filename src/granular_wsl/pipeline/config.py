@@ -16,10 +16,19 @@ import jsonschema
 import yaml
 
 from .checks import semantic_problems, unknown_target_problems
-from .resolve import ConfigError, _merge, is_simplified, resolve_scene, verification_scene_name
-
+from .resolve import (
+    ConfigError,
+    _merge,
+    is_simplified,
+    resolve_scene,
+    verification_scene_name,
+)
 
 # ------------------------------------------------------------------------------ YAML syntax
+# libyaml's safe loader when PyYAML was built with it (the same grammar as yaml.SafeLoader, ~10x faster)
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def check_yaml_file(path: str | Path) -> None:
     """Raise ConfigError naming the line and column where ``path`` stops being valid YAML
     (Snakemake's own message for a malformed config file gives neither). Missing file: no-op."""
@@ -28,7 +37,7 @@ def check_yaml_file(path: str | Path) -> None:
         return
     try:
         with open(path, encoding="utf-8") as f:
-            yaml.safe_load(f)
+            yaml.load(f, Loader=_YAML_LOADER)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "an unknown place"
@@ -44,7 +53,7 @@ def load_schema(path: str | Path) -> dict[str, Any]:
     """Load a YAML schema and inline file references ``$ref: <file>.yaml`` (relative)."""
     path = Path(path)
     with open(path) as f:
-        schema = yaml.safe_load(f)
+        schema = yaml.load(f, Loader=_YAML_LOADER)
     return _inline_refs(schema, path.parent)
 
 
@@ -251,7 +260,7 @@ def merge_files(files: list[str | Path], base: str | Path = "config.yaml") -> tu
     origin: dict[str, str] = {}  # scene -> file that defined it first
     for f in [Path(base), *map(Path, files)]:
         with open(f, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh) or {}
+            data = yaml.load(fh, Loader=_YAML_LOADER) or {}
         if not isinstance(data, Mapping):
             raise ConfigError(f"{f}: the top level must be a mapping of 'key: value' entries, got "
                               f"{type(data).__name__}. Fix: write e.g. 'sweeps:' followed by indented keys.")

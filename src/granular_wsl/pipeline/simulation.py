@@ -10,7 +10,12 @@ import pandas as pd
 from ..integrate import FIXED_STEP_METHODS, Simulation
 from ..integrate.ivp import simulate
 from ..physics.chain import Chain
-from .scene import chain_for_scene, excitation_for_scene, model_for_scene, solver_for_scene
+from .scene import (
+    chain_for_scene,
+    excitation_for_scene,
+    model_for_scene,
+    solver_for_scene,
+)
 
 
 def full_model_scene(scene: Mapping[str, Any], damping_tau_s: float) -> dict[str, Any]:

@@ -6,10 +6,10 @@ from typing import Any, Mapping, Sequence
 
 import matplotlib.ticker
 import numpy as np
+import scipy
 from matplotlib.axes import Axes
 from matplotlib.colors import LogNorm, Normalize
 from numpy.typing import NDArray
-from scipy.ndimage import maximum_filter1d
 
 from .style import CMAP_PSD, CMAP_VELOCITY, COLORS
 
@@ -143,7 +143,7 @@ def spacetime(ax: Axes, t_s: NDArray[np.float64], v: NDArray[np.float64], norm: 
     if envelope_s > 0 and t.size > 1:
         width = int(round(envelope_s / (t_s[1] - t_s[0])))
         if width > 1:
-            a = maximum_filter1d(a, size=width, axis=0, mode="nearest")
+            a = scipy.ndimage.maximum_filter1d(a, size=width, axis=0, mode="nearest")
     stride = max(1, a.shape[0] // 2000)  # >= 2000 columns is beyond any printed resolution
     n = v.shape[1]
     mesh = ax.pcolormesh(t[::stride], np.arange(1, n + 1), a[::stride].T, norm=norm, cmap=CMAP_VELOCITY,

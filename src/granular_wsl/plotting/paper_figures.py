@@ -11,7 +11,15 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from .panels import band_edges_along_chain, contact_law, dimer_dispersion, log_norm, mode_shapes, psd_map, spacetime
+from .panels import (
+    band_edges_along_chain,
+    contact_law,
+    dimer_dispersion,
+    log_norm,
+    mode_shapes,
+    psd_map,
+    spacetime,
+)
 from .style import COLORS, DOUBLE_COLUMN_IN, colorbar, figure, panel_label, plt
 
 

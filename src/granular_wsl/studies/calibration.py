@@ -33,9 +33,8 @@ from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 import numpy as np
+import scipy
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
-from scipy.stats import chi2 as chi2_dist
 
 from ..physics.chain import Chain, build_chain
 from ..physics.contact import Eccentricity, hertz_beta
@@ -189,7 +188,7 @@ def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[floa
     for st in (default_starts(free, base) if starts is None else starts):
         p0 = {**base, **st}
         x0 = np.array([math.log(p0[n] / base[n]) if n in LOG_PARAMETERS else p0[n] for n in free])
-        runs.append(least_squares(resid, x0, bounds=(lower, upper), method="trf", x_scale="jac",
+        runs.append(scipy.optimize.least_squares(resid, x0, bounds=(lower, upper), method="trf", x_scale="jac",
                                   xtol=1e-12, ftol=1e-12, gtol=1e-12, diff_step=1e-7))
     costs = np.array([r.cost for r in runs])
     res = runs[int(np.argmin(costs))]
@@ -212,7 +211,7 @@ def fit(model: ChainModel, measured_hz: Sequence[float], sigma_hz: Sequence[floa
     model_hz = wsl_frequencies(model, p, ref, observable)
     return FitResult(names=free, values=values, std=std, cov_x=cov, measured_hz=y, sigma_hz=sig,
                      model_hz=model_hz, chi2=chi2, dof=dof,
-                     p_value=float(chi2_dist.sf(chi2, dof)) if dof > 0 else math.nan,
+                     p_value=float(scipy.stats.chi2.sf(chi2, dof)) if dof > 0 else math.nan,
                      inflation=inflation, success=bool(res.success), message=str(res.message),
                      nfev=int(sum(r.nfev for r in runs)),
                      extra={"n_starts": len(runs), "n_at_best": n_at_best})

@@ -35,7 +35,13 @@ from scipy.optimize import brentq
 
 from ..analysis import bloch
 from ..physics.chain import Chain, build_chain, local_band_edges
-from ..physics.contact import MIN_ANGLE_DEG, Eccentricity, check_angle, hertz_beta, linear_stiffness
+from ..physics.contact import (
+    MIN_ANGLE_DEG,
+    Eccentricity,
+    check_angle,
+    hertz_beta,
+    linear_stiffness,
+)
 from ..physics.excitation import Excitation, GaussianPulse
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material

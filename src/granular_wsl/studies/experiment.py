@@ -37,9 +37,8 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+import scipy
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfiltfilt
 
 from ..analysis.spacetime import spacetime_map
 from ..analysis.spectra import PSD, psd_along_chain
@@ -145,7 +144,7 @@ def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray
     near = np.rint(idx)
     if np.all(np.abs(idx - near) < 1e-6) and near.min() >= 0:
         return v[near.astype(int)]
-    out = CubicSpline(t_sim, v, axis=0, extrapolate=False)(np.clip(t_query, t_sim[0], t_sim[-1]))
+    out = scipy.interpolate.CubicSpline(t_sim, v, axis=0, extrapolate=False)(np.clip(t_query, t_sim[0], t_sim[-1]))
     out[t_query < t_sim[0]] = 0.0
     return out
 
@@ -178,8 +177,8 @@ def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settin
     t_rec = np.arange(n_rec) / fs
     v_src = v_sim
     if settings.anti_alias and fs < fs_sim * (1 - 1e-9):
-        sos = butter(8, 0.45 * fs, fs=fs_sim, output="sos")
-        v_src = sosfiltfilt(sos, v_sim, axis=0)
+        sos = scipy.signal.butter(8, 0.45 * fs, fs=fs_sim, output="sos")
+        v_src = scipy.signal.sosfiltfilt(sos, v_sim, axis=0)
     beams: list[NDArray[np.float64]] = []
     delays: list[float] = []
     rngs = {p: np.random.default_rng([int(settings.seed), p]) for p in parts}

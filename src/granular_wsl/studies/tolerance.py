@@ -48,8 +48,8 @@ from typing import Literal, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+import scipy
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ..analysis.bloch import bo_from_modes, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
@@ -121,10 +121,8 @@ class _DriveSpectrum:
     below what changes the dominant pair except at a near tie (tests compare the picks)."""
 
     def __init__(self, exc: Excitation, f_max_hz: float, step_hz: float = 20.0) -> None:
-        from scipy.interpolate import CubicSpline
-
         f = np.arange(0.0, f_max_hz + 2 * step_hz, step_hz)
-        self._spline = CubicSpline(f, drive_spectrum(exc, f))
+        self._spline = scipy.interpolate.CubicSpline(f, drive_spectrum(exc, f))
         self.f_max_hz = float(f[-1])
 
     def __call__(self, f_hz: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -318,7 +316,7 @@ def allocate(gradient: NDArray[np.float64], sigma_target: float, cap_deg: NDArra
 
     # var(tol(.)) rises monotonically from 0 to var(cap) > target: one root in log lambda
     lo, hi = -200.0, 200.0
-    log_lam = brentq(lambda x: math.log(var(tol(x)) + 1e-300) - 2 * math.log(sigma_target), lo, hi,
+    log_lam = scipy.optimize.brentq(lambda x: math.log(var(tol(x)) + 1e-300) - 2 * math.log(sigma_target), lo, hi,
                      xtol=1e-12, rtol=1e-14, maxiter=500)
     return tol(log_lam)
 

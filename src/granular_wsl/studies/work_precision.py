@@ -12,7 +12,12 @@ import numpy as np
 from ..analysis.errors import peak_frequency_error_hz, rel_velocity_error
 from ..integrate.base import Simulation, Solver
 from ..integrate.ivp import simulate
-from ..integrate.methods import DEFAULT_METHOD, FIXED_STEP_METHODS, SCIPY_METHODS, STIFF_METHOD
+from ..integrate.methods import (
+    DEFAULT_METHOD,
+    FIXED_STEP_METHODS,
+    SCIPY_METHODS,
+    STIFF_METHOD,
+)
 from ..integrate.symplectic import simulate_symplectic
 from ..physics.excitation import Chirp, Excitation
 from ..physics.motion import Model
