@@ -1,33 +1,31 @@
-"""Cold and warm start of the compiled path: numba compiles on first use and caches to disk.
+"""Cold and warm start of the compiled integrators: numba compiles on first use and caches to disk.
 
-Runs two fresh Python processes sharing an empty NUMBA_CACHE_DIR: the first compiles (cold),
-the second loads the cache (warm). Each times ``import granular_wsl.fast`` plus the first
-``integrate.simulate`` of a 1 ms chirp, minus the same call once compiled.
+Two fresh Python processes share an empty NUMBA_CACHE_DIR: the first compiles every kernel
+(cold), the second loads the cache (warm). Each calls ``integrate.warm.warm_up`` (the pipeline's
+rule compile_kernels) on the paper's chain, one kernel after the other, and prints the first
+call of each: compile (or cache load) plus a 20 us run.
 
-    python benchmarks/compile_cost.py    # ~1 min cold on a busy 2-core machine
+    python benchmarks/compile_cost.py    # ~30 s cold on a quiet 2-core machine
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
+HERE = Path(__file__).resolve().parent
 CHILD = r"""
-import time
-from granular_wsl import integrate
-from granular_wsl.integrate import compiled
-from paper import paper, paper_angles, paper_problem
+import json, time
 t0 = time.perf_counter()
+from granular_wsl.integrate.warm import KERNEL_GROUPS, warm_up
+from paper import paper_problem
+t_import = time.perf_counter() - t0
 chain, exc, model = paper_problem(1e-3)
-t1 = time.perf_counter()
-s = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
-t2 = time.perf_counter()
-s = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), 1e-3)
-t3 = time.perf_counter()
-f.simulate_batch([chain] * 2, [exc] * 2, model, integrate.Solver("dop853-numba"), 1e-3)
-t4 = time.perf_counter()
-print(f"{t1 - t0:.3f} {t2 - t1 - (t3 - t2):.3f} {t4 - t3:.3f}")
+rows = warm_up(tuple(k for g in KERNEL_GROUPS.values() for k in g), chain, exc, model, 2e-5)
+print(json.dumps({"import_s": t_import, "rows": rows}))
 """
 
 
@@ -35,10 +33,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
         for label in ("cold", "warm"):
-            out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True, check=True)
-            imp, first, batch = (float(x) for x in out.stdout.split())
-            print(f"{label}: import {imp:.2f} s, first single-chain call overhead {first:.2f} s, "
-                  f"first batch call {batch:.2f} s")
+            out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
+                                 check=True, cwd=HERE).stdout
+            res = json.loads(out.strip().splitlines()[-1])
+            kernels = ", ".join(f"{r['kernel']} {r['first_call_s']:.2f} s" for r in res["rows"])
+            total = sum(r["first_call_s"] for r in res["rows"])
+            print(f"{label}: import {res['import_s']:.2f} s; first calls: {kernels}; total {total:.1f} s")
 
 
 if __name__ == "__main__":

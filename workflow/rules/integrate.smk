@@ -5,6 +5,7 @@ rule simulate:
     input:
         unpack(needs_wsl_table),
         chain=scene_chain_csv,
+        kernels="results/kernels/explicit.csv",
     output:
         sim="results/sims/{scene}.h5",
     params:
@@ -25,6 +26,7 @@ rule simulate_full_model:
     input:
         unpack(needs_wsl_table),
         chain=scene_chain_csv,
+        kernels="results/kernels/explicit.csv",
     output:
         sim="results/sims/full_model/{scene}.h5",
     params:
@@ -39,3 +41,28 @@ rule simulate_full_model:
         "../envs/granular-wsl.yaml"
     script:
         "../scripts/simulate.py"
+
+
+rule compile_kernels:
+    # One job per group of integrate.warm.KERNEL_GROUPS, before every job that integrates: each
+    # compiled kernel is compiled once (numba cache=True), not by several jobs side by side.
+    input:
+        chain=lambda w: verification_chain_csv("stability"),
+    output:
+        table="results/kernels/{group}.csv",
+    wildcard_constraints:
+        group="explicit|implicit",
+    params:
+        code=CODE["integrate"],
+        scene=lambda w: verification_scene("stability"),
+        eccentricity=config["contact_law"]["eccentricity"],
+        duration_s=config["numerics"]["compile_kernels"]["sweep_s"],
+        run_s=config["numerics"]["compile_kernels"]["run_s"],
+    log:
+        "logs/compile_kernels/{group}.log",
+    benchmark:
+        "results/benchmarks/rules/compile_kernels/{group}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/compile_kernels.py"

@@ -9,6 +9,7 @@ include: "common_verification.smk"
 rule work_precision:
     input:
         chain=verification_chain_csv("work_precision"),
+        kernels=["results/kernels/explicit.csv", "results/kernels/implicit.csv"],
     output:
         table="results/benchmarks/work_precision.csv",
         png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
@@ -31,6 +32,7 @@ rule work_precision:
 rule stability:
     input:
         chain=verification_chain_csv("stability"),
+        kernels=["results/kernels/explicit.csv", "results/kernels/implicit.csv"],
     output:
         table="results/tables/stability.csv",
     params:

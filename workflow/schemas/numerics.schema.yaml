@@ -49,6 +49,17 @@ properties:
         properties:
           verlet: {type: array, items: {type: number, exclusiveMinimum: 0}}
           yoshida4: {type: array, items: {type: number, exclusiveMinimum: 0}}
+  compile_kernels:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      The jobs compile_kernels (granular_wsl.integrate.warm): each compiled integrator is called
+      once, before every job that integrates, so that those jobs load numba's cache instead of
+      compiling the same kernels side by side. Runs on the stability suite's scene.
+    properties:
+      sweep_s: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: "Chirp sweep of the warm-up drive, s (at least twice the chirp's tapers)."}
+      run_s: {type: number, exclusiveMinimum: 0, default: 2.0e-5, description: "Simulated time of each warm-up call, s (a few hundred steps: the cost is the compile, not the run)."}
   stability:
     type: object
     additionalProperties: false

@@ -1,0 +1,57 @@
+"""Compile the compiled integrators once, so that the jobs after it load numba's cache.
+
+The compiled families are ``cache=True``: the first process that calls one compiles it (seconds
+each) and writes the cache next to the sources; later processes load it (a fraction of a
+second). Jobs started side by side in a fresh environment would each compile the same kernels.
+The pipeline runs :func:`warm_up` once per group of :data:`KERNEL_GROUPS` (two jobs, one per
+core) before every job that integrates.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Callable
+
+from ..physics.chain import Chain
+from ..physics.excitation import Excitation
+from ..physics.motion import Model
+from .base import Solver
+from .ivp import simulate, simulate_batch
+from .methods import COMPILED_METHODS, FIXED_STEP_METHODS, METHODS
+
+__all__ = ["BATCH_KERNEL", "KERNEL_GROUPS", "warm_up"]
+
+#: the many-chain kernel of ``simulate_batch`` (its own compiled wrapper around DOP853's steps)
+BATCH_KERNEL = "simulate_batch"
+#: kernels by the jobs that need them: every integrating job the explicit and symplectic ones,
+#: the verification studies also the implicit (stiff) one
+KERNEL_GROUPS: dict[str, tuple[str, ...]] = {
+    "explicit": (*(n for n in COMPILED_METHODS if METHODS[n].kind != "implicit"), BATCH_KERNEL),
+    "implicit": tuple(n for n in COMPILED_METHODS if METHODS[n].kind == "implicit"),
+}
+
+
+def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Model, duration_s: float,
+            log: Callable[[str], None] | None = None) -> list[dict[str, object]]:
+    """Run each of ``kernels`` (names of compiled methods of ``integrate.METHODS``, or
+    :data:`BATCH_KERNEL`) once over ``duration_s`` (a few hundred steps suffice). Returns one row
+    per kernel: ``kernel`` and ``first_call_s`` (compile or cache load, plus the tiny run)."""
+    unknown = [k for k in kernels if k not in (*COMPILED_METHODS, BATCH_KERNEL)]
+    if unknown:
+        raise ValueError(f"warm_up: {unknown} are not compiled kernels; choose from "
+                         f"{[*COMPILED_METHODS, BATCH_KERNEL]}")
+    dt = min(duration_s / 20.0, 1e-6)
+    rows: list[dict[str, object]] = []
+    for kernel in kernels:
+        t0 = time.perf_counter()
+        if kernel == BATCH_KERNEL:
+            simulate_batch([chain, chain], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt), duration_s)
+        else:
+            fixed = kernel in FIXED_STEP_METHODS  # the symplectic methods integrate the undamped chain only
+            solver = Solver(kernel, fixed_step_s=dt / 4 if fixed else None, dt_sample_s=dt)
+            simulate(chain, exc, replace(model, damping_tau_s=None) if fixed else model, solver, duration_s,
+                     allow_stiff=True)
+        rows.append({"kernel": kernel, "first_call_s": time.perf_counter() - t0})
+        if log is not None:
+            log(f"{kernel}: first call {rows[-1]['first_call_s']:.2f} s")
+    return rows
