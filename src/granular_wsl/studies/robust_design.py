@@ -1,0 +1,394 @@
+"""Robust Fig. 5 design: the design whose BO period and localisation range stay closest to the
+paper's claim once its angles are rounded to a resolution r and set with errors of that size.
+
+Error model. A design's exact angles (``design.design_angles``) are rounded to multiples of r
+(``design.round_angles``: a deterministic error), then each contact is set with an independent
+error uniform in +-r/2 (the machinist's reading error at resolution r; variance r^2/12), folded
+into (0, 90] as in ``sweeps.fold_angle``.
+
+Objective. The expected squared mismatch to the claim, in the units of ``design.claim_mismatch``
+(one particle of range costs as much as ``period_weight`` = 5 % of T_B):
+
+  J = [(T_r - T*)^2 + sum_j (dT/d alpha_j)^2 r^2/12] / (w T*)^2
+      + (first_r - first*)^2 + (last_r - last*)^2
+      + sum_j [(dc_lo/d alpha_j)^2 + (dc_hi/d alpha_j)^2] r^2/12.
+
+T_r, first_r, last_r are the rounded chain's own values (computed, not linearised: the rounding
+error is known exactly once the design is fixed); the setting errors enter through the analytic
+first-order gradients at the rounded angles (``analysis.sensitivity.eigen_derivatives``), the
+delta-method variance. T is the eigenmode BO period of the dominant pair (``bloch.bo_from_modes``,
+the ``bo_period_eigen_s`` of the design search). The localisation range is integer-valued, so it
+has no gradient: its spread is represented by that of the energy centres c_lo, c_hi of the two
+modes of the BO pair (smooth; the energy of the response sits in these modes), and the range
+itself enters only through the rounded chain's nominal value. The Monte Carlo of
+``monte_carlo`` measures the integer range directly.
+
+Where first order fails. The Fig. 5 designs' graded contacts sit at 3-7 deg, where beta(alpha)
+of Eq. (2) is steep: +-1.25 deg (r = 2.5 deg) is a fifth to a third of the angle, the response is
+far from linear and the dominant BO pair can change (``studies.tolerance`` docstring); the
+Monte Carlo table reports the first-order sigma beside the sampled one so the reader sees where.
+
+Localisation range on the linear chain. As in ``design.evaluate_design``, the shortest run of
+particles holding ``fraction`` of the time-averaged energy after the pulse, from the modal
+response of ``bloch.modal_response``; here the time average over [end of pulse, duration] is
+taken in closed form (``mean_particle_energy``) instead of on samples, which makes each chain a
+few eigen-sized matrix products.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from ..analysis import bloch
+from ..analysis.sensitivity import dbeta_dalpha
+from ..physics.chain import Chain, build_chain
+from ..physics.contact import Eccentricity
+from ..physics.excitation import GaussianPulse, actuator_displacement
+from ..physics.linear import Eigenmodes, eigenmodes
+from ..physics.params import Boundary, Material
+from .design import DesignSpec, design_angles, round_angles
+from .sweeps import fold_angle
+
+__all__ = ["Claim", "PulseTransform", "ChainSetup", "bo_pair", "pair_gradients", "mean_particle_energy", "chain_metrics", "setting_variance",
+           "robust_objective", "objective_table", "uniform_errors", "monte_carlo", "summarise",
+           "paired_gain", "fit_row", "DESIGN_KEYS"]
+
+#: DesignSpec fields a design_search row sets
+DESIGN_KEYS = ("graded_contacts", "soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """The paper's Fig. 5 claim (a row of data_ref/fig5_claims.csv)."""
+
+    loc_first: int
+    loc_last: int
+    bo_period_s: float
+    period_weight: float = 0.05  # relative T_B error worth one particle of range
+
+    @classmethod
+    def from_row(cls, row: Any, period_weight: float = 0.05) -> "Claim":
+        return cls(int(row.loc_first_particle), int(row.loc_last_particle), float(row.bo_period_s),
+                   float(period_weight))
+
+
+class PulseTransform:
+    """The two transforms of the actuator pulse u0 the linear response needs, tabulated once on a
+    grid of ``step_hz`` and interpolated (cubic, real and imaginary parts):
+
+    * |U0(f)| = |int u0(s) e^{-2 pi i f s} ds| (``bloch.drive_spectrum``), which picks the
+      dominant BO pair (``bloch.bo_from_modes``);
+    * G(w) = int u0(s) e^{(gamma - i w) s} ds, the modal forcing Z_i = k_a phi_i(1) G(w_i) of
+      ``bloch.modal_response`` (w_i the damped angular frequency).
+
+    Both vary on the scale 1/T of the pulse length T (300 Hz for the paper's GMSP), so a 20 Hz
+    grid leaves a relative error ~(20/300)^4 ~ 2e-5 (the choice of ``studies.tolerance``'s
+    tabulated drive spectrum; tests compare with the quadratures)."""
+
+    def __init__(self, exc: GaussianPulse, damping_tau_s: float | None, f_max_hz: float,
+                 step_hz: float = 20.0, dt_quad_s: float = 1e-6) -> None:
+        from scipy.interpolate import CubicSpline
+
+        self.gamma = 0.0 if damping_tau_s is None else 0.5 / float(damping_tau_s)
+        f = np.arange(0.0, f_max_hz + 2 * step_hz, step_hz)
+        s = np.arange(0.0, exc.end_s + dt_quad_s / 2, dt_quad_s)
+        u0 = actuator_displacement(exc, s)
+        w = 2 * np.pi * f
+        g = np.trapezoid(np.exp(np.outer(self.gamma - 1j * w, s)) * u0, s, axis=1)
+        self._u = CubicSpline(f, bloch.drive_spectrum(exc, f, dt_quad_s))
+        self._g_re, self._g_im = CubicSpline(w, g.real), CubicSpline(w, g.imag)
+        self.f_max_hz = float(f[-1])
+
+    def _check(self, f_hz: NDArray[np.float64]) -> None:
+        if np.max(f_hz) > self.f_max_hz:
+            raise ValueError(f"mode at {np.max(f_hz):.6g} Hz beyond the tabulated pulse transform "
+                             f"({self.f_max_hz:.6g} Hz). Fix: tabulate to a higher f_max_hz.")
+
+    def drive(self, f_hz: NDArray[np.float64]) -> NDArray[np.float64]:
+        self._check(f_hz)
+        return np.abs(self._u(f_hz))
+
+    def forcing(self, w_rad_s: NDArray[np.float64]) -> NDArray[np.complex128]:
+        self._check(w_rad_s / (2 * np.pi))
+        return self._g_re(w_rad_s) + 1j * self._g_im(w_rad_s)
+
+
+@dataclass(frozen=True)
+class ChainSetup:
+    """What turns angles into a linear chain and its pulse response (the design search's settings)."""
+
+    material: Material
+    precompression_N: float
+    boundary: Boundary
+    excitation: GaussianPulse
+    damping_tau_s: float | None
+    duration_s: float
+    fraction: float = 0.9
+    model: Eccentricity = "approx"
+    f_max_hz: float = 6.0e4  # highest mode frequency the tabulated pulse transform covers
+
+    def chain(self, angles_deg: NDArray[np.float64], name: str = "robust") -> Chain:
+        return build_chain(name, angles_deg, self.material, self.precompression_N, self.boundary, self.model)
+
+    @functools.cached_property
+    def pulse(self) -> PulseTransform:
+        return PulseTransform(self.excitation, self.damping_tau_s, self.f_max_hz)
+
+
+def _window_mean(s: NDArray[np.complex128], t0: float, t1: float) -> NDArray[np.complex128]:
+    """(1/(t1-t0)) int_t0^t1 exp(s t) dt, elementwise (the limit 1 at s = 0)."""
+    T = t1 - t0
+    x = s * T
+    small = np.abs(x) < 1e-8
+    xs = np.where(small, 1.0, x)
+    return np.exp(s * t0) * np.where(small, 1.0 + x / 2, np.expm1(xs) / xs)
+
+
+def mean_particle_energy(chain: Chain, exc: GaussianPulse, damping_tau_s: float | None, t0_s: float,
+                         t1_s: float, modes: Eigenmodes | None = None, pulse: PulseTransform | None = None,
+                         dt_quad_s: float = 1e-6) -> NDArray[np.float64]:
+    """Time average over [t0_s, t1_s] (after the pulse) of ``bloch.particle_energy`` of the
+    linearised chain's response, in J per particle, in closed form.
+
+    After the pulse q_i = Im(A_i e^{lambda_i t}), qdot_i = Im(lambda_i A_i e^{lambda_i t}) with
+    A_i = Z_i / (m w_i) and lambda_i = -gamma + i w_i (``bloch.modal_response``); the mean of
+    Im(x_i) Im(y_j) is (Re<x_i conj(y_j)> - Re<x_i y_j>)/2, each mean an exponential integral.
+    Z_i by the trapezoid rule on ``dt_quad_s`` as in ``bloch.modal_response``, or from the
+    tabulated ``pulse`` (its damping must be ``damping_tau_s``).
+    """
+    if t0_s < exc.end_s - 1e-12 or not t1_s > t0_s:
+        raise ValueError(f"mean_particle_energy: need end of pulse {exc.end_s:.6g} s <= t0 < t1, "
+                         f"got t0 = {t0_s!r} s, t1 = {t1_s!r} s")
+    modes = eigenmodes(chain) if modes is None else modes
+    gamma = 0.0 if damping_tau_s is None else 0.5 / damping_tau_s
+    w = np.sqrt((2 * np.pi * modes.freq_hz) ** 2 - gamma**2)
+    if pulse is None:
+        s = np.arange(0.0, exc.end_s + dt_quad_s / 2, dt_quad_s)
+        g = np.trapezoid(np.exp(np.outer(gamma - 1j * w, s)) * actuator_displacement(exc, s), s, axis=1)
+    else:
+        g = pulse.forcing(w)
+    lam = -gamma + 1j * w
+    A = chain.k_actuator * modes.shapes[0] * g / (chain.mass * w)
+    B = lam * A
+    m_conj = _window_mean(lam[:, None] + np.conj(lam)[None, :], t0_s, t1_s)
+    m_same = _window_mean(lam[:, None] + lam[None, :], t0_s, t1_s)
+
+    def cov(x: NDArray[np.complex128]) -> NDArray[np.float64]:  # <Im(x_i e^..) Im(x_j e^..)>
+        return 0.5 * (np.real(np.outer(x, np.conj(x)) * m_conj) - np.real(np.outer(x, x) * m_same))
+
+    P = modes.shapes
+    kin = 0.5 * chain.mass * np.einsum("ni,ij,nj->n", P, cov(B), P)
+    D = P[:-1] - P[1:]  # relative displacement of each contact, per mode
+    Q = cov(A)
+    pot = 0.5 * chain.k * np.einsum("ci,ij,cj->c", D, Q, D)
+    e = kin.copy()
+    e[:-1] += 0.5 * pot
+    e[1:] += 0.5 * pot
+    e[0] += 0.5 * chain.k_actuator * float(P[0] @ Q @ P[0])
+    e[-1] += 0.5 * chain.k_wall * float(P[-1] @ Q @ P[-1])
+    return e
+
+
+def bo_pair(chain: Chain, modes: Eigenmodes, pulse: PulseTransform) -> tuple[int, int, float]:
+    """(low, high, T_B) of the dominant pair: the selection of ``bloch.bo_from_modes``
+    (argmax |c_i c_j X_ij|, c_i = k_a |phi_i(1)| |U0(f_i)| / m) with the tabulated |U0|."""
+    c = chain.k_actuator * np.abs(modes.shapes[0]) * pulse.drive(modes.freq_hz) / chain.mass
+    n = np.arange(1, chain.n_particles + 1)
+    A = np.abs(np.outer(c, c) * (modes.shapes.T @ (n[:, None] * modes.shapes)))
+    np.fill_diagonal(A, 0.0)
+    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
+    lo, hi = (int(i), int(j)) if modes.freq_hz[i] < modes.freq_hz[j] else (int(j), int(i))
+    return lo, hi, 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
+
+
+def chain_metrics(chain: Chain, setup: ChainSetup, modes: Eigenmodes | None = None) -> dict[str, float]:
+    """Localisation range (closed-form mean energy), eigenmode BO period and the energy centres
+    of the dominant pair's two modes (0-based indices mode_low, mode_high) of one chain."""
+    modes = eigenmodes(chain) if modes is None else modes
+    exc = setup.excitation
+    e = mean_particle_energy(chain, exc, setup.damping_tau_s, exc.end_s, setup.duration_s, modes, setup.pulse)
+    first, last = bloch.localisation_range(e[None, :], setup.fraction)
+    lo, hi, period = bo_pair(chain, modes, setup.pulse)
+    n = np.arange(1, chain.n_particles + 1)
+    centre = (n[:, None] * modes.shapes**2).sum(axis=0)
+    return {"loc_first_particle": float(first), "loc_last_particle": float(last), "bo_period_s": period,
+            "bo_low_centre_particle": float(centre[lo]), "bo_high_centre_particle": float(centre[hi]),
+            "mode_low": float(lo), "mode_high": float(hi)}
+
+
+@functools.lru_cache(maxsize=4096)
+def _dbeta_dalpha(alpha_deg: float, material: Material, model: Eccentricity) -> float:
+    """``sensitivity.dbeta_dalpha``, memoised: rounded designs repeat the same few angles."""
+    return dbeta_dalpha(alpha_deg, material, model)
+
+
+def pair_gradients(chain: Chain, setup: ChainSetup, lo: int, hi: int, modes: Eigenmodes | None = None
+                   ) -> NDArray[np.float64]:
+    """(3, N-1) angle gradients (per degree) of T_B = 1/(f_hi - f_lo) and of the energy centres
+    of modes lo and hi, the pair held fixed: the eigenvalue and Nelson perturbations of
+    ``analysis.sensitivity`` specialised to one contact, whose dK = dk_j d_j d_j^T with
+    d_j = e_j - e_{j+1}, so phi_s^T dK phi_r = dk_j D_js D_jr (D = relative mode displacement
+    of each contact); dk_j = 2/3 k_j / beta_j d beta/d alpha (``sensitivity.dbeta_dalpha``)."""
+    modes = eigenmodes(chain) if modes is None else modes
+    P = modes.shapes
+    D = P[:-1] - P[1:]  # (contacts, modes)
+    dk = np.array([(2.0 / 3.0) * k / b * _dbeta_dalpha(float(a), setup.material, setup.model)
+                   for k, b, a in zip(chain.k, chain.beta, chain.angles_deg)])
+    lam = chain.mass * (2 * np.pi * modes.freq_hz) ** 2
+    n = np.arange(1, chain.n_particles + 1)
+    X = P.T @ (n[:, None] * P)
+    out = []
+    for r in (lo, hi):
+        df = modes.freq_hz[r] / 2.0 * dk * D[:, r] ** 2 / lam[r]
+        gap = lam[r] - lam
+        gap[r] = np.inf
+        dc = 2.0 * dk * D[:, r] * (D @ (X[r] / gap))
+        out.append((df, dc))
+    T = 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
+    return np.vstack([-T**2 * (out[1][0] - out[0][0]), out[0][1], out[1][1]])
+
+
+def setting_variance(chain: Chain, setup: ChainSetup, resolution_deg: float, metrics: Mapping[str, float],
+                     modes: Eigenmodes | None = None) -> dict[str, float]:
+    """First-order variances of T_B (s^2) and of the BO pair's mode centres (particles^2) under
+    independent errors uniform in +-r/2 on every contact, sum_j g_j^2 r^2 / 12, for the pair
+    of ``metrics`` (``chain_metrics``), held fixed as in ``analysis.sensitivity``."""
+    g = pair_gradients(chain, setup, int(metrics["mode_low"]), int(metrics["mode_high"]), modes)
+    var = (g**2).sum(axis=1) * resolution_deg**2 / 12.0
+    return {"var_bo_period_s2": float(var[0]), "var_bo_low_centre": float(var[1]),
+            "var_bo_high_centre": float(var[2])}
+
+
+def robust_objective(metrics: Mapping[str, float], variance: Mapping[str, float], claim: Claim) -> dict[str, float]:
+    """The objective J of the module docstring, with its period and range parts."""
+    scale = (claim.period_weight * claim.bo_period_s) ** 2
+    j_t = ((metrics["bo_period_s"] - claim.bo_period_s) ** 2 + variance["var_bo_period_s2"]) / scale
+    j_r = ((metrics["loc_first_particle"] - claim.loc_first) ** 2 + (metrics["loc_last_particle"] - claim.loc_last) ** 2
+           + variance["var_bo_low_centre"] + variance["var_bo_high_centre"])
+    return {"objective": j_t + j_r, "objective_period": j_t, "objective_range": j_r}
+
+
+def _spec_of_row(base: DesignSpec, row: Mapping[str, Any]) -> DesignSpec:
+    kw = {k: row[k] for k in DESIGN_KEYS if k in row and not (isinstance(row[k], float) and math.isnan(row[k]))}
+    for k in ("soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
+        if k in kw:
+            kw[k] = float(kw[k])
+    return replace(base, **kw, angle_resolution_deg=None)
+
+
+def objective_table(search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
+                    resolutions_deg: Sequence[float]) -> pd.DataFrame:
+    """J of every feasible row of a design search table at each resolution (one row per
+    (design, resolution)): the rounded chain's metrics, the first-order variances and J."""
+    ok = search[search["feasible"] == 1] if "feasible" in search else search
+    if ok.empty:
+        raise ValueError(f"design search table of {base.name!r} has no feasible row (column 'feasible' == 1)")
+    rows = []
+    for idx, r in ok.iterrows():
+        spec = _spec_of_row(base, r)
+        exact = design_angles(spec, setup.material, setup.precompression_N, setup.model, rounded=False)
+        for res in resolutions_deg:
+            ang = round_angles(exact, float(res))
+            ch = setup.chain(ang)
+            modes = eigenmodes(ch)
+            met = chain_metrics(ch, setup, modes)
+            var = setting_variance(ch, setup, float(res), met, modes)
+            rows.append({"search_row": int(idx), **{k: r[k] for k in DESIGN_KEYS if k in r},
+                         "resolution_deg": float(res), "search_mismatch": float(r.get("mismatch", np.nan)),
+                         **met, **var, **robust_objective(met, var, claim),
+                         "min_angle_deg": float(ang.min())})
+    return pd.DataFrame(rows)
+
+
+def fit_row(search: pd.DataFrame) -> pd.Series:
+    """The current fit: the feasible search row of least mismatch to the claim."""
+    if "mismatch" not in search or not (search["feasible"] == 1).any():
+        raise ValueError("design search table needs feasible rows with a 'mismatch' column (a design with a "
+                         "paper_claim). Fix: give the design a paper_claim and rerun design_search.")
+    ok = search[search["feasible"] == 1]
+    return ok.loc[ok["mismatch"].idxmin()]
+
+
+def uniform_errors(n_contacts: int, resolution_deg: float, n_samples: int, seed: int) -> NDArray[np.float64]:
+    """(n_samples, n_contacts) setting errors uniform in +-r/2 from default_rng(seed): the same
+    unit draws for every design and resolution (common random numbers)."""
+    u = np.random.default_rng(int(seed)).uniform(-1.0, 1.0, size=(int(n_samples), int(n_contacts)))
+    return u * (0.5 * float(resolution_deg))
+
+
+def monte_carlo(angles_deg: NDArray[np.float64], errors_deg: NDArray[np.float64], setup: ChainSetup) -> pd.DataFrame:
+    """``chain_metrics`` of every mis-set chain (angles + errors, folded into (0, 90]), with
+    ``bo_pair_changed`` = 1 where the dominant pair is not the unperturbed chain's modes."""
+    base = np.asarray(angles_deg, float)
+    nominal = chain_metrics(setup.chain(base, "nominal"), setup)
+    pair0 = (nominal["mode_low"], nominal["mode_high"])
+    rows = []
+    for s, err in enumerate(np.atleast_2d(errors_deg)):
+        m = chain_metrics(setup.chain(fold_angle(base + err), f"sample{s}"), setup)
+        rows.append({"sample": s, **m, "bo_pair_changed": float((m["mode_low"], m["mode_high"]) != pair0)})
+    return pd.DataFrame(rows)
+
+
+def _in_tol(x: NDArray[np.float64], claim: Claim) -> NDArray[np.bool_]:
+    return np.abs(np.asarray(x) / claim.bo_period_s - 1.0) <= claim.period_weight
+
+
+def summarise(samples: pd.DataFrame, claim: Claim) -> dict[str, float]:
+    """Distribution of T_B and of the localisation range over the samples, with standard errors
+    (binomial for fractions; the sample kurtosis formula s sqrt((kappa - 1)/(4 n)) for the std)."""
+    T = samples["bo_period_s"].to_numpy(float)
+    n = T.size
+    d = T - T.mean()
+    m2 = float(np.mean(d**2))
+    kappa = float(np.mean(d**4)) / m2**2 if m2 > 0 else 1.0
+    sd = float(np.std(T, ddof=1)) if n > 1 else 0.0
+    first = samples["loc_first_particle"].to_numpy(float)
+    last = samples["loc_last_particle"].to_numpy(float)
+    out = {"n_samples": float(n), "bo_period_mean_s": float(T.mean()), "bo_period_mean_se_s": sd / math.sqrt(n),
+           "bo_period_std_s": sd, "bo_period_std_se_s": sd * math.sqrt(max(kappa - 1.0, 0.0) / (4 * n)),
+           "bo_period_rms_error_s": float(np.sqrt(np.mean((T - claim.bo_period_s) ** 2)))}
+    for key, hit in (("frac_period_within_5pct", _in_tol(T, claim)), ("frac_loc_first_claim", first == claim.loc_first),
+                     ("frac_loc_last_claim", last == claim.loc_last),
+                     ("frac_range_claim", (first == claim.loc_first) & (last == claim.loc_last)),
+                     ("frac_all_claim", _in_tol(T, claim) & (first == claim.loc_first) & (last == claim.loc_last))):
+        p = float(np.mean(hit))
+        out[key], out[key + "_se"] = p, math.sqrt(p * (1 - p) / n)
+    out.update({"loc_first_median": float(np.median(first)), "loc_last_median": float(np.median(last)),
+                "loc_first_iqr": float(np.subtract(*np.percentile(first, [75, 25]))),
+                "loc_last_iqr": float(np.subtract(*np.percentile(last, [75, 25]))),
+                "frac_bo_pair_changed": float(np.mean(samples["bo_pair_changed"])) if "bo_pair_changed" in samples
+                else float("nan")})
+    return out
+
+
+def paired_gain(ref: pd.DataFrame, new: pd.DataFrame, claim: Claim, n_boot: int, seed: int) -> dict[str, float]:
+    """Gain of ``new`` over ``ref`` on the same error draws (paired samples): the ratio of the T_B
+    rms errors about the claim (ref / new: > 1 is better) and the difference of the fractions
+    meeting the whole claim (T_B within 5 % and the range equal), each with a paired-bootstrap
+    standard error over ``n_boot`` resamples of the draws."""
+    if len(ref) != len(new):
+        raise ValueError(f"paired_gain: {len(ref)} reference samples but {len(new)} new ones (same draws needed)")
+    Tr, Tn = ref["bo_period_s"].to_numpy(float), new["bo_period_s"].to_numpy(float)
+
+    def hit(s: pd.DataFrame) -> NDArray[np.float64]:
+        return (_in_tol(s["bo_period_s"], claim) & (s["loc_first_particle"].to_numpy() == claim.loc_first)
+                & (s["loc_last_particle"].to_numpy() == claim.loc_last)).astype(float)
+
+    hr, hn = hit(ref), hit(new)
+
+    def stats(i: NDArray[np.int64]) -> tuple[float, float]:
+        rms_r = math.sqrt(np.mean((Tr[i] - claim.bo_period_s) ** 2))
+        rms_n = math.sqrt(np.mean((Tn[i] - claim.bo_period_s) ** 2))
+        return (rms_r / rms_n if rms_n > 0 else float("inf")), float(np.mean(hn[i]) - np.mean(hr[i]))
+
+    full = stats(np.arange(Tr.size))
+    rng = np.random.default_rng(int(seed))
+    boot = np.array([stats(rng.integers(0, Tr.size, Tr.size)) for _ in range(int(n_boot))])
+    return {"gain_rms_ratio": full[0], "gain_rms_ratio_se": float(np.std(boot[:, 0], ddof=1)),
+            "gain_claim_fraction": full[1], "gain_claim_fraction_se": float(np.std(boot[:, 1], ddof=1))}
