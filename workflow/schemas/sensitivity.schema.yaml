@@ -80,3 +80,33 @@ properties:
       max_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: "Largest tolerance granted to any contact, deg (also capped at half the contact's angle)."}
       check_samples: {type: integer, minimum: 10, default: 2000, description: "Sampled chains checking the allocated tolerances against the targets."}
       seed: {type: integer, minimum: 0, default: 14, description: "numpy default_rng seed of the budget check."}
+  robust_design:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      Robust Fig. 5 design (granular_wsl.studies.robust_design): for each family and angle
+      resolution r, the design of the family's search grid whose rounded chain meets the paper's
+      claim and whose T_B and localisation range deviate least from it under errors uniform in
+      +-r/2 (first-order objective, Monte Carlo screen), against the current fit under the same
+      Monte Carlo: results/tables/robust_design.csv, robust_design_objective.csv and
+      results/figures/robust_design.png/.pdf.
+    properties:
+      families:
+        type: array
+        items: {type: string}
+        default: [linear, quadratic]
+        description: "Designs (keys of `designs`) with a `search` block and a `paper_claim`; [] builds nothing."
+      resolutions_deg:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0, maximum: 10}
+        default: [0.3, 2.5]
+        description: "Angle resolutions r, deg: angles rounded to multiples of r, then set with errors uniform in +-r/2."
+      samples: {type: integer, minimum: 10, default: 800, description: "Evaluation Monte Carlo: chains per (design, resolution), the same draws for every design."}
+      seed: {type: integer, minimum: 0, default: 15, description: "numpy default_rng seed of the evaluation draws (the bootstrap uses seed + 1)."}
+      screen_top_k: {type: integer, minimum: 1, default: 8, description: "Candidates of least first-order objective screened by a Monte Carlo."}
+      screen_samples: {type: integer, minimum: 10, default: 100, description: "Chains per screened candidate."}
+      screen_seed: {type: integer, minimum: 0, default: 16, description: "Seed of the screening draws; must differ from seed (the gain is measured on draws that did not choose the design)."}
+      bootstrap: {type: integer, minimum: 10, default: 200, description: "Paired-bootstrap resamples behind the gain's standard error."}
+      period_weight: {type: number, exclusiveMinimum: 0, default: 0.05, description: "Relative T_B error worth one particle of range in the objective (as design.claim_mismatch); also the +-5 % tolerance on T_B."}

@@ -57,7 +57,8 @@ from .sweeps import fold_angle
 
 __all__ = ["Claim", "PulseTransform", "ChainSetup", "bo_pair", "pair_gradients", "mean_particle_energy", "chain_metrics", "setting_variance",
            "robust_objective", "objective_table", "uniform_errors", "monte_carlo", "summarise",
-           "paired_gain", "fit_row", "DESIGN_KEYS"]
+           "paired_gain", "fit_row", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_design_study",
+           "meets_claim", "sample_mismatch", "select_robust"]
 
 #: DesignSpec fields a design_search row sets
 DESIGN_KEYS = ("graded_contacts", "soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz")
@@ -96,12 +97,18 @@ class PulseTransform:
         from scipy.interpolate import CubicSpline
 
         self.gamma = 0.0 if damping_tau_s is None else 0.5 / float(damping_tau_s)
-        f = np.arange(0.0, f_max_hz + 2 * step_hz, step_hz)
         s = np.arange(0.0, exc.end_s + dt_quad_s / 2, dt_quad_s)
         u0 = actuator_displacement(exc, s)
+        n_fft = max(int(math.ceil(1.0 / (step_hz * dt_quad_s))), s.size)
+        f = np.fft.rfftfreq(n_fft, dt_quad_s)
+        keep = f <= f_max_hz + 2 * step_hz
+        f = f[keep]
+        # rectangle rule on the quadrature grid, by FFT; u0 is ~1e-7 of its peak at both ends of
+        # the pulse, so it equals the trapezoid rule of bloch.drive_spectrum to that order
+        u_hat = np.fft.rfft(u0, n_fft)[keep] * dt_quad_s
+        g = np.fft.rfft(u0 * np.exp(self.gamma * s), n_fft)[keep] * dt_quad_s
         w = 2 * np.pi * f
-        g = np.trapezoid(np.exp(np.outer(self.gamma - 1j * w, s)) * u0, s, axis=1)
-        self._u = CubicSpline(f, bloch.drive_spectrum(exc, f, dt_quad_s))
+        self._u = CubicSpline(f, np.abs(u_hat))
         self._g_re, self._g_im = CubicSpline(w, g.real), CubicSpline(w, g.imag)
         self.f_max_hz = float(f[-1])
 
@@ -132,6 +139,15 @@ class ChainSetup:
     fraction: float = 0.9
     model: Eccentricity = "approx"
     f_max_hz: float = 6.0e4  # highest mode frequency the tabulated pulse transform covers
+
+    @classmethod
+    def from_search(cls, search: Mapping[str, Any], material: Material, precompression_N: float,
+                    boundary: Boundary, damping_tau_s: float | None, model: Eccentricity = "approx") -> "ChainSetup":
+        """The settings of a ``designs.<name>.search`` block (as ``design.design_search_table``
+        reads them: f_center_hz, fwhm_s, duration_s, fraction)."""
+        exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(search["f_center_hz"]), fwhm_s=float(search["fwhm_s"]))
+        return cls(material, float(precompression_N), boundary, exc, None if damping_tau_s is None else float(damping_tau_s),
+                   float(search["duration_s"]), float(search["fraction"]), model)
 
     def chain(self, angles_deg: NDArray[np.float64], name: str = "robust") -> Chain:
         return build_chain(name, angles_deg, self.material, self.precompression_N, self.boundary, self.model)
@@ -274,6 +290,22 @@ def robust_objective(metrics: Mapping[str, float], variance: Mapping[str, float]
     return {"objective": j_t + j_r, "objective_period": j_t, "objective_range": j_r}
 
 
+def meets_claim(metrics: Mapping[str, float], claim: Claim) -> bool:
+    """The chain's own localisation range equals the claim and its T_B is within
+    ``period_weight`` (5 %) of the claimed one."""
+    return (metrics["loc_first_particle"] == claim.loc_first and metrics["loc_last_particle"] == claim.loc_last
+            and abs(metrics["bo_period_s"] / claim.bo_period_s - 1.0) <= claim.period_weight)
+
+
+def sample_mismatch(samples: pd.DataFrame, claim: Claim) -> NDArray[np.float64]:
+    """Squared claim mismatch of each sampled chain, the quantity J is the mean of:
+    ((T - T*)/(w T*))^2 + (first - first*)^2 + (last - last*)^2."""
+    T = samples["bo_period_s"].to_numpy(float)
+    return (((T - claim.bo_period_s) / (claim.period_weight * claim.bo_period_s)) ** 2
+            + (samples["loc_first_particle"].to_numpy(float) - claim.loc_first) ** 2
+            + (samples["loc_last_particle"].to_numpy(float) - claim.loc_last) ** 2)
+
+
 def _spec_of_row(base: DesignSpec, row: Mapping[str, Any]) -> DesignSpec:
     kw = {k: row[k] for k in DESIGN_KEYS if k in row and not (isinstance(row[k], float) and math.isnan(row[k]))}
     for k in ("soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
@@ -302,7 +334,7 @@ def objective_table(search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, c
             rows.append({"search_row": int(idx), **{k: r[k] for k in DESIGN_KEYS if k in r},
                          "resolution_deg": float(res), "search_mismatch": float(r.get("mismatch", np.nan)),
                          **met, **var, **robust_objective(met, var, claim),
-                         "min_angle_deg": float(ang.min())})
+                         "meets_claim_nominal": int(meets_claim(met, claim)), "min_angle_deg": float(ang.min())})
     return pd.DataFrame(rows)
 
 
@@ -368,27 +400,149 @@ def summarise(samples: pd.DataFrame, claim: Claim) -> dict[str, float]:
 
 
 def paired_gain(ref: pd.DataFrame, new: pd.DataFrame, claim: Claim, n_boot: int, seed: int) -> dict[str, float]:
-    """Gain of ``new`` over ``ref`` on the same error draws (paired samples): the ratio of the T_B
-    rms errors about the claim (ref / new: > 1 is better) and the difference of the fractions
-    meeting the whole claim (T_B within 5 % and the range equal), each with a paired-bootstrap
-    standard error over ``n_boot`` resamples of the draws."""
+    """Gain of ``new`` over ``ref`` on the same error draws (paired samples), each with a
+    paired-bootstrap standard error over ``n_boot`` resamples of the draws:
+
+    * gain_std_ratio: std(T_B) of ref / of new (> 1: the new design scatters less);
+    * gain_rms_ratio: rms(T_B - T*) of ref / of new (scatter and offset from the claim);
+    * gain_period_fraction: share of chains with T_B within +-5 % of T*, new minus ref;
+    * gain_claim_fraction: share meeting the whole claim (T_B within 5 % and the range equal),
+      new minus ref;
+    * gain_objective_ratio: the Monte Carlo J (mean squared claim mismatch, ``sample_mismatch``)
+      of ref / of new."""
     if len(ref) != len(new):
         raise ValueError(f"paired_gain: {len(ref)} reference samples but {len(new)} new ones (same draws needed)")
     Tr, Tn = ref["bo_period_s"].to_numpy(float), new["bo_period_s"].to_numpy(float)
 
-    def hit(s: pd.DataFrame) -> NDArray[np.float64]:
-        return (_in_tol(s["bo_period_s"], claim) & (s["loc_first_particle"].to_numpy() == claim.loc_first)
-                & (s["loc_last_particle"].to_numpy() == claim.loc_last)).astype(float)
+    def hits(smp: pd.DataFrame) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        t = _in_tol(smp["bo_period_s"], claim)
+        rng_ok = (smp["loc_first_particle"].to_numpy() == claim.loc_first) & \
+            (smp["loc_last_particle"].to_numpy() == claim.loc_last)
+        return t.astype(float), (t & rng_ok).astype(float)
 
-    hr, hn = hit(ref), hit(new)
+    (tr, ar), (tn, an) = hits(ref), hits(new)
+    jr, jn = sample_mismatch(ref, claim), sample_mismatch(new, claim)
 
-    def stats(i: NDArray[np.int64]) -> tuple[float, float]:
-        rms_r = math.sqrt(np.mean((Tr[i] - claim.bo_period_s) ** 2))
-        rms_n = math.sqrt(np.mean((Tn[i] - claim.bo_period_s) ** 2))
-        return (rms_r / rms_n if rms_n > 0 else float("inf")), float(np.mean(hn[i]) - np.mean(hr[i]))
+    def ratio(a: float, b: float) -> float:
+        return a / b if b > 0 else float("inf")
 
+    def stats(i: NDArray[np.int64]) -> list[float]:
+        return [ratio(float(np.std(Tr[i])), float(np.std(Tn[i]))),
+                ratio(math.sqrt(np.mean((Tr[i] - claim.bo_period_s) ** 2)),
+                      math.sqrt(np.mean((Tn[i] - claim.bo_period_s) ** 2))),
+                float(np.mean(tn[i]) - np.mean(tr[i])), float(np.mean(an[i]) - np.mean(ar[i])),
+                ratio(float(np.mean(jr[i])), float(np.mean(jn[i])))]
+
+    names = ["gain_std_ratio", "gain_rms_ratio", "gain_period_fraction", "gain_claim_fraction", "gain_objective_ratio"]
     full = stats(np.arange(Tr.size))
     rng = np.random.default_rng(int(seed))
     boot = np.array([stats(rng.integers(0, Tr.size, Tr.size)) for _ in range(int(n_boot))])
-    return {"gain_rms_ratio": full[0], "gain_rms_ratio_se": float(np.std(boot[:, 0], ddof=1)),
-            "gain_claim_fraction": full[1], "gain_claim_fraction_se": float(np.std(boot[:, 1], ddof=1))}
+    out: dict[str, float] = {}
+    for k, name in enumerate(names):
+        out[name] = full[k]
+        out[name + "_se"] = float(np.std(boot[:, k], ddof=1))
+    return out
+
+
+def _angles(base: DesignSpec, row: Mapping[str, Any], setup: ChainSetup, resolution_deg: float | None
+            ) -> NDArray[np.float64]:
+    ang = design_angles(_spec_of_row(base, row), setup.material, setup.precompression_N, setup.model, rounded=False)
+    return ang if resolution_deg is None else round_angles(ang, float(resolution_deg))
+
+
+def select_robust(obj: pd.DataFrame, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
+                  resolution_deg: float, top_k: int, screen_samples: int, screen_seed: int
+                  ) -> tuple[pd.Series, pd.DataFrame]:
+    """The robust design at one resolution, and the screened candidates.
+
+    1. Candidates: the rows whose rounded chain meets the claim itself (``meets_claim``); all
+       rows when none does (``meets_claim_nominal`` then 0 in the result).
+    2. Rank by the first-order J; distinct rounded chains only (many grid rows round to the
+       same angles; the one of least search mismatch stands for them).
+    3. The ``top_k`` best are screened by a Monte Carlo of ``screen_samples`` chains drawn
+       from ``screen_seed`` (not the draws of the evaluation, which would bias the gain): the
+       least Monte Carlo J wins. First order cannot see the integer range change under the
+       errors, nor a change of the dominant pair; the screen does.
+    """
+    o = obj[obj["resolution_deg"] == float(resolution_deg)]
+    cand = o[o["meets_claim_nominal"] == 1]
+    cand = (cand if not cand.empty else o).sort_values(["objective", "search_mismatch"], kind="stable")
+    picked, seen = [], set()
+    for _, r in cand.iterrows():
+        ang = _angles(base, search.loc[int(r["search_row"])], setup, resolution_deg)
+        key = tuple(np.round(ang, 8))
+        if key not in seen:
+            seen.add(key)
+            picked.append((r, ang))
+        if len(picked) >= int(top_k):
+            break
+    err = uniform_errors(base.n_contacts, resolution_deg, screen_samples, screen_seed)
+    rows = []
+    for r, ang in picked:
+        j = sample_mismatch(monte_carlo(ang, err, setup), claim)
+        rows.append({**r.to_dict(), "screen_objective_mc": float(j.mean()),
+                     "screen_objective_mc_se": float(j.std(ddof=1) / math.sqrt(j.size))})
+    screen = pd.DataFrame(rows)
+    best = screen.sort_values(["screen_objective_mc", "objective"], kind="stable").iloc[0]
+    return best, screen
+
+
+@dataclass(frozen=True)
+class RobustStudy:
+    summary: pd.DataFrame  # one row per (resolution, design role): results/tables/robust_design.csv
+    objective: pd.DataFrame  # J of every feasible search row at every resolution, screen columns where screened
+    samples: pd.DataFrame  # the evaluation Monte Carlo, long format (role, resolution_deg, sample, ...)
+
+
+ROLES = ("fit_exact", "fit_rounded", "robust")
+
+
+def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
+                        resolutions_deg: Sequence[float], n_samples: int, seed: int, top_k: int = 8,
+                        screen_samples: int = 100, screen_seed: int = 16, n_boot: int = 200) -> RobustStudy:
+    """For each resolution r: the robust design (``select_robust``), and the Monte Carlo of
+    three designs on the same ``n_samples`` draws (``seed``) of errors uniform in +-r/2: the
+    current fit (least search mismatch) at its exact angles (``fit_exact``) and rounded to r
+    (``fit_rounded``, the configured <family>_r03/_r25), and the robust design rounded to r
+    (``robust``, with its gain over ``fit_rounded``, ``paired_gain``)."""
+    if int(seed) == int(screen_seed):
+        raise ValueError(f"robust design: the screening seed equals the evaluation seed ({seed}); the gain would "
+                         "be measured on the draws that chose the design. Fix: give them different seeds.")
+    fit = fit_row(search)
+    obj = objective_table(search, base, setup, claim, resolutions_deg)
+    rows, samples, screens = [], [], []
+    for res in resolutions_deg:
+        best, screen = select_robust(obj, search, base, setup, claim, float(res), top_k, screen_samples, screen_seed)
+        screens.append(screen)
+        fit_o = obj[(obj["resolution_deg"] == float(res)) & (obj["search_row"] == int(fit.name))].iloc[0]
+        err = uniform_errors(base.n_contacts, float(res), n_samples, seed)
+        mc: dict[str, pd.DataFrame] = {}
+        for role, row_idx, rounded in (("fit_exact", int(fit.name), False), ("fit_rounded", int(fit.name), True),
+                                       ("robust", int(best["search_row"]), True)):
+            row = search.loc[row_idx]
+            ang = _angles(base, row, setup, float(res) if rounded else None)
+            ch = setup.chain(ang)
+            modes = eigenmodes(ch)
+            met = chain_metrics(ch, setup, modes)
+            var = setting_variance(ch, setup, float(res), met, modes)
+            mc[role] = monte_carlo(ang, err, setup)
+            samples.append(mc[role].assign(family=family, role=role, resolution_deg=float(res)))
+            j = sample_mismatch(mc[role], claim)
+            out = {"family": family, "design": f"{family}_{role}_r{res:g}", "role": role, "resolution_deg": float(res),
+                   "search_row": row_idx, **{k: row[k] for k in DESIGN_KEYS if k in row},
+                   "min_angle_deg": float(ang.min()), "angles_deg": " ".join(f"{a:.4f}" for a in ang),
+                   "claim_loc_first": claim.loc_first, "claim_loc_last": claim.loc_last,
+                   "claim_bo_period_s": claim.bo_period_s, "meets_claim_nominal": int(meets_claim(met, claim)),
+                   **{f"nominal_{k}": v for k, v in met.items() if not k.startswith("mode_")},
+                   "first_order_bo_period_std_s": math.sqrt(var["var_bo_period_s2"]),
+                   **robust_objective(met, var, claim), "objective_mc": float(j.mean()),
+                   "objective_mc_se": float(j.std(ddof=1) / math.sqrt(j.size)), **summarise(mc[role], claim)}
+            if role == "robust":
+                out.update(paired_gain(mc["fit_rounded"], mc[role], claim, n_boot, seed + 1))
+                out["fit_objective"] = float(fit_o["objective"])
+            rows.append(out)
+    scr = pd.concat(screens, ignore_index=True)[["search_row", "resolution_deg", "screen_objective_mc",
+                                                 "screen_objective_mc_se"]]
+    obj = obj.merge(scr, on=["search_row", "resolution_deg"], how="left")
+    obj.insert(0, "family", family)
+    return RobustStudy(pd.DataFrame(rows), obj, pd.concat(samples, ignore_index=True))
