@@ -325,10 +325,11 @@ sensitivity:               # analytic sensitivities and angle tolerances (sensit
   robust_design:           # Fig. 5 robust design (granular_wsl.studies.robust_design): results/tables/robust_design.csv
     families: [linear, quadratic]   # designs with a search block and a paper_claim
     resolutions_deg: [0.3, 2.5]     # the paper's finest angle step and the experiment's resolution
-    samples: 800           # evaluation Monte Carlo: chains per (design, resolution), the same draws for all designs
+    samples: 600           # evaluation Monte Carlo: chains per (design, resolution), the same draws for all designs
     seed: 15
     screen_top_k: 8        # first-order best candidates screened by a Monte Carlo
     screen_samples: 100
     screen_seed: 16        # differs from seed: the gain is measured on draws that did not choose the design
     bootstrap: 200         # paired-bootstrap resamples of the gain's standard error
     period_weight: 0.05    # relative T_B error worth one particle of range (as design.claim_mismatch)
+    refine: {span_hz: 300.0, points: 7}   # finer local grid (100 Hz steps) around the fit, besides the search grid; null: grid only

@@ -103,10 +103,22 @@ properties:
         items: {type: number, exclusiveMinimum: 0, maximum: 10}
         default: [0.3, 2.5]
         description: "Angle resolutions r, deg: angles rounded to multiples of r, then set with errors uniform in +-r/2."
-      samples: {type: integer, minimum: 10, default: 800, description: "Evaluation Monte Carlo: chains per (design, resolution), the same draws for every design."}
+      samples: {type: integer, minimum: 10, default: 600, description: "Evaluation Monte Carlo: chains per (design, resolution), the same draws for every design."}
       seed: {type: integer, minimum: 0, default: 15, description: "numpy default_rng seed of the evaluation draws (the bootstrap uses seed + 1)."}
       screen_top_k: {type: integer, minimum: 1, default: 8, description: "Candidates of least first-order objective screened by a Monte Carlo."}
       screen_samples: {type: integer, minimum: 10, default: 100, description: "Chains per screened candidate."}
       screen_seed: {type: integer, minimum: 0, default: 16, description: "Seed of the screening draws; must differ from seed (the gain is measured on draws that did not choose the design)."}
       bootstrap: {type: integer, minimum: 10, default: 200, description: "Paired-bootstrap resamples behind the gain's standard error."}
       period_weight: {type: number, exclusiveMinimum: 0, default: 0.05, description: "Relative T_B error worth one particle of range in the objective (as design.claim_mismatch); also the +-5 % tolerance on T_B."}
+      refine:
+        type: ["object", "null"]
+        additionalProperties: false
+        required: [span_hz, points]
+        default: null
+        description: >
+          A finer local grid around the current fit added to the candidates: each f_b parameter of
+          the fit on `points` values across +-`span_hz` (graded contacts and soft angle kept); null:
+          the search grid only.
+        properties:
+          span_hz: {type: number, minimum: 0, description: "Half-width of the local grid around the fit's f_b values, Hz."}
+          points: {type: integer, minimum: 1, description: "Values per f_b parameter (a quadratic design has three: points^3 candidates)."}

@@ -24,7 +24,7 @@ for fam, path in zip(st["families"], snakemake.input.searches):
     claim = Claim.from_row(claims.loc[d["paper_claim"]], st["period_weight"])
     parts.append(robust_design_study(fam, read_csv(path), base, setup, claim, st["resolutions_deg"], st["samples"],
                                      st["seed"], st["screen_top_k"], st["screen_samples"], st["screen_seed"],
-                                     st["bootstrap"]))
+                                     st["bootstrap"], st.get("refine")))
     log.info("%s:\n%s", fam, parts[-1].summary.drop(columns=["angles_deg"]).T.to_string())
 summary = pd.concat([x.summary for x in parts], ignore_index=True)
 write_csv(snakemake.output.table, summary)

@@ -58,7 +58,7 @@ from .sweeps import fold_angle
 __all__ = ["Claim", "PulseTransform", "ChainSetup", "bo_pair", "pair_gradients", "mean_particle_energy", "chain_metrics", "setting_variance",
            "robust_objective", "objective_table", "uniform_errors", "monte_carlo", "summarise",
            "paired_gain", "fit_row", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_design_study",
-           "meets_claim", "sample_mismatch", "select_robust"]
+           "meets_claim", "sample_mismatch", "select_robust", "refine_rows"]
 
 #: DesignSpec fields a design_search row sets
 DESIGN_KEYS = ("graded_contacts", "soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz")
@@ -324,18 +324,47 @@ def objective_table(search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, c
     rows = []
     for idx, r in ok.iterrows():
         spec = _spec_of_row(base, r)
-        exact = design_angles(spec, setup.material, setup.precompression_N, setup.model, rounded=False)
+        try:
+            exact = design_angles(spec, setup.material, setup.precompression_N, setup.model, rounded=False)
+        except ValueError:  # a refinement point the contact law cannot realise
+            continue
         for res in resolutions_deg:
             ang = round_angles(exact, float(res))
             ch = setup.chain(ang)
             modes = eigenmodes(ch)
             met = chain_metrics(ch, setup, modes)
             var = setting_variance(ch, setup, float(res), met, modes)
-            rows.append({"search_row": int(idx), **{k: r[k] for k in DESIGN_KEYS if k in r},
+            rows.append({"search_row": int(idx), "source": r.get("source", "grid"),
+                         **{k: r[k] for k in DESIGN_KEYS if k in r},
                          "resolution_deg": float(res), "search_mismatch": float(r.get("mismatch", np.nan)),
                          **met, **var, **robust_objective(met, var, claim),
                          "meets_claim_nominal": int(meets_claim(met, claim)), "min_angle_deg": float(ang.min())})
     return pd.DataFrame(rows)
+
+
+def refine_rows(search: pd.DataFrame, span_hz: float, points: int) -> pd.DataFrame:
+    """The search table with a finer local grid around the current fit appended (``source`` =
+    'refine', ``mismatch`` NaN): each profile parameter of the fit (f_b_start_hz, f_b_end_hz and,
+    for a quadratic design, f_b_mid_hz) on ``points`` values across +-``span_hz``, its
+    graded_contacts and soft_angle_deg kept. Rounding makes the rounded chain a piecewise-
+    constant function of the profile, so a grid finer than the search's finds rounded chains
+    the search steps over."""
+    import itertools
+
+    if points < 1 or not span_hz >= 0:
+        raise ValueError(f"sensitivity.robust_design.refine: need points >= 1 and span_hz >= 0, got "
+                         f"points={points!r}, span_hz={span_hz!r}")
+    fit = fit_row(search)
+    keys = [k for k in ("f_b_start_hz", "f_b_mid_hz", "f_b_end_hz") if k in search and not pd.isna(fit[k])]
+    offsets = np.linspace(-span_hz, span_hz, int(points)) if points > 1 else np.zeros(1)
+    rows = []
+    for off in itertools.product(offsets, repeat=len(keys)):
+        row = {k: fit[k] for k in ("design", "profile", "graded_contacts", "soft_angle_deg") if k in search}
+        row.update({k: float(fit[k]) + float(o) for k, o in zip(keys, off)})
+        rows.append({**row, "feasible": 1, "mismatch": np.nan, "source": "refine"})
+    grid = search.assign(source="grid")
+    extra = pd.DataFrame(rows, index=pd.RangeIndex(int(grid.index.max()) + 1, int(grid.index.max()) + 1 + len(rows)))
+    return pd.concat([grid, extra])
 
 
 def fit_row(search: pd.DataFrame) -> pd.Series:
@@ -499,16 +528,20 @@ ROLES = ("fit_exact", "fit_rounded", "robust")
 
 def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
                         resolutions_deg: Sequence[float], n_samples: int, seed: int, top_k: int = 8,
-                        screen_samples: int = 100, screen_seed: int = 16, n_boot: int = 200) -> RobustStudy:
+                        screen_samples: int = 100, screen_seed: int = 16, n_boot: int = 200,
+                        refine: Mapping[str, float] | None = None) -> RobustStudy:
     """For each resolution r: the robust design (``select_robust``), and the Monte Carlo of
     three designs on the same ``n_samples`` draws (``seed``) of errors uniform in +-r/2: the
     current fit (least search mismatch) at its exact angles (``fit_exact``) and rounded to r
     (``fit_rounded``, the configured <family>_r03/_r25), and the robust design rounded to r
-    (``robust``, with its gain over ``fit_rounded``, ``paired_gain``)."""
+    (``robust``, with its gain over ``fit_rounded``, ``paired_gain``). Candidates: the feasible
+    rows of the design search and, with ``refine`` ({span_hz, points}), ``refine_rows``."""
     if int(seed) == int(screen_seed):
         raise ValueError(f"robust design: the screening seed equals the evaluation seed ({seed}); the gain would "
                          "be measured on the draws that chose the design. Fix: give them different seeds.")
     fit = fit_row(search)
+    if refine:
+        search = refine_rows(search, float(refine["span_hz"]), int(refine["points"]))
     obj = objective_table(search, base, setup, claim, resolutions_deg)
     rows, samples, screens = [], [], []
     for res in resolutions_deg:
@@ -529,7 +562,7 @@ def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, set
             samples.append(mc[role].assign(family=family, role=role, resolution_deg=float(res)))
             j = sample_mismatch(mc[role], claim)
             out = {"family": family, "design": f"{family}_{role}_r{res:g}", "role": role, "resolution_deg": float(res),
-                   "search_row": row_idx, **{k: row[k] for k in DESIGN_KEYS if k in row},
+                   "search_row": row_idx, "source": row.get("source", "grid"), **{k: row[k] for k in DESIGN_KEYS if k in row},
                    "min_angle_deg": float(ang.min()), "angles_deg": " ".join(f"{a:.4f}" for a in ang),
                    "claim_loc_first": claim.loc_first, "claim_loc_last": claim.loc_last,
                    "claim_bo_period_s": claim.bo_period_s, "meets_claim_nominal": int(meets_claim(met, claim)),
