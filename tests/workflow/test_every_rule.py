@@ -28,7 +28,7 @@ TARGETS = [
     "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
     "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
     "results/benchmarks/work_precision.csv", "results/tables/sensitivities_paper.csv",
-    "results/tables/tolerance_budget_pulse_wsl1.csv",
+    "results/tables/tolerance_budget_pulse_wsl1.csv", "results/tables/robust_design.csv",
 ]
 
 
@@ -48,6 +48,8 @@ def shrunk_config() -> dict:
     cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
     cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
     cfg["sensitivity"]["budget"]["check_samples"] = 200
+    cfg["sensitivity"]["robust_design"].update({"samples": 30, "screen_top_k": 2, "screen_samples": 10, "bootstrap": 10,
+                                                "refine": {"span_hz": 100.0, "points": 2}})
     for name, d in cfg["designs"].items():  # grids of two or three points around the chosen design
         s = d.get("search")
         if not s:
@@ -235,3 +237,19 @@ def test_sensitivities_and_budget(run):
     assert_finite(s, allow_nan=("contact",))
     b = table(run, "tolerance_budget_pulse_wsl1.csv")
     assert (b.tolerance_deg > 0).all() and (b.tolerance_deg <= 5.0 + 1e-12).all()
+
+
+def test_robust_design_table(run):
+    t = table(run, "robust_design.csv")
+    assert len(t) == 2 * 2 * 3  # families x resolutions x (fit exact, fit rounded, robust)
+    assert set(t.role) == {"fit_exact", "fit_rounded", "robust"} and set(t.resolution_deg) == {0.3, 2.5}
+    # the fit at exact angles is the search's least-mismatch design: it meets the claim itself
+    assert (t[t.role == "fit_exact"].meets_claim_nominal == 1).all()
+    rob = t[t.role == "robust"]
+    assert_finite(rob[["objective", "objective_mc", "bo_period_std_s", "gain_std_ratio", "gain_std_ratio_se",
+                       "gain_objective_ratio", "gain_claim_fraction", "frac_all_claim"]])
+    assert np.all((t.frac_all_claim >= 0) & (t.frac_all_claim <= t.frac_period_within_5pct))
+    o = table(run, "robust_design_objective.csv")
+    assert {"family", "search_row", "resolution_deg", "objective", "meets_claim_nominal",
+            "screen_objective_mc"} <= set(o.columns)
+    assert (run / "results" / "figures" / "robust_design.png").stat().st_size > 0

@@ -193,10 +193,12 @@ def test_selection_is_the_brute_force_monte_carlo_optimum(config, material, smal
         mc = monte_carlo(ang, err, setup)
         j = sample_mismatch(mc, claim)
         J[int(r.search_row)] = (j.mean(), j.std(ddof=1) / math.sqrt(j.size))
-        # the first-order period part of J against the sampled ((T - T*)/(w T*))^2: within 25 %
-        # (first order at +-0.15 deg on 4 deg contacts; the rounding part is exact in both)
+        # the first-order period part of J against the sampled mean of ((T - T*)/(w T*))^2: within
+        # 3 standard errors of that mean plus 10 % (first order at +-0.15 deg on 4 deg contacts
+        # leaves ~6 % in the std, 12 % in the variance; the rounding part is exact in both)
         jt = ((mc.bo_period_s - claim.bo_period_s) / (claim.period_weight * claim.bo_period_s)) ** 2
-        assert r.objective_period == pytest.approx(jt.mean(), rel=0.25), int(r.search_row)
+        se_t = jt.std(ddof=1) / math.sqrt(jt.size)
+        assert abs(r.objective_period - jt.mean()) <= 3 * se_t + 0.1 * jt.mean(), (int(r.search_row), se_t)
     jmin = min(m for m, _ in J.values())
     jb, se = J[int(best.search_row)]
     assert jb <= jmin + 2 * se, (jb, jmin, se)
