@@ -332,4 +332,4 @@ sensitivity:               # analytic sensitivities and angle tolerances (sensit
     screen_seed: 16        # differs from seed: the gain is measured on draws that did not choose the design
     bootstrap: 200         # paired-bootstrap resamples of the gain's standard error
     period_weight: 0.05    # relative T_B error worth one particle of range (as design.claim_mismatch)
-    refine: {span_hz: 300.0, points: 7}   # finer local grid (100 Hz steps) around the fit, besides the search grid; null: grid only
+    refine: {span_hz: 500.0, points: 11}  # finer local grid (100 Hz steps) around the fit, besides the search grid; null: grid only

@@ -13,7 +13,7 @@ ROLE_COLORS = {"fit_exact": "0.6", "fit_rounded": "C0", "robust": "C3"}
 
 def robust_design_figure(summary: pd.DataFrame, samples: pd.DataFrame) -> Figure:
     """One row per family: (left) the Monte Carlo distribution of T_B for each design and angle
-    resolution r (box: quartiles, whiskers: 5-95 %; grey band: the claim +-5 %); (right) the
+    resolution r (box: quartiles, whiskers: 5-95 %, log scale; grey band: the claim +-5 %); (right) the
     share of chains whose T_B lies within 5 % of the claim (open) and that meet the whole claim,
     T_B and localisation range (filled), with binomial standard errors."""
     families = list(dict.fromkeys(summary["family"]))
@@ -47,7 +47,8 @@ def robust_design_figure(summary: pd.DataFrame, samples: pd.DataFrame) -> Figure
         for ax in (a, b):
             ax.set_xticks(range(len(res)), [f"r = {r:g}°" for r in res])
             ax.set_xlabel("angle resolution r (deg); errors uniform in ±r/2")
-        a.set_ylabel(f"{fam}: T_B (ms)")
+        a.set_yscale("log")
+        a.set_ylabel(f"{fam}: T_B (ms), log scale")
         b.set_ylabel(f"{fam}: share of chains (1)")
         b.set_ylim(0, 1)
         panel_label(a, "abcdefgh"[2 * k])
