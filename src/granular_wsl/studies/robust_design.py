@@ -15,18 +15,24 @@ Objective. The expected squared mismatch to the claim, in the units of ``design.
 
 T_r, first_r, last_r are the rounded chain's own values (computed, not linearised: the rounding
 error is known exactly once the design is fixed); the setting errors enter through the analytic
-first-order gradients at the rounded angles (``analysis.sensitivity.eigen_derivatives``), the
+first-order gradients at the rounded angles (those of ``analysis.sensitivity``, ``robust_chain.pair_gradients``), the
 delta-method variance. T is the eigenmode BO period of the dominant pair (``bloch.bo_from_modes``,
 the ``bo_period_eigen_s`` of the design search). The localisation range is integer-valued, so it
 has no gradient: its spread is represented by that of the energy centres c_lo, c_hi of the two
 modes of the BO pair (smooth; the energy of the response sits in these modes), and the range
-itself enters only through the rounded chain's nominal value. The Monte Carlo of
-``monte_carlo`` measures the integer range directly.
+itself enters only through the rounded chain's nominal value. The Monte Carlo
+(``robust_chain.monte_carlo``) measures the integer range directly.
+
+Selection (``select_robust``). Candidates: the feasible rows of the design search, optionally
+with a finer local grid around the current fit (``refine_rows``); those whose rounded chain meets
+the claim itself are ranked by J, and the best few distinct rounded chains are screened by a
+small Monte Carlo on draws of their own: the least Monte Carlo J wins. ``robust_design_study``
+then compares it with the current fit on the same evaluation draws (``paired_gain``).
 
 Where first order fails. The Fig. 5 designs' graded contacts sit at 3-7 deg, where beta(alpha)
 of Eq. (2) is steep: +-1.25 deg (r = 2.5 deg) is a fifth to a third of the angle, the response is
 far from linear and the dominant BO pair can change (``studies.tolerance`` docstring); the
-Monte Carlo table reports the first-order sigma beside the sampled one so the reader sees where.
+result table reports the first-order sigma beside the sampled one so the reader sees where.
 
 The linear-chain machinery (closed-form time-averaged energy, tabulated pulse, gradients,
 Monte Carlo) is in ``studies.robust_chain``.
