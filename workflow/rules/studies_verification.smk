@@ -10,6 +10,7 @@ rule work_precision:
     input:
         chain=verification_chain_csv("work_precision"),
         kernels=["results/kernels/explicit.csv", "results/kernels/implicit.csv"],
+        peers=config["numerics"]["work_precision"]["peers_table"] or [],
     output:
         table="results/benchmarks/work_precision.csv",
         png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),

@@ -14,6 +14,7 @@ properties:
       scene: {type: [string, "null"], default: null, description: "Scene whose problem (chain, material, F0, boundary, damping, contact law, drive kind and amplitude rule) the report runs on; its chirp sweeps over duration_s. null: the scene 'chirp' if defined, else the first chirp scene (by name), else the first scene."}
       chain: {type: string, description: "Chain (under chains:) that replaces the scene's chain; default the scene's own chain."}
       duration_s: {type: number, exclusiveMinimum: 0, default: 2.0e-3, description: "Simulated time, s; the chirp sweeps 5-30 kHz over it (paper chain, 0.55 N)."}
+      peers_table: {type: [string, "null"], default: null, description: "CSV written by benchmarks/peers.py (the libraries a user would pick instead, side by side with ours; a different, 10 ms problem): drawn as panel (b) of the work-precision figure. null: no panel. A path that does not exist is an error."}
       long_duration_s: {type: [number, "null"], exclusiveMinimum: 0, default: 4.0e-2, description: "Length of the compiled-only 'damped_long' problem on which the default tolerance is chosen (the pipeline's longest scene, 40 ms); null: choose on the short problem."}
       repeats: {type: integer, minimum: 3, default: 3, description: "Runs per setting; wall_s is their median (the compiled path uses max(repeats, 5))."}
       target_error: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: "Relative velocity error the pipeline default must meet; the loosest compiled rtol meeting it is marked chosen_default."}

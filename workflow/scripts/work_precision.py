@@ -18,7 +18,8 @@ rows = work_precision(
     stiff_rtols=[float(r) for r in wp.get("stiff_rtols", [])],
     long_duration_s=None if wp.get("long_duration_s") is None else float(wp["long_duration_s"]), log=log.info)
 write_csv(snakemake.output.table, {c: [r[c] for r in rows] for c in WP_COLUMNS})
-plotting.save(plotting.work_precision_figure(rows), [snakemake.output.png, snakemake.output.pdf],
+peers = read_csv(snakemake.input.peers) if snakemake.input.peers else None
+plotting.save(plotting.work_precision_figure(rows, peers), [snakemake.output.png, snakemake.output.pdf],
               provenance({"numerics": wp}), "Work-precision: error against run time")
 log.info("default tolerance (loosest compiled rtol with error <= %g): %g", float(wp["target_error"]),
          default_tolerance(rows))

@@ -130,10 +130,16 @@ PROBLEM_LABELS = {"damped": "short chirp, damped", "undamped": "short chirp, und
                   "damped_long": "40 ms, damped"}
 
 
-def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
-    """Log-log error (max relative velocity error) against median CPU time per run, one line
-    per method and problem; the chosen default is ringed."""
-    fig, ax = figure(width="double", aspect=0.5)
+def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | None = None) -> Any:
+    """(a) Log-log error (max relative velocity error) against median CPU time per run, one line
+    per method and problem; the chosen default is ringed. (b), when ``peers`` is given (the table
+    of ``benchmarks/peers.py``: columns group, method, error, cpu_s, ratio): each library at the
+    loosest tolerance reaching its error target, one chain (circles) and M chains (squares, time
+    per batch), ours filled."""
+    if peers is None:
+        fig, ax = figure(width="double", aspect=0.5)
+    else:
+        fig, (ax, bx) = figure(2, width="double", aspect=0.45, gridspec_kw={"width_ratios": [1.25, 1]})
     keys = sorted({(r["problem"], r["method"]) for r in rows})
     markers = {"damped": "o", "undamped": "s", "damped_long": "^"}
     for problem, method in keys:
@@ -149,7 +155,23 @@ def work_precision_figure(rows: Sequence[dict[str, Any]]) -> Any:
     ax.set_xlabel("CPU time per run (s, median of the calling thread)")
     ax.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
     ax.grid(True, which="major", lw=0.3)
-    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    if peers is None:
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        return fig
+    ax.legend(fontsize=4.5, loc="lower left")
+    ok = peers[pd.to_numeric(peers["cpu_s"], errors="coerce").notna()]
+    for k, (name, d) in enumerate(ok.groupby("method", sort=False)):
+        ours = str(name).startswith("ours")
+        for _, r in d.iterrows():
+            bx.loglog([float(r["cpu_s"])], [float(r["error"])], "s" if r["group"] == "batch" else "o", ms=4.5,
+                      color="black" if ours else f"C{k % 10}", mfc=None if ours else "none",
+                      label=f"{name} ({r['group']}, {float(r['ratio']):.1f}x ours)")
+    bx.set_xlabel("CPU time per call (s, all threads)")
+    bx.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
+    bx.grid(True, which="major", lw=0.3)
+    bx.legend(fontsize=4.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    panel_label(ax, "a")
+    panel_label(bx, "b")
     return fig
 
 
