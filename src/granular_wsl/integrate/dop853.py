@@ -282,12 +282,27 @@ def _ensure_compiled() -> None:
     _WARM = True
 
 
+def _check_out(a: NDArray[np.float64], shape: tuple[int, int], name: str) -> NDArray[np.float64]:
+    if not (isinstance(a, np.ndarray) and a.shape == shape and a.dtype == np.float64
+            and a.flags.c_contiguous and a.flags.writeable):
+        got = f"{type(a).__name__} {getattr(a, 'shape', '')} {getattr(a, 'dtype', '')}"
+        raise ValueError(f"dop853-numba: out {name} must be a writeable C-contiguous float64 array of shape "
+                         f"{shape} (samples, particles), got {got}. Fix: np.empty({shape})")
+    return a
+
+
 def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
-        max_steps: int = 20_000_000) -> Simulation:
+        max_steps: int = 20_000_000,
+        out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Simulation:
     """``dop853-numba``: compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every
     ``dt_sample_s`` (called by ``integrate.simulate``, which checks the method and the stiffness).
     Raises SimulationError if the step size collapses, a state is non-finite or ``max_steps``
     is exceeded (a stiff problem: ``radau-numba``, or ``auto`` to route by the stiffness test).
+
+    ``out``: optional (u, v) arrays of shape (n_samples, N), float64, C-contiguous, that the
+    kernel writes into and the result holds (no new output memory: repeated calls then cost
+    the same every time, instead of depending on whether the allocator hands out fresh pages,
+    which must first be faulted in). The caller must not reuse them while it keeps the result.
     """
     n = chain.n_particles
     n_t, t_grid = sample_grid(duration_s, solver.dt_sample_s)
@@ -295,8 +310,11 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
     atol = atol_vector(chain, exc, solver)
     ex = excitation_params(exc)
     rec = np.arange(n, dtype=np.int64)
-    out_u = np.empty((n_t, n))  # every row is written by the kernel when it returns OK
-    out_v = np.empty((n_t, n))
+    if out is None:
+        out_u = np.empty((n_t, n))  # every row is written by the kernel when it returns OK
+        out_v = np.empty((n_t, n))
+    else:
+        out_u, out_v = (_check_out(a, (n_t, n), name) for a, name in zip(out, ("u", "v")))
     t_end = float(t_grid[-1])
     _ensure_compiled()
     start = time.perf_counter()

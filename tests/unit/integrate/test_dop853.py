@@ -273,3 +273,29 @@ def test_batch_refuses_a_wrong_output_buffer(paper):
     with pytest.raises(ValueError, match=r"shape \(2, 1001, 21\)"):
         integrate.simulate_batch([chain] * 2, [exc] * 2, model, integrate.Solver("dop853-numba"), 1e-3,
                             out=np.empty((2, 1001, 20)))
+
+
+def test_output_buffers_are_written_in_place_and_give_the_same_run(paper):
+    # out=(u, v): the kernel writes into the caller's arrays; the run is bit-identical to one
+    # with fresh output memory, and a second call into the same arrays gives it again
+    chain, exc, model = paper_problem(1e-3)
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+    fresh = integrate.simulate(chain, exc, model, solver, 1e-3)
+    u, v = np.full_like(fresh.u, np.nan), np.full_like(fresh.v, np.nan)
+    for _ in range(2):
+        s = integrate.simulate(chain, exc, model, solver, 1e-3, out=(u, v))
+        assert s.u is u and s.v is v
+        np.testing.assert_array_equal(u, fresh.u)
+        np.testing.assert_array_equal(v, fresh.v)
+        assert s.n_steps == fresh.n_steps
+
+
+def test_output_buffers_of_the_wrong_shape_are_refused(paper):
+    chain, exc, model = paper_problem(1e-3)
+    n_t = 1001
+    with pytest.raises(ValueError, match=r"out v must be .* shape \(1001, 21\)"):
+        integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba"), 1e-3,
+                           out=(np.empty((n_t, 21)), np.empty((n_t, 20))))
+    with pytest.raises(ValueError, match="out u must be"):
+        integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba"), 1e-3,
+                           out=(np.empty((n_t, 21), dtype=np.float32), np.empty((n_t, 21))))
