@@ -45,19 +45,20 @@ chains:
   dimer:                   # the uniform {90, 40} dimer the paper starts from (Fig. 2a)
     angles_deg: [90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40, 90, 40]
 
-designs:                   # Fig. 5 inverse design (granular_wsl.studies.design; designs.schema.yaml). The paper
-  # gives no angles (docs/paper_notes.md 10): the profiles below are the best matches of the grid
-  # searches in results/tables/design_search_<design>.csv (linearised chain, f_c = 18 kHz).
+designs:                   # Fig. 5 inverse design (granular_wsl.studies.design, design_fit; designs.schema.yaml).
+  # The paper gives no angles (docs/paper_notes.md 10). A design with a search: block is a fit to the
+  # paper's claims: rule design_search evaluates its grid on the linearised chain (f_c = 18 kHz) ->
+  # results/tables/design_search_<design>.csv, and rule design_fit picks the feasible design of least
+  # mismatch to its paper_claim row of data_ref/fig5_claims.csv -> results/tables/design_fit_<design>.csv.
+  # The searched keys (graded_contacts, f_b_*_hz, soft_angle_deg when searched) come from that file and
+  # may not be given here. Not in the fit: the rounded variants (_r03, _r25), the in-band variant
+  # (a constrained selection), and the nonlinear Hertz contacts of the BO scenes.
   linear:
     description: >
-      Linear f_b tilt, 20.0 -> 19.0 kHz along the cells, odd contacts graded. Best match of the
-      linear search to the paper's 10-21 / 2.43 ms; note 18 kHz then lies below the local
-      optical band everywhere (the BO is fed by the pulse's spectral tail at 19.2-19.6 kHz).
+      Linear f_b tilt, fitted to the paper's 10-21 / 2.43 ms (results/tables/design_fit_linear.csv).
+      In the fitted design 18 kHz lies below the local optical band everywhere (the BO is fed by
+      the pulse's spectral tail at 19.2-19.6 kHz).
     profile: linear
-    f_b_start_hz: 20000.0
-    f_b_end_hz: 19000.0
-    graded_contacts: odd
-    soft_angle_deg: 90.0
     angle_resolution_deg: null
     paper_claim: linear
     search:
@@ -68,24 +69,19 @@ designs:                   # Fig. 5 inverse design (granular_wsl.studies.design;
       f_center_hz: 18000.0
   linear_inband:
     description: >
-      Best linear design with 18 kHz inside the local optical band (Eq. 6) at the wall end:
-      f_b 20.0 -> 17.75 kHz, odd contacts graded.
+      Best linear design with 18 kHz inside the local optical band (Eq. 6) at the wall end: the
+      linear fit with only its wall-end f_b re-selected, the least-mismatch design of the linear
+      search whose wall-end cell has f_c in band (results/tables/design_fit_linear_inband.csv).
     based_on: linear
-    f_b_end_hz: 17750.0
+    select: {in_band_at_wall: true, hold: [graded_contacts, soft_angle_deg, f_b_start_hz]}
   linear_r03: {based_on: linear, angle_resolution_deg: 0.3, description: "linear, angles rounded to 0.3 deg (the paper's finest step)"}
   linear_r25: {based_on: linear, angle_resolution_deg: 2.5, description: "linear, angles rounded to 2.5 deg (the experiment's resolution)"}
   quadratic:
     description: >
-      Quadratic f_b profile through 22.0, 19.0, 21.0 kHz (start, middle, end), odd contacts
-      graded, soft contacts at 40 deg (f_a = 11.0 kHz). Best match of the quadratic search
-      (soft 60 and 40 deg) to the paper's 7-15 / 1.56 ms: 7-15 at 1.561 ms in the linearised
-      search. 18 kHz lies below the local optical band everywhere, as for the linear design.
+      Quadratic f_b profile (start, middle, end), fitted to the paper's 7-15 / 1.56 ms over soft
+      contacts at 60 and 40 deg (results/tables/design_fit_quadratic.csv). In the fitted design
+      18 kHz lies below the local optical band everywhere, as for the linear design.
     profile: quadratic
-    f_b_start_hz: 22000.0
-    f_b_mid_hz: 19000.0
-    f_b_end_hz: 21000.0
-    graded_contacts: odd
-    soft_angle_deg: 40.0
     angle_resolution_deg: null
     paper_claim: quadratic
     search:
@@ -97,14 +93,10 @@ designs:                   # Fig. 5 inverse design (granular_wsl.studies.design;
       f_center_hz: 18000.0
   quadratic_soft90:
     description: >
-      Best quadratic design with the paper chain's 90 deg soft contacts: f_b 20.0, 17.5, 20.5 kHz,
-      even contacts graded, a valley that puts 18 kHz in band mid-chain; 6-15 at 1.56 ms (the
-      designs giving 7-15 with 90 deg soft contacts have 1.66-1.73 ms or <= 1.39 ms).
+      Quadratic design with the paper chain's 90 deg soft contacts, fitted to the paper's 7-15 /
+      1.56 ms (results/tables/design_fit_quadratic_soft90.csv); with 90 deg soft contacts the
+      range and the period cannot both be met (docs/results.md, Fig. 5).
     profile: quadratic
-    f_b_start_hz: 20000.0
-    f_b_mid_hz: 17500.0
-    f_b_end_hz: 20500.0
-    graded_contacts: even
     soft_angle_deg: 90.0
     angle_resolution_deg: null
     paper_claim: quadratic

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from helpers.fig5_fits import FITTED
 from wfcopy import ROOT, result_files, snakemake, workflow_copy
 
 pytestmark = pytest.mark.slow
@@ -48,16 +49,21 @@ def shrunk_config() -> dict:
     cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
     cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
     cfg["sensitivity"]["budget"]["check_samples"] = 200
-    for name, d in cfg["designs"].items():  # grids of two or three points around the chosen design
+    # design grids of a few points around the full searches' winners (tests/helpers/fig5_fits.py),
+    # both graded parities; linear's f_b_end axis reaches down to linear_inband's 17.75 kHz
+    for name, d in cfg["designs"].items():
         s = d.get("search")
         if not s:
             continue
+        won = FITTED[name]
         for key in ("f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
             if key in s:
-                s[key] = [d[key] - s[key][2], d[key] + s[key][2], s[key][2]]
-        s["graded_contacts"] = [d["graded_contacts"]]
+                s[key] = [won[key] - s[key][2], won[key] + s[key][2], s[key][2]]
+        if name == "linear":
+            s["f_b_end_hz"][0] = FITTED["linear_inband"]["f_b_end_hz"]
+        s["graded_contacts"] = ["even", "odd"]
         if "soft_angle_deg" in s:
-            s["soft_angle_deg"] = [d["soft_angle_deg"]]
+            s["soft_angle_deg"] = [won["soft_angle_deg"]]
     return cfg
 
 
@@ -89,26 +95,50 @@ def test_every_rule_ran(run):
     assert rules - {"all"} - ran == set(), sorted(rules - ran)
 
 
-def test_design_search_finds_the_configured_designs(run, config):
-    # the chosen (least-mismatch) row of each search is the design config.yaml carries, and it
-    # meets the paper's claim (a fit to data_ref/fig5_claims.csv, by construction)
+def test_the_chains_carry_the_fitted_designs(run):
+    # each fitted design's parameters come out of the DAG: design_fit picks the least-mismatch
+    # feasible row of the search table (the full search's winner, on this grid around it), the
+    # chain built by design_chain carries it (graded parity, soft angle, f_b profile), and the
+    # winner meets the paper's claim it was fitted to (data_ref/fig5_claims.csv)
     claims = pd.read_csv(ROOT / "data_ref" / "fig5_claims.csv", comment="#").set_index("design")
-    for name in ("linear", "quadratic"):
-        t = table(run, f"design_search_{name}.csv")
+    for name in ("linear", "quadratic", "quadratic_soft90", "linear_inband"):
+        fit = table(run, f"design_fit_{name}.csv")
+        assert len(fit) == 1
+        fit = fit.iloc[0]
+        t = table(run, f"design_search_{fit.search_design}.csv")
         assert {"mismatch", "feasible", "loc_first_particle", "loc_last_particle", "bo_period_s",
-                "bo_period_uncertainty_s", "bo_period_eigen_s"} <= set(t.columns)
+                "bo_period_uncertainty_s", "bo_period_eigen_s", "in_band_last_particle"} <= set(t.columns)
         ok = t[t.feasible == 1]
         assert len(ok) >= 2 and np.all(np.isfinite(ok.mismatch)) and np.all(ok.bo_period_s > 0)
         assert_finite(ok, allow_nan=("in_band_first_particle", "in_band_last_particle"))
+        assert (fit.n_grid, fit.n_feasible) == (len(t), len(ok))
+        if name == "linear_inband":  # the constrained selection: linear's fit, wall end moved into band
+            lin = table(run, "design_fit_linear.csv").iloc[0]
+            ok = ok[(ok.in_band_last_particle == 20) & (ok.graded_contacts == lin.graded_contacts)
+                    & (ok.soft_angle_deg == lin.soft_angle_deg) & (ok.f_b_start_hz == lin.f_b_start_hz)]
         best = ok.loc[ok.mismatch.idxmin()]
-        d = config["designs"][name]
-        for key in ("f_b_start_hz", "f_b_end_hz", "f_b_mid_hz"):
-            if key in d:
-                assert best[key] == pytest.approx(d[key]), (name, key)
-        assert best.graded_contacts == d["graded_contacts"]
-        c = claims.loc[name]
-        assert (best.loc_first_particle, best.loc_last_particle) == (c.loc_first_particle, c.loc_last_particle)
-        assert abs(best.bo_period_s - c.bo_period_s) < best.bo_period_uncertainty_s
+        assert fit.mismatch == best.mismatch and fit.fitted_to in claims.index
+        for key, value in FITTED[name].items():
+            assert fit[key] == best[key] == value, (name, key)
+        chain = pd.read_csv(run / "results" / "chains" / f"{name}.csv", comment="#")
+        graded = chain.graded.to_numpy() == 1
+        assert np.flatnonzero(graded)[0] == (0 if fit.graded_contacts == "odd" else 1)  # contact 1 or 2
+        assert np.all(chain.angle_deg[~graded] == fit.soft_angle_deg)
+        f_b = chain.target_f_b_hz[graded].to_numpy()
+        assert (f_b[0], f_b[-1]) == pytest.approx((fit.f_b_start_hz, fit.f_b_end_hz), rel=1e-12)
+        c = claims.loc[fit.fitted_to]
+        if name in ("linear", "quadratic"):  # the fit meets its claim: range exactly, period within its uncertainty
+            assert (best.loc_first_particle, best.loc_last_particle) == (c.loc_first_particle, c.loc_last_particle)
+            assert abs(best.bo_period_s - c.bo_period_s) < best.bo_period_uncertainty_s
+    # the rounded variants are built from their parent's fit, rounded (not part of the fit)
+    for child, parent in (("linear_r03", "linear"), ("quadratic_r25", "quadratic")):
+        a, b = (pd.read_csv(run / "results" / "chains" / f"{n}.csv", comment="#") for n in (child, parent))
+        np.testing.assert_array_equal(a.target_f_b_hz, b.target_f_b_hz)
+        np.testing.assert_array_equal(a.angle_exact_deg, b.angle_exact_deg)
+        assert not np.array_equal(a.angle_deg, b.angle_deg)
+    bo = table(run, "bloch_oscillations.csv").set_index("scene")
+    assert bo.fitted_to["bo_linear_r03"] == "linear" and "rounded to 0.3 deg" in bo.not_in_fit["bo_linear_r03"]
+    assert "nonlinear Hertz" in bo.not_in_fit["bo_linear"] and bo.fit_design["bo_linear_inband"] == "linear_inband"
 
 
 def test_claims_table_verdicts(run):

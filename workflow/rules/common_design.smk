@@ -1,10 +1,36 @@
-# Getters of the Fig. 5 stage (design.smk): designs, bloch and fig5 scenes.
-from granular_wsl.studies.design import resolve_design
+# Getters of the Fig. 5 stage (studies_design.smk): designs, their fits, bloch and fig5 scenes.
+from granular_wsl.studies.design_fit import fit_source, fitted_keys, resolve_design, search_source
 
 
 def design_settings(wildcards):
-    """Resolved settings of one design (based_on parents merged)."""
+    """Config settings of one design (based_on parents merged; fitted keys come from its fit file)."""
     return resolve_design(config["designs"], wildcards.chain)
+
+
+def _fit_file(design):
+    return f"results/tables/design_fit_{design}.csv"
+
+
+def design_fit_input(wildcards):
+    """design_chain input: the fit file giving the design's searched keys (none for a design by hand)."""
+    src = fit_source(config["designs"], wildcards.chain)
+    return {"fit": _fit_file(src)} if src else {}
+
+
+def design_fit_inputs(wildcards):
+    """design_fit inputs: the search table the fitted design selects from (its own or its parent's)
+    and, when it holds keys at its parent's fit (select.hold), that fit."""
+    d = config["designs"]
+    out = {"table": f"results/tables/design_search_{search_source(d, wildcards.chain)}.csv"}
+    if (d[wildcards.chain].get("select") or {}).get("hold"):
+        out["parent_fit"] = _fit_file(fit_source(d, d[wildcards.chain]["based_on"]))
+    return out
+
+
+def design_fit_plan(wildcards):
+    """design_fit params: the search it selects from and the keys it fits."""
+    return {"search_design": search_source(config["designs"], wildcards.chain),
+            "fitted_keys": list(fitted_keys(config["designs"], wildcards.chain))}
 
 
 def bloch_scenes():
@@ -18,9 +44,15 @@ def bloch_scene_params(wildcards):
 
 
 def bloch_designs(wildcards):
-    """Resolved designs of the bloch scenes' chains (those that are designs)."""
+    """Config settings of the bloch scenes' chains (those that are designs)."""
     return {scene(s)["chain"]: resolve_design(config["designs"], scene(s)["chain"])
             for s in bloch_scenes() if scene(s)["chain"] in DESIGNS}
+
+
+def bloch_fit_files(wildcards):
+    """Fit file of each bloch scene's chain that is a fitted design: {chain: path}."""
+    return {c: _fit_file(fit_source(config["designs"], c)) for c in bloch_designs(wildcards)
+            if fit_source(config["designs"], c)}
 
 
 def fig5_scenes(kind):
@@ -33,3 +65,5 @@ def fig5_provenance(wildcards):
 
 
 DESIGNS_SEARCHED = [d for d in DESIGNS if "search" in config["designs"][d]]
+#: designs whose searched keys come from their own fit file (a search: or select: block)
+DESIGNS_FITTED = [d for d in DESIGNS if fit_source(config["designs"], d) == d]

@@ -1,5 +1,7 @@
 """Rule bloch_table: localisation range and BO period of every 'bloch' scene beside the paper's
-Fig. 5 claims (granular_wsl.studies.design.bloch_table_row) -> results/tables/bloch_oscillations.csv."""
+Fig. 5 claims (granular_wsl.studies.design.bloch_table_row) and, for a fitted design, the fit's
+claim, objective, linearised range and period and what the scene used that the fit did not
+(granular_wsl.studies.design_fit.fit_columns) -> results/tables/bloch_oscillations.csv."""
 import pandas as pd
 
 from granular_wsl.physics.excitation import with_amplitude
@@ -7,6 +9,7 @@ from granular_wsl.pipeline.io import read_csv, read_simulation, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.scene import chain_for_scene, excitation_shape
 from granular_wsl.studies.design import bloch_table_row
+from granular_wsl.studies.design_fit import apply_fit, fit_columns
 
 log = script_logger(snakemake)
 p = snakemake.params
@@ -15,11 +18,13 @@ rows = []
 for sim_path, chain_path, (name, sc) in zip(snakemake.input.sims, snakemake.input.chains, p.scenes.items()):
     sim, attrs = read_simulation(sim_path)
     table = read_csv(chain_path)
-    design = p.designs.get(sc["chain"], {})
+    design, fit = p.designs.get(sc["chain"], {}), p.fit_of.get(sc["chain"])
+    design = apply_fit(design, read_csv(fit), sc["chain"]) if fit else design
     claim = claims.loc[design["paper_claim"]] if design.get("paper_claim") in claims.index else None
     exc = with_amplitude(excitation_shape(sc), float(attrs["amplitude_m"]))
     row = bloch_table_row(name, chain_for_scene(sc, table), table, exc, sim.t, sim.u, sim.v, sim.u0, sc["bloch"],
                           design, claim, attrs)
+    row.update(fit_columns(design, nonlinear=attrs.get("model_contact", "") != "linear"))
     rows.append(row)
     log.info("%s: range %d-%d, T_B %.4g +- %.2g s, eigen %.4g s", name, row["loc_first_particle"],
              row["loc_last_particle"], row["bo_period_s"], row["bo_period_uncertainty_s"], row["bo_period_eigen_s"])

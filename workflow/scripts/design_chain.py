@@ -1,17 +1,20 @@
 """Rule design_chain: contact angles of a Fig. 5 design (inverse Eq. 2/6) -> the chain table
-(same columns as rule chain) and its local band edges (Eq. 6)."""
+(same columns as rule chain) and its local band edges (Eq. 6). A fitted design's searched keys
+come from its fit file (results/tables/design_fit_<design>.csv), the others from the config."""
 import numpy as np
 
 from granular_wsl.physics.chain import chain_table, local_band_edges
 from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.pipeline.io import write_csv
+from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.studies.design import DesignSpec, design_angles, design_chain
+from granular_wsl.studies.design_fit import apply_fit
 
 log = script_logger(snakemake)
 p = snakemake.params
 name = snakemake.wildcards.chain
-spec = DesignSpec.from_config(name, p.design)
+fit = snakemake.input.get("fit")
+spec = DesignSpec.from_config(name, apply_fit(p.design, read_csv(fit), name) if fit else p.design)
 mat = Material.from_config(p.material)
 F0 = float(p.precompression_N)
 chain = design_chain(spec, mat, F0, Boundary.from_config(p.boundary), p.eccentricity)
@@ -28,5 +31,5 @@ write_csv(snakemake.output.chain, {
     "angle_resolution_deg": np.nan if spec.angle_resolution_deg is None else spec.angle_resolution_deg,
 })
 write_csv(snakemake.output.band_edges, local_band_edges(chain))
-log.info("design %s (%s, graded %s, resolution %s deg): angles %s", name, spec.profile,
-         spec.graded_contacts, spec.angle_resolution_deg, np.round(chain.angles_deg, 4).tolist())
+log.info("design %s (%s, graded %s, resolution %s deg, %s): angles %s", name, spec.profile, spec.graded_contacts,
+         spec.angle_resolution_deg, f"fitted, {fit}" if fit else "given in config", np.round(chain.angles_deg, 4).tolist())

@@ -12,7 +12,8 @@ from ..integrate.methods import FIXED_STEP_METHODS
 from ..physics.chain import build_chain, chain_from_table, local_band_edges
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
-from ..studies.design import DesignSpec, design_chain, resolve_design
+from ..studies.design import DesignSpec, design_chain
+from ..studies.design_fit import design_problems, fit_source, resolve_design
 from .resolve import resolve_scene, verification_scene_name
 
 WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
@@ -90,6 +91,7 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
                             f"scenes.{sname}.products.")
     for name in set(chains) & set(designs):
         problems.append(f"chains.{name} and designs.{name}: a name may be used once. Fix: rename one.")
+    problems += design_problems(designs)
     for name, ch in chains.items():
         n = ch.get("n_particles")
         angles = ch.get("angles_deg", [])
@@ -175,6 +177,12 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
         for sname, sc in scenes_cfg.items():
             fc = (sc.get("excitation") or {}).get("f_center_hz")
             if (sc.get("excitation") or {}).get("kind") != "gmsp" or not isinstance(fc, str):
+                continue
+            if sc.get("chain") in designs and fit_source(designs, sc["chain"]):
+                problems.append(f"scenes.{sname}.excitation.f_center_hz: got {fc!r}, but chain {sc['chain']!r} is "
+                                f"a fitted design (designs.{fit_source(designs, sc['chain'])}): its angles are known "
+                                "only after rule design_fit, so no WSL label can be checked before the run. "
+                                "Fix: give the centre frequency in Hz.")
                 continue
             try:
                 labels = _wsl_labels(config, sname, cache)

@@ -39,6 +39,7 @@ from ..physics.contact import MIN_ANGLE_DEG, Eccentricity, check_angle, hertz_be
 from ..physics.excitation import Excitation, GaussianPulse
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
+from .design_fit import resolve_design, search_axes  # noqa: F401  (resolve_design: re-exported)
 
 Profile = Literal["linear", "quadratic"]
 Graded = Literal["even", "odd"]
@@ -286,53 +287,6 @@ def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]], evaluate: C
     return rows
 
 
-NOT_INHERITED = ("description", "search", "based_on")
-
-
-def resolve_design(designs: Mapping[str, Mapping[str, Any]], name: str) -> dict[str, Any]:
-    """The settings of design ``name`` with ``based_on`` parents merged in (child keys win;
-    description and search are not inherited)."""
-    if name not in designs:
-        raise ValueError(f"unknown design {name!r}; known designs: {sorted(designs)}")
-    out: dict[str, Any] = {}
-    seen: list[str] = []
-    cur: str | None = name
-    while cur is not None:
-        if cur in seen:
-            raise ValueError(f"designs.{name}.based_on: cycle {' -> '.join(seen + [cur])}. Fix: break it.")
-        if cur not in designs:
-            raise ValueError(f"designs.{seen[-1]}.based_on: unknown design {cur!r}; known: {sorted(designs)}")
-        seen.append(cur)
-        own = designs[cur]
-        for k, v in own.items():
-            if k not in out and (cur == name or k not in NOT_INHERITED):
-                out[k] = v
-        cur = own.get("based_on")
-    out.pop("based_on", None)
-    if "profile" not in out or "f_b_start_hz" not in out or "f_b_end_hz" not in out:
-        raise ValueError(f"designs.{name}: needs profile, f_b_start_hz and f_b_end_hz (own or via "
-                         "based_on). Fix: add them.")
-    return out
-
-
-def search_axes(search: Mapping[str, Any], profile: Profile) -> dict[str, Any]:
-    """Grid axes of a ``designs.<name>.search`` block: graded_contacts, soft_angle_deg (optional
-    list) and each profile parameter's [min, max, step]."""
-    axes: dict[str, Any] = {"graded_contacts": list(search["graded_contacts"])}
-    if "soft_angle_deg" in search:
-        axes["soft_angle_deg"] = [float(a) for a in search["soft_angle_deg"]]
-    keys = ["f_b_start_hz", "f_b_end_hz"] + (["f_b_mid_hz"] if profile == "quadratic" else [])
-    for k in keys:
-        if k not in search:
-            raise ValueError(f"designs.<name>.search.{k} is required for profile {profile!r} "
-                             "as [min, max, step] in Hz")
-        lo, hi, step = (float(x) for x in search[k])
-        if not (hi >= lo and step > 0):
-            raise ValueError(f"designs.<name>.search.{k}: got {search[k]!r}; need min <= max, step > 0")
-        axes[k] = np.round(np.arange(lo, hi + step / 2, step), 6)
-    return axes
-
-
 def band_edge_gradient(chain: Chain, first_particle: int, last_particle: int) -> float:
     """Mean |f_b(c+1) - f_b(c)| (Hz per unit cell, Eq. 6) over the unit cells whose centre
     particle 2c lies in [first_particle, last_particle] (all cells if fewer than two do).
@@ -388,13 +342,16 @@ def design_search_table(name: str, cfg: Mapping[str, Any], material: Material, p
     (:func:`evaluate_design`) and, when the paper states a claim for it (``claim``: a row of
     data_ref/fig5_claims.csv), each feasible design's mismatch to that claim."""
     s = cfg["search"]
-    base = DesignSpec.from_config(name, {k: v for k, v in cfg.items() if k != "angle_resolution_deg"})
+    axes = search_axes(s, cfg["profile"])
+    # the base design: the config's fixed keys; the searched ones (set by every grid point) start at the grid's first
+    base = DesignSpec.from_config(name, {**{k: v for k, v in cfg.items() if k != "angle_resolution_deg"},
+                                         **{k: v[0] for k, v in axes.items()}})
     exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(s["f_center_hz"]), fwhm_s=float(s["fwhm_s"]))
     evaluate = functools.partial(
         evaluate_design, material=material, precompression_N=float(precompression_N), boundary=boundary, exc=exc,
         damping_tau_s=float(damping_tau_s), duration_s=float(s["duration_s"]), model=eccentricity,
         dt_s=float(s["dt_s"]), fraction=float(s["fraction"]))
-    rows = pd.DataFrame(grid_search(base, search_axes(s, base.profile), evaluate))
+    rows = pd.DataFrame(grid_search(base, axes, evaluate))
     if not (rows["feasible"] == 1).any():
         raise ValueError(f"designs.{name}.search: none of the {len(rows)} designs of the grid is feasible "
                          "(every one failed to build or gave no localisation). Fix: widen the grid of "

@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.fig5_fits import fitted_spec
 
 from granular_wsl.analysis.sensitivity import (
     PARAMETERS,
@@ -22,7 +23,7 @@ from granular_wsl.physics.contact import hertz_beta
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.studies.design import DesignSpec, design_angles, resolve_design
+from granular_wsl.studies.design import design_angles
 
 
 def _quantities(angles, mat: Material, F0: float, bnd: Boundary, idx: dict[str, int],
@@ -147,7 +148,7 @@ def test_gradients_match_finite_differences_designed_chain(config, setup):
     # The Fig. 5 `linear` design, built from config through granular_wsl.design; same bound.
     # It has no WSL under the pipeline's criteria (its BO at 18 kHz rides extended modes), so
     # the BO pair's frequencies and centres stand in for the localisation.
-    spec = DesignSpec.from_config("linear", resolve_design(config["designs"], "linear"))
+    spec = fitted_spec(config, "linear")  # the fit of rule design_fit (tests/helpers/fig5_fits.py)
     angles = design_angles(spec, setup["mat"], setup["F0"])
     table, worst = _check_chain(list(angles), setup, 18000.0)
     assert "bo_period_s" in set(table.quantity)

@@ -72,15 +72,31 @@ def test_unknown_wsl_label_is_found_from_the_eigenmodes() -> None:
 
 
 def test_wsl_label_on_a_designed_chain_is_checked_too() -> None:
-    """The 'linear' design (Fig. 5) is built from its design in validation; its eigenmodes hold
-    no state that passes the WSL criteria, so a pulse centred at 'WSL1' on it is refused."""
+    """A design given by hand (here the linear fit's values) is built from its design in
+    validation; its eigenmodes hold no state that passes the WSL criteria, so a pulse centred at
+    'WSL1' on it is refused. On the fitted 'linear' design, whose angles exist only after rule
+    design_fit, a label is refused before the run."""
     cfg = tiny_config()
-    cfg["scenes"]["on_design"] = copy.deepcopy({**cfg["scenes"]["tiny_pulse"], "chain": "linear"})
+    cfg["designs"]["by_hand"] = {"profile": "linear", "f_b_start_hz": 2.0e4, "f_b_end_hz": 1.9e4,
+                                 "graded_contacts": "odd", "soft_angle_deg": 90.0}
+    cfg["scenes"]["on_design"] = copy.deepcopy({**cfg["scenes"]["tiny_pulse"], "chain": "by_hand"})
     msg = _problems(cfg)
     assert "(1 problem)" in msg and "scenes.on_design.excitation.f_center_hz: got 'WSL1'" in msg
-    assert "chain 'linear'" in msg and "no WSL" in msg and "Fix: give the centre frequency in Hz" in msg
+    assert "chain 'by_hand'" in msg and "no WSL" in msg and "Fix: give the centre frequency in Hz" in msg
+    cfg["scenes"]["on_design"]["chain"] = "linear"
+    msg = _problems(cfg)
+    assert "(1 problem)" in msg and "chain 'linear' is a fitted design (designs.linear)" in msg
+    assert "Fix: give the centre frequency in Hz" in msg
     cfg["scenes"]["on_design"]["excitation"]["f_center_hz"] = 1.8e4
     validate_config(cfg, SCHEMA)
+
+
+def test_a_fitted_key_given_by_hand_is_refused_before_any_job() -> None:
+    cfg = tiny_config()
+    cfg["designs"]["linear"]["f_b_end_hz"] = 1.9e4
+    msg = _problems(cfg)
+    assert "designs.linear.f_b_end_hz: given (19000.0), but its search: block fits it" in msg
+    assert "Fix: remove designs.linear.f_b_end_hz" in msg
 
 
 def test_shipped_config_labels_resolve() -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers.fig5_fits import fitted_spec
 from helpers.paper import ROOT, paper
 
 from granular_wsl.analysis.spectra import psd_along_chain
@@ -20,7 +21,7 @@ from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
 from granular_wsl.pipeline.io import read_csv
 from granular_wsl.pipeline.scene import problem_from_config
-from granular_wsl.studies.design import DesignSpec, evaluate_design, resolve_design
+from granular_wsl.studies.design import evaluate_design
 
 
 def test_config_states_the_papers_parameters(config):
@@ -73,7 +74,7 @@ def test_fig5_designs_ranges_and_periods_pinned(config, material, design, first,
     # the Fig. 5 designs in the linearised chain (the search's evaluation): these are fits to
     # data_ref/fig5_claims.csv, so agreement with the paper is by construction; the pins hold
     # our own output (README: 2.436 +- 0.111 ms, 1.561 +- 0.046 ms)
-    spec = DesignSpec.from_config(design, resolve_design(config["designs"], design))
+    spec = fitted_spec(config, design)  # the fit of rule design_fit (tests/helpers/fig5_fits.py)
     exc = GaussianPulse(3.8e-9, 18000.0, 8.2e-4)
     r = evaluate_design(spec, material, config["precompression_N"], Boundary.from_config(config["boundary"]),
                         exc, config["damping_tau_s"], 0.03)
