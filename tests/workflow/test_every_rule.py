@@ -121,6 +121,7 @@ def test_the_chains_carry_the_fitted_designs(run):
         for key, value in FITTED[name].items():
             assert fit[key] == best[key] == value, (name, key)
         chain = pd.read_csv(run / "results" / "chains" / f"{name}.csv", comment="#")
+        assert (chain.fitted_to == fit.fitted_to).all() and chain.design_source[0].startswith("a fit to the paper's")
         graded = chain.graded.to_numpy() == 1
         assert np.flatnonzero(graded)[0] == (0 if fit.graded_contacts == "odd" else 1)  # contact 1 or 2
         assert np.all(chain.angle_deg[~graded] == fit.soft_angle_deg)
@@ -139,6 +140,9 @@ def test_the_chains_carry_the_fitted_designs(run):
     bo = table(run, "bloch_oscillations.csv").set_index("scene")
     assert bo.fitted_to["bo_linear_r03"] == "linear" and "rounded to 0.3 deg" in bo.not_in_fit["bo_linear_r03"]
     assert "nonlinear Hertz" in bo.not_in_fit["bo_linear"] and bo.fit_design["bo_linear_inband"] == "linear_inband"
+    assert "constrained selection" in bo.not_in_fit["bo_linear_inband"]
+    assert (bo.fit_bo_period_s["bo_linear"], bo.fit_mismatch["bo_linear"]) == pytest.approx(
+        (table(run, "design_fit_linear.csv").bo_period_s[0], table(run, "design_fit_linear.csv").mismatch[0]), rel=1e-11)
 
 
 def test_claims_table_verdicts(run):

@@ -8,13 +8,14 @@ from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.studies.design import DesignSpec, design_angles, design_chain
-from granular_wsl.studies.design_fit import apply_fit
+from granular_wsl.studies.design_fit import apply_fit, design_source
 
 log = script_logger(snakemake)
 p = snakemake.params
 name = snakemake.wildcards.chain
 fit = snakemake.input.get("fit")
-spec = DesignSpec.from_config(name, apply_fit(p.design, read_csv(fit), name) if fit else p.design)
+settings = apply_fit(p.design, read_csv(fit), name) if fit else p.design
+spec = DesignSpec.from_config(name, settings)
 mat = Material.from_config(p.material)
 F0 = float(p.precompression_N)
 chain = design_chain(spec, mat, F0, Boundary.from_config(p.boundary), p.eccentricity)
@@ -29,6 +30,8 @@ write_csv(snakemake.output.chain, {
     "angle_exact_deg": exact,
     "target_f_b_hz": target,
     "angle_resolution_deg": np.nan if spec.angle_resolution_deg is None else spec.angle_resolution_deg,
+    "fitted_to": settings.get("fit", {}).get("fitted_to", ""),  # claim row of data_ref/fig5_claims.csv, if fitted
+    "design_source": design_source(settings),
 })
 write_csv(snakemake.output.band_edges, local_band_edges(chain))
 log.info("design %s (%s, graded %s, resolution %s deg, %s): angles %s", name, spec.profile, spec.graded_contacts,

@@ -236,11 +236,13 @@ def apply_fit(settings: Mapping[str, Any], fit: pd.DataFrame | Mapping[str, Any]
 
 
 def not_in_fit(settings: Mapping[str, Any], nonlinear: bool = True) -> str:
-    """What a row built from a fitted design used that its fit did not: angle rounding, the
-    nonlinear Hertz contacts of a simulation ('' for a design given by hand)."""
+    """What a row built from a fitted design used that its fit did not: a selection constraint,
+    angle rounding, the nonlinear Hertz contacts of a simulation ('' for a design given by hand)."""
     if "fit" not in settings:
         return ""
     out = []
+    if settings.get("select"):
+        out.append(f"a constrained selection ({dict(settings['select'])}), not the claim's least-mismatch design")
     res = settings.get("angle_resolution_deg")
     if res is not None and not (isinstance(res, float) and math.isnan(res)):
         out.append(f"angles rounded to {float(res):g} deg (the fit used exact angles)")
@@ -262,3 +264,16 @@ def fit_columns(settings: Mapping[str, Any], nonlinear: bool = True) -> dict[str
             "fit_loc_last_particle": float(fit["loc_last_particle"]), "fit_bo_period_s": float(fit["bo_period_s"]),
             "fit_bo_period_uncertainty_s": float(fit["bo_period_uncertainty_s"]),
             "not_in_fit": not_in_fit(settings, nonlinear)}
+
+
+def design_source(settings: Mapping[str, Any]) -> str:
+    """Where a design chain's parameters come from, for its chain table: a fit to the paper's
+    claims (which claim, which fit file, and a rounding the fit did not use) or the config."""
+    fit = settings.get("fit")
+    if fit is None:
+        return "given in config.yaml"
+    out = (f"a fit to the paper's claims: data_ref/fig5_claims.csv row {fit['fitted_to']!r}, "
+           f"results/tables/design_fit_{fit['design']}.csv")
+    res = settings.get("angle_resolution_deg")
+    return out + (f"; angles then rounded to {float(res):g} deg (not in the fit)" if res is not None else "")
+

@@ -14,6 +14,7 @@ from granular_wsl.studies.design_fit import (
     apply_fit,
     design_fit_row,
     design_problems,
+    design_source,
     fit_columns,
     fit_source,
     fitted_keys,
@@ -120,7 +121,12 @@ def test_apply_fit_fills_and_refuses() -> None:
     assert cols["fitted_to"] == "linear" and cols["fit_bo_period_s"] == 2.436e-3
     assert "angles rounded to 0.3 deg" in cols["not_in_fit"] and "nonlinear Hertz" in cols["not_in_fit"]
     assert fit_columns(apply_fit(resolve_design(DESIGNS, "lin"), row, "lin"), nonlinear=False)["not_in_fit"] == ""
+    band = fit_columns(apply_fit(resolve_design(DESIGNS, "lin_band"), row, "lin_band"), nonlinear=False)
+    assert band["not_in_fit"].startswith("a constrained selection ({'in_band_at_wall': True})")
     assert fit_columns(resolve_design(DESIGNS, "hand"))["fitted_to"] == ""
+    assert design_source(out) == ("a fit to the paper's claims: data_ref/fig5_claims.csv row 'linear', "
+                                  "results/tables/design_fit_lin.csv; angles then rounded to 0.3 deg (not in the fit)")
+    assert design_source(resolve_design(DESIGNS, "hand")) == "given in config.yaml"
     with pytest.raises(ValueError, match=r"designs\.x\.f_b_end_hz: given in the config and fitted"):
         apply_fit({"f_b_end_hz": 1.8e4}, row, "x")
 
