@@ -142,6 +142,7 @@ HEAVY = ("scipy.signal", "scipy.stats", "scipy.optimize", "scipy.interpolate", "
     ("granular_wsl.analysis", ()),
     ("granular_wsl.pipeline.io", ()),
     ("granular_wsl.integrate", ()),
+    ("granular_wsl.pipeline.config", ()),  # what the Snakefile imports: every snakemake call pays it
 ])
 def test_data_layers_load_no_heavy_library(module, allowed):
     code = f"import sys, {module}; print(sorted(m for m in {HEAVY!r} if m in sys.modules))"

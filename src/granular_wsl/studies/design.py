@@ -30,8 +30,8 @@ from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+import scipy
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ..analysis import bloch
 from ..physics.chain import Chain, build_chain, local_band_edges
@@ -91,7 +91,7 @@ def angle_for_stiffness(k_N_per_m: float, material: Material, precompression_N: 
     def residual(a: float) -> float:
         return math.log(hertz_beta(a, material, model)) - log_beta
 
-    return float(brentq(residual, ALPHA_MIN_DEG, 90.0, xtol=1e-13, rtol=1e-14, maxiter=200))
+    return float(scipy.optimize.brentq(residual, ALPHA_MIN_DEG, 90.0, xtol=1e-13, rtol=1e-14, maxiter=200))
 
 
 def stiffness_for_band_edge(f_b_hz: ArrayLike, mass: float) -> NDArray[np.float64]:
