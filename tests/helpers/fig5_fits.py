@@ -21,7 +21,12 @@ FITTED = {
 
 def fitted_spec(config: dict, name: str) -> DesignSpec:
     """The design ``name`` of config.yaml with its fitted keys from :data:`FITTED`."""
-    from granular_wsl.studies.design_fit import apply_fit, fit_source, fitted_keys, resolve_design
+    from granular_wsl.studies.design_fit import (
+        apply_fit,
+        fit_source,
+        fitted_keys,
+        resolve_design,
+    )
 
     settings = resolve_design(config["designs"], name)
     src = fit_source(config["designs"], name)

@@ -12,9 +12,21 @@ from pathlib import Path
 from typing import Any, Callable
 
 import pytest
-from wfcopy import SCHEMA, TINY_TARGETS, result_files, snakemake, tiny_config, workflow_copy
+from wfcopy import (
+    SCHEMA,
+    TINY_TARGETS,
+    result_files,
+    snakemake,
+    tiny_config,
+    workflow_copy,
+)
 
-from granular_wsl.pipeline.config import ConfigError, check_yaml_file, unknown_target_problems, validate_config
+from granular_wsl.pipeline.config import (
+    ConfigError,
+    check_yaml_file,
+    unknown_target_problems,
+    validate_config,
+)
 
 DELETE = object()
 

@@ -9,13 +9,14 @@ the whole run takes minutes. Marked ``slow``.
 from __future__ import annotations
 
 import copy
+import re
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
 from helpers.fig5_fits import FITTED
-from wfcopy import ROOT, result_files, snakemake, workflow_copy
+from wfcopy import ROOT, snakemake, workflow_copy
 
 pytestmark = pytest.mark.slow
 
@@ -89,7 +90,6 @@ def assert_finite(df: pd.DataFrame, allow_nan: tuple[str, ...] = ()) -> None:
 
 def test_every_rule_ran(run):
     # each rule of the workflow ran: every rule writes a benchmark under results/benchmarks/rules/
-    import re
     rules = set()
     for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
         rules |= set(re.findall(r"^rule (\w+):", smk.read_text(), flags=re.M))
@@ -287,3 +287,31 @@ def test_robust_design_table(run):
     assert {"family", "search_row", "resolution_deg", "objective", "meets_claim_nominal",
             "screen_objective_mc"} <= set(o.columns)
     assert (run / "results" / "figures" / "robust_design.png").stat().st_size > 0
+
+
+def planned_jobs(dry_run_output: str) -> set[tuple[str, str]]:
+    """(rule, wildcards) of each job a ``snakemake -n`` run lists."""
+    jobs = set()
+    for block in re.split(r"\n\s*\n", dry_run_output):
+        m = re.search(r"^(?:local)?rule (\w+):", block, flags=re.M)
+        if m and m.group(1) != "all":
+            w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
+            jobs.add((m.group(1), w.group(1).strip() if w else ""))
+    return jobs
+
+
+def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run):
+    # the everyday loop: one contact angle of the dimer chain changed in the config; Snakemake
+    # plans that chain's jobs and the figure that draws it, and nothing of the other chains
+    with open(run / "config.yaml") as f:
+        angles = list(yaml.safe_load(f)["chains"]["dimer"]["angles_deg"])
+    angles[1] = float(angles[1]) + 0.5
+    (run / "one_angle.yaml").write_text(yaml.safe_dump({"chains": {"dimer": {"angles_deg": angles}}}))
+    res = snakemake(run, "-n", "--cores", "2", "--configfile", "config.yaml", "one_angle.yaml", *TARGETS)
+    assert res.returncode == 0, res.stderr[-3000:]
+    planned = planned_jobs(res.stdout + res.stderr)
+    assert ("chain", "chain=dimer") in planned, planned
+    assert planned <= {("chain", "chain=dimer"), ("eigenmodes", "chain=dimer"), ("fig2", "")}, planned
+    # and the unchanged config plans nothing
+    res = snakemake(run, "-n", "--cores", "2", *TARGETS)
+    assert res.returncode == 0 and planned_jobs(res.stdout + res.stderr) == set(), res.stdout[-2000:]

@@ -26,10 +26,22 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from wfcopy import SNAKEMAKE, TINY_TARGETS, result_files, snakemake, tiny_config, workflow_copy
+from wfcopy import (
+    SNAKEMAKE,
+    TINY_TARGETS,
+    result_files,
+    snakemake,
+    tiny_config,
+    workflow_copy,
+)
 
 from granular_wsl.integrate import Simulation
-from granular_wsl.pipeline.io import atomic_path, read_psd, read_simulation, write_simulation
+from granular_wsl.pipeline.io import (
+    atomic_path,
+    read_psd,
+    read_simulation,
+    write_simulation,
+)
 
 
 def _sim(n_t: int = 50, n: int = 5) -> Simulation:
@@ -280,7 +292,9 @@ def test_read_h5_refuses_incomplete_files_and_names_missing_datasets(tmp_path):
 def test_numba_cache_is_dropped_when_the_code_changes(tmp_path):
     # numba checks a cached function against its own module's file only; importing the compiled
     # pieces drops the whole cache of integrate/ when its code changes (no stale inlined code loads)
-    from granular_wsl.integrate.compiled import drop_stale_cache as _clear_stale_numba_cache
+    from granular_wsl.integrate.compiled import (
+        drop_stale_cache as _clear_stale_numba_cache,
+    )
 
     cache = tmp_path / "__pycache__"
     cache.mkdir()

@@ -31,7 +31,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from wfcopy import ROOT, SNAKEMAKE, workflow_copy
 
 PROFILE = ROOT / "profiles" / "slurm"

@@ -49,8 +49,17 @@ from numpy.typing import NDArray
 
 from ..physics.linear import eigenmodes
 from .design import DesignSpec, design_angles, round_angles
-from .robust_chain import (ChainSetup, PulseTransform, bo_pair, chain_metrics, mean_particle_energy, monte_carlo,
-                           pair_gradients, setting_variance, uniform_errors)
+from .robust_chain import (
+    ChainSetup,
+    PulseTransform,
+    bo_pair,
+    chain_metrics,
+    mean_particle_energy,
+    monte_carlo,
+    pair_gradients,
+    setting_variance,
+    uniform_errors,
+)
 
 __all__ = ["Claim", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_objective", "meets_claim", "sample_mismatch",
            "objective_table", "refine_rows", "fit_row", "summarise", "paired_gain", "select_robust",

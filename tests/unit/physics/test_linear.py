@@ -5,7 +5,12 @@ import pytest
 from granular_wsl.analysis.wsl import pick_wsl_from_modes
 from granular_wsl.analysis.wsl_table import parse_particles
 from granular_wsl.physics.chain import dimer_band_edges, local_band_edges
-from granular_wsl.physics.linear import dimer_dispersion, eigenmodes, max_frequency_hz, stiffness_matrix
+from granular_wsl.physics.linear import (
+    dimer_dispersion,
+    eigenmodes,
+    max_frequency_hz,
+    stiffness_matrix,
+)
 
 
 def test_eigenmodes_solve_the_generalised_problem(paper_chain):

@@ -10,7 +10,13 @@ import pytest
 import yaml
 from wfcopy import ROOT, SCHEMA, tiny_config
 
-from granular_wsl.pipeline.config import ConfigError, check_files, main, merge_files, validate_config
+from granular_wsl.pipeline.config import (
+    ConfigError,
+    check_files,
+    main,
+    merge_files,
+    validate_config,
+)
 
 
 def _problems(cfg) -> str:

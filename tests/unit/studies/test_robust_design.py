@@ -10,12 +10,18 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
+
 from granular_wsl.analysis import bloch
 from granular_wsl.analysis.sensitivity import angle_gradients, sensitivity_table
 from granular_wsl.physics.excitation import actuator_displacement
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
-from granular_wsl.studies.design import DesignSpec, design_angles, resolve_design, round_angles
+from granular_wsl.studies.design import (
+    DesignSpec,
+    design_angles,
+    resolve_design,
+    round_angles,
+)
 from granular_wsl.studies.robust_design import (
     ChainSetup,
     Claim,
@@ -24,13 +30,13 @@ from granular_wsl.studies.robust_design import (
     fit_row,
     mean_particle_energy,
     monte_carlo,
-    paired_gain,
+    objective_table,
     pair_gradients,
+    paired_gain,
     refine_rows,
     robust_design_study,
     sample_mismatch,
     select_robust,
-    objective_table,
     setting_variance,
     uniform_errors,
 )

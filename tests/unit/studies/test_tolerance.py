@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+
 from granular_wsl.analysis.bloch import bo_from_modes
+from granular_wsl.analysis.sensitivity import sensitivity_table
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies.sweeps import fold_angle
-
-from granular_wsl.analysis.sensitivity import sensitivity_table
 from granular_wsl.studies.tolerance import (
     Target,
     _bo_pair,
