@@ -263,9 +263,10 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   gmsp_fwhm_s: 8.2e-4
   ringdown_s: 4.0e-3       # ring-down record after the pulse: 250 Hz bins, refined by a parabola
   solver: {method: DOP853, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # full size: dop853-numba (batch integrator)
-  angle_tolerance:         # errors uniform in +-1.25 deg: the experiment's 2.5 deg resolution
+  angle_tolerance:         # Monte Carlo, errors uniform in +-1.25 deg (the experiment's 2.5 deg resolution); ceil(n_samples / batch_size) jobs per half-width
     nonlinear_amplitude_m: 3.8e-9
-    default: {half_widths_deg: [1.25], seeds: [0, 1], samples_per_seed: 250, nonlinear_per_seed: 1}
+    solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the nonlinear chains, one simulate_batch call per job
+    default: {half_widths_deg: [1.25], seed: 0, n_samples: 500, batch_size: 250, nonlinear_every: 250}
   amplitude:               # drive = amplitude / (linear estimate of the first contact opening)
     default: {wsl: [WSL1], drives: [0.0043, 0.3, 0.6, 0.9, 1.2]}
 

@@ -22,6 +22,17 @@ def _studies_check():
                 problems.append(f"sweeps.angle_tolerance.{_GRID}.half_widths_deg: got {hw!r}; must be below the "
                                 f"smallest contact angle of chain {ch!r} ({amin} deg), else it crosses 0 (line contact). "
                                 "Fix: lower it.")
+        at = SWEEPS["angle_tolerance"]
+        for key, low, fix in (("n_samples", 2, "a standard deviation needs two chains"),
+                              ("batch_size", 1, "each job runs at least one chain"),
+                              ("nonlinear_every", 0, "0 turns the nonlinear check off")):
+            v = at[_GRID][key]
+            if v < low:
+                problems.append(f"sweeps.angle_tolerance.{_GRID}.{key}: got {v!r}; must be >= {low} ({fix}). Fix: raise it.")
+        m = at["solver"]["method"]
+        if m not in ("dop853-numba", "auto"):
+            problems.append(f"sweeps.angle_tolerance.solver.method: got {m!r}; the Monte Carlo runs its nonlinear chains "
+                            "through integrate.simulate_batch, which takes dop853-numba or auto. Fix: use one of those.")
         hw = config["calibration"]["angle_half_width_deg"]
         if hw not in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
             problems.append(f"calibration.angle_half_width_deg: got {hw!r}; not in sweeps.angle_tolerance.{_GRID}."
@@ -38,8 +49,10 @@ def _studies_check():
 _studies_check()
 
 _ANGLE = SWEEPS["angle_tolerance"][_GRID]
+#: jobs per half-width of the angle-tolerance Monte Carlo: ceil(n_samples / batch_size)
+ANGLE_BATCHES = -(-_ANGLE["n_samples"] // _ANGLE["batch_size"]) if _ANGLE["batch_size"] >= 1 else 1
 ANGLE_SPACE = Paramspace(
-    pd.DataFrame([{"half_width_deg": float(h), "seed": int(s)} for h in _ANGLE["half_widths_deg"] for s in _ANGLE["seeds"]]),
+    pd.DataFrame([{"half_width_deg": float(h), "batch": b} for h in _ANGLE["half_widths_deg"] for b in range(ANGLE_BATCHES)]),
     filename_params="*",
 )
 _AMP = SWEEPS["amplitude"][_GRID]
@@ -74,8 +87,11 @@ def studies_sweep_settings():
 
 
 def angle_space_point(wildcards):
-    return {**ANGLE_SPACE.instance(wildcards), **{k: _ANGLE[k] for k in ("samples_per_seed", "nonlinear_per_seed")},
-            "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"]}
+    """One batch of the Monte Carlo: its half-width and index, the study's size and seed, the
+    nonlinear check's drive and batch solver."""
+    return {**ANGLE_SPACE.instance(wildcards), **{k: _ANGLE[k] for k in ("seed", "n_samples", "batch_size", "nonlinear_every")},
+            "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
+            "solver": SWEEPS["angle_tolerance"]["solver"]}
 
 
 def amplitude_space_point(wildcards):

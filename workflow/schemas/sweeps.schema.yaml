@@ -16,32 +16,41 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: Random contact-angle errors, uniform in +-half_width, independent per contact, seeded.
+    description: >
+      Monte Carlo of random contact-angle errors, uniform in +-half_width, independent per contact
+      (granular_wsl.studies.monte_carlo). Per half-width, n_samples chains numbered 0..n_samples-1
+      are cut into ceil(n_samples / batch_size) jobs; chain i draws its errors from
+      numpy SeedSequence([seed, i]) alone, so the merged tables do not depend on batch_size.
     properties:
       nonlinear_amplitude_m: {type: number, exclusiveMinimum: 0, default: 3.8e-9, description: "GMSP amplitude of the nonlinear checks, m (3.8 nm: the chirp drive that transmits the paper's 0.55 N)."}
+      solver:
+        $ref: solver.schema.yaml
+        description: "Integrator of the nonlinear chains, all of a job's runs in one integrate.simulate_batch call (lanes = 1: each run keeps its own step): method dop853-numba or auto."
       default:
         type: object
         additionalProperties: false
         default: {}
+        description: "The small study of the default run (2 jobs, seconds)."
         properties: &angle_grid
           half_widths_deg:
             type: array
             minItems: 1
             items: {type: number, minimum: 0, maximum: 4.9}
             default: [1.25]
-            description: "Half-widths of the uniform angle errors, deg (1.25: the experiment's 2.5 deg resolution); below the smallest contact angle (5 deg)."
-          seeds:
-            type: array
-            minItems: 1
-            items: {type: integer, minimum: 0}
-            default: [0, 1]
-            description: "One Paramspace job per (half_width, seed); numpy default_rng(seed)."
-          samples_per_seed: {type: integer, minimum: 1, default: 250, description: "Random chains per job (linear eigenmodes)."}
-          nonlinear_per_seed: {type: integer, minimum: 0, default: 1, description: "Of those, how many also run the nonlinear model (one GMSP per WSL)."}
+            description: "Half-widths of the uniform angle errors, deg (1.25: the experiment's 2.5 deg resolution); below the smallest contact angle (5 deg). The same standard errors serve every half-width (common random numbers)."
+          seed:
+            type: integer
+            minimum: 0
+            default: 0
+            description: "Base seed of the study: chain i draws from numpy.random.default_rng(SeedSequence([seed, i]))."
+          n_samples: {type: integer, default: 500, description: "Random chains per half-width (>= 2). A +-1 % (95 %) interval on the WSL frequencies' standard deviation needs ~7,700 (uniform-like, excess kurtosis -1.2) to ~19,200 (normal) chains: column n_for_1pct_sigma of angle_tolerance_summary.csv."}
+          batch_size: {type: integer, default: 250, description: "Chains per job (>= 1): one sweep_angle_tolerance job per (half-width, batch of batch_size consecutive chains); the last batch may be shorter."}
+          nonlinear_every: {type: integer, default: 250, description: "Chains with index i % nonlinear_every == 0 also run the nonlinear model (one GMSP per WSL); 1: all, 0: none (>= 0)."}
       full:
         type: object
         additionalProperties: false
-        default: {half_widths_deg: [0.3125, 0.625, 1.25, 2.5], seeds: [0, 1, 2, 3, 4, 5, 6, 7], samples_per_seed: 1000, nonlinear_per_seed: 4}
+        default: {half_widths_deg: [0.3125, 0.625, 1.25, 2.5], seed: 0, n_samples: 20000, batch_size: 2000, nonlinear_every: 100}
+        description: "The full study (sweeps.full_size: true): 40 jobs of 2,000 chains, 200 nonlinear chains per half-width."
         properties: *angle_grid
   amplitude:
     type: object

@@ -6,14 +6,15 @@ from granular_wsl import plotting
 from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.provenance import provenance
-from granular_wsl.studies.sweeps import summarise_amplitude, summarise_angle_tolerance
+from granular_wsl.studies.monte_carlo import summarise_monte_carlo
+from granular_wsl.studies.sweeps import summarise_amplitude
 
 log = script_logger(snakemake)
 study = snakemake.params.study
 table = pd.concat([read_csv(p) for p in snakemake.input.parts], ignore_index=True)
 if study == "angle_tolerance":
     table = table.sort_values(["half_width_deg", "seed", "method", "sample", "wsl"], kind="stable")
-    summary = summarise_angle_tolerance(table)
+    summary = summarise_monte_carlo(table)
     fig = plotting.angle_tolerance_figure(table, float(snakemake.params.half_width_deg))
     title = "Angle tolerance of the WSL frequencies"
 else:

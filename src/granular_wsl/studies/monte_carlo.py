@@ -1,0 +1,152 @@
+"""The angle-tolerance Monte Carlo in batches: one batch of chains per job, any batch size.
+
+Error model as in ``sweeps`` (errors uniform in +-half_width, independent per contact, folded
+into (0, 90]). A study is (seed, half-width, n_samples); its chains are numbered 0 .. n_samples-1
+and cut into ``n_batches(n_samples, batch_size)`` batches of consecutive indices.
+
+Seeding. Chain i draws its standard errors u_i (uniform in [-1, 1), one per contact) from its
+own generator, ``numpy.random.default_rng(SeedSequence([seed, i]))``, and its angle errors are
+half_width * u_i. So a chain's errors depend on (seed, half-width, i) only, never on the batch
+size or on which job draws it, and a merged table does not depend on how the study was cut.
+The same u_i serve every half-width (common random numbers): the half-widths are compared on
+the same realisations, which removes the sampling noise from their differences.
+
+Nonlinear check. Chains with i % nonlinear_every == 0 (0: none) are also run through the
+nonlinear model (Eq. 4): one GMSP per WSL at the chain's own linear WSL frequency, all of a
+batch's runs in one ``integrate.simulate_batch`` call with ``lanes=1``, so every run keeps its own
+adaptive step and its result does not depend on the other runs of its batch (with lanes > 1
+runs advance in lock step and share a step size). The ring-down peak (``sweeps.ringdown_frequency``)
+gives the nonlinear WSL frequency, compared with the linear one per chain (``nl_minus_linear_hz``).
+Memory of the call: runs x n_t x N x 8 B (n_t samples of the record at the solver's dt_sample_s).
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from ..analysis.mc_stats import excess_kurtosis, mean_ci, n_for_std_precision, std_ci_chi2, std_ci_kurtosis
+from ..analysis.wsl import WSLCriteria
+from ..integrate.base import Solver
+from ..integrate.ivp import simulate_batch
+from ..physics.chain import build_chain
+from ..physics.contact import Eccentricity
+from ..physics.excitation import GaussianPulse
+from ..physics.linear import eigenmodes
+from ..physics.motion import Model
+from ..physics.params import Boundary, Material
+from .sweeps import _wsl_rows, fold_angle, ringdown_frequency, summarise_angle_tolerance, wsl_reference
+
+__all__ = ["n_batches", "batch_indices", "standard_errors", "nonlinear_indices", "mc_batch",
+           "summarise_monte_carlo", "CI_LEVEL"]
+
+#: confidence level of every interval in the summary table
+CI_LEVEL = 0.95
+
+
+def n_batches(n_samples: int, batch_size: int) -> int:
+    """ceil(n_samples / batch_size): the jobs of one half-width."""
+    if n_samples < 1 or batch_size < 1:
+        raise ValueError(f"n_samples and batch_size must be >= 1, got {n_samples!r}, {batch_size!r}")
+    return -(-int(n_samples) // int(batch_size))
+
+
+def batch_indices(n_samples: int, batch_size: int, batch: int) -> range:
+    """Global chain indices of batch ``batch`` (0-based): [batch*size, min((batch+1)*size, n))."""
+    nb = n_batches(n_samples, batch_size)
+    if not 0 <= batch < nb:
+        raise ValueError(f"batch {batch!r} out of range: {n_samples} samples in batches of {batch_size} "
+                         f"make {nb} batches (0..{nb - 1})")
+    return range(batch * batch_size, min((batch + 1) * batch_size, n_samples))
+
+
+def standard_errors(seed: int, indices: Sequence[int], n_contacts: int) -> NDArray[np.float64]:
+    """(len(indices), n_contacts) standard errors, uniform in [-1, 1): row k from
+    default_rng(SeedSequence([seed, indices[k]])) alone (module docstring)."""
+    out = np.empty((len(indices), n_contacts))
+    for k, i in enumerate(indices):
+        out[k] = np.random.default_rng(np.random.SeedSequence([int(seed), int(i)])).uniform(-1.0, 1.0, n_contacts)
+    return out
+
+
+def nonlinear_indices(indices: Sequence[int], nonlinear_every: int) -> list[int]:
+    """The indices (of ``indices``) with i % nonlinear_every == 0; none for nonlinear_every = 0."""
+    if nonlinear_every < 0:
+        raise ValueError(f"nonlinear_every must be >= 0, got {nonlinear_every!r}")
+    return [] if nonlinear_every == 0 else [i for i in indices if i % nonlinear_every == 0]
+
+
+def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: float, boundary: Boundary,
+             half_width_deg: float, seed: int, indices: Sequence[int], nonlinear_every: int,
+             amplitude_m: float, model: Model, solver: Solver, fwhm_s: float, ringdown_s: float,
+             eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
+    """Tidy table of one batch, one row per (chain, WSL, method).
+
+    Linear rows have the columns of ``sweeps.angle_tolerance_linear`` (``sample`` = the global
+    index i). Nonlinear rows add freq_linear_hz (the chain's linear WSL frequency),
+    nl_minus_linear_hz, amplitude_m, integrator and resolution_hz (1 / ringdown_s).
+    """
+    if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
+        raise ValueError(f"sweeps.angle_tolerance.*.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
+    base = np.asarray(angles_deg, dtype=float)
+    nominal = build_chain("nominal", base, material, precompression_N, boundary, eccentricity)
+    ref = wsl_reference(nominal, criteria)
+    err = half_width_deg * standard_errors(seed, indices, base.size)
+    angles = fold_angle(base[None, :] + err)
+    rows, chains = [], {}
+    nl = set(nonlinear_indices(indices, nonlinear_every))
+    for k, i in enumerate(indices):
+        chain = build_chain(f"sample{i}", angles[k], material, precompression_N, boundary, eccentricity)
+        if i in nl:
+            chains[i] = chain
+        for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
+            key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
+            rows.append({"half_width_deg": float(half_width_deg), "seed": int(seed), "sample": int(i),
+                         "method": "linear", **r, "freq_nominal_hz": float(ref.freq_hz[w]),
+                         "rel_shift": r["freq_hz"] / float(ref.freq_hz[w]) - 1.0,
+                         "key_contact": key, "key_angle_error_deg": float(err[k, key - 1])})
+    lin = pd.DataFrame(rows)
+    runs = lin[lin["sample"].isin(sorted(nl))]
+    if runs.empty:
+        return lin
+    excs = [GaussianPulse(float(amplitude_m), float(f), fwhm_s) for f in runs["freq_hz"]]
+    res = simulate_batch([chains[int(i)] for i in runs["sample"]], excs, model, solver,
+                         max(e.end_s for e in excs) + ringdown_s, lanes=1)
+    out = []
+    for m, (_, r) in enumerate(runs.iterrows()):
+        f, frac, pn = ringdown_frequency(res.t, res.v[m], excs[m].end_s, r["freq_hz"],
+                                         ref.peak_particles[ref.index(r["wsl"])])
+        out.append({**r.to_dict(), "method": "nonlinear", "freq_linear_hz": r["freq_hz"], "freq_hz": f,
+                    "nl_minus_linear_hz": f - r["freq_hz"], "rel_shift": f / r["freq_nominal_hz"] - 1.0,
+                    "pair_energy_fraction": frac, "participation": pn, "amplitude_m": float(amplitude_m),
+                    "integrator": f"simulate_batch({solver.method}, lanes=1)", "resolution_hz": 1.0 / ringdown_s})
+    return pd.concat([lin, pd.DataFrame(out)], ignore_index=True)
+
+
+def _interval_columns(x: pd.Series) -> pd.Series:
+    a = x.to_numpy(dtype=float)
+    nan2 = (math.nan, math.nan)
+    m = mean_ci(a, CI_LEVEL) if a.size >= 2 else nan2
+    c = std_ci_chi2(a, CI_LEVEL) if a.size >= 2 else nan2
+    k = std_ci_kurtosis(a, CI_LEVEL) if a.size >= 4 else nan2
+    g2 = excess_kurtosis(a) if a.size >= 4 and a.std() > 0 else math.nan
+    std = a.std(ddof=1) if a.size >= 2 else math.nan
+    return pd.Series({"freq_mean_ci_lo_hz": m[0], "freq_mean_ci_hi_hz": m[1],
+                      "freq_std_ci_lo_hz": k[0], "freq_std_ci_hi_hz": k[1],
+                      "freq_std_chi2_lo_hz": c[0], "freq_std_chi2_hi_hz": c[1],
+                      "freq_std_ci_rel_halfwidth": (k[1] - k[0]) / (2 * std) if std > 0 else math.nan,
+                      "freq_excess_kurtosis": g2,
+                      "n_for_1pct_sigma": float(n_for_std_precision(g2, 0.01, CI_LEVEL)) if math.isfinite(g2) else math.nan})
+
+
+def summarise_monte_carlo(df: pd.DataFrame) -> pd.DataFrame:
+    """``sweeps.summarise_angle_tolerance`` plus, per (half_width_deg, method, wsl), 95 %
+    intervals of the frequency's mean (Student t) and standard deviation (kurtosis-corrected and
+    chi-square, ``analysis.mc_stats``), its excess kurtosis, the relative half-width reached and
+    ``n_for_1pct_sigma``: the samples a +-1 % (95 %) interval on sigma needs at that kurtosis."""
+    base = summarise_angle_tolerance(df)
+    ci = df.groupby(["half_width_deg", "method", "wsl"], sort=True)["freq_hz"].apply(_interval_columns).unstack()
+    return base.merge(ci.reset_index(), on=["half_width_deg", "method", "wsl"], how="left", validate="1:1")
