@@ -68,8 +68,8 @@ def main() -> None:
     args = ap.parse_args()
     n = args.points
     overlay = {"sweeps": {"angle_tolerance": {"default": {
-        "half_widths_deg": [1.25], "seeds": list(range(n)), "samples_per_seed": 250, "nonlinear_per_seed": 1}}}}
-    targets = [f"results/sweeps/angle_tolerance/half_width_deg~1.25_seed~{s}.csv" for s in range(n)]
+        "half_widths_deg": [1.25], "seed": 0, "n_samples": 250 * n, "batch_size": 250, "nonlinear_every": 250}}}}
+    targets = [f"results/sweeps/angle_tolerance/half_width_deg~1.25_batch~{b}.csv" for b in range(n)]
     base = Path(tempfile.mkdtemp(prefix="granular_wsl_measure_"))
     (base / "overlay.yaml").write_text(yaml.safe_dump(overlay))
     conf = ["--configfile", str(base / "overlay.yaml")]
@@ -80,7 +80,7 @@ def main() -> None:
     wall_local, _ = run(wd, *targets, "--cores", "1", *conf)
     work_local = bench_s(wd, "sweep_angle_tolerance/*.tsv")
     sizes = [(wd / t).stat().st_size for t in targets]
-    n_files = sum(1 for p in wd.rglob("*seed~0*") if p.is_file())
+    n_files = sum(1 for p in wd.rglob("*batch~0*") if p.is_file())
 
     wd = workflow_copy(base / "slurm", shipped)
     wall_slurm, out = run(wd, *targets, *PROFILE, *conf)

@@ -43,8 +43,8 @@ def shrunk_config() -> dict:
     cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
                                          "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
     cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})
-    cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seeds": [0],
-                                                   "samples_per_seed": 40, "nonlinear_per_seed": 1}
+    cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seed": 0, "n_samples": 40,
+                                                   "batch_size": 40, "nonlinear_every": 40}
     cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
     cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
     cfg["sensitivity"]["budget"]["check_samples"] = 200

@@ -4,9 +4,11 @@ Angle tolerance. The experiment sets contact angles "with a resolution as small 
 (paper Sec. II). We read that as each angle being off by an error uniform in +-1.25 deg
 (half the resolution), independent from contact to contact and seeded. For every random
 realisation the chain is rebuilt through Eq. (2) (``chain.build_chain``) and its linear
-eigenmodes (Eq. 5) give the WSL frequencies and localisation. A few realisations are also
-run through the nonlinear model (Eq. 4) with a weak Gaussian-modulated sine pulse (GMSP) at
-their WSL frequency, to check that the linear modes carry the answer at the paper's drive.
+eigenmodes (Eq. 5) give the WSL frequencies and localisation. The pipeline's study is the
+batched Monte Carlo of ``studies.monte_carlo`` (per-chain seeds, any batch size), which also
+runs some realisations through the nonlinear model (Eq. 4) with a weak Gaussian-modulated sine
+pulse (GMSP) at their WSL frequency, to check that the linear modes carry the answer at the
+paper's drive; ``angle_tolerance_linear`` here draws one seeded block of realisations.
 
 Angles are axes crossing angles in (0, 90] (``contact.check_angle``). An error pushing a
 90 deg contact past 90 deg gives the crossing angle 180 - alpha: two lines crossing at 91 deg
@@ -51,7 +53,7 @@ from ..physics.motion import Model, wall_force
 from ..physics.params import Boundary, Material
 
 __all__ = ["WSLReference", "wsl_reference", "track_wsl", "fold_angle", "perturbed_angles",
-           "angle_tolerance_linear", "ringdown_frequency", "gmsp_runs", "angle_tolerance_nonlinear",
+           "angle_tolerance_linear", "ringdown_frequency", "gmsp_runs",
            "amplitude_point", "opening_amplitude", "landau_shift"]
 
 
@@ -114,7 +116,7 @@ def perturbed_angles(angles_deg: Sequence[float], half_width_deg: float, n_sampl
     if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
         raise ValueError(f"sweeps.angle_tolerance.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
     if n_samples < 1:
-        raise ValueError(f"sweeps.angle_tolerance.samples_per_seed must be >= 1, got {n_samples!r}")
+        raise ValueError(f"perturbed_angles: n_samples must be >= 1, got {n_samples!r}")
     base = np.asarray(angles_deg, dtype=float)
     rng = np.random.default_rng(int(seed))
     err = rng.uniform(-half_width_deg, half_width_deg, size=(int(n_samples), base.size))
@@ -214,40 +216,6 @@ def gmsp_runs(chains: Sequence[Chain], freqs_hz: Sequence[float], amplitude_m: f
         sim = simulate(c, e, model, solver, duration)
         out.append((sim.t, sim.v, sim.u))
     return out, f"simulate({solver.method})"
-
-
-def angle_tolerance_nonlinear(angles_deg: Sequence[float], material: Material, precompression_N: float,
-                              boundary: Boundary, half_width_deg: float, n_samples: int, seed: int,
-                              n_nonlinear: int, amplitude_m: float, model: Model, solver: Solver,
-                              fwhm_s: float, ringdown_s: float, eccentricity: Eccentricity = "approx",
-                              criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
-    """Nonlinear check of the first ``n_nonlinear`` realisations of ``angle_tolerance_linear``
-    (same seed, same rows): one GMSP per WSL at its linear frequency; rows with method
-    'nonlinear' and the linear frequency alongside (freq_linear_hz)."""
-    if n_nonlinear <= 0:
-        return pd.DataFrame()
-    lin = angle_tolerance_linear(angles_deg, material, precompression_N, boundary, half_width_deg,
-                                 min(n_samples, n_nonlinear), seed, eccentricity, criteria)
-    nominal = build_chain("nominal", angles_deg, material, precompression_N, boundary, eccentricity)
-    ref = wsl_reference(nominal, criteria)
-    angles, _ = perturbed_angles(angles_deg, half_width_deg, n_samples, seed)
-    chains, freqs, rows = [], [], []
-    for _, r in lin.iterrows():
-        chains.append(build_chain(f"sample{r['sample']}", angles[int(r["sample"])], material,
-                                  precompression_N, boundary, eccentricity))
-        freqs.append(r["freq_hz"])
-        rows.append(r)
-    runs, path = gmsp_runs(chains, freqs, amplitude_m, model, solver, fwhm_s, ringdown_s)
-    out = []
-    for r, c, (t, v, _) in zip(rows, chains, runs):
-        t_start = GaussianPulse(amplitude_m, r["freq_hz"], fwhm_s).end_s
-        parts = ref.peak_particles[ref.index(r["wsl"])]
-        f, frac, pn = ringdown_frequency(t, v, t_start, r["freq_hz"], parts)
-        out.append({**r.to_dict(), "method": "nonlinear", "freq_linear_hz": r["freq_hz"], "freq_hz": f,
-                    "rel_shift": f / r["freq_nominal_hz"] - 1.0, "pair_energy_fraction": frac,
-                    "participation": pn, "amplitude_m": float(amplitude_m), "integrator": path,
-                    "resolution_hz": 1.0 / ringdown_s})
-    return pd.DataFrame(out)
 
 
 def amplitude_point(chain: Chain, ref: WSLReference, label: str, amplitude_m: float, model: Model,

@@ -146,7 +146,7 @@ def test_sweeps_are_paramspaces_with_a_full_size_switch(tmp_path):
     fa = grids["angle_tolerance"]["properties"]["full"]["default"]
     fm = grids["amplitude"]["properties"]["full"]["default"]
     got = _job_counts(full.stdout)
-    # one job per Paramspace row: (half_width, seed) and (WSL, drive)
-    assert got["sweep_angle_tolerance"] == len(fa["half_widths_deg"]) * len(fa["seeds"])
+    # one job per Paramspace row: (half_width, batch of batch_size chains) and (WSL, drive)
+    assert got["sweep_angle_tolerance"] == len(fa["half_widths_deg"]) * -(-fa["n_samples"] // fa["batch_size"])
     assert got["sweep_amplitude"] == len(fm["wsl"]) * len(fm["drives"])
     assert _job_counts(small.stdout)["sweep_amplitude"] < got["sweep_amplitude"]
