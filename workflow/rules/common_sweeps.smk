@@ -91,7 +91,7 @@ def angle_space_point(wildcards):
     nonlinear check's drive and batch solver."""
     return {**ANGLE_SPACE.instance(wildcards), **{k: _ANGLE[k] for k in ("seed", "n_samples", "batch_size", "nonlinear_every")},
             "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
-            "solver": SWEEPS["angle_tolerance"]["solver"]}
+            "solver": SWEEPS["angle_tolerance"]["solver"], "lanes": SWEEPS["angle_tolerance"]["lanes"]}
 
 
 def amplitude_space_point(wildcards):

@@ -18,7 +18,7 @@ table = mc_batch(angles_deg=ph["angles_deg"], material=Material.from_config(ph["
                  nonlinear_every=int(pt["nonlinear_every"]), amplitude_m=float(pt["nonlinear_amplitude_m"]),
                  model=Model("hertz", float(ph["damping_tau_s"])), solver=Solver.from_config(pt["solver"]),
                  fwhm_s=float(sw["gmsp_fwhm_s"]), ringdown_s=float(sw["ringdown_s"]),
-                 eccentricity=ph["eccentricity"], criteria=WSLCriteria(**ph["wsl"]))
+                 eccentricity=ph["eccentricity"], criteria=WSLCriteria(**ph["wsl"]), lanes=int(pt["lanes"]))
 write_csv(snakemake.output.table, table)
 nl = table[table["method"] == "nonlinear"]
 log.info("chains %d-%d: %d linear rows, %d nonlinear rows", idx.start, idx.stop - 1, len(table) - len(nl), len(nl))

@@ -13,9 +13,11 @@ the same realisations, which removes the sampling noise from their differences.
 
 Nonlinear check. Chains with i % nonlinear_every == 0 (0: none) are also run through the
 nonlinear model (Eq. 4): one GMSP per WSL at the chain's own linear WSL frequency, all of a
-batch's runs in one ``integrate.simulate_batch`` call with ``lanes=1``, so every run keeps its own
-adaptive step and its result does not depend on the other runs of its batch (with lanes > 1
-runs advance in lock step and share a step size). The ring-down peak (``sweeps.ringdown_frequency``)
+batch's runs in one ``integrate.simulate_batch`` call. With ``lanes=1`` (the default) every run
+keeps its own adaptive step and its result does not depend on the other runs of its batch; with
+lanes = L > 1 groups of L runs advance in lock step with one step size (each run still meets the
+tolerance), ~3x cheaper (benchmarks/mc_throughput.py), but a run's result then changes with its
+group, i.e. with batch_size, at the level of the tolerance. The ring-down peak (``sweeps.ringdown_frequency``)
 gives the nonlinear WSL frequency, compared with the linear one per chain (``nl_minus_linear_hz``).
 Memory of the call: runs x n_t x N x 8 B (n_t samples of the record at the solver's dt_sample_s).
 """
@@ -82,7 +84,8 @@ def nonlinear_indices(indices: Sequence[int], nonlinear_every: int) -> list[int]
 def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: float, boundary: Boundary,
              half_width_deg: float, seed: int, indices: Sequence[int], nonlinear_every: int,
              amplitude_m: float, model: Model, solver: Solver, fwhm_s: float, ringdown_s: float,
-             eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
+             eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+             lanes: int = 1) -> pd.DataFrame:
     """Tidy table of one batch, one row per (chain, WSL, method).
 
     Linear rows have the columns of ``sweeps.angle_tolerance_linear`` (``sample`` = the global
@@ -114,7 +117,7 @@ def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: 
         return lin
     excs = [GaussianPulse(float(amplitude_m), float(f), fwhm_s) for f in runs["freq_hz"]]
     res = simulate_batch([chains[int(i)] for i in runs["sample"]], excs, model, solver,
-                         max(e.end_s for e in excs) + ringdown_s, lanes=1)
+                         max(e.end_s for e in excs) + ringdown_s, lanes=lanes)
     out = []
     for m, (_, r) in enumerate(runs.iterrows()):
         f, frac, pn = ringdown_frequency(res.t, res.v[m], excs[m].end_s, r["freq_hz"],
@@ -122,7 +125,7 @@ def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: 
         out.append({**r.to_dict(), "method": "nonlinear", "freq_linear_hz": r["freq_hz"], "freq_hz": f,
                     "nl_minus_linear_hz": f - r["freq_hz"], "rel_shift": f / r["freq_nominal_hz"] - 1.0,
                     "pair_energy_fraction": frac, "participation": pn, "amplitude_m": float(amplitude_m),
-                    "integrator": f"simulate_batch({solver.method}, lanes=1)", "resolution_hz": 1.0 / ringdown_s})
+                    "integrator": f"simulate_batch({solver.method}, lanes={lanes})", "resolution_hz": 1.0 / ringdown_s})
     return pd.concat([lin, pd.DataFrame(out)], ignore_index=True)
 
 

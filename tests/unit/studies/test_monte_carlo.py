@@ -99,3 +99,14 @@ def test_summary_intervals_come_from_mc_stats(kw):
     assert row.n_for_1pct_sigma == mc_stats.n_for_std_precision(row.freq_excess_kurtosis)
     nl = s.loc[("nonlinear", "WSL1")]  # 2 nonlinear chains: a chi-square interval, no kurtosis
     assert nl.n == 2 and np.isfinite(nl.freq_std_chi2_hi_hz) and np.isnan(nl.n_for_1pct_sigma)
+
+
+def test_lock_step_lanes_agree_with_independent_steps_within_the_tolerance(kw):
+    one = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(3), nonlinear_every=1, lanes=1)
+    lock = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(3), nonlinear_every=1, lanes=16)
+    a, b = (t[t.method == "nonlinear"].freq_hz.to_numpy() for t in (one, lock))
+    # rtol 1e-8 on both paths: ring-down peaks of ~2e4 Hz differ by ~2e-4 Hz (measured 1.9e-4),
+    # far inside the ~0.01 Hz nonlinear shift they measure; not bit for bit
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-3)
+    assert not np.array_equal(a, b)
+    assert set(lock.integrator.dropna()) == {"simulate_batch(dop853-numba, lanes=16)"}

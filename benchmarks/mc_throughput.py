@@ -1,0 +1,97 @@
+"""Throughput of the angle-tolerance Monte Carlo (``studies.monte_carlo.mc_batch``) on one core,
+and the bytes of table it writes per chain; docs/cluster.md sizes a cluster study from these.
+
+Paper chain (21 particles), config.yaml's physics and sweep settings (3 WSLs; GMSP of 0.82 ms
+FWHM at 3.8 nm plus a 4 ms ring-down, sampled at 1 us; compiled DOP853 at rtol = atol = 1e-8),
+numba on ONE thread, so every figure is per core. In each of REPEATS interleaved rounds:
+  * linear: one batch of N_LIN chains, linear WSLs only (nonlinear_every = 0);
+  * nonlinear: one batch of N_NL chains, all nonlinear (nonlinear_every = 1: 3 GMSP runs per
+    chain in one simulate_batch call, lanes = 1 as the study runs them); its linear part is
+    subtracted with the linear round's per-chain cost;
+  * lanes = 16: the same batch with lock-step groups of 16 (``sweeps.angle_tolerance.lanes``),
+    what batch-size independence (lanes = 1) costs; its linear part subtracted likewise.
+Chains/s per core = chains / process CPU time (the figure a busy shared machine reproduces
+best); chains/s wall is printed beside it. Bytes: the CSV ``pipeline.io.write_csv`` writes.
+The first round also compiles (numba cache); it is dropped when REPEATS > 1.
+
+    nice -n 10 python benchmarks/mc_throughput.py      # ~1 min
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numba  # noqa: E402
+import yaml  # noqa: E402
+
+from granular_wsl.analysis.wsl import WSLCriteria  # noqa: E402
+from granular_wsl.integrate import Solver  # noqa: E402
+from granular_wsl.physics.excitation import GaussianPulse  # noqa: E402
+from granular_wsl.physics.motion import Model  # noqa: E402
+from granular_wsl.physics.params import Boundary, Material  # noqa: E402
+from granular_wsl.pipeline.io import write_csv  # noqa: E402
+from granular_wsl.studies import monte_carlo as mc  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+N_LIN, N_NL, REPEATS = 400, 16, 4
+
+
+def settings() -> dict:
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    sw = cfg["sweeps"]
+    return dict(angles_deg=cfg["chains"]["paper"]["angles_deg"], material=Material.from_config(cfg["material"]),
+                precompression_N=float(cfg["precompression_N"]), boundary=Boundary.from_config(cfg["boundary"]),
+                half_width_deg=1.25, seed=0, amplitude_m=float(sw["angle_tolerance"]["nonlinear_amplitude_m"]),
+                model=Model("hertz", float(cfg["damping_tau_s"])),
+                solver=Solver.from_config(sw["angle_tolerance"]["solver"]),
+                fwhm_s=float(sw["gmsp_fwhm_s"]), ringdown_s=float(sw["ringdown_s"]),
+                eccentricity=cfg["contact_law"]["eccentricity"], criteria=WSLCriteria(**cfg["wsl"]))
+
+
+def timed(fn):
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def csv_bytes(table) -> int:
+    with tempfile.TemporaryDirectory() as d:
+        write_csv(Path(d) / "t.csv", table)
+        return (Path(d) / "t.csv").stat().st_size
+
+
+def main() -> None:
+    kw = settings()
+    print(f"machine: {os.cpu_count()} cores, load {Path('/proc/loadavg').read_text().split()[0]}; "
+          f"numba threads {numba.get_num_threads()}; {N_LIN} linear chains, {N_NL} nonlinear chains x 3 WSL runs; "
+          f"{REPEATS} rounds{' (first dropped: compile)' if REPEATS > 1 else ''}")
+    rows = []
+    for r in range(REPEATS):
+        lin, wl, cl = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN), nonlinear_every=0))
+        both, wn, cn = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN, N_LIN + N_NL), nonlinear_every=1))
+        _, w16, c16 = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN, N_LIN + N_NL), nonlinear_every=1, lanes=16))
+        nl_cpu = cn - N_NL * cl / N_LIN
+        nl_wall = wn - N_NL * wl / N_LIN
+        c16 -= N_NL * cl / N_LIN
+        rows.append((N_LIN / cl, N_LIN / wl, N_NL / nl_cpu, N_NL / nl_wall, N_NL / c16, nl_cpu / c16))
+        print(f"round {r}: linear {N_LIN / cl:7.1f} chains/CPU-s ({N_LIN / wl:7.1f} /wall-s); nonlinear part "
+              f"{N_NL / nl_cpu:6.2f} chains/CPU-s ({N_NL / nl_wall:6.2f} /wall-s), lanes=16 {N_NL / c16:6.2f} "
+              f"chains/CPU-s (lanes=1 / lanes=16 CPU time {nl_cpu / c16:.2f})")
+    keep = rows[1:] if len(rows) > 1 else rows
+    rng = lambda i: f"{min(k[i] for k in keep):.4g}-{max(k[i] for k in keep):.4g}"  # noqa: E731
+    print(f"linear: {rng(0)} chains/s per core (CPU), {rng(1)} wall")
+    print(f"nonlinear (3 GMSP runs per chain, lanes=1): {rng(2)} chains/s per core (CPU), {rng(3)} wall; "
+          f"lanes=16: {rng(4)}; lanes=1/lanes=16 CPU ratio {rng(5)}")
+    nl_rows = both[both["method"] == "nonlinear"]
+    n_t = int((max(GaussianPulse(1.0, f, kw["fwhm_s"]).end_s for f in nl_rows["freq_linear_hz"])
+               + kw["ringdown_s"]) / kw["solver"].dt_sample_s) + 1
+    print(f"CSV bytes per chain: linear {csv_bytes(lin) / N_LIN:.0f} B (3 rows); nonlinear rows "
+          f"{csv_bytes(nl_rows) / N_NL:.0f} B per nonlinear chain; simulate_batch output "
+          f"{n_t} samples x 21 particles x 8 B = {n_t * 21 * 8 / 1e6:.2f} MB per run, 3 runs per nonlinear chain")
+
+if __name__ == "__main__":
+    main()
