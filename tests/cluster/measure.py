@@ -3,9 +3,11 @@ per-job overhead of a SLURM job (docs/cluster.md quotes its output).
 
     tests/cluster/local_slurm.sh start             # as root, once
     python tests/cluster/measure.py --points 4     # ~5 min on 2 loaded cores
+    python tests/cluster/measure.py --points 4 --batch-size 2000 --nonlinear-every 100
 
 Three runs, each in its own copy of the workflow (shipped config.yaml + an overlay giving
-`--points` sweep points of the default size: 250 mis-set chains each, 1 of them nonlinear):
+`--points` batches of the angle-tolerance Monte Carlo, `--batch-size` mis-set chains each, every
+`--nonlinear-every`-th also nonlinear; default 250 and 250, the default config's batches):
   1. local, `--cores 1`: the points one after another on one core;
   2. SLURM, `--profile profiles/slurm --workflow-profile tests/cluster/profile`: the points in one
      group job (1 CPU), so the same work on one core plus SLURM's and Snakemake's overheads;
@@ -42,11 +44,11 @@ def run(wd: Path, *args: str) -> tuple[float, str]:
     return wall, p.stdout + p.stderr
 
 
-def bench_s(wd: Path, pattern: str) -> list[float]:
+def bench_s(wd: Path, pattern: str, column: str = "s") -> list[float]:
     out = []
     for f in sorted((wd / "results" / "benchmarks" / "rules").glob(pattern)):
-        lines = f.read_text().splitlines()
-        out.append(float(lines[1].split("\t")[0]))
+        head, row = f.read_text().splitlines()[:2]
+        out.append(float(row.split("\t")[head.split("\t").index(column)]))
     return out
 
 
@@ -65,26 +67,31 @@ def slurm_times(out: str) -> list[dict[str, float]]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=4)
+    ap.add_argument("--batch-size", type=int, default=250)
+    ap.add_argument("--nonlinear-every", type=int, default=250)
     args = ap.parse_args()
-    n = args.points
+    n, size = args.points, args.batch_size
     overlay = {"sweeps": {"angle_tolerance": {"default": {
-        "half_widths_deg": [1.25], "seed": 0, "n_samples": 250 * n, "batch_size": 250, "nonlinear_every": 250}}}}
+        "half_widths_deg": [1.25], "seed": 0, "n_samples": size * n, "batch_size": size,
+        "nonlinear_every": args.nonlinear_every}}}}
     targets = [f"results/sweeps/angle_tolerance/half_width_deg~1.25_batch~{b}.csv" for b in range(n)]
     base = Path(tempfile.mkdtemp(prefix="granular_wsl_measure_"))
     (base / "overlay.yaml").write_text(yaml.safe_dump(overlay))
     conf = ["--configfile", str(base / "overlay.yaml")]
     shipped = (ROOT / "config.yaml").read_text()
-    chains = 250 * n
+    chains = size * n
 
     wd = workflow_copy(base / "local", shipped)
     wall_local, _ = run(wd, *targets, "--cores", "1", *conf)
     work_local = bench_s(wd, "sweep_angle_tolerance/*.tsv")
+    cpu_local = bench_s(wd, "sweep_angle_tolerance/*.tsv", "cpu_time")
     sizes = [(wd / t).stat().st_size for t in targets]
     n_files = sum(1 for p in wd.rglob("*batch~0*") if p.is_file())
 
     wd = workflow_copy(base / "slurm", shipped)
     wall_slurm, out = run(wd, *targets, *PROFILE, *conf)
     work_slurm = bench_s(wd, "sweep_angle_tolerance/*.tsv")
+    cpu_slurm = bench_s(wd, "sweep_angle_tolerance/*.tsv", "cpu_time")
     jobs = slurm_times(out)
 
     wd = workflow_copy(base / "single", shipped)
@@ -93,11 +100,14 @@ def main() -> None:
     job1 = slurm_times(out1)[0]
 
     print(f"machine: {subprocess.run(['nproc'], capture_output=True, text=True).stdout.strip()} cores, "
-          f"load {Path('/proc/loadavg').read_text().split()[0]}; {n} points x 250 chains (1 nonlinear each)")
+          f"load {Path('/proc/loadavg').read_text().split()[0]}; {n} points x {size} chains "
+          f"(nonlinear every {args.nonlinear_every})")
     print(f"local --cores 1: wall {wall_local:.1f} s, work {sum(work_local):.1f} s "
-          f"({min(work_local):.1f}-{max(work_local):.1f} s per point), {chains / wall_local:.2f} chains/s per core")
+          f"({min(work_local):.1f}-{max(work_local):.1f} s per point), {chains / wall_local:.2f} chains/s per core; "
+          f"CPU {sum(cpu_local):.1f} s ({min(cpu_local):.1f}-{max(cpu_local):.1f} per point): {chains / sum(cpu_local):.1f} chains/CPU-s")
     print(f"SLURM, {len(jobs)} SLURM job(s) of 1 CPU: wall {wall_slurm:.1f} s, work {sum(work_slurm):.1f} s, "
-          f"{chains / wall_slurm:.2f} chains/s per core")
+          f"{chains / wall_slurm:.2f} chains/s per core; CPU {sum(cpu_slurm):.1f} s: {chains / sum(cpu_slurm):.1f} chains/CPU-s; "
+          f"{len(jobs)} sbatch call(s)")
     for j in jobs:
         span = j["EndTime"] - j["SubmitTime"]
         print(f"  job {j['id']}: queued {j['StartTime'] - j['SubmitTime']:.0f} s, ran {j['EndTime'] - j['StartTime']:.0f} s; "

@@ -4,10 +4,11 @@ Needs a running cluster: `tests/cluster/local_slurm.sh start` (root; .ci/run doe
 one-node one on this machine. Without sbatch, a cluster or the executor plugin, every test here
 skips with the reason.
 
-Three Snakemake runs of one pipeline slice (contact law table, the paper chain's eigenmodes, the
-chirp scene's WSL tables, the angle-tolerance sweep grown to 8 points by a --configfile overlay),
-started side by side, each in its own copy of the workflow:
+Snakemake runs of one pipeline slice (contact law table, the paper chain's eigenmodes, the
+chirp scene's WSL tables, the angle-tolerance Monte Carlo grown to 8 batches of 20 chains by a
+--configfile overlay), started side by side, each in its own copy of the workflow:
   * `local`: `--cores 2`, the reference;
+  * `one_batch`: `--cores 2`, the Monte Carlo tables alone, the same 160 chains in one batch;
   * `faults`: through the profile, while a watcher cancels the contact_law job with `scancel`
     once it runs and SIGKILLs the simulate job's script process on the node; the profile's
     `retries` must resubmit both and the tables must equal the local ones byte for byte;
@@ -29,6 +30,7 @@ import threading
 import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import yaml
 
@@ -39,8 +41,13 @@ TEST_PROFILE = ROOT / "tests" / "cluster" / "profile"
 CLUSTER_SCRIPT = ROOT / "tests" / "cluster" / "local_slurm.sh"
 
 N_SWEEP = 8
-OVERLAY = {"sweeps": {"angle_tolerance": {"default": {
-    "half_widths_deg": [1.25], "seeds": list(range(N_SWEEP)), "samples_per_seed": 20, "nonlinear_per_seed": 0}}}}
+BATCH = 20
+#: the angle-tolerance Monte Carlo in N_SWEEP batches of BATCH chains, every 40th chain nonlinear
+#: (4 chains x 3 WSLs through simulate_batch); ONE_BATCH: the same study as a single job
+MC = {"half_widths_deg": [1.25], "seed": 0, "n_samples": N_SWEEP * BATCH, "batch_size": BATCH, "nonlinear_every": 40}
+OVERLAY = {"sweeps": {"angle_tolerance": {"default": MC}}}
+ONE_BATCH = {"sweeps": {"angle_tolerance": {"default": {**MC, "batch_size": N_SWEEP * BATCH}}}}
+MC_TABLES = ["results/tables/angle_tolerance.csv", "results/tables/angle_tolerance_summary.csv"]
 TABLES = [
     "results/tables/contact_law.csv",
     "results/tables/eigenmodes_paper.csv",
@@ -160,12 +167,15 @@ def runs(tmp_path_factory):
     overlay = base / "overlay.yaml"
     overlay.write_text(yaml.safe_dump(OVERLAY, sort_keys=False))
     shipped = (ROOT / "config.yaml").read_text()
-    wds = {name: workflow_copy(base / name, shipped) for name in ("local", "faults", "fail")}
+    one_batch = base / "one_batch.yaml"
+    one_batch.write_text(yaml.safe_dump(ONE_BATCH, sort_keys=False))
+    wds = {name: workflow_copy(base / name, shipped) for name in ("local", "one_batch", "faults", "fail")}
     (wds["fail"] / "workflow" / "scripts" / "contact_law.py").write_text(FAILING_SCRIPT)
     conf = ["--configfile", str(overlay)]
     t0 = time.monotonic()
     procs = {
         "local": _start(wds["local"], *TARGETS, "--cores", "2", *conf),
+        "one_batch": _start(wds["one_batch"], *MC_TABLES, "--cores", "2", "--configfile", str(one_batch)),
         "faults": _start(wds["faults"], *TARGETS, *_cluster_args(), *conf),
         "fail": _start(wds["fail"], "results/tables/contact_law.csv", *_cluster_args(), *conf),
     }
@@ -223,6 +233,21 @@ def test_cluster_tables_equal_local_tables_byte_for_byte(runs):
         assert a == b, f"{t}: cluster table differs from the local one"
 
 
+def test_monte_carlo_through_slurm_equals_one_local_batch(runs):
+    """The Monte Carlo in 8 grouped SLURM batches gives the merged tables of the same study run
+    locally as one batch: a chain's draws and its nonlinear run do not depend on its batch."""
+    _assert_ok(runs["faults"])
+    _assert_ok(runs["one_batch"])
+    cluster, one = runs["faults"]["wd"], runs["one_batch"]["wd"]
+    assert len(list((one / "results" / "sweeps" / "angle_tolerance").glob("*.csv"))) == 1
+    for t in MC_TABLES:
+        assert (cluster / t).read_bytes() == (one / t).read_bytes(), f"{t}: 8 batches differ from 1"
+    table = pd.read_csv(cluster / MC_TABLES[0])
+    nl = table[table.method == "nonlinear"]
+    assert sorted(set(nl["sample"])) == [0, 40, 80, 120] and len(table) == N_SWEEP * BATCH * 3 + len(nl)
+    assert set(nl.integrator) == {"simulate_batch(dop853-numba, lanes=1)"}
+
+
 def test_cancelled_job_is_retried(runs):
     inj, run = runs["injector"], runs["faults"]
     assert inj.cancelled is not None, "the watcher never saw contact_law running"
@@ -251,7 +276,7 @@ def test_sweep_points_share_one_slurm_job(runs):
     assert len(subs) == N_SINGLE_JOBS + 1 + 2, subs  # + the two retries
     assert len(_squeue(run["wd"])) == len(subs)
     group_log = groups[0][2].read_text()
-    points = set(re.findall(r"wildcards: half_width_deg=1\.25, seed=(\d+)", group_log))
+    points = set(re.findall(r"wildcards: half_width_deg=1\.25, batch=(\d+)", group_log))
     assert points == {str(i) for i in range(N_SWEEP)}, group_log[-3000:]
     assert group_log.count("(Rule: sweep_angle_tolerance)") >= N_SWEEP
 
