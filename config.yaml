@@ -266,7 +266,7 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   angle_tolerance:         # Monte Carlo, errors uniform in +-1.25 deg (the experiment's 2.5 deg resolution); ceil(n_samples / batch_size) jobs per half-width
     nonlinear_amplitude_m: 3.8e-9
     solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the nonlinear chains, one simulate_batch call per job
-    lanes: 1               # each run its own step: the tables do not depend on batch_size (16: ~3x cheaper, they do at rtol level)
+    lanes: 1               # each run its own step: the tables do not depend on batch_size (16: up to 3x cheaper; they do at rtol level)
     default: {half_widths_deg: [1.25], seed: 0, n_samples: 500, batch_size: 250, nonlinear_every: 250}
   amplitude:               # drive = amplitude / (linear estimate of the first contact opening)
     default: {wsl: [WSL1], drives: [0.0043, 0.3, 0.6, 0.9, 1.2]}

@@ -10,11 +10,14 @@ numba on ONE thread, so every figure is per core. In each of REPEATS interleaved
     subtracted with the linear round's per-chain cost;
   * lanes = 16: the same batch with lock-step groups of 16 (``sweeps.angle_tolerance.lanes``),
     what batch-size independence (lanes = 1) costs; its linear part subtracted likewise.
+  * merge: the rule angle_tolerance_table's work (read the parts, concatenate, sort, summarise
+    with its intervals, write the merged table) on MERGE_CHAINS chains made of copies of the
+    linear table (renumbered) in parts of 2,000 chains, MERGE_REPEATS times.
 Chains/s per core = chains / process CPU time (the figure a busy shared machine reproduces
 best); chains/s wall is printed beside it. Bytes: the CSV ``pipeline.io.write_csv`` writes.
 The first round also compiles (numba cache); it is dropped when REPEATS > 1.
 
-    nice -n 10 python benchmarks/mc_throughput.py      # ~1 min
+    nice -n 10 python benchmarks/mc_throughput.py      # ~2 min
 """
 from __future__ import annotations
 
@@ -33,11 +36,14 @@ from granular_wsl.integrate import Solver  # noqa: E402
 from granular_wsl.physics.excitation import GaussianPulse  # noqa: E402
 from granular_wsl.physics.motion import Model  # noqa: E402
 from granular_wsl.physics.params import Boundary, Material  # noqa: E402
-from granular_wsl.pipeline.io import write_csv  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from granular_wsl.pipeline.io import read_csv, write_csv  # noqa: E402
 from granular_wsl.studies import monte_carlo as mc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 N_LIN, N_NL, REPEATS = 400, 16, 4
+MERGE_CHAINS, MERGE_REPEATS = 100_000, 3
 
 
 def settings() -> dict:
@@ -64,6 +70,26 @@ def csv_bytes(table) -> int:
         return (Path(d) / "t.csv").stat().st_size
 
 
+def merge_cost(lin) -> tuple[float, float]:
+    """(wall s, CPU s) of the merge of MERGE_CHAINS chains in parts of 2,000 (module docstring)."""
+    per = 2000 // N_LIN
+    with tempfile.TemporaryDirectory() as d:
+        parts = []
+        for k in range(MERGE_CHAINS // 2000):
+            part = pd.concat([lin.assign(sample=lin["sample"] + (k * per + r) * N_LIN) for r in range(per)])
+            parts.append(Path(d) / f"p{k}.csv")
+            write_csv(parts[-1], part)
+
+        def merge():
+            t = pd.concat([read_csv(p) for p in parts], ignore_index=True)
+            t = t.sort_values(["half_width_deg", "seed", "method", "sample", "wsl"], kind="stable")
+            mc.summarise_monte_carlo(t)
+            write_csv(Path(d) / "merged.csv", t.reset_index(drop=True))
+
+        _, w, c = timed(merge)
+    return w, c
+
+
 def main() -> None:
     kw = settings()
     print(f"machine: {os.cpu_count()} cores, load {Path('/proc/loadavg').read_text().split()[0]}; "
@@ -86,6 +112,10 @@ def main() -> None:
     print(f"linear: {rng(0)} chains/s per core (CPU), {rng(1)} wall")
     print(f"nonlinear (3 GMSP runs per chain, lanes=1): {rng(2)} chains/s per core (CPU), {rng(3)} wall; "
           f"lanes=16: {rng(4)}; lanes=1/lanes=16 CPU ratio {rng(5)}")
+    merges = [merge_cost(lin) for _ in range(MERGE_REPEATS)]
+    print(f"merge of {MERGE_CHAINS} chains: wall {min(m[0] for m in merges):.1f}-{max(m[0] for m in merges):.1f} s, "
+          f"CPU {min(m[1] for m in merges):.1f}-{max(m[1] for m in merges):.1f} s, i.e. "
+          f"{min(m[1] for m in merges) * 1e6 / MERGE_CHAINS:.0f}-{max(m[1] for m in merges) * 1e6 / MERGE_CHAINS:.0f} CPU-s per 10^6 chains")
     nl_rows = both[both["method"] == "nonlinear"]
     n_t = int((max(GaussianPulse(1.0, f, kw["fwhm_s"]).end_s for f in nl_rows["freq_linear_hz"])
                + kw["ringdown_s"]) / kw["solver"].dt_sample_s) + 1

@@ -26,7 +26,7 @@ properties:
       solver:
         $ref: solver.schema.yaml
         description: "Integrator of the nonlinear chains, all of a job's runs in one integrate.simulate_batch call (lanes = 1: each run keeps its own step): method dop853-numba or auto."
-      lanes: {type: integer, minimum: 1, default: 1, description: "simulate_batch lock-step group size of the nonlinear runs. 1: every run keeps its own adaptive step, so the tables do not depend on batch_size (bit for bit); 16: ~3x cheaper (benchmarks/mc_throughput.py), but a run's result then depends on its group, i.e. on batch_size, at the solver tolerance."}
+      lanes: {type: integer, minimum: 1, default: 1, description: "simulate_batch lock-step group size of the nonlinear runs. 1: every run keeps its own adaptive step, so the tables do not depend on batch_size (bit for bit); 16: 0.8-3.3x less CPU, load dependent (benchmarks/mc_throughput.py, docs/cluster.md), but a run's result then depends on its group, i.e. on batch_size, at the solver tolerance."}
       default:
         type: object
         additionalProperties: false

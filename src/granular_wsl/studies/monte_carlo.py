@@ -16,7 +16,7 @@ nonlinear model (Eq. 4): one GMSP per WSL at the chain's own linear WSL frequenc
 batch's runs in one ``integrate.simulate_batch`` call. With ``lanes=1`` (the default) every run
 keeps its own adaptive step and its result does not depend on the other runs of its batch; with
 lanes = L > 1 groups of L runs advance in lock step with one step size (each run still meets the
-tolerance), ~3x cheaper (benchmarks/mc_throughput.py), but a run's result then changes with its
+tolerance), 0.8-3.3x less CPU depending on the load (benchmarks/mc_throughput.py), but a run's result then changes with its
 group, i.e. with batch_size, at the level of the tolerance. The ring-down peak (``sweeps.ringdown_frequency``)
 gives the nonlinear WSL frequency, compared with the linear one per chain (``nl_minus_linear_hz``).
 Memory of the call: runs x n_t x N x 8 B (n_t samples of the record at the solver's dt_sample_s).
