@@ -87,9 +87,14 @@ def studies_sweep_settings():
 
 
 def angle_space_point(wildcards):
-    """One batch of the Monte Carlo: its half-width and index, the study's size and seed, the
-    nonlinear check's drive and batch solver."""
-    return {**ANGLE_SPACE.instance(wildcards), **{k: _ANGLE[k] for k in ("seed", "n_samples", "batch_size", "nonlinear_every")},
+    """One batch of the Monte Carlo: its half-width, the study's seed, its chains [first, stop)
+    (so a larger n_samples adds batches and leaves the full ones as they are), the nonlinear
+    check's spacing, drive and batch solver."""
+    point = ANGLE_SPACE.instance(wildcards)
+    first = int(point["batch"]) * _ANGLE["batch_size"]
+    return {**point, "seed": _ANGLE["seed"], "first_sample": first,
+            "stop_sample": min(first + _ANGLE["batch_size"], _ANGLE["n_samples"]),
+            "nonlinear_every": _ANGLE["nonlinear_every"],
             "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
             "solver": SWEEPS["angle_tolerance"]["solver"], "lanes": SWEEPS["angle_tolerance"]["lanes"]}
 

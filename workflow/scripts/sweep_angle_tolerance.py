@@ -7,11 +7,11 @@ from granular_wsl.physics.motion import Model
 from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.pipeline.io import write_csv
 from granular_wsl.pipeline.logs import script_logger
-from granular_wsl.studies.monte_carlo import batch_indices, mc_batch
+from granular_wsl.studies.monte_carlo import mc_batch
 
 log = script_logger(snakemake)
 ph, sw, pt = snakemake.params.physics, snakemake.params.sweep, snakemake.params.point
-idx = batch_indices(int(pt["n_samples"]), int(pt["batch_size"]), int(pt["batch"]))
+idx = range(int(pt["first_sample"]), int(pt["stop_sample"]))
 table = mc_batch(angles_deg=ph["angles_deg"], material=Material.from_config(ph["material"]),
                  precompression_N=float(ph["precompression_N"]), boundary=Boundary.from_config(ph["boundary"]),
                  half_width_deg=float(pt["half_width_deg"]), seed=int(pt["seed"]), indices=idx,
