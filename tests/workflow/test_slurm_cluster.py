@@ -56,9 +56,9 @@ TABLES = [
     "results/tables/angle_tolerance_summary.csv",
 ]
 TARGETS = [t for t in TABLES if not t.endswith("_summary.csv")]
-#: jobs of the slice besides the sweep points (chain, contact_law, eigenmodes, simulate, psd,
-#: wsl_psd, wsl_eigen, angle_tolerance_table): one SLURM job each
-N_SINGLE_JOBS = 8
+#: jobs of the slice besides the sweep points (chain, contact_law, eigenmodes, compile_kernels,
+#: simulate, psd, wsl_psd, wsl_eigen, angle_tolerance_table): one SLURM job each
+N_SINGLE_JOBS = 9
 RUN_TIMEOUT_S = 600
 
 FAILING_SCRIPT = '''"""Fault injection (tests/workflow/test_slurm_cluster.py): part of the table, then exit 1."""

@@ -7,6 +7,8 @@ include: "common_sweeps.smk"
 
 
 rule sweep_angle_tolerance:
+    input:
+        kernels="results/kernels/explicit.csv",
     output:
         table=f"results/sweeps/angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.csv",
     params:
@@ -28,6 +30,8 @@ rule sweep_angle_tolerance:
 
 
 rule sweep_amplitude:
+    input:
+        kernels="results/kernels/explicit.csv",
     output:
         table=f"results/sweeps/amplitude/{AMP_SPACE.wildcard_pattern}.csv",
     params:

@@ -25,7 +25,7 @@ import math
 from typing import Sequence
 
 import numpy as np
-from scipy import stats
+import scipy
 
 __all__ = ["excess_kurtosis", "mean_ci", "std_ci_chi2", "std_ci_kurtosis", "n_for_std_precision"]
 
@@ -58,7 +58,7 @@ def mean_ci(x: Sequence[float], level: float = 0.95) -> tuple[float, float]:
     """Student-t interval of the mean; needs n >= 2."""
     _check_level(level)
     a = _sample(x, 2, "mean_ci")
-    half = stats.t.ppf(0.5 + level / 2, a.size - 1) * a.std(ddof=1) / math.sqrt(a.size)
+    half = scipy.stats.t.ppf(0.5 + level / 2, a.size - 1) * a.std(ddof=1) / math.sqrt(a.size)
     return float(a.mean() - half), float(a.mean() + half)
 
 
@@ -67,7 +67,7 @@ def std_ci_chi2(x: Sequence[float], level: float = 0.95) -> tuple[float, float]:
     _check_level(level)
     a = _sample(x, 2, "std_ci_chi2")
     n, s = a.size, a.std(ddof=1)
-    lo_q, hi_q = stats.chi2.ppf([0.5 + level / 2, 0.5 - level / 2], n - 1)
+    lo_q, hi_q = scipy.stats.chi2.ppf([0.5 + level / 2, 0.5 - level / 2], n - 1)
     return float(s * math.sqrt((n - 1) / lo_q)), float(s * math.sqrt((n - 1) / hi_q))
 
 
@@ -79,7 +79,7 @@ def std_ci_kurtosis(x: Sequence[float], level: float = 0.95) -> tuple[float, flo
     n, s = a.size, a.std(ddof=1)
     g2 = max(excess_kurtosis(a), -2.0) if s > 0 else 0.0
     var_ln = max(2.0 / (n - 1) + g2 / n, 0.0) / 4.0
-    z = stats.norm.ppf(0.5 + level / 2)
+    z = scipy.stats.norm.ppf(0.5 + level / 2)
     w = z * math.sqrt(var_ln)
     return float(s * math.exp(-w)), float(s * math.exp(w))
 
@@ -92,5 +92,5 @@ def n_for_std_precision(g2: float, rel_halfwidth: float = 0.01, level: float = 0
         raise ValueError(f"rel_halfwidth must be a positive number, got {rel_halfwidth!r}")
     if not math.isfinite(g2):
         raise ValueError(f"excess kurtosis must be finite, got {g2!r}")
-    z = stats.norm.ppf(0.5 + level / 2)
+    z = scipy.stats.norm.ppf(0.5 + level / 2)
     return int(math.ceil(z**2 * (2.0 + max(g2, -2.0)) / (4.0 * rel_halfwidth**2)))

@@ -133,4 +133,4 @@ def write_csv(path: str | os.PathLike[str], table: pd.DataFrame | Mapping[str, A
 
 def read_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
     """Read a result table or a ``data_ref`` table ('#' lines are the citation header)."""
-    return pd.read_csv(path, comment="#")
+    return pd.read_csv(path, comment="#", low_memory=False)  # one dtype per column, read whole

@@ -30,7 +30,13 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ..analysis.mc_stats import excess_kurtosis, mean_ci, n_for_std_precision, std_ci_chi2, std_ci_kurtosis
+from ..analysis.mc_stats import (
+    excess_kurtosis,
+    mean_ci,
+    n_for_std_precision,
+    std_ci_chi2,
+    std_ci_kurtosis,
+)
 from ..analysis.wsl import WSLCriteria
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate_batch
@@ -40,7 +46,13 @@ from ..physics.excitation import GaussianPulse
 from ..physics.linear import eigenmodes
 from ..physics.motion import Model
 from ..physics.params import Boundary, Material
-from .sweeps import _wsl_rows, fold_angle, ringdown_frequency, summarise_angle_tolerance, wsl_reference
+from .sweeps import (
+    _wsl_rows,
+    fold_angle,
+    ringdown_frequency,
+    summarise_angle_tolerance,
+    wsl_reference,
+)
 
 __all__ = ["n_batches", "batch_indices", "standard_errors", "nonlinear_indices", "mc_batch",
            "summarise_monte_carlo", "CI_LEVEL"]

@@ -38,9 +38,8 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
+import scipy
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
-from scipy.signal import periodogram
 
 from ..analysis.wsl import WSLCriteria, localisation, pick_wsl_from_modes
 from ..integrate.base import Solver
@@ -90,7 +89,7 @@ def track_wsl(modes: Eigenmodes, ref: WSLReference) -> tuple[NDArray[np.int64], 
         raise ValueError(f"track_wsl: modes of {modes.shapes.shape[0]} particles, reference of "
                          f"{ref.shapes.shape[0]}; compare chains of equal length")
     mac = (ref.shapes.T @ modes.shapes) ** 2  # (W, N)
-    rows, cols = linear_sum_assignment(-mac)
+    rows, cols = scipy.optimize.linear_sum_assignment(-mac)
     order = np.argsort(rows)
     cols = cols[order]
     return cols.astype(np.int64), mac[np.arange(len(cols)), cols]
@@ -180,7 +179,7 @@ def ringdown_frequency(t: NDArray[np.float64], v: NDArray[np.float64], t_start_s
                          "lengthen sweeps.*.ringdown_s")
     dt = float(t[1] - t[0])
     on = [j - 1 for j in particles]
-    f, p = periodogram(vv[:, on], fs=1.0 / dt, window="hann", nfft=pad * vv.shape[0], axis=0, detrend=False)
+    f, p = scipy.signal.periodogram(vv[:, on], fs=1.0 / dt, window="hann", nfft=pad * vv.shape[0], axis=0, detrend=False)
     s = p.sum(axis=1)
     band = np.flatnonzero(np.abs(f / f_guess_hz - 1.0) <= search_rel)
     if band.size < 3:
