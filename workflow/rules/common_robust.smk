@@ -28,6 +28,11 @@ def robust_searches(wildcards):
     return [f"results/tables/design_search_{f}.csv" for f in ROBUST_FAMILIES]
 
 
+def robust_fits(wildcards):
+    """The design_fit tables of the robust-design families (the current fits), in family order."""
+    return [f"results/tables/design_fit_{f}.csv" for f in ROBUST_FAMILIES]
+
+
 def robust_designs(wildcards):
     """Resolved settings (based_on merged) of each robust-design family."""
     return {f: resolve_design(config["designs"], f) for f in ROBUST_FAMILIES}

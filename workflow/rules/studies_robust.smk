@@ -9,6 +9,7 @@ include: "common_robust.smk"
 rule robust_design:
     input:
         searches=robust_searches,
+        fits=robust_fits,
         claims="data_ref/fig5_claims.csv",
     output:
         table=report("results/tables/robust_design.csv", caption="../report/robust_design.rst", category="Studies"),

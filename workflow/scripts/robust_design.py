@@ -10,6 +10,7 @@ from granular_wsl.pipeline.provenance import provenance
 from granular_wsl.plotting import save
 from granular_wsl.plotting.robust_figures import robust_design_figure
 from granular_wsl.studies.design import DesignSpec
+from granular_wsl.studies.design_fit import apply_fit
 from granular_wsl.studies.robust_design import ChainSetup, Claim, robust_design_study
 
 log = script_logger(snakemake)
@@ -17,8 +18,8 @@ p, st = snakemake.params, snakemake.params.settings
 claims = read_csv(snakemake.input.claims).set_index("design")
 mat, bnd = Material.from_config(p.material), Boundary.from_config(p.boundary)
 parts = []
-for fam, path in zip(st["families"], snakemake.input.searches):
-    d = p.designs[fam]
+for fam, path, fit in zip(st["families"], snakemake.input.searches, snakemake.input.fits):
+    d = apply_fit(p.designs[fam], read_csv(fit), fam)  # the current fit: the template of every candidate
     base = DesignSpec.from_config(fam, {k: v for k, v in d.items() if k != "angle_resolution_deg"})
     setup = ChainSetup.from_search(d["search"], mat, float(p.precompression_N), bnd, p.damping_tau_s, p.eccentricity)
     claim = Claim.from_row(claims.loc[d["paper_claim"]], st["period_weight"])
