@@ -158,7 +158,7 @@ def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | 
     if peers is None:
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return fig
-    ax.legend(fontsize=4.5, loc="lower left")
+    ax.legend(fontsize=4.5, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=2)
     ok = peers[pd.to_numeric(peers["cpu_s"], errors="coerce").notna()]
     for k, (name, d) in enumerate(ok.groupby("method", sort=False)):
         ours = str(name).startswith("ours")
@@ -166,7 +166,7 @@ def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | 
             bx.loglog([float(r["cpu_s"])], [float(r["error"])], "s" if r["group"] == "batch" else "o", ms=4.5,
                       color="black" if ours else f"C{k % 10}", mfc=None if ours else "none",
                       label=f"{name} ({r['group']}, {float(r['ratio']):.1f}x ours)")
-    bx.set_xlabel("CPU time per call (s, all threads)")
+    bx.set_xlabel("CPU time per call (s, all threads)\n10 ms chirp, benchmarks/peers.py")
     bx.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
     bx.grid(True, which="major", lw=0.3)
     bx.legend(fontsize=4.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
