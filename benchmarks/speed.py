@@ -20,6 +20,8 @@ of load hits all of them alike. The whole call is timed twice per round with gli
 put in a known state (``allocator``): output memory reused from the heap (no page faults) and
 fresh pages every call (820 page faults per call, the first-call case); left alone, glibc
 switches between the two with the allocation history and the whole-call time is bimodal.
+A third timing writes into the caller's arrays (``simulate(..., out=(u, v))``): no output
+allocation in the call, whatever the allocator does.
 Printed per round and as median [min-max] over the rounds; the speed-up on the last line is
 the median of the per-round ratios, with fresh output memory (the conservative case).
 
@@ -80,9 +82,10 @@ def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
     return sol.y[n:].T, cpu, n_steps, int(sol.nfev)
 
 
-def fast_run(chain, exc, model, rtol, with_cpu=False):
+def fast_run(chain, exc, model, rtol, with_cpu=False, out=None):
+    kw = {} if out is None else {"out": out}
     c0 = time.thread_time()
-    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION)
+    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION, **kw)
     cpu = time.thread_time() - c0
     return (sim, cpu) if with_cpu else sim
 
@@ -161,6 +164,8 @@ def main() -> None:
     print(f"page faults of the first {WARM} whole calls: {faults} (3.4 MB of output = 820 pages of 4 KiB)")
     glibc = allocator(False)
     modes = ("reused", "fresh") if glibc else ("default",)
+    # the caller's own output arrays (simulate(..., out=(u, v))): no allocation in the call at all
+    out = (np.empty_like(sim_fast.u), np.empty_like(sim_fast.v))
     rounds = []
     for k in range(ROUNDS):
         rnd = {}
@@ -182,6 +187,10 @@ def main() -> None:
             rnd["faults_" + mode] = flt / CALLS
         if glibc:
             allocator(False)
+        whole = []
+        for _ in range(CALLS):
+            whole.append(fast_run(chain, exc, model, r_fast, with_cpu=True, out=out)[1])
+        rnd["out"] = statistics.median(whole)
         rnd["rk"] = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
         rnd["dp"] = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
         rnd["fast"] = rnd[modes[-1]]
@@ -200,6 +209,8 @@ def main() -> None:
               f"{span([r[mode] for r in rounds], 1e3)} ms, compiled kernel alone "
               f"{span([r['kernel_' + mode] for r in rounds], 1e3)} ms (wall clock) "
               f"({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+    print(f"dop853-numba : whole simulate() call into the caller's out=(u, v) arrays "
+          f"{span([r['out'] for r in rounds], 1e3)} ms")
     print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
           f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
     print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
@@ -215,6 +226,8 @@ def main() -> None:
     if glibc:
         reused = [r["rk"] / r["reused"] for r in rounds]
         print(f"speed-up vs scipy RK45 with reused output memory: {span(reused, 1, '.0f')}")
+    out_ratio = [r["rk"] / r["out"] for r in rounds]
+    print(f"speed-up vs scipy RK45 with out= arrays: {span(out_ratio, 1, '.0f')}")
     print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {statistics.median(rk_ratio):.0f} "
           f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f}; whole call with {modes[-1]} output memory)")
     sys.stdout.flush()
