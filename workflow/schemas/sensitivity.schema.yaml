@@ -95,8 +95,8 @@ properties:
       families:
         type: array
         items: {type: string}
-        default: [linear, quadratic]
-        description: "Designs (keys of `designs`) with a `search` block and a `paper_claim`; [] builds nothing."
+        default: []
+        description: "Designs (keys of `designs`) with a `search` block and a `paper_claim`; [] (default) builds nothing. config.yaml names the paper's two: [linear, quadratic]."
       resolutions_deg:
         type: array
         minItems: 1

@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.fig5_fits import FITTED
 
 from granular_wsl.analysis import bloch
 from granular_wsl.analysis.sensitivity import angle_gradients, sensitivity_table
@@ -52,7 +53,8 @@ def _family(config, material, name):
     search = {"fwhm_s": 8.2e-4, "duration_s": 0.03, "fraction": 0.9, **d["search"]}
     setup = ChainSetup.from_search(search, material, config["precompression_N"], Boundary.from_config(config["boundary"]),
                                    config["damping_tau_s"], config["contact_law"]["eccentricity"])
-    base = DesignSpec.from_config(name, {k: v for k, v in d.items() if k != "angle_resolution_deg"})
+    fitted = {**d, **FITTED[name]}  # the current fit (rule design_fit), pinned in tests/helpers/fig5_fits.py
+    base = DesignSpec.from_config(name, {k: v for k, v in fitted.items() if k != "angle_resolution_deg"})
     return base, setup
 
 
