@@ -201,7 +201,7 @@ scenes:
 numerics:                  # granular_wsl.studies.work_precision and .stability: work-precision report + stability suite (numerics.schema.yaml)
   work_precision:
     duration_s: 2.0e-3     # paper chain, 5-30 kHz chirp over 2 ms, 0.55 N
-    peers_table: docs/data/peers.csv  # benchmarks/peers.py's table: panel (b) of the figure
+    peers_table: workflow/data/peers.csv  # benchmarks/peers.py's table: panel (b) of the figure
     long_duration_s: 4.0e-2  # compiled path only, 40 ms (the longest scene): the default is chosen here
     repeats: 3             # wall_s = median of 3 runs
     target_error: 1.0e-6   # the default tolerance is the loosest compiled rtol meeting this

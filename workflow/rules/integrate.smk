@@ -5,7 +5,7 @@ rule simulate:
     input:
         unpack(needs_wsl_table),
         chain=scene_chain_csv,
-        kernels="results/kernels/explicit.csv",
+        kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/{scene}.h5",
     params:
@@ -26,7 +26,7 @@ rule simulate_full_model:
     input:
         unpack(needs_wsl_table),
         chain=scene_chain_csv,
-        kernels="results/kernels/explicit.csv",
+        kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/full_model/{scene}.h5",
     params:
@@ -49,7 +49,7 @@ rule compile_kernels:
     input:
         chain=lambda w: verification_chain_csv("stability"),
     output:
-        table="results/kernels/{group}.csv",
+        table="results/benchmarks/kernels/{group}.csv",
     wildcard_constraints:
         group="explicit|implicit",
     params:

@@ -8,7 +8,7 @@ include: "common_sweeps.smk"
 
 rule sweep_angle_tolerance:
     input:
-        kernels="results/kernels/explicit.csv",
+        kernels="results/benchmarks/kernels/explicit.csv",
     output:
         table=f"results/sweeps/angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.csv",
     params:
@@ -31,7 +31,7 @@ rule sweep_angle_tolerance:
 
 rule sweep_amplitude:
     input:
-        kernels="results/kernels/explicit.csv",
+        kernels="results/benchmarks/kernels/explicit.csv",
     output:
         table=f"results/sweeps/amplitude/{AMP_SPACE.wildcard_pattern}.csv",
     params:

@@ -9,7 +9,7 @@ include: "common_verification.smk"
 rule work_precision:
     input:
         chain=verification_chain_csv("work_precision"),
-        kernels=["results/kernels/explicit.csv", "results/kernels/implicit.csv"],
+        kernels=["results/benchmarks/kernels/explicit.csv", "results/benchmarks/kernels/implicit.csv"],
         peers=config["numerics"]["work_precision"]["peers_table"] or [],
     output:
         table="results/benchmarks/work_precision.csv",
@@ -33,7 +33,7 @@ rule work_precision:
 rule stability:
     input:
         chain=verification_chain_csv("stability"),
-        kernels=["results/kernels/explicit.csv", "results/kernels/implicit.csv"],
+        kernels=["results/benchmarks/kernels/explicit.csv", "results/benchmarks/kernels/implicit.csv"],
     output:
         table="results/tables/stability.csv",
     params:
