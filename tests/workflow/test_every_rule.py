@@ -307,7 +307,8 @@ def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run):
         angles = list(yaml.safe_load(f)["chains"]["dimer"]["angles_deg"])
     angles[1] = float(angles[1]) + 0.5
     (run / "one_angle.yaml").write_text(yaml.safe_dump({"chains": {"dimer": {"angles_deg": angles}}}))
-    res = snakemake(run, "-n", "--cores", "2", "--configfile", "config.yaml", "one_angle.yaml", *TARGETS)
+    # targets before --configfile, which takes every following word as a config file
+    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", "one_angle.yaml")
     assert res.returncode == 0, res.stderr[-3000:]
     planned = planned_jobs(res.stdout + res.stderr)
     assert ("chain", "chain=dimer") in planned, planned
