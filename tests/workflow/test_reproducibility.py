@@ -6,6 +6,8 @@
 (b) Two clean runs of a small scene produce byte-identical tables (CSV) and identical HDF5
     datasets. Files that may differ, and why:
       - results/benchmarks/rules/**.tsv: measured wall-clock times and memory;
+      - results/benchmarks/kernels/*.csv: the time of each kernel's first call (rule
+        compile_kernels); its kernel column is compared;
       - results/sims/*.h5: the attribute wall_time_s (integrator wall time), so the bytes
         differ; every dataset and every other attribute is equal;
       - logs/**: timestamps.
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import pandas as pd
 import pytest
 from wfcopy import (
     SNAKEMAKE,
@@ -200,6 +203,10 @@ def test_two_clean_runs_identical(tmp_path):
     assert {*FIGURES, *(f.replace(".png", ".pdf") for f in FIGURES)} <= set(files)
     assert not any("sims/chirp" in f for f in files)  # the paper's scenes did not run
     for f in tables:
+        if f.startswith("results/benchmarks/kernels/"):  # timings; the kernels compiled must agree
+            a, b = (pd.read_csv(wd / f)["kernel"].tolist() for wd in wds)
+            assert a == b and a, f"{f}: {a} against {b}"
+            continue
         assert (wds[0] / f).read_bytes() == (wds[1] / f).read_bytes(), f"{f} differs between runs"
     for f in files:
         a, b = (wds[0] / f).read_bytes(), (wds[1] / f).read_bytes()
