@@ -142,6 +142,8 @@ HEAVY = ("scipy.signal", "scipy.stats", "scipy.optimize", "scipy.interpolate", "
     ("granular_wsl.analysis", ()),
     ("granular_wsl.pipeline.io", ()),
     ("granular_wsl.integrate", ()),
+    # the front door and its compiled kernels: numba, not SciPy's tableau module (scipy.integrate, ~1 s)
+    ("granular_wsl.integrate.ivp", ("numba",)),
     ("granular_wsl.pipeline.config", ()),  # what the Snakefile imports: every snakemake call pays it
 ])
 def test_data_layers_load_no_heavy_library(module, allowed):

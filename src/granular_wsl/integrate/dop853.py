@@ -56,7 +56,8 @@ from .compiled import (
     finish_run,
     rhs_any,
 )
-from .tableau import N_STAGES, N_STAGES_EXTENDED, TABLEAU_C
+from . import tableau
+from .tableau import N_STAGES, N_STAGES_EXTENDED
 
 
 # ----------------------------------------------------------------------------------------------
@@ -278,7 +279,7 @@ def _ensure_compiled() -> None:
     sc[P_F0M] = sc[P_INVDA] = sc[P_INVDE] = sc[P_HERTZ] = 1.0
     out = np.empty((1, 3, 2))
     _dop853(np.ones(1), np.ones(1), sc, np.array([[1.0, 0.0, 1.0, 1.0, 1.0, 0.0]]), 2e-6, 1e-6, 3, 1e-3,
-            np.ones(4), math.inf, 1000, TABLEAU_C, np.arange(2, dtype=np.int64), out, out.copy(), _DEST1, 1)
+            np.ones(4), math.inf, 1000, tableau.TABLEAU_C, np.arange(2, dtype=np.int64), out, out.copy(), _DEST1, 1)
     _WARM = True
 
 
@@ -320,7 +321,7 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
     start = time.perf_counter()
     status, n_steps, n_rej, n_rhs, t_reached = _dop853(
         inv_delta, klin_m, sc, ex[None, :], t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
-        float(solver.max_step_s), int(max_steps), TABLEAU_C, rec, out_u[None], out_v[None], _DEST1, 1)
+        float(solver.max_step_s), int(max_steps), tableau.TABLEAU_C, rec, out_u[None], out_v[None], _DEST1, 1)
     wall = time.perf_counter() - start
     return finish_run(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
                       {"n_rejected": int(n_rej)}, hint="; for stiff cases use method 'radau-numba' or 'Radau' "
@@ -415,7 +416,7 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
     _dop853_groups(lane_major(inv_delta), lane_major(klin_m), lane_major(sc),
                    np.ascontiguousarray(ex[slots].reshape(G, L, N_EXC)), float(t_grid[-1]),
                    solver.dt_sample_s, n_t, solver.rtol, lane_major(atol), float(solver.max_step_s),
-                   int(max_steps), TABLEAU_C, rec, out, dest, gstats, L)
+                   int(max_steps), tableau.TABLEAU_C, rec, out, dest, gstats, L)
     wall = time.perf_counter() - start
     out_v = out
     group_of = np.empty(M, dtype=np.int64)

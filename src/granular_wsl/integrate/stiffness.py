@@ -14,7 +14,8 @@ from ..physics.linear import eigenmodes
 from ..physics.motion import Model
 from .base import SimulationError, Solver
 from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, STIFF_METHOD
-from .tableau import N_STAGES, TABLEAU_A, TABLEAU_B
+from . import tableau
+from .tableau import N_STAGES
 
 # Stability limits of the explicit DOP853 stability polynomial (computed by
 # ``dop853_stability_limits``): real-axis interval [-R_REAL, 0], imaginary-axis [-i R_IMAG, i R_IMAG].
@@ -119,8 +120,8 @@ def dop853_stability_limits(step: float = 1e-3) -> tuple[float, float]:
     """(real, imaginary) extent of the stability region of DOP853's 12-stage method:
     the first x > 0 with |R(-x)| > 1 and the first y > 0 with |R(iy)| > 1, where
     R(z) = 1 + z b^T (I - z A)^{-1} 1 is the stability function of the tableau."""
-    A = TABLEAU_A[:N_STAGES, :N_STAGES]
-    b = TABLEAU_B
+    A = tableau.TABLEAU_A[:N_STAGES, :N_STAGES]
+    b = tableau.TABLEAU_B
     one = np.ones(N_STAGES)
 
     def R(z: complex) -> complex:
