@@ -7,13 +7,6 @@ from granular_wsl.pipeline.config import (ConfigError, is_simplified, merge_file
                                           validate_config, verification_scene_name)
 from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
 
-# One BLAS thread per job (each job's processes inherit this environment; a value the user set
-# wins). Snakemake sets these for shell: jobs only, and OpenBLAS otherwise starts one thread per
-# core in every script: job. The matrices here are 21 x 21 to a few thousand x 21, where a second
-# thread roughly doubles a job's CPU time without shortening it, and the jobs already fill the cores.
-for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
 # --configfile overlays (Snakemake has merged them already): say which overlay redefines which
 # scene key, and refuse a merge that mixes two excitation kinds in one scene.
 try:
