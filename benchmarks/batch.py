@@ -9,7 +9,9 @@ wall time, the compiled kernel's wall time and the process CPU time (all threads
 effective parallelism CPU / wall (about the thread count when every thread had a core of its
 own; about 1 when other work held the other core). Configurations: lock-step groups (lanes=16,
 the default) on all numba threads and on one thread, and independent steps (lanes=1) on all
-threads, in REPEATS interleaved rounds; medians [min-max] are printed. The per-chain CPU time
+threads, and the single-chain path (one ``integrate.simulate`` call per chain, one thread), in
+REPEATS interleaved rounds; medians [min-max] are printed, and each configuration's ratio to the
+single-chain loop of the same round. The per-chain CPU time
 is the figure a rerun on a busy shared machine reproduces best; the wall time follows how many
 cores were free. The last line is the median whole-call wall time per chain of lanes=16.
 
@@ -77,8 +79,19 @@ def main() -> None:
     for lanes in (16, 1):
         integrate.simulate_batch(chains[:2], excs[:2], model, solver, 1e-3, lanes=lanes)  # load/compile
     runs = {c: [] for c in configs}
+    loop = []  # the same M chains, one integrate.simulate call each (the single-chain path), one thread
+    integrate.simulate(chains[0], excs[0], model, solver, 1e-3)  # load
     res = None
     for rep in range(REPEATS):
+        numba.set_num_threads(1)
+        c0 = time.process_time()
+        w0 = time.perf_counter()
+        for chain, exc in zip(chains, excs):
+            integrate.simulate(chain, exc, model, solver, DURATION)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        loop.append((wall / M, cpu / M))
+        print(f"  round {rep + 1} loop of simulate(), one thread: {wall / M * 1e3:.2f} ms per chain, "
+              f"CPU {cpu / M * 1e3:.2f} ms per chain")
         for lanes, nth in configs:
             numba.set_num_threads(nth)
             res = None  # free the previous output first, so every run reuses the same memory
@@ -108,11 +121,22 @@ def main() -> None:
         print(f"  lanes={lanes:2d} threads={nth}: whole call wall {span([x[0] for x in r])}, kernel wall "
               f"{span([x[1] for x in r])}, CPU {span([x[2] for x in r])}, parallelism "
               f"{statistics.median(x[2] / x[0] for x in r):.2f}")
+    print(f"  loop of simulate(), one thread: wall {span([x[0] for x in loop])}, CPU {span([x[1] for x in loop])}")
+    # Absolute times on a shared VM follow the host (3-4x between hours here); the ratio to the
+    # single-chain path timed in the same rounds is what a rerun reproduces.
+    print("CPU per chain, loop of simulate() / batch, median [min-max] of the rounds' ratios:")
+    for (lanes, nth), r in runs.items():
+        ratios = [lp[1] / x[2] for lp, x in zip(loop, r)]
+        walls = [lp[0] / x[0] for lp, x in zip(loop, r)]
+        print(f"  lanes={lanes:2d} threads={nth}: CPU {statistics.median(ratios):.2f}x "
+              f"[{min(ratios):.2f}-{max(ratios):.2f}], wall {statistics.median(walls):.2f}x "
+              f"[{min(walls):.2f}-{max(walls):.2f}]")
     print(f"threading layer: {numba.threading_layer()}; load average {os.getloadavg()[0]:.1f}")
     head = runs[configs[0]]
     print(f"per-chain wall time at M={M}, all {chains[0].n_particles} velocities stored (lanes=16, default, "
           f"{configs[0][1]} threads, whole call), median of {REPEATS}: {statistics.median(x[0] for x in head) * 1e3:.2f} ms "
-          f"(CPU {statistics.median(x[2] for x in head) * 1e3:.2f} ms per chain; target <= 2 ms)")
+          f"(CPU {statistics.median(x[2] for x in head) * 1e3:.2f} ms per chain; target <= 2 ms); "
+          f"{statistics.median(lp[0] / x[0] for lp, x in zip(loop, head)):.2f}x the loop of simulate() in wall time")
 
 
 if __name__ == "__main__":

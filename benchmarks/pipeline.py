@@ -23,7 +23,9 @@ the bare interpreter and ``import snakemake.script`` for scale.
 loop. The everyday loop, in a temporary copy of the working tree (tracked files) sharing this
 environment: ``snakemake --cores N`` from clean, the same again (nothing to do), then one contact
 angle of one chain changed by a config overlay: the jobs Snakemake plans (``-n``) and the time to
-run them. The numba cache is this environment's (warm after the first run on a machine).
+run them. The numba cache is this environment's (warm after the first run on a machine). Printed
+beside: Snakemake's own no-op on a one-rule Snakefile, and a fixed workload timed before and
+after (``host_probe``), since this VM's speed follows its host from hour to hour.
 """
 from __future__ import annotations
 
@@ -156,6 +158,7 @@ def timed_python(code: str, runs: int) -> float:
 
 
 def imports(runs: int) -> None:
+    print(f"host probe: {host_probe():.3f} s (fixed workload; compare runs by it)")
     base = timed_python("pass", runs)
     smk = timed_python("import snakemake.script", runs)
     print(f"fresh interpreter {base:.3f} s; + import snakemake.script {smk:.3f} s (min of {runs})\n")
@@ -198,8 +201,41 @@ def planned_jobs(text: str) -> dict[str, int]:
     return counts
 
 
+def host_probe() -> float:
+    """Seconds for a fixed workload (a Python loop and 2 000 eigenproblems of 21 x 21), best of 3.
+
+    The virtual machine's speed follows its host: the same workload took 3-4x longer in some
+    hours than in others. Printed before and after a measurement, it says whether two runs of
+    this command are comparable."""
+    import numpy as np
+
+    a = np.random.default_rng(0).standard_normal((21, 21))
+    a = a + a.T
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        acc = 0.0
+        for k in range(200_000):
+            acc += k * 1e-9
+        for _ in range(2_000):
+            np.linalg.eigvalsh(a)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def snakemake_floor(cores: int) -> float:
+    """Wall time of ``snakemake --cores N`` with nothing to do on a one-rule Snakefile: what any
+    no-op costs on this machine before the workflow's own parsing and DAG."""
+    with tempfile.TemporaryDirectory(prefix="granular_wsl_floor_") as d:
+        (Path(d) / "a.txt").write_text("a\n")
+        (Path(d) / "Snakefile").write_text('rule all:\n    input: "a.txt"\n')
+        _run(["--cores", str(cores), "--quiet"], Path(d))
+        return min(_run(["--cores", str(cores), "--quiet"], Path(d))[0] for _ in range(3))
+
+
 def loop(chain: str, cores: int, keep: bool) -> None:
     work = Path(tempfile.mkdtemp(prefix="granular_wsl_loop_"))
+    probe0 = host_probe()
     try:
         _copy_tree(work)
         with open(work / "config.yaml") as f:
@@ -216,8 +252,12 @@ def loop(chain: str, cores: int, keep: bool) -> None:
         _, dry = _run(["--cores", str(cores), "-n", "--configfile", "config.yaml", str(overlay.name)], work)
         plan = planned_jobs(dry)
         changed, _ = _run(["--cores", str(cores), "--quiet", "--configfile", "config.yaml", str(overlay.name)], work)
+        noop2, _ = _run(["--cores", str(cores), "--quiet"], work)
+        floor = snakemake_floor(cores)
+        probe1 = host_probe()
+        print(f"host probe: {probe0:.3f} s before, {probe1:.3f} s after (fixed workload; compare runs by it)")
         print(f"clean run: {clean:.1f} s wall on {cores} cores")
-        print(f"no-op rerun: {noop:.2f} s")
+        print(f"no-op rerun: {noop:.2f} s, again {noop2:.2f} s (Snakemake on a one-rule Snakefile: {floor:.2f} s)")
         print(f"chain {chain!r}, contact {i + 1}: {cfg['chains'][chain]['angles_deg'][i]} -> {angles[i]} deg: "
               f"{sum(v for k, v in plan.items() if k != 'all')} jobs rerun in {changed:.1f} s: "
               + ", ".join(f"{k} x{v}" for k, v in plan.items() if k != "all"))

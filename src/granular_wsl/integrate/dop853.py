@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
 from ..physics.motion import Model, velocity_scale
+from . import tableau
 from ._dop853_stages import (
     dense_coefficients,
     error_estimates,
@@ -56,7 +57,6 @@ from .compiled import (
     finish_run,
     rhs_any,
 )
-from . import tableau
 from .tableau import N_STAGES, N_STAGES_EXTENDED
 
 

@@ -12,9 +12,9 @@ from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
 from ..physics.linear import eigenmodes
 from ..physics.motion import Model
+from . import tableau
 from .base import SimulationError, Solver
 from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, STIFF_METHOD
-from . import tableau
 from .tableau import N_STAGES
 
 # Stability limits of the explicit DOP853 stability polynomial (computed by

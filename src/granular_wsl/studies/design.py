@@ -94,6 +94,15 @@ def angle_for_stiffness(k_N_per_m: float, material: Material, precompression_N: 
     return float(scipy.optimize.brentq(residual, ALPHA_MIN_DEG, 90.0, xtol=1e-13, rtol=1e-14, maxiter=200))
 
 
+@functools.lru_cache(maxsize=1 << 16)
+def _cached_angle_for_stiffness(k_N_per_m: float, material: Material, precompression_N: float,
+                                model: Eccentricity) -> float:
+    """``angle_for_stiffness`` remembered per (k, material, F0, model): the cells of the designs of
+    a grid search share their target stiffnesses (every graded/soft variant of one f_b profile has
+    the same ones), and each root costs ~15 evaluations of Eq. (2)."""
+    return angle_for_stiffness(k_N_per_m, material, precompression_N, model)
+
+
 def stiffness_for_band_edge(f_b_hz: ArrayLike, mass: float) -> NDArray[np.float64]:
     """Hard stiffness k_h = m (2 pi f_b)^2 / 2 giving lower optical edge f_b (inverse Eq. 6)."""
     f = np.asarray(f_b_hz, dtype=float)
@@ -202,8 +211,12 @@ def design_angles(spec: DesignSpec, material: Material, precompression_N: float,
                 f"designs.{spec.name}: target f_b = {f_b[c - 1]:.6g} Hz in cell {c} needs "
                 f"k_h = {k:.6g} N/m, softer than the soft contacts ({k_s:.6g} N/m at "
                 f"{spec.soft_angle_deg} deg); Eq. (6) needs k_s <= k_h. Fix: raise f_b there.")
-        angles[j] = angle_for_stiffness(k, material, precompression_N, model,
-                                        key=f"designs.{spec.name} cell {c} (contact {j + 1})")
+        try:
+            angles[j] = _cached_angle_for_stiffness(float(k), material, float(precompression_N), model)
+        except ValueError:  # the same call again, for the message naming the design, cell and contact
+            angle_for_stiffness(k, material, precompression_N, model,
+                                key=f"designs.{spec.name} cell {c} (contact {j + 1})")
+            raise
     return round_angles(angles, spec.angle_resolution_deg) if rounded else angles
 
 

@@ -156,3 +156,18 @@ def test_band_edge_gradient_of_linear_design() -> None:
     chain = design_chain(DesignSpec("t", "linear", 20e3, 17.3e3), MAT, F0, BND)
     assert band_edge_gradient(chain, 1, 21) == pytest.approx(300.0, rel=1e-9)  # 2.7 kHz over 9 steps
     assert band_edge_gradient(chain, 10, 21) == pytest.approx(300.0, rel=1e-9)
+
+
+def test_remembered_roots_equal_fresh_ones_and_errors_name_the_cell() -> None:
+    """design_angles remembers each target stiffness's root (a grid search reuses them): the angles
+    equal those of a fresh angle_for_stiffness bit for bit, and an unreachable target still names
+    the design, its cell and its contact."""
+    spec = DesignSpec("t", "linear", 21e3, 17e3, graded_contacts="odd", angle_resolution_deg=None)
+    fresh = np.full(spec.n_contacts, 90.0)
+    for j, k in zip(spec.graded_index, stiffness_for_band_edge(spec.target_f_b_hz(), MAT.mass)):
+        fresh[j] = angle_for_stiffness(k, MAT, F0)
+    for _ in range(2):  # the second call takes the remembered roots
+        assert np.array_equal(design_angles(spec, MAT, F0, rounded=False), fresh)
+    unreachable = DesignSpec("too_stiff", "linear", 21e3, 2e6, graded_contacts="odd")
+    with pytest.raises(ValueError, match=r"designs\.too_stiff cell 3 \(contact 5\): got k = .*Fix: lower the target"):
+        design_angles(unreachable, MAT, F0)
