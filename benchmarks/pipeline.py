@@ -244,6 +244,7 @@ def loop(chain: str, cores: int, keep: bool) -> None:
             sys.exit(f"pipeline.py: --chain {chain!r} is not a chain of config.yaml ({sorted(cfg['chains'])})")
         clean, _ = _run(["--cores", str(cores), "--quiet"], work)
         noop, _ = _run(["--cores", str(cores), "--quiet"], work)
+        noop2, _ = _run(["--cores", str(cores), "--quiet"], work)
         angles = list(cfg["chains"][chain]["angles_deg"])
         i = next(k for k, a in enumerate(angles) if a < 90.0)
         angles[i] = float(angles[i]) + 0.5
@@ -252,7 +253,6 @@ def loop(chain: str, cores: int, keep: bool) -> None:
         _, dry = _run(["--cores", str(cores), "-n", "--configfile", "config.yaml", str(overlay.name)], work)
         plan = planned_jobs(dry)
         changed, _ = _run(["--cores", str(cores), "--quiet", "--configfile", "config.yaml", str(overlay.name)], work)
-        noop2, _ = _run(["--cores", str(cores), "--quiet"], work)
         floor = snakemake_floor(cores)
         probe1 = host_probe()
         print(f"host probe: {probe0:.3f} s before, {probe1:.3f} s after (fixed workload; compare runs by it)")
