@@ -29,6 +29,7 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numba  # noqa: E402
+import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from granular_wsl.analysis.wsl import WSLCriteria  # noqa: E402
@@ -36,8 +37,6 @@ from granular_wsl.integrate import Solver  # noqa: E402
 from granular_wsl.physics.excitation import GaussianPulse  # noqa: E402
 from granular_wsl.physics.motion import Model  # noqa: E402
 from granular_wsl.physics.params import Boundary, Material  # noqa: E402
-import pandas as pd  # noqa: E402
-
 from granular_wsl.pipeline.io import read_csv, write_csv  # noqa: E402
 from granular_wsl.studies import monte_carlo as mc  # noqa: E402
 

@@ -304,7 +304,6 @@ def main() -> None:
           f"load average {os.getloadavg()[0]:.1f} (shared machine: times vary with the load)")
 
     chain, exc, model = paper_problem(DURATION)
-    n = chain.n_particles
 
     def ours_run(tol):
         sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", tol, tol), DURATION)
@@ -525,7 +524,7 @@ def run_batch(model, dfns, rounds, n_threads, single):
         (v, steps, n_rhs), c, w = timed(lambda: m.run(m.tol))
         m.cpu.append(c)
         m.wall.append(w)
-        m.err = err_rows((lambda r: v[r]) if layout == "mtn" else (lambda r: v[:, r]), pick)
+        m.err = err_rows((lambda r, v=v: v[r]) if layout == "mtn" else (lambda r, v=v: v[:, r]), pick)
         m.steps, m.n_rhs = steps, n_rhs
         del v
     print(f"timing: up to {rounds} interleaved rounds (one for runs over 20 s)")
