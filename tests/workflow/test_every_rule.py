@@ -316,3 +316,15 @@ def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run):
     # and the unchanged config plans nothing
     res = snakemake(run, "-n", "--cores", "2", *TARGETS)
     assert res.returncode == 0 and planned_jobs(res.stdout + res.stderr) == set(), res.stdout[-2000:]
+
+
+def test_editing_a_description_reruns_nothing(run):
+    # descriptions are text for people (no output carries them): new descriptions for every design
+    # (searched, fitted, rounded) plan no job, where they used to rerun the design searches
+    with open(run / "config.yaml") as f:
+        designs = yaml.safe_load(f)["designs"]
+    overlay = {"designs": {d: {"description": f"edited description of {d}"} for d in designs}}
+    (run / "descriptions.yaml").write_text(yaml.safe_dump(overlay))
+    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", "descriptions.yaml")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert planned_jobs(res.stdout + res.stderr) == set(), res.stdout[-2000:]

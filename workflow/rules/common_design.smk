@@ -2,9 +2,15 @@
 from granular_wsl.studies.design_fit import fit_source, fitted_keys, resolve_design, search_source
 
 
+def job_settings(design):
+    """A design's settings as a job parameter: without its description, which is text for people
+    (no output carries it), so that editing a description reruns no job."""
+    return {k: v for k, v in design.items() if k != "description"}
+
+
 def design_settings(wildcards):
     """Config settings of one design (based_on parents merged; fitted keys come from its fit file)."""
-    return resolve_design(config["designs"], wildcards.chain)
+    return job_settings(resolve_design(config["designs"], wildcards.chain))
 
 
 def _fit_file(design):
@@ -45,7 +51,7 @@ def bloch_scene_params(wildcards):
 
 def bloch_designs(wildcards):
     """Config settings of the bloch scenes' chains (those that are designs)."""
-    return {scene(s)["chain"]: resolve_design(config["designs"], scene(s)["chain"])
+    return {scene(s)["chain"]: job_settings(resolve_design(config["designs"], scene(s)["chain"]))
             for s in bloch_scenes() if scene(s)["chain"] in DESIGNS}
 
 
@@ -61,7 +67,8 @@ def fig5_scenes(kind):
 
 
 def fig5_provenance(wildcards):
-    return {"designs": config["designs"], "scenes": {s: scene(s) for s in scenes_with("fig5")}}
+    return {"designs": {d: job_settings(v) for d, v in config["designs"].items()},
+            "scenes": {s: scene(s) for s in scenes_with("fig5")}}
 
 
 DESIGNS_SEARCHED = [d for d in DESIGNS if "search" in config["designs"][d]]

@@ -35,4 +35,4 @@ def robust_fits(wildcards):
 
 def robust_designs(wildcards):
     """Resolved settings (based_on merged) of each robust-design family."""
-    return {f: resolve_design(config["designs"], f) for f in ROBUST_FAMILIES}
+    return {f: job_settings(resolve_design(config["designs"], f)) for f in ROBUST_FAMILIES}
