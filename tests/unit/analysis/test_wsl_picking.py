@@ -2,11 +2,17 @@
 in the optical band of Eq. (6), participation number <= 4, largest weight not at an end."""
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
 
-from granular_wsl.analysis.wsl import pick_wsl_from_modes
-from granular_wsl.physics.chain import local_band_edges
+import numpy as np
+import yaml
+
+from granular_wsl.analysis.wsl import optical_band, pick_wsl_from_modes
+from granular_wsl.physics.chain import build_chain, local_band_edges
 from granular_wsl.physics.linear import eigenmodes
+from granular_wsl.physics.params import Boundary, Material
+
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _criteria(paper_chain):
@@ -42,3 +48,21 @@ def test_the_criteria_exclude_something(paper_chain):
     f = [labelled[w].freq_hz for w in ("WSL1", "WSL2", "WSL3")]
     assert f[0] > f[1] > f[2]
     assert all(labelled[w].participation <= 4.0 for w in labelled)
+
+
+
+def test_optical_band_is_lowest_f_b_to_highest_f_c():
+    # the band where WSLs are looked for: from the lowest optical bottom to the highest optical
+    # top of the disjoint unit cells (Eq. 6, written out as in _criteria). The paper's chain is
+    # built from config.yaml as written, without the config's own checks (which use this band).
+    with open(ROOT / "config.yaml") as f:
+        cfg = yaml.safe_load(f)
+    chain = build_chain("paper", cfg["chains"]["paper"]["angles_deg"], Material.from_config(cfg["material"]),
+                        float(cfg["precompression_N"]), Boundary.from_config(cfg["boundary"]))
+    k, m = chain.k, chain.mass
+    cells = np.arange(0, k.size - 1, 2)
+    ks, kh = np.minimum(k[cells], k[cells + 1]), np.maximum(k[cells], k[cells + 1])
+    f_b, f_c = np.sqrt(2 * kh / m) / (2 * np.pi), np.sqrt(2 * (ks + kh) / m) / (2 * np.pi)
+    assert f_b.max() > 1.01 * f_b.min()  # graded: the band's ends are not every cell's
+    lo, hi = optical_band(local_band_edges(chain))
+    np.testing.assert_allclose([lo, hi], [f_b.min(), f_c.max()], rtol=1e-12)
