@@ -144,6 +144,9 @@ scenes:
       kind: chirp
       sweep_s: 0.02
       amplitude: {max_force_N: 0.55}
+      # so damped a chain needs 0.12 mm of drive (56x the smallest static overlap) for 0.55 N in the
+      # linear estimate: contacts open and the wall sees ~124 N. That is what the printed tau gives.
+      strongly_nonlinear: true
     duration_s: 0.04
     products: [psd, wsl_peaks]
   chirp_linearised:

@@ -100,26 +100,39 @@ def default_of(node: dict[str, Any]) -> str:
     return f"`{yaml.safe_dump(d, default_flow_style=True, width=10**6).strip().removesuffix('...').strip()}`"
 
 
-def rows(node: dict[str, Any], path: str, required: bool, out: list[str]) -> None:
+def rows(node: dict[str, Any], path: str, required: bool, out: list[str], tag: str = "") -> None:
+    """Table rows of ``node`` and its keys; ``tag`` follows each key (e.g. which excitation kind has it)."""
     node = resolve(node)
     desc = note_links(cell(node.get("description", "")))
     kind = type_of(node)
     is_object = node.get("type") == "object" or "properties" in node
     if path and not (is_object and "." not in path):  # a section's own row repeats its heading
         req = "yes" if required else ""
-        out.append(f"| `{path}` | {cell(kind)} | {cell(bounds(node))} | {default_of(node)} | {req} | {desc} |")
+        out.append(f"| `{path}`{tag} | {cell(kind)} | {cell(bounds(node))} | {default_of(node)} | {req} | {desc} |")
     items = node.get("items")
     if node.get("type") == "array" and isinstance(items, dict) and "properties" in resolve(items):
-        rows(items, f"{path}[]", False, out)
+        rows(items, f"{path}[]", False, out, tag)
         return
     if not is_object:
         return
     need = set(node.get("required", []))
     for key, child in (node.get("properties") or {}).items():
-        rows(child, f"{path}.{key}" if path else key, key in need, out)
+        rows(child, f"{path}.{key}" if path else key, key in need, out, tag)
+    branches = []  # keys of one kind: {if: {properties: {kind: {const: K}}}, then: {properties: ...}}
+    for branch in node.get("allOf") or []:
+        cond = (branch.get("if") or {}).get("properties") or {}
+        tag = next((f" ({k} `{v['const']}`)" for k, v in cond.items() if "const" in v), "")
+        then = branch.get("then") or {}
+        own = {k: v for k, v in (then.get("properties") or {}).items() if k not in (node.get("properties") or {})}
+        branches.append((tag, own, set(then.get("required", []))))
+    common = set.intersection(*(set(own) for _, own, _ in branches)) if branches else set()
+    for n, (tag, own, req) in enumerate(branches):
+        for key, child in own.items():
+            if key not in common or n == 0:
+                rows(child, f"{path}.{key}", key in req or key in need, out, "" if key in common else tag)
     extra = node.get("additionalProperties")
     if isinstance(extra, dict):
-        rows(extra, f"{path}.<name>", False, out)
+        rows(extra, f"{path}.<name>", False, out, tag)
 
 
 def render() -> str:

@@ -8,10 +8,12 @@ end to end through the Snakemake CLI in a private copy of the workflow, both as 
 from __future__ import annotations
 
 import copy
+import itertools
 from pathlib import Path
 from typing import Any, Callable
 
 import pytest
+import yaml
 from wfcopy import (
     SCHEMA,
     TINY_TARGETS,
@@ -133,7 +135,76 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
      "scenes.tiny_chirp.psd.t_start_s", "0.01", "Allowed: 0 <= t_start_s < 0.003"),
     ("one_angle", setting("chains.tiny", {"angles_deg": [40.0]}),
      "chains.tiny.angles_deg", "got [40.0] (1 item)", "needs at least 2 items. Fix: give at least 2 items"),
+    # --- checks that lived in .smk files (Snakemake refused them, the config command line did not)
+    ("sweeps_chain_unknown", setting("sweeps.chain", "papr"), "sweeps.chain", "'papr'", "Fix: use one of"),
+    ("mc_batch_size_zero", setting("sweeps.angle_tolerance.default.batch_size", 0),
+     "sweeps.angle_tolerance.default.batch_size", "got 0", "must be >= 1"),
+    ("mc_solver_not_batchable", setting("sweeps.angle_tolerance.solver.method", "RK45"),
+     "sweeps.angle_tolerance.solver.method", "'RK45'", "Fix: use one of those"),
+    ("calibration_half_width_not_swept", setting("calibration.angle_half_width_deg", 0.7),
+     "calibration.angle_half_width_deg", "got 0.7", "Fix: add it there"),
+    ("claims_scene_unknown", setting("claims.scene", "chrip"), "claims.scene", "'chrip'", "Fix: use one of"),
+    ("sensitivity_chain_unknown", setting("sensitivity.chains", {"papr": {"bo_scene": None}}),
+     "sensitivity.chains.papr", "not a configured chain", "Fix: use one of"),
+    ("bo_scene_not_gmsp", setting("sensitivity.chains", {"paper": {"bo_scene": "chirp"}}),
+     "sensitivity.chains.paper.bo_scene", "'chirp'", "must be a GMSP scene"),
+    ("budget_scene_not_gmsp", setting("sensitivity.budgets", {"chirp": {"targets": {"bo_period_s": {"relative": 0.05}}}}),
+     "sensitivity.budgets.chirp", "not a GMSP scene", "Fix: use one of"),
+    ("robust_family_not_searched", setting("sensitivity.robust_design.families", ["linear_r03"]),
+     "sensitivity.robust_design.families", "'linear_r03'", "Fix: use one of"),
+    ("robust_seeds_equal", setting("sensitivity.robust_design.screen_seed", 15),
+     "sensitivity.robust_design", "both 15", "give them different values"),
+    ("recordings_folder_without_manifest", both(setting("scenes.tiny_chirp.products", ["psd", "wsl_peaks", "experiment"]),
+                                                setting("experiment", {"recordings": {"tiny_chirp": "/nonexistent/lab"}})),
+     "experiment.recordings.tiny_chirp", "/nonexistent/lab/manifest.csv", "Fix: correct the folder"),
+    # --- a drive is reachable or refused (issue 21, group 2)
+    ("force_target_unreachable_196_particles", both(
+        setting("chains.long", {"angles_deg": [90.0, 40.0] * 97 + [90.0]}),
+        setting("scenes.tiny_chirp.chain", "long"),
+        setting("scenes.tiny_chirp.excitation.amplitude", {"max_force_N": 0.55})),
+     "scenes.tiny_chirp.excitation.amplitude.max_force_N", "the record is 0.003 s and the wave needs at least",
+     "Fix: a duration_s of at least"),
+    ("drive_past_the_static_overlap", setting("scenes.tiny_pulse.excitation.amplitude", {"displacement_m": 1.0e-6}),
+     "scenes.tiny_pulse.excitation.amplitude", "1e-06 m", "strongly_nonlinear: true"),
+    # --- the validity domain (groups 3 and 7)
+    ("static_overlap_beyond_hertz", setting("scenes.tiny_chirp.precompression_N", 1.0e4),
+     "scenes.tiny_chirp (chain 'tiny'", "static overlap at F0 = 10000 N", "lower precompression_N to <="),
+    ("angle_below_the_ellipse_bound", setting("chains.tiny.angles_deg", [90.0, 0.5, 90.0, 40.0]),
+     "chains.tiny: contact 2 at 0.5 deg", "longer than the cylinder height", "raise the angle to >= 1.49 deg"),
+    ("sampling_below_nyquist", setting("scenes.tiny_chirp.solver.dt_sample_s", 1.0e-4),
+     "scenes.tiny_chirp.solver.dt_sample_s = 0.0001", "Nyquist frequency 5000 Hz", "Fix: dt_sample_s <="),
+    ("psd_range_below_the_band", setting("scenes.tiny_chirp.psd", {"f_max_hz": 1.0e4}),
+     "scenes.tiny_chirp.psd.f_max_hz = 10000", "reaches 30000 Hz", "Fix: f_max_hz >= 30000"),
+    ("pulse_longer_than_the_record", setting("scenes.tiny_pulse.excitation.fwhm_s", 1.0e-2),
+     "scenes.tiny_pulse.excitation", "fwhm_s = 0.01", "Fix: make duration_s >="),
+    ("taper_over_half_the_sweep", setting("scenes.tiny_chirp.excitation.taper_s", 1.5e-3),
+     "scenes.tiny_chirp.excitation.taper_s = 0.0015", "sweep_s = 0.002", "shorten taper_s or lengthen sweep_s"),
+    ("duration_in_ms_typed_as_s", setting("scenes.chirp.duration_s", 40.0),
+     "scenes.chirp.duration_s = 40 s", "GB", "duration_s is in seconds: 0.04 for 40 ms"),
+    ("chirp_key_on_a_gmsp_scene", setting("scenes.tiny_pulse.excitation.sweep_s", 0.002),
+     "in scenes.tiny_pulse.excitation", "'sweep_s'", "correct the spelling or remove the key"),
+    ("gmsp_key_on_a_chirp_scene", setting("scenes.tiny_chirp.excitation.fwhm_s", 8.2e-4),
+     "in scenes.tiny_chirp.excitation", "'fwhm_s'", "correct the spelling or remove the key"),
+    ("figures_psd_scene_typo", setting("figures.psd_scene", "chrip"), "figures.psd_scene", "'chrip'",
+     "Fix: name one of them"),
+    ("figures_chain_typo", setting("figures.chain", "papr"), "figures.chain", "'papr'", "Fix: name one of them"),
+    ("figures_spacetime_scene_typo", setting("figures.spacetime", [{"scene": "pulse_wsl3", "label": "WSL1"}]),
+     "figures.spacetime[0].scene", "'pulse_wsl3'", "Fix: name one of them"),
+    ("noise_sweep_scene_without_wsl_peaks", setting("experiment.noise_sweep", {"scene": "pulse_wsl1"}),
+     "experiment.noise_sweep.scene", "'pulse_wsl1'", "Fix: name one of them"),
+    ("stiff_wall_with_an_explicit_method", both(setting("scenes.tiny_chirp.boundary", {"k_wall_N_per_m": 1.0e12}),
+                                                setting("scenes.tiny_chirp.solver.method", "dop853-numba")),
+     "scenes.tiny_chirp.solver.method", "'dop853-numba' is explicit but the problem is stiff", "'radau-numba'"),
 ]
+
+#: the memory the catalogue's checks compare with (16 GB: the ~14 GB of `duration_s: 40` on the
+#: paper's chain is refused on any machine the catalogue runs on)
+MEMORY_BYTES = "16e9"
+
+
+@pytest.fixture(autouse=True)
+def _memory(monkeypatch):
+    monkeypatch.setenv("GRANULAR_WSL_MEMORY_BYTES", MEMORY_BYTES)
 
 
 def _message(mutate: Callable[[dict[str, Any]], None]) -> str:
@@ -263,3 +334,44 @@ def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
     assert "sweeps.full_size: got 'maybe'" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="no such file"):
         check_files([tmp_path / "missing.yaml"], base)
+
+
+# ------------------------------------------------------------------------------------ one gate
+def test_no_config_check_lives_in_a_rule_file():
+    """The rule files stop a run only through the gate (pipeline.config) and on command-line
+    targets: no check of their own, so the config command line refuses what Snakemake refuses."""
+    rules = Path(__file__).resolve().parents[2] / "workflow" / "rules"
+    exits = {f.name: f.read_text().count("sys.exit(") for f in rules.glob("*.smk")}
+    assert {k: v for k, v in exits.items() if v} == {"common.smk": 4}, exits
+    text = (rules / "common.smk").read_text()
+    for call in ("merge_files(", "validate_config(", "unknown_target_problems(", "the report needs the outputs"):
+        assert call in text
+
+
+def _gate_message(text: str) -> str:
+    """The gate's message: from 'granular-wsl: invalid configuration' to the end of its list."""
+    start = text.index("granular-wsl: invalid configuration")
+    lines = text[start:].splitlines()
+    return "\n".join([lines[0], *itertools.takewhile(lambda line: line.startswith("  - "), lines[1:])])
+
+
+@pytest.mark.slow
+def test_command_line_and_snakemake_refuse_the_same_configs(tmp_path):
+    """Every case of the catalogue, in one workflow copy: `python -m granular_wsl.pipeline.config`
+    and `snakemake -n` both exit non-zero with the same message, and no job starts."""
+    import subprocess
+    import sys
+
+    wd = workflow_copy(tmp_path / "wf")
+    diffs = []
+    for name, mutate, *_ in CASES:
+        (wd / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
+        cli = subprocess.run([sys.executable, "-m", "granular_wsl.pipeline.config"], cwd=wd, capture_output=True,
+                             text=True, timeout=120)
+        smk = snakemake(wd, "-n", *TINY_TARGETS, timeout=180)
+        if cli.returncode == 0 or smk.returncode == 0:
+            diffs.append(f"{name}: exit {cli.returncode} (config CLI) / {smk.returncode} (snakemake)")
+        elif _gate_message(cli.stderr) != _gate_message(smk.stdout + smk.stderr):
+            diffs.append(f"{name}:\n{_gate_message(cli.stderr)}\n  !=\n{_gate_message(smk.stdout + smk.stderr)}")
+    assert not diffs, "\n".join(diffs)
+    assert result_files(wd) == [] and not (wd / "logs").exists()

@@ -1,6 +1,7 @@
 # Getters of the experiment and figures stages (kept apart from the rules, as snakemake --lint asks).
 # Included by experiment.smk.
-from granular_wsl.pipeline.recordings import RecordingError, recording_files
+from granular_wsl.pipeline.recordings import recording_files
+from granular_wsl.pipeline.scene import paper_comparison
 
 
 def ldv_settings(wildcards):
@@ -13,14 +14,11 @@ def ldv_real_folder(scene_name):
     return (config["experiment"].get("recordings") or {}).get(scene_name)
 
 
-# Every file a configured recordings folder's manifest names, read once before any job runs: a
-# missing or malformed manifest stops here with the reader's message; each file is an input of
-# rule experiment, so editing any recording reruns it.
-try:
-    _LDV_FILES = {s: [str(p) for p in recording_files(os.path.join(d, "manifest.csv"))]
-                  for s, d in (config["experiment"].get("recordings") or {}).items()}
-except RecordingError as err:
-    sys.exit(f"granular-wsl: experiment.recordings: {err}")
+# Every file a configured recordings folder's manifest names, read once before any job runs (a
+# missing or malformed manifest is refused by the config check, pipeline.checks); each file is an
+# input of rule experiment, so editing any recording reruns it.
+_LDV_FILES = {s: [str(p) for p in recording_files(os.path.join(d, "manifest.csv"))]
+              for s, d in (config["experiment"].get("recordings") or {}).items()}
 
 
 def ldv_manifest(wildcards):
@@ -56,6 +54,12 @@ def sweep_scene_settings(wildcards):
 
 def comparison_scenes():
     return [s for s in scenes_with("experiment") if "wsl_peaks" in scene(s)["products"]]
+
+
+def comparison_paper(wildcards):
+    """Per comparison scene: whether the paper's numbers apply beside it, and why (pipeline.scene.paper_comparison)."""
+    return {s: paper_comparison(scene(s), (config["chains"].get(scene(s)["chain"]) or {}).get("angles_deg"),
+                                os.path.join(workflow.basedir, "data_ref")) for s in comparison_scenes()}
 
 
 def _experiment_products(s):

@@ -6,48 +6,6 @@ from snakemake.utils import Paramspace
 SWEEPS = config["sweeps"]
 _GRID = "full" if SWEEPS["full_size"] else "default"
 
-
-def _studies_check():
-    """Semantic checks of the sweeps/calibration/claims sections, before any job runs."""
-    problems = []
-    ch = SWEEPS["chain"]
-    sc = config["claims"]["scene"]
-    if ch is not None and ch not in config["chains"]:
-        problems.append(f"sweeps.chain: got {ch!r}; not a configured chain. Fix: use one of {sorted(config['chains'])}, "
-                        "or null to turn the studies off.")
-    elif ch is not None:
-        amin = min(config["chains"][ch]["angles_deg"])
-        for hw in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
-            if hw >= amin:
-                problems.append(f"sweeps.angle_tolerance.{_GRID}.half_widths_deg: got {hw!r}; must be below the "
-                                f"smallest contact angle of chain {ch!r} ({amin} deg), else it crosses 0 (line contact). "
-                                "Fix: lower it.")
-        at = SWEEPS["angle_tolerance"]
-        for key, low, fix in (("n_samples", 2, "a standard deviation needs two chains"),
-                              ("batch_size", 1, "each job runs at least one chain"),
-                              ("nonlinear_every", 0, "0 turns the nonlinear check off")):
-            v = at[_GRID][key]
-            if v < low:
-                problems.append(f"sweeps.angle_tolerance.{_GRID}.{key}: got {v!r}; must be >= {low} ({fix}). Fix: raise it.")
-        m = at["solver"]["method"]
-        if m not in ("dop853-numba", "auto"):
-            problems.append(f"sweeps.angle_tolerance.solver.method: got {m!r}; the Monte Carlo runs its nonlinear chains "
-                            "through integrate.simulate_batch, which takes dop853-numba or auto. Fix: use one of those.")
-        hw = config["calibration"]["angle_half_width_deg"]
-        if hw not in SWEEPS["angle_tolerance"][_GRID]["half_widths_deg"]:
-            problems.append(f"calibration.angle_half_width_deg: got {hw!r}; not in sweeps.angle_tolerance.{_GRID}."
-                            "half_widths_deg. Fix: add it there or pick one of them.")
-    if sc is not None and sc not in config["scenes"]:
-        problems.append(f"claims.scene: got {sc!r}; not a configured scene. Fix: use one of {sorted(config['scenes'])}.")
-    elif sc is not None and ch is None:
-        problems.append(f"claims.scene: got {sc!r} but sweeps.chain is null; the claim audit reads the sweeps and the "
-                        "calibration. Fix: set sweeps.chain (e.g. paper) or claims.scene: null.")
-    if problems:
-        sys.exit("granular-wsl: config error(s):\n  - " + "\n  - ".join(problems))
-
-
-_studies_check()
-
 _ANGLE = SWEEPS["angle_tolerance"][_GRID]
 #: jobs per half-width of the angle-tolerance Monte Carlo: ceil(n_samples / batch_size)
 ANGLE_BATCHES = -(-_ANGLE["n_samples"] // _ANGLE["batch_size"]) if _ANGLE["batch_size"] >= 1 else 1

@@ -63,6 +63,7 @@ rule experiment_vs_simulation:
         code=CODE["studies"],
         scenes=lambda w: comparison_scenes(),
         sources=lambda w: {s: ("real" if ldv_real_folder(s) else "synthetic") for s in comparison_scenes()},
+        paper_comparison=comparison_paper,
         match_rel_distance=config["experiment"]["match_rel_distance"],
     log:
         "logs/experiment_vs_simulation.log",

@@ -70,7 +70,7 @@ properties:
     default: {}
     description: Sweep of the noise level to find where WSL peak picking fails.
     properties:
-      scene: {type: string, default: chirp, description: "Scene whose simulation is measured (needs wsl_peaks)."}
+      scene: {type: [string, "null"], default: null, description: "Scene whose simulation is measured (needs the product wsl_peaks; config.yaml names the paper's chirp); null: no noise sweep. Another scene is refused."}
       snr_db:
         type: array
         minItems: 2

@@ -4,9 +4,9 @@ additionalProperties: false
 default: {}
 description: Paper figures (granular_wsl.plotting); every figure is written as PNG and PDF.
 properties:
-  chain: {type: string, default: paper, description: "Chain of Figs. 1e and 2b (its angles, its band edges)."}
-  dimer_chain: {type: string, default: dimer, description: "Uniform dimer chain whose k_s, k_h give the Bloch dispersion of Fig. 2a."}
-  psd_scene: {type: string, default: chirp, description: "Chirp scene of Fig. 3 (needs products psd, wsl_peaks, experiment)."}
+  chain: {type: [string, "null"], default: null, description: "Chain (under chains:) of Figs. 1e and 2b (its angles, its band edges); null: no Figs. 1e, 2. A name that is not a chain is refused."}
+  dimer_chain: {type: [string, "null"], default: null, description: "Uniform dimer chain (alternating two angles) whose k_s, k_h give the Bloch dispersion of Fig. 2a; null: no Fig. 2. Needs figures.chain."}
+  psd_scene: {type: [string, "null"], default: null, description: "Chirp scene of Fig. 3 (needs products psd, wsl_peaks, experiment); null: no Figs. 3, 4. A scene without those products is refused."}
   f_range_hz:
     type: array
     items: {type: number, minimum: 0}
@@ -26,8 +26,8 @@ properties:
     description: WSLs whose mode shapes make Figs. 3c-d.
   spacetime:
     type: array
-    default: [{scene: pulse_wsl1, label: WSL1}, {scene: pulse_wsl2, label: WSL2}]
-    description: Rows of Fig. 4 - a pulse scene (products spacetime, experiment) and the WSL whose peak particles mark the localisation region.
+    default: []
+    description: Rows of Fig. 4 - a pulse scene (products spacetime, experiment) and the WSL whose peak particles mark the localisation region; [] - no Fig. 4 (config.yaml names the paper's pulse_wsl1 and pulse_wsl2). Drawn with Fig. 3 (needs figures.psd_scene).
     items:
       type: object
       additionalProperties: false

@@ -19,28 +19,44 @@ properties:
       (a chirp scene gives a PSD map, a gmsp scene a space-time map).
   excitation:
     type: object
-    additionalProperties: false
     required: [kind, amplitude]
+    description: "The actuator's drive. Its keys depend on kind: a key of another kind is refused, and only this kind's defaults are filled in."
     properties:
       kind: {enum: [chirp, gmsp], description: "chirp: linear chirp; gmsp: Gaussian-modulated sine pulse."}
-      amplitude:
-        type: object
-        additionalProperties: false
-        minProperties: 1
-        maxProperties: 1
-        description: "Exactly one of displacement_m (actuator amplitude) or max_force_N (target peak dynamic force on the wall sensor, linear estimate)."
-        properties:
-          displacement_m: {type: number, exclusiveMinimum: 0}
-          max_force_N: {type: number, exclusiveMinimum: 0}
-      f_start_hz: {type: number, exclusiveMinimum: 0, default: 5000.0}
-      f_end_hz: {type: number, exclusiveMinimum: 0, default: 30000.0}
-      sweep_s: {type: number, exclusiveMinimum: 0, default: 0.02, description: "Chirp sweep time, s."}
-      taper_s: {type: number, minimum: 0, default: 2.0e-4, description: "Raised-cosine ramp at both chirp ends, s."}
-      f_center_hz:
-        type: [number, string]
-        description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes."
-      fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (docs/paper_notes.md 9)."}
-      delay_s: {type: [number, "null"], default: null, description: "Envelope centre t0, s; null = 2 FWHM."}
+    allOf:
+      - if: {properties: {kind: {const: chirp}}, required: [kind]}
+        then:
+          additionalProperties: false
+          description: "A linear chirp (granular_wsl.physics.Chirp)."
+          properties:
+            kind: {const: chirp}
+            amplitude: &amplitude
+              type: object
+              additionalProperties: false
+              minProperties: 1
+              maxProperties: 1
+              description: "Exactly one of displacement_m (actuator amplitude) or max_force_N (target peak dynamic force on the wall sensor, linear estimate over the scene's record; refused when the wave cannot reach the wall within duration_s)."
+              properties:
+                displacement_m: {type: number, exclusiveMinimum: 0}
+                max_force_N: {type: number, exclusiveMinimum: 0}
+            strongly_nonlinear: &strongly_nonlinear {type: boolean, default: false, description: "true: the scene is meant to drive past the weakly nonlinear regime (a drive amplitude above 0.1 of the chain's smallest static overlap, granular_wsl.physics.motion.WEAK_DRIVE_OVERLAP_FRACTION, where contacts start to open); false: such a drive is refused before any job runs. The pipeline's own studies that drive past contact opening (sweeps.amplitude, the stability suite's large_drive case) set their drives themselves and are not scenes."}
+            f_start_hz: {type: number, exclusiveMinimum: 0, default: 5000.0, description: "Chirp start frequency, Hz."}
+            f_end_hz: {type: number, exclusiveMinimum: 0, default: 30000.0, description: "Chirp end frequency, Hz."}
+            sweep_s: {type: number, exclusiveMinimum: 0, default: 0.02, description: "Chirp sweep time, s (at most duration_s)."}
+            taper_s: {type: number, minimum: 0, default: 2.0e-4, description: "Raised-cosine ramp at both chirp ends, s (at most sweep_s / 2)."}
+      - if: {properties: {kind: {const: gmsp}}, required: [kind]}
+        then:
+          additionalProperties: false
+          description: "A Gaussian-modulated sine pulse (granular_wsl.physics.GaussianPulse)."
+          properties:
+            kind: {const: gmsp}
+            amplitude: *amplitude
+            strongly_nonlinear: *strongly_nonlinear
+            f_center_hz:
+              type: [number, string]
+              description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes (required)."
+            fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (docs/paper_notes.md 9)."}
+            delay_s: {type: [number, "null"], minimum: 0, default: null, description: "Envelope centre t0, s; null = 2 FWHM. The pulse must have ended (envelope below 1e-3 of its peak, t0 + 1.58 FWHM) within duration_s."}
   model:
     type: object
     additionalProperties: false

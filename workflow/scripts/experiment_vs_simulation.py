@@ -1,5 +1,6 @@
 """Rule experiment_vs_simulation: WSL frequencies and localisation, experiment against simulation,
-in the layout of the paper's Sec. IV A, with the paper's own numbers beside ours."""
+in the layout of the paper's Sec. IV A, with the paper's own numbers beside ours where the scene is
+the paper's system (or names paper_ref), and the reason in column paper_comparison."""
 import pandas as pd
 
 from granular_wsl.pipeline.io import read_csv, write_csv
@@ -11,8 +12,10 @@ ref = ex.paper_reference(read_csv(snakemake.input.paper))
 frames = []
 for scene, sim_csv, exp_csv in zip(snakemake.params.scenes, snakemake.input.sim, snakemake.input.exp):
     exp = read_csv(exp_csv)
+    paper = snakemake.params.paper_comparison[scene]  # the paper's numbers only beside the paper's system
     t = ex.comparison_table(ex.peaks_from_table(read_csv(sim_csv)), ex.peaks_from_table(exp),
-                            ref, float(snakemake.params.match_rel_distance))
+                            ref if paper["applies"] else None, float(snakemake.params.match_rel_distance),
+                            paper_comparison=paper["reason"])
     t.insert(0, "scene", scene)
     t.insert(1, "exp_source", snakemake.params.sources[scene])
     for col in ("recordings", "recordings_digest"):  # which files the experimental peaks came from

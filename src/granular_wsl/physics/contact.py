@@ -155,6 +155,92 @@ def contact_law_table(alphas_deg: ArrayLike, material: Material, precompression_
     return out
 
 
+#: Hertz theory treats each body as a half-space: the contact must stay small against the radius.
+#: The static overlap may be at most this fraction of R (then the contact semi-axes, ~sqrt(R delta),
+#: stay below ~0.1 R). Paper chain: delta / R = 2.4e-4 (5 deg) to 8.5e-4 (90 deg) at F0 = 100 N.
+MAX_OVERLAP_RADIUS_FRACTION = 0.01
+
+
+def effective_modulus(material: Material) -> float:
+    """E* = E / (2 (1 - nu^2)) of two identical bodies, 1/E* = 2 (1 - nu^2)/E (Johnson, Sec. 3.9), Pa."""
+    return material.youngs_modulus / (2.0 * (1.0 - material.poisson_ratio**2))
+
+
+def contact_ellipse_axes(alpha_deg: float, material: Material, force_N: float,
+                         model: Eccentricity = "approx") -> tuple[float, float]:
+    """(r1, r2): semi-major and semi-minor axes of the Hertz contact ellipse of Eq. (2) under the
+    normal force F, in m.
+
+    Hertz's pressure sqrt(1 - x^2/r1^2 - y^2/r2^2) on the ellipse of squared eccentricity m gives
+    (Johnson, *Contact Mechanics*, Sec. 3.9) A = (p0/E*) r2 (K - E) / (m r1^2),
+    B = (p0/E*) r2 ((r1/r2)^2 E - K) / (m r1^2) and F = (2/3) pi p0 r1 r2. Eq. (2) takes the
+    geometric mean of the two curvature relations (the square root of the product of its two
+    brackets); with sqrt(A B) = sin(a) / (2R) and Carlson's R_D (module docstring) this reads
+
+        r1^3 = F R sqrt(R_D(0, 1-m, 1) R_D(0, 1, 1-m)) / (pi E* sin a),      r2 = r1 sqrt(1 - m),
+
+    the overlap then being delta = 3 F K(m) / (2 pi E* r1) = (F / beta)^(2/3) (Eq. 1). At 90 deg
+    (m = 0) r1 = r2 = (3 F R / (4 E*))^(1/3), the Hertz circle of a sphere on a flat.
+    """
+    a = check_angle(alpha_deg)
+    _check_force(force_N)
+    m = eccentricity_parameter(a, model)
+    sin_a = 1.0 if a == 90.0 else math.sin(math.radians(a))
+    rd = math.sqrt(float(scipy.special.elliprd(0.0, 1.0 - m, 1.0)) * float(scipy.special.elliprd(0.0, 1.0, 1.0 - m)))
+    r1 = (force_N * material.radius * rd / (math.pi * effective_modulus(material) * sin_a)) ** (1.0 / 3.0)
+    return r1, r1 * math.sqrt(1.0 - m)
+
+
+def min_valid_angle_deg(material: Material, force_N: float, model: Eccentricity = "approx") -> float:
+    """Smallest contact angle whose Hertz ellipse (:func:`contact_ellipse_axes`) fits on the cylinder
+    at the force F: its major axis 2 r1 no longer than the cylinder height H, deg. Below it the
+    point-contact law of Eq. (2) describes a contact longer than the cylinder (at F0 = 100 N on the
+    paper's quartz cylinders, ~1.2 deg). Returns 90.0 when even the 90 deg contact is too long
+    (no angle is valid) and MIN_ANGLE_DEG when every evaluable angle fits.
+    r1 falls monotonically with the angle, so the bound is the root of 2 r1(a) = H."""
+    def excess(log_a: float) -> float:
+        return 2.0 * contact_ellipse_axes(math.exp(log_a), material, force_N, model)[0] / material.height - 1.0
+
+    lo, hi = math.log(MIN_ANGLE_DEG), math.log(90.0)
+    if excess(hi) >= 0.0:
+        return 90.0
+    if excess(lo) <= 0.0:
+        return MIN_ANGLE_DEG
+    return math.exp(scipy.optimize.brentq(excess, lo, hi, xtol=1e-10))
+
+
+def hertz_validity_problems(angles_deg: ArrayLike, material: Material, precompression_N: float,
+                            model: Eccentricity = "approx", where: str = "chain") -> list[str]:
+    """Why Eq. (1)-(2) do not hold for these contacts at the static force F0, one sentence per
+    reason (empty when they hold): a static overlap above MAX_OVERLAP_RADIUS_FRACTION of the radius,
+    or a contact ellipse longer than the cylinder height (an angle below :func:`min_valid_angle_deg`).
+    ``where`` names the chain or scene in the sentences."""
+    _check_force(precompression_N)
+    angles = np.asarray(angles_deg, dtype=float)
+    out: list[str] = []
+    limit = MAX_OVERLAP_RADIUS_FRACTION * material.radius
+    beta = {float(a): hertz_beta(float(a), material, model) for a in np.unique(angles)}
+    worst = max(beta, key=lambda a: float(static_overlap(beta[a], precompression_N)))
+    delta = float(static_overlap(beta[worst], precompression_N))
+    if delta > limit:
+        f_max = min(beta.values()) * limit**1.5
+        out.append(f"{where}: the static overlap at F0 = {precompression_N:g} N is {delta:.3g} m at {worst:g} deg, "
+                   f"{delta / material.radius:.3g} of the radius R = {material.radius:g} m; Hertz contact (Eq. 1-2) "
+                   f"needs delta <= {MAX_OVERLAP_RADIUS_FRACTION:g} R. Fix: lower precompression_N to <= {f_max:.3g} N, "
+                   "or check material.radius and material.youngs_modulus.")
+    a_min = float(np.min(angles))
+    r1, _ = contact_ellipse_axes(a_min, material, precompression_N, model)
+    if 2.0 * r1 > material.height:
+        bound = min_valid_angle_deg(material, precompression_N, model)
+        j = int(np.argmin(angles)) + 1
+        f_max = precompression_N * (material.height / (2.0 * r1)) ** 3
+        out.append(f"{where}: contact {j} at {a_min:g} deg has a Hertz contact ellipse 2 r1 = {2 * r1:.3g} m long at "
+                   f"F0 = {precompression_N:g} N, longer than the cylinder height H = {material.height:g} m: Eq. (2) "
+                   f"holds for angles >= {bound:.3g} deg here. Fix: raise the angle to >= {bound:.3g} deg, or lower "
+                   f"precompression_N to <= {f_max:.3g} N.")
+    return out
+
+
 def _check_force(precompression_N: float) -> None:
     if not (math.isfinite(precompression_N) and precompression_N > 0):
         raise ValueError(f"precompression_N must be positive and finite, got {precompression_N!r}")

@@ -27,7 +27,7 @@ import scipy
 from numpy.typing import NDArray
 
 from .chain import Chain
-from .excitation import Excitation, actuator_displacement, with_amplitude
+from .excitation import Chirp, Excitation, GaussianPulse, actuator_displacement, with_amplitude
 from .linear import max_frequency_hz, stiffness_matrix
 
 ContactModel = Literal["hertz", "linear"]
@@ -153,14 +153,69 @@ def velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
     return abs(exc.amplitude_m), omega_max
 
 
+#: a drive is weakly nonlinear (the regime of the paper's chirps and pulses) while its displacement
+#: amplitude stays below this fraction of the smallest static overlap of the chain (Hertz contacts and
+#: the actuator spring, which the actuator compresses directly): the paper's 3.8 nm drive is 1.8e-3 of
+#: its 2.1 um; a contact opens where a relative displacement reaches its overlap (ratio 1).
+WEAK_DRIVE_OVERLAP_FRACTION = 0.1
+
+
+def max_group_velocity(chain: Chain) -> float:
+    """Upper bound on the group velocity of the linearised chain (Eq. 5), particles per second:
+    sqrt(k_max / m), the long-wave speed of the uniform chain of the stiffest contact (its
+    dispersion omega = 2 sqrt(k/m) sin(q/2) has d omega/dq <= sqrt(k/m)); a softer contact anywhere
+    only slows the wave."""
+    return math.sqrt(float(np.max(chain.k)) / chain.mass)
+
+
+def drive_reference_time_s(exc: Excitation) -> float:
+    """When the drive is at full strength: the end of the chirp's taper, the GMSP's envelope peak,
+    else 0 (the earliest time, so that the arrival bound stays a lower bound), s."""
+    if isinstance(exc, Chirp):
+        return float(exc.taper_s)
+    if isinstance(exc, GaussianPulse):
+        return float(exc.t0_s)
+    return 0.0
+
+
+def wave_arrival_time_s(chain: Chain, exc: Excitation) -> float:
+    """Earliest time the drive at full strength can reach the wall: its reference time
+    (:func:`drive_reference_time_s`) plus (N - 1) / :func:`max_group_velocity`, s. A record
+    shorter than this holds (almost) no force at the wall, whatever the amplitude (paper chain,
+    chirp: 0.2 ms taper + 0.24 ms)."""
+    return drive_reference_time_s(exc) + (chain.n_particles - 1) / max_group_velocity(chain)
+
+
+def smallest_static_overlap(chain: Chain) -> float:
+    """min(delta_a, delta_j): the smallest static overlap of the actuator spring and the Hertz
+    contacts, m (the wall spring is driven only through the chain)."""
+    return float(min(chain.delta_actuator, np.min(chain.delta)))
+
+
+def check_reachable(chain: Chain, exc: Excitation, duration_s: float, key: str = "max_force_N") -> None:
+    """Raise ValueError unless a wave driven by ``exc`` reaches the wall within ``duration_s``
+    (:func:`wave_arrival_time_s`): a target wall force is then reachable; otherwise its gain would
+    be ~0 and the amplitude unbounded. ``key`` names the setting in the message."""
+    t_arr = wave_arrival_time_s(chain, exc)
+    if not duration_s >= t_arr:
+        raise ValueError(
+            f"{key}: a target force at the wall needs a record in which the drive reaches the wall, but the "
+            f"record is {duration_s:.4g} s and the wave needs at least {t_arr:.4g} s ({drive_reference_time_s(exc):.3g} s "
+            f"until the drive is at full strength, then {chain.n_particles - 1} contacts at <= "
+            f"{max_group_velocity(chain):.4g} particles/s, chain {chain.name!r}); the linear gain would be ~0 and the "
+            f"amplitude unbounded. Fix: a duration_s of at least {t_arr:.3g} s, or set the drive by displacement_m.")
+
+
 def linear_wall_force_per_metre(chain: Chain, exc: Excitation, model: Model, duration_s: float,
                                 dt_s: float = 1e-6) -> float:
     """max |F_wall| / A of the linearised, damped chain for this excitation shape (N/m).
 
     Used to set the drive amplitude from a target transmitted force (the paper's ~0.55 N,
     docs/paper_notes.md 11). Exact linear response by scipy.signal.lsim on the state space of Eq. (5)
-    with the damping term kept.
+    with the damping term kept. Refuses (ValueError, :func:`check_reachable`) a record too short
+    for the wave to reach the wall.
     """
+    check_reachable(chain, exc, duration_s)
     n = chain.n_particles
     K = stiffness_matrix(chain)
     damp = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s

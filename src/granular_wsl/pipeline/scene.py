@@ -3,7 +3,7 @@ studies layers."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -11,10 +11,17 @@ import pandas as pd
 from ..integrate import Solver
 from ..physics.chain import Chain, chain_from_table
 from ..physics.excitation import Chirp, Excitation, GaussianPulse, with_amplitude
-from ..physics.motion import Model, linear_wall_force_per_metre
+from ..physics.motion import (
+    WEAK_DRIVE_OVERLAP_FRACTION,
+    Model,
+    check_reachable,
+    linear_wall_force_per_metre,
+    smallest_static_overlap,
+)
 from ..physics.params import Boundary, Material
+from ..studies.experiment import paper_system_differences
 from ..studies.problem import Problem
-from .config import ConfigError, check_files, resolve_scene
+from .io import read_csv
 
 
 def chain_for_scene(scene: Mapping[str, Any], chain_table: pd.DataFrame) -> Chain:
@@ -52,23 +59,47 @@ def excitation_shape(scene: Mapping[str, Any], wsl_freqs: Mapping[str, float] | 
                          delay_s=e.get("delay_s"))
 
 
-def excitation_for_scene(scene: Mapping[str, Any], chain: Chain, model: Model,
-                         wsl_freqs: Mapping[str, float] | None = None) -> tuple[Excitation, dict[str, float]]:
-    """Excitation with its amplitude set: either ``amplitude.displacement_m`` or
-    ``amplitude.max_force_N``, the target peak dynamic force on the wall sensor, reached in
-    the linearised damped chain (the paper's ~0.55 N, docs/paper_notes.md 11)."""
-    shape = excitation_shape(scene, wsl_freqs)
+def drive_amplitude(scene: Mapping[str, Any], chain: Chain, model: Model, shape: Excitation) -> dict[str, float]:
+    """The displacement amplitude of the scene's drive, m, and how it was set: either
+    ``amplitude.displacement_m`` or ``amplitude.max_force_N``, the target peak dynamic force on the
+    wall sensor, reached in the linearised damped chain over the scene's record (the paper's
+    ~0.55 N, docs/paper_notes.md 11). Raises ValueError, naming the key and the fix, when the wave
+    cannot reach the wall within the record (``motion.check_reachable``) or when the amplitude
+    exceeds WEAK_DRIVE_OVERLAP_FRACTION of the chain's smallest static overlap and the scene does not
+    say ``excitation.strongly_nonlinear: true``. Returns amplitude_m, drive_overlap_ratio and, for
+    a force target, target_max_force_N and linear_gain_N_per_m."""
+    key = f"scenes.{scene['scene']}.excitation"
     amp = scene["excitation"]["amplitude"]
     info: dict[str, float] = {}
     if "displacement_m" in amp:
         a = float(amp["displacement_m"])
     else:
+        check_reachable(chain, shape, float(scene["duration_s"]), key=f"{key}.amplitude.max_force_N")
         gain = linear_wall_force_per_metre(chain, shape, model, float(scene["duration_s"]))
         a = float(amp["max_force_N"]) / gain
-        info["target_max_force_N"] = float(amp["max_force_N"])
-    info["amplitude_m"] = a
+        info.update(target_max_force_N=float(amp["max_force_N"]), linear_gain_N_per_m=gain)
+    ratio = a / smallest_static_overlap(chain)
+    if ratio > WEAK_DRIVE_OVERLAP_FRACTION and not scene["excitation"].get("strongly_nonlinear", False):
+        how = (f"max_force_N = {info['target_max_force_N']:g} N over a linear gain of {info['linear_gain_N_per_m']:.3g} "
+               "N/m" if info else "displacement_m")
+        raise ValueError(
+            f"{key}.amplitude: the drive amplitude {a:.3g} m (from {how}) is {ratio:.3g} of the smallest static overlap "
+            f"of chain {chain.name!r} ({smallest_static_overlap(chain):.3g} m, F0 = {chain.precompression_N:g} N); above "
+            f"{WEAK_DRIVE_OVERLAP_FRACTION:g} the drive leaves the weakly nonlinear regime of Eq. (5) (contacts open near 1, "
+            f"and a force target set on the linear chain no longer holds). Fix: a smaller amplitude (displacement_m <= {WEAK_DRIVE_OVERLAP_FRACTION * smallest_static_overlap(chain):.3g} m), "
+            f"or set {key}.strongly_nonlinear: true if that regime is what the scene is for.")
+    info.update(amplitude_m=a, drive_overlap_ratio=ratio)
+    return info
+
+
+def excitation_for_scene(scene: Mapping[str, Any], chain: Chain, model: Model,
+                         wsl_freqs: Mapping[str, float] | None = None) -> tuple[Excitation, dict[str, float]]:
+    """Excitation with its amplitude set (:func:`drive_amplitude`, which refuses a drive that cannot
+    reach the wall or that leaves the weakly nonlinear regime unasked) and what set it."""
+    shape = excitation_shape(scene, wsl_freqs)
+    info = drive_amplitude(scene, chain, model, shape)
     info["f_center_hz"] = float(getattr(shape, "f_center_hz", np.nan))
-    return with_amplitude(shape, a), info
+    return with_amplitude(shape, info["amplitude_m"]), info
 
 
 def verification_problem(scene: Mapping[str, Any], chain_table: pd.DataFrame, eccentricity: str,
@@ -76,27 +107,31 @@ def verification_problem(scene: Mapping[str, Any], chain_table: pd.DataFrame, ec
     """The scene as the problem of the verification studies (``studies.problem.Problem``): its
     chain rebuilt from the table's angles with the scene's material, F0, boundary and the
     contact law's eccentricity model (beta from Eq. 2, not the table's rounded copy), its model
-    and its drive at unit amplitude with the scene's amplitude rule."""
+    and its drive at unit amplitude with the scene's amplitude rule and record (the drive the
+    scene runs, used where a study's window is too short for a force target)."""
     amp = scene["excitation"]["amplitude"]
     return Problem(name=str(scene["chain"]), angles_deg=tuple(float(a) for a in chain_table["angle_deg"]),
                    material=Material.from_config(scene["material"]),
                    precompression_N=float(scene["precompression_N"]), boundary=Boundary.from_config(scene["boundary"]),
                    eccentricity=eccentricity, model=model_for_scene(scene), shape=excitation_shape(scene, wsl_freqs),
                    max_force_N=None if "max_force_N" not in amp else float(amp["max_force_N"]),
-                   displacement_m=None if "displacement_m" not in amp else float(amp["displacement_m"]))
+                   displacement_m=None if "displacement_m" not in amp else float(amp["displacement_m"]),
+                   record_s=float(scene["duration_s"]), scene=str(scene["scene"]))
 
 
-def problem_from_config(config_file: str | Path, scene_name: str = "chirp") -> Problem:
-    """The verification problem of ``scene_name`` straight from a config file (validated against
-    ``workflow/schemas/`` beside it, defaults filled): for benchmarks and tests, which then run on
-    exactly the chain, material and drive the pipeline would use. The scene's chain must be one of
-    the config's ``chains`` (a designed chain needs the pipeline's design step)."""
-    config_file = Path(config_file)
-    cfg = check_files([], base=config_file)
-    sc = resolve_scene(cfg, scene_name)
-    chains = cfg.get("chains") or {}
-    if sc["chain"] not in chains:
-        raise ConfigError(f"{config_file}: scene {scene_name!r} runs on {sc['chain']!r}, which is not under 'chains:' "
-                          "(a designed chain). Fix: name a scene on a configured chain.")
-    table = pd.DataFrame({"angle_deg": [float(a) for a in chains[sc["chain"]]["angles_deg"]]})
-    return verification_problem(sc, table, cfg["contact_law"]["eccentricity"])
+def paper_comparison(scene: Mapping[str, Any], angles_deg: Sequence[float] | None,
+                     data_ref: str | Path = "data_ref") -> dict[str, Any]:
+    """Whether the paper's numbers belong beside the scene's (``experiment_vs_simulation.csv``) and
+    why: when the scene names ``paper_ref``, or when its chain (``angles_deg``; None for a design),
+    material and F0 are the paper's (``data_ref/contact_angles.csv``, ``model_parameters.csv``).
+    Returns {"applies": bool, "reason": str}."""
+    name = scene["scene"]
+    if scene.get("paper_ref"):
+        return {"applies": True, "reason": f"scenes.{name}.paper_ref = {scene['paper_ref']}"}
+    diff = paper_system_differences(angles_deg, scene["material"], float(scene["precompression_N"]),
+                                    read_csv(Path(data_ref) / "model_parameters.csv"),
+                                    read_csv(Path(data_ref) / "contact_angles.csv"))
+    if not diff:
+        return {"applies": True, "reason": "the paper's chain, material and F0 (data_ref/)"}
+    return {"applies": False, "reason": f"not the paper's system ({'; '.join(diff)}): the paper's numbers do not "
+                                        f"apply. Set scenes.{name}.paper_ref to compare anyway"}

@@ -130,9 +130,11 @@ PROBLEM_LABELS = {"damped": "short chirp, damped", "undamped": "short chirp, und
                   "damped_long": "40 ms, damped"}
 
 
-def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | None = None) -> Any:
+def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | None = None,
+                          scene: str | None = None) -> Any:
     """(a) Log-log error (max relative velocity error) against median CPU time per run, one line
-    per method and problem; the chosen default is ringed. (b), when ``peers`` is given (the table
+    per method and problem; the loosest tolerance meeting the target error is ringed, the rows that
+    run what the scene ``scene`` runs (column ``scene_setting``) are squared. (b), when ``peers`` is given (the table
     of ``benchmarks/peers.py``: columns group, method, error, cpu_s, ratio): each library at the
     loosest tolerance reaching its error target, one chain (circles) and M chains (squares, time
     per batch), ours filled."""
@@ -151,7 +153,10 @@ def work_precision_figure(rows: Sequence[dict[str, Any]], peers: pd.DataFrame | 
         for r in sel:
             if str(r["chosen_default"]).lower() in ("true", "1"):
                 ax.loglog([float(r["cpu_s"])], [float(r["error_rel_max"])], "o", ms=10, mfc="none", mec="k",
-                          label=f"pipeline default rtol = {float(r['rtol']):g}")
+                          label=f"loosest rtol meeting the target: {float(r['rtol']):g}")
+            if str(r.get("scene_setting", "")).lower() in ("true", "1"):
+                ax.loglog([float(r["cpu_s"])], [float(r["error_rel_max"])], "s", ms=8, mfc="none", mec="C3",
+                          label=f"scene {scene or ''} runs at rtol = {float(r['rtol']):g} ({PROBLEM_LABELS.get(problem, problem)})")
     ax.set_xlabel("CPU time per run (s, median of the calling thread)")
     ax.set_ylabel("max |v - v_ref| / max |v_ref| (1)")
     ax.grid(True, which="major", lw=0.3)

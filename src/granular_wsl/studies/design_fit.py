@@ -156,6 +156,16 @@ def design_problems(designs: Mapping[str, Mapping[str, Any]]) -> list[str]:
     return problems
 
 
+def seed_problem(seed: int, screen_seed: int) -> str | None:
+    """Why the evaluation ``seed`` and the ``screen_seed`` of a robust-design study
+    (``studies.robust_design``) cannot be used together (the same draws would choose the design and
+    measure its gain), or None; the config check and the study both ask here."""
+    if int(seed) != int(screen_seed):
+        return None
+    return (f"the screening seed (screen_seed) equals the evaluation seed (seed), both {seed!r}; the gain would be "
+            "measured on the draws that chose the design. Fix: give them different values.")
+
+
 def select_fit(table: pd.DataFrame, name: str, select: Mapping[str, Any] | None = None,
                n_contacts: int = 20, held: Mapping[str, Any] | None = None) -> tuple[pd.Series, int]:
     """The chosen row of a design search table: least ``mismatch`` among the feasible rows (the

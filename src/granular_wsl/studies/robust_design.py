@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from ..physics.linear import eigenmodes
 from .design import DesignSpec, design_angles, round_angles
+from .design_fit import seed_problem
 from .robust_chain import (
     ChainSetup,
     PulseTransform,
@@ -321,9 +322,9 @@ def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, set
     (``fit_rounded``, the configured <family>_r03/_r25), and the robust design rounded to r
     (``robust``, with its gain over ``fit_rounded``, ``paired_gain``). Candidates: the feasible
     rows of the design search and, with ``refine`` ({span_hz, points}), ``refine_rows``."""
-    if int(seed) == int(screen_seed):
-        raise ValueError(f"robust design: the screening seed equals the evaluation seed ({seed}); the gain would "
-                         "be measured on the draws that chose the design. Fix: give them different seeds.")
+    problem = seed_problem(seed, screen_seed)
+    if problem:
+        raise ValueError(f"robust design: {problem}")
     fit = fit_row(search)
     if refine:
         search = refine_rows(search, float(refine["span_hz"]), int(refine["points"]))

@@ -101,12 +101,13 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     tau = "off" if model.damping_tau_s is None else f"{model.damping_tau_s * 1e3:g} ms"
     drive = (f"{problem.max_force_N:g} N" if problem.max_force_N is not None else f"{problem.displacement_m:g} m") + \
         f" {base_exc.kind}"
-    case("paper", f"control: chain {problem.name}, F0 = {problem.precompression_N:g} N, tau = {tau}, {drive}",
-         base_chain, base_exc, model)
+    case("paper", f"control: chain {problem.name}, F0 = {problem.precompression_N:g} N, tau = {tau}, {drive}"
+         + _drive_note(problem, duration_s), base_chain, base_exc, model)
     short_chain, short_exc, _ = problem.at(stiff_duration_s)
-    case("tau_1e-8", "stiff damping tau = 1e-8 s (overdamped, |lambda| ~ 1e8/s)", short_chain, short_exc,
+    short = _drive_note(problem, stiff_duration_s)
+    case("tau_1e-8", "stiff damping tau = 1e-8 s (overdamped, |lambda| ~ 1e8/s)" + short, short_chain, short_exc,
          Model("hertz", 1e-8), T=stiff_duration_s, stiff=True)
-    case("k_wall_1e12", "stiff wall spring k_e = 1e12 N/m (wall mode ~1.6 MHz)", short_chain.with_(k_wall=1e12),
+    case("k_wall_1e12", "stiff wall spring k_e = 1e12 N/m (wall mode ~1.6 MHz)" + short, short_chain.with_(k_wall=1e12),
          short_exc, model, T=stiff_duration_s, stiff=True)
     ang = list(problem.angles_deg)
     ang[1] = 0.5
@@ -136,7 +137,8 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     # undamped, 50 ms: chirp over the first part, then free ringing (energy must stay constant)
     und_chain, und_exc, _ = problem.at(undamped_sweep_s)
     case("undamped_50ms", f"no damping, chirp {undamped_sweep_s * 1e3:g} ms then free to "
-         f"{undamped_duration_s * 1e3:g} ms: energy drift", und_chain, und_exc, Model("hertz", None),
+         f"{undamped_duration_s * 1e3:g} ms: energy drift" + _drive_note(problem, undamped_sweep_s), und_chain,
+         und_exc, Model("hertz", None),
          T=undamped_duration_s, energy_from=undamped_sweep_s)
     # the symplectic method on the same undamped run
     log("case undamped_50ms_yoshida4")
@@ -169,3 +171,24 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
                  "passed": passed, "note": note})
     return rows
 
+
+
+def _drive_note(problem: Problem, duration_s: float) -> str:
+    """How a case's drive was set, when not by the problem's own rule (``Problem.at``: the scene's
+    amplitude in a window too short for its force target); else nothing."""
+    rule = problem.amplitude_rule(duration_s)
+    return f"; drive: {rule}" if rule.startswith("the scene's own") else ""
+
+
+def failed_cases(rows: list[dict[str, Any]]) -> list[str]:
+    """One sentence per case that failed its criterion: the case, its error and what it had to meet,
+    with the settings that move it (the suite fails on any, never passes silently)."""
+    out = []
+    for r in rows:
+        if not r["passed"]:
+            out.append(f"stability case {r['case']!r} ({r['description']}) failed: {r['error_metric']} = {r['error']:.3g}, "
+                       f"energy drift {r['energy_drift']:.3g}, {r['contacts_open_fraction']:.3g} of contact-samples open; "
+                       f"criterion: {r['criterion']}. {r['note']} Fix: tighten numerics.stability.rtol, or the "
+                       "limit (numerics.stability.error_limit, stiff_error_limit, psd_limit, drift_limit) if the "
+                       "criterion does not apply to this chain.".replace("  ", " "))
+    return out

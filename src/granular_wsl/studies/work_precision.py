@@ -24,7 +24,10 @@ from ..physics.motion import Model
 from .problem import Problem
 
 WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s", "cpu_s",
-              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default")
+              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default", "scene_setting")
+
+#: scene methods that take the compiled DOP853 path's steps (the path on which the default is chosen)
+JUDGED_METHODS = (DEFAULT_METHOD, "auto", "DOP853")
 
 
 def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float, float]:
@@ -52,6 +55,7 @@ def work_precision(problem: Problem, duration_s: float,
                    symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
                    repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
                    long_duration_s: float | None = None, stiff_rtols: Sequence[float] = (),
+                   scene_solver: tuple[str, float] | None = None,
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
     """Error against run time for every method, one row per (method, setting), on ``problem``
     run for ``duration_s`` (its chirp sweeping over the whole run).
@@ -69,7 +73,8 @@ def work_precision(problem: Problem, duration_s: float,
     <= ``target_error`` (the pipeline default). The error grows with simulated time, so with
     ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
     that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
-    default is chosen there.
+    default is chosen there. ``scene_solver`` = (method, rtol) of the scene the problem comes from:
+    ``scene_setting`` marks the rows that run what the scene runs (:func:`scene_rows`).
     """
     rows: list[dict[str, Any]] = []
     warm_up(problem)
@@ -92,7 +97,8 @@ def work_precision(problem: Problem, duration_s: float,
                          "wsl_freq_error_hz": peak_frequency_error_hz(sim.t, sim.v, ref.v),
                          "wall_s": wall, "cpu_s": cpu, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
                          "reference": f"{DEFAULT_METHOD} rtol={reference_rtol:g}",
-                         "reference_error_bound": bound, "chosen_default": False})
+                         "reference_error_bound": bound, "chosen_default": False,
+                         "scene_setting": _runs_scene(method, rtol, scene_solver)})
             log(f"  {problem:8s} {method:12s} rtol={rtol:<8.2g} dt={dt:<8.2g} err={rows[-1]['error_rel_max']:.2e} "
                 f"wall={wall:.4f}s steps={sim.n_steps}")
 
@@ -129,6 +135,39 @@ def work_precision(problem: Problem, duration_s: float,
     if fast_damped:
         max(fast_damped, key=lambda row: row["rtol"])["chosen_default"] = True
     return rows
+
+
+def _runs_scene(method: str, rtol: float, scene_solver: tuple[str, float] | None) -> bool:
+    if scene_solver is None or not math.isfinite(rtol):
+        return False
+    name, scene_rtol = scene_solver
+    same = method == name or (name in JUDGED_METHODS and method == DEFAULT_METHOD) or method == f"scipy.{name}"
+    return bool(same and math.isclose(rtol, scene_rtol, rel_tol=1e-12))
+
+
+def scene_tolerance_problem(rows: Sequence[dict[str, Any]], scene: str, method: str, rtol: float,
+                            target_error: float) -> str | None:
+    """Why the scene's own tolerance misses the work-precision target, or None: a scene that takes
+    the compiled DOP853 path's steps (:data:`JUDGED_METHODS`) at an rtol looser than the loosest one
+    meeting ``target_error`` (``chosen_default``), or when no listed tolerance meets it. Other
+    methods are not judged here (the long problem runs the compiled DOP853 only)."""
+    if method not in JUDGED_METHODS:
+        return None
+    where = f"scenes.{scene}.solver.rtol (or solver.rtol)"
+    try:
+        chosen = default_tolerance(rows)
+    except ValueError as err:
+        return f"scene {scene!r}: {err}"
+    if rtol <= chosen * (1 + 1e-12):
+        return None
+    judge = [r for r in rows if str(r["chosen_default"]).lower() in ("true", "1")][0]["problem"]
+    own = [r for r in rows if r["problem"] == judge and r["method"] == DEFAULT_METHOD
+           and math.isclose(float(r["rtol"]), rtol, rel_tol=1e-12)]
+    err = f" (error {float(own[0]['error_rel_max']):.3g} on the problem '{judge}')" if own else ""
+    return (f"scene {scene!r} runs {method} at rtol = {rtol:g}{err}, looser than {chosen:g}, the loosest tolerance "
+            f"whose error on the work-precision problem '{judge}' meets numerics.work_precision.target_error = "
+            f"{target_error:g}: the scene's numbers would carry more error than the target. Fix: set {where} to "
+            f"{chosen:g} or tighter, or raise numerics.work_precision.target_error.")
 
 
 def default_tolerance(rows: Sequence[dict[str, Any]]) -> float:

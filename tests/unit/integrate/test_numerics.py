@@ -241,21 +241,28 @@ def test_compiled_tangent_stiffness_matches_the_reference():
 
 
 def test_scene_refuses_explicit_on_a_stiff_chain_and_auto_routes_it():
-    # a pipeline scene with the stiff wall: dop853-numba is refused before integrating (it
-    # would be held at its stability limit); solver.method: auto routes to the compiled Radau
+    # a pipeline scene with the stiff wall: dop853-numba is refused before any job (the config
+    # check routes the scene as simulate would) and before integrating (it would be held at its
+    # stability limit); solver.method: auto routes to the compiled Radau
+    import copy
+
     import pandas as pd
     from wfcopy import SCHEMA, tiny_config
 
     from granular_wsl.physics.chain import build_chain, chain_table
     from granular_wsl.physics.params import Boundary, Material
-    from granular_wsl.pipeline.config import resolve_scene, validate_config
+    from granular_wsl.pipeline.config import ConfigError, resolve_scene, validate_config
     from granular_wsl.pipeline.simulation import run_scene
 
     cfg = tiny_config()
     cfg["scenes"]["tiny_chirp"]["boundary"] = {"k_wall_N_per_m": 1.0e12}
     cfg["scenes"]["tiny_chirp"]["duration_s"] = cfg["scenes"]["tiny_chirp"]["excitation"]["sweep_s"] = 0.5e-3
+    with pytest.raises(ConfigError, match=r"solver.method \(scene 'tiny_chirp'\): .*'auto'"):
+        validate_config(copy.deepcopy(cfg), SCHEMA)
+    cfg["scenes"]["tiny_chirp"]["solver"]["method"] = "auto"
     cfg = validate_config(cfg, SCHEMA)
     scene = resolve_scene(cfg, "tiny_chirp")
+    scene["solver"]["method"] = "dop853-numba"
     chain = build_chain("tiny", cfg["chains"]["tiny"]["angles_deg"], Material.from_config(cfg["material"]),
                         float(cfg["precompression_N"]), Boundary.from_config(scene["boundary"]))
     table = pd.DataFrame(chain_table(chain, "approx"))

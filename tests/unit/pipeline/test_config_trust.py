@@ -37,7 +37,9 @@ def test_recordings_key_must_name_a_scene_with_the_experiment_product(tmp_path: 
     assert "scene 'tiny_pulse' does not list the product 'experiment'" in msg
     assert "Fix: add 'experiment' to scenes.tiny_pulse.products" in msg
     cfg["scenes"]["tiny_pulse"]["products"].append("experiment")
-    validate_config(cfg, SCHEMA)
+    msg = _problems(cfg)  # the folder has no manifest: refused by the same gate (it was a .smk check)
+    assert "(1 problem)" in msg and f"experiment.recordings.tiny_pulse: no LDV manifest at {tmp_path}" in msg
+    assert "Fix:" in msg
 
 
 @pytest.mark.parametrize("section, bad", [("chains", "x(1"), ("chains", "a/b"), ("scenes", "my scene"),
