@@ -1,5 +1,7 @@
 """Configuration: schema validation with human-readable errors, defaults, the semantic checks
-of ``checks``, overlays, and the config command line; scenes are resolved by ``resolve``.
+of ``checks`` (then ``validity``), overlays, and the config command line: the one gate, which
+Snakemake (``workflow/rules/common.smk``) and ``python -m granular_wsl.pipeline.config`` share.
+Scenes are resolved by ``resolve``.
 
 The schema lives in ``workflow/schemas/config.schema.yaml``; a property written as
 ``{$ref: other.schema.yaml}`` is replaced by that file (per-section schemas). Defaults in the
@@ -115,9 +117,10 @@ def _explain(err: jsonschema.ValidationError) -> str:
     if v == "additionalProperties":
         allowed = sorted((err.schema.get("properties") or {}).keys())  # type: ignore[union-attr]
         extra = sorted(set(inst) - set(allowed)) if isinstance(inst, dict) else []
-        msg = (f"unknown key(s) {extra} in {where}. Allowed keys: {allowed}. "
-               "Fix: correct the spelling or remove the key.")
-        return msg
+        kind = ((err.schema.get("properties") or {}).get("kind") or {}).get("const")  # type: ignore[union-attr]
+        of_kind = f" (the keys of kind {kind!r}; another kind's keys do not apply to it)" if kind else ""
+        return (f"unknown key(s) {extra} in {where}. Allowed keys: {allowed}{of_kind}. "
+                "Fix: correct the spelling or remove the key.")
     if v == "required":
         m = re.match(r"'(.+)' is a required property", err.message)
         if m:

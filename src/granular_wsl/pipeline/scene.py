@@ -2,6 +2,7 @@
 studies layers."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -19,7 +20,6 @@ from ..physics.motion import (
     smallest_static_overlap,
 )
 from ..physics.params import Boundary, Material
-from ..studies.experiment import paper_system_differences
 from ..studies.problem import Problem
 from .io import read_csv
 
@@ -117,6 +117,32 @@ def verification_problem(scene: Mapping[str, Any], chain_table: pd.DataFrame, ec
                    max_force_N=None if "max_force_N" not in amp else float(amp["max_force_N"]),
                    displacement_m=None if "displacement_m" not in amp else float(amp["displacement_m"]),
                    record_s=float(scene["duration_s"]), scene=str(scene["scene"]))
+
+
+#: the material keys that, with the chain and F0, make a system the paper's (data_ref/model_parameters.csv)
+PAPER_MATERIAL_KEYS = ("density", "youngs_modulus", "poisson_ratio", "radius", "height")
+
+
+def paper_system_differences(angles_deg: Sequence[float] | None, material: Mapping[str, float],
+                             precompression_N: float, parameters: pd.DataFrame,
+                             paper_angles: pd.DataFrame, rel_tol: float = 1e-9) -> list[str]:
+    """How a system differs from the paper's (empty: it is the paper's): its contact angles
+    against ``data_ref/contact_angles.csv`` (None: a designed chain, not the paper's), its material
+    and F0 against ``data_ref/model_parameters.csv`` (to ``rel_tol``: the same numbers as printed)."""
+    printed = dict(zip(parameters["parameter"], parameters["value"].astype(float)))
+    out: list[str] = []
+    ref = paper_angles["angle_deg"].to_numpy(float)
+    if angles_deg is None:
+        out.append("its chain is a design, not the paper's chain")
+    elif len(angles_deg) != ref.size or not np.allclose(angles_deg, ref, rtol=rel_tol, atol=0.0):
+        out.append(f"its chain ({len(angles_deg) + 1} particles) is not the paper's ({ref.size + 1} particles, "
+                   "data_ref/contact_angles.csv)")
+    for key in PAPER_MATERIAL_KEYS:
+        if not math.isclose(float(material[key]), printed[key], rel_tol=rel_tol):
+            out.append(f"material.{key} = {float(material[key]):g}, the paper's is {printed[key]:g}")
+    if not math.isclose(float(precompression_N), printed["precompression"], rel_tol=rel_tol):
+        out.append(f"F0 = {float(precompression_N):g} N, the paper's is {printed['precompression']:g} N")
+    return out
 
 
 def paper_comparison(scene: Mapping[str, Any], angles_deg: Sequence[float] | None,

@@ -57,7 +57,7 @@ def _cache_dir() -> Path:
 
 #: the package's sources whose code the cached results depend on (an edit elsewhere keeps the cache)
 CODE_USED = ("physics", "integrate/stiffness.py", "integrate/base.py", "integrate/methods.py", "integrate/tableau.py",
-             "analysis/wsl.py", "studies/design.py", "studies/design_fit.py", "studies/experiment.py",
+             "analysis/wsl.py", "studies/design.py", "studies/design_fit.py", "studies/problem.py",
              "pipeline/validity.py", "pipeline/scene.py", "pipeline/resolve.py")
 
 
@@ -103,8 +103,10 @@ def _chain_angles(config: Mapping[str, Any], name: str, material: Material, f0: 
     designs = config.get("designs") or {}
     if name not in designs or fit_source(designs, name):
         return None
-    spec = DesignSpec.from_config(name, resolve_design(designs, name))
-    return [float(a) for a in design_chain(spec, material, f0, boundary, config["contact_law"]["eccentricity"]).angles_deg]
+    settings, ecc = resolve_design(designs, name), config["contact_law"]["eccentricity"]
+    spec = DesignSpec.from_config(name, settings)
+    return _cached("design_angles", [name, settings, sorted(vars(material).items()), f0, vars(boundary), ecc],
+                   lambda: [float(a) for a in design_chain(spec, material, f0, boundary, ecc).angles_deg])
 
 
 def _physical(config: Mapping[str, Any], sc: Mapping[str, Any]) -> tuple[Material, float, Boundary]:
@@ -153,7 +155,7 @@ def scene_validity_problems(config: Mapping[str, Any], sname: str) -> list[str]:
 
 
 def _scene_physics(config: Mapping[str, Any], sc: Mapping[str, Any], angles: list[float]) -> list[str]:
-    name, key = sc["scene"], f"scenes.{sc['scene']}"
+    key = f"scenes.{sc['scene']}"
     mat, f0, bnd = _physical(config, sc)
     ecc = config["contact_law"]["eccentricity"]
     out = hertz_validity_problems(angles, mat, f0, ecc, where=f"{key} (chain {sc['chain']!r}, its F0 and material)")

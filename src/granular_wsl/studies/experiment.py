@@ -319,7 +319,7 @@ def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
     definition ((22.80 - 20.42)/20.42 = 11.66 %). ``paper``: columns label, paper_sim_freq_hz,
     paper_exp_freq_hz (optional) appended beside ours, with paper_rel_error. ``paper_comparison``:
     why the paper's numbers are (or are not, ``paper`` None) beside these rows
-    (:func:`paper_system_differences`); given, the paper's columns are always present (NaN where
+    (``pipeline.scene.paper_comparison``); given, the paper's columns are always present (NaN where
     the paper does not apply) and the reason is the column ``paper_comparison``."""
     rows = []
     for s, e in match_peaks(sim, exp, max_rel_distance):
@@ -344,32 +344,6 @@ def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
     if paper_comparison is not None:
         df["paper_comparison"] = paper_comparison
     return df
-
-
-#: the material keys that, with the chain and F0, make a system the paper's (data_ref/model_parameters.csv)
-PAPER_MATERIAL_KEYS = ("density", "youngs_modulus", "poisson_ratio", "radius", "height")
-
-
-def paper_system_differences(angles_deg: Sequence[float] | None, material: Mapping[str, float],
-                             precompression_N: float, parameters: pd.DataFrame,
-                             paper_angles: pd.DataFrame, rel_tol: float = 1e-9) -> list[str]:
-    """How a system differs from the paper's (empty: it is the paper's): its contact angles
-    against ``data_ref/contact_angles.csv`` (None: a designed chain, not the paper's), its material
-    and F0 against ``data_ref/model_parameters.csv`` (to ``rel_tol``: the same numbers as printed)."""
-    printed = dict(zip(parameters["parameter"], parameters["value"].astype(float)))
-    out: list[str] = []
-    ref = paper_angles["angle_deg"].to_numpy(float)
-    if angles_deg is None:
-        out.append("its chain is a design, not the paper's chain")
-    elif len(angles_deg) != ref.size or not np.allclose(angles_deg, ref, rtol=rel_tol, atol=0.0):
-        out.append(f"its chain ({len(angles_deg) + 1} particles) is not the paper's ({ref.size + 1} particles, "
-                   "data_ref/contact_angles.csv)")
-    for key in PAPER_MATERIAL_KEYS:
-        if not math.isclose(float(material[key]), printed[key], rel_tol=rel_tol):
-            out.append(f"material.{key} = {float(material[key]):g}, the paper's is {printed[key]:g}")
-    if not math.isclose(float(precompression_N), printed["precompression"], rel_tol=rel_tol):
-        out.append(f"F0 = {float(precompression_N):g} N, the paper's is {printed['precompression']:g} N")
-    return out
 
 
 def paper_reference(wsl_frequencies: pd.DataFrame) -> pd.DataFrame:
