@@ -66,9 +66,9 @@ def code_key() -> str:
     """sha256 (16 hex digits) of :data:`CODE_USED` (relative path and content of each file)."""
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    for item in CODE_USED:
+    for item in CODE_USED:  # a moved or removed file changes the hash (its path is gone), never fails
         files = sorted((root / item).rglob("*.py")) if (root / item).is_dir() else [root / item]
-        for f in files:
+        for f in (f for f in files if f.is_file()):
             h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
