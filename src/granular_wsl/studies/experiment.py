@@ -308,11 +308,19 @@ def match_peaks(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak], max_rel_distance
     return pairs
 
 
+#: the paper's columns of ``experiment_vs_simulation.csv``, empty (NaN) where the paper does not apply
+PAPER_COLUMNS = ("paper_sim_freq_hz", "paper_exp_freq_hz", "paper_rel_error")
+
+
 def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
-                     paper: pd.DataFrame | None = None, max_rel_distance: float = 0.15) -> pd.DataFrame:
+                     paper: pd.DataFrame | None = None, max_rel_distance: float = 0.15,
+                     paper_comparison: str | None = None) -> pd.DataFrame:
     """Rows of ``experiment_vs_simulation.csv``: rel_error = (f_exp - f_sim)/f_sim, the paper's
     definition ((22.80 - 20.42)/20.42 = 11.66 %). ``paper``: columns label, paper_sim_freq_hz,
-    paper_exp_freq_hz (optional) appended beside ours, with paper_rel_error."""
+    paper_exp_freq_hz (optional) appended beside ours, with paper_rel_error. ``paper_comparison``:
+    why the paper's numbers are (or are not, ``paper`` None) beside these rows
+    (``pipeline.scene.paper_comparison``); given, the paper's columns are always present (NaN where
+    the paper does not apply) and the reason is the column ``paper_comparison``."""
     rows = []
     for s, e in match_peaks(sim, exp, max_rel_distance):
         rows.append({
@@ -330,6 +338,11 @@ def comparison_table(sim: Sequence[WSLPeak], exp: Sequence[WSLPeak],
         ref = paper[["label", "paper_sim_freq_hz", "paper_exp_freq_hz"]].copy()
         ref["paper_rel_error"] = (ref["paper_exp_freq_hz"] - ref["paper_sim_freq_hz"]) / ref["paper_sim_freq_hz"]
         df = df.merge(ref, on="label", how="left")
+    elif paper_comparison is not None:
+        for col in PAPER_COLUMNS:
+            df[col] = np.nan
+    if paper_comparison is not None:
+        df["paper_comparison"] = paper_comparison
     return df
 
 
