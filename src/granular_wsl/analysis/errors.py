@@ -1,5 +1,6 @@
-"""Error measures of the verification studies: the velocity error of every report, PSD
-differences for runs where contacts open, the shift of the strongest PSD peaks (a solver's
+"""Error measures of the verification studies: the velocity error of every report
+(``rel_velocity_error``, defined in ``integrate.accuracy`` beside the estimate every run makes of
+it), PSD differences for runs where contacts open, the shift of the strongest PSD peaks (a solver's
 contribution to a picked WSL frequency), the energy drift of undamped runs, and the lookup of
 a solver's WSL-frequency error in a work-precision table."""
 from __future__ import annotations
@@ -11,22 +12,11 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
+from ..integrate.accuracy import rel_velocity_error  # the one definition: the error every run estimates
 from ..integrate.base import Simulation
 from ..physics.chain import Chain
 from ..physics.energy import energy
 from ..physics.motion import Model
-
-
-def rel_velocity_error(v: NDArray[np.float64], v_ref: NDArray[np.float64]) -> float:
-    """max |v - v_ref| / max |v_ref| over all samples and particles (the issue's error measure)."""
-    v = np.asarray(v)
-    v_ref = np.asarray(v_ref)
-    if v.shape != v_ref.shape:
-        raise ValueError(f"velocity arrays differ in shape: {v.shape} vs reference {v_ref.shape}")
-    scale = float(np.max(np.abs(v_ref)))
-    if not scale > 0:
-        raise ValueError("reference velocity is identically zero; relative error undefined")
-    return float(np.max(np.abs(v - v_ref)) / scale)
 
 
 def chain_psd(t: NDArray[np.float64], v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

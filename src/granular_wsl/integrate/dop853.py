@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numba as nb
@@ -330,7 +330,11 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
 
 @dataclass
 class BatchResult:
-    """Velocities of M chains on the common grid t: v[m, i, k] of particle ``record[k]``."""
+    """Velocities of M chains on the common grid t: v[m, i, k] of particle ``record[k]``.
+
+    ``integrate.simulate_batch`` fills the per-chain record (``run_batch`` leaves it empty): the
+    method, rtol, atol and routing of the run that produced each row, its error estimate (as
+    ``Simulation.error_estimate``) and how it was made, refinements and open-contact fraction."""
 
     t: NDArray[np.float64]
     v: NDArray[np.float64]  # (M, n_t, n_record) m/s
@@ -340,6 +344,15 @@ class BatchResult:
     n_rhs: NDArray[np.int64]
     wall_time_s: float
     n_threads: int
+    method: tuple[str, ...] = ()
+    rtol: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    atol: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    routing: tuple[str, ...] = ()
+    error_estimate: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    error_method: tuple[str, ...] = ()
+    max_rel_error: float | None = None
+    n_refinements: NDArray[np.int64] = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    open_contact_fraction: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
 
 
 def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,

@@ -1,9 +1,11 @@
 """The front door: :func:`simulate` integrates Eq. (4) with (6a)/(6b) for one chain,
 :func:`simulate_batch` for many, with any method of the registry (``integrate.methods``) or
 ``auto``. Both run the stiffness test (``integrate.stiffness``): ``auto`` routes by it, an
-explicit method on a stiff problem is refused with the fix."""
+explicit method on a stiff problem is refused with the fix. Both estimate the error of every
+run and meet ``Solver.max_rel_error`` by the policy of ``integrate.accuracy``."""
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Sequence
 
@@ -12,11 +14,26 @@ from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
-from ..physics.motion import Model, contacts_open_fraction
-from .base import Simulation, Solver
+from ..physics.motion import Model
+from .accuracy import Outcome, Run, integrate_to_target, meet_target, screen_open_contacts
+from .base import Simulation, SimulationError, Solver, check_record
 from .dop853 import BatchResult, run_batch
-from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, METHODS, method
-from .stiffness import GAP_REFINEMENT, choose_method
+from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, method
+from .stiffness import choose_method
+
+
+def route(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
+          allow_stiff: bool = False) -> tuple[str, str]:
+    """(method, reason): the method that integrates this problem and why (the stiffness test for
+    ``auto`` and for explicit methods, which are refused on a stiff problem unless ``allow_stiff``)."""
+    if solver.method != "auto":
+        spec = method(solver.method)
+        if spec.kind == "symplectic":
+            return solver.method, "as requested (fixed step)"
+        if spec.kind == "implicit" or allow_stiff:
+            return solver.method, "as requested"
+    name, _, reason = choose_method(chain, model, exc, solver, duration_s, strict=True)
+    return name, f"auto: {reason}" if solver.method == "auto" else reason
 
 
 def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float, *,
@@ -24,43 +41,42 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     """Integrate Eq. (4) from rest over [0, duration_s] and sample every ``solver.dt_sample_s``.
 
     ``solver.method``: a name of ``integrate.METHODS`` (SciPy's ``RK45``, ``DOP853``, ``LSODA``,
-    ``Radau``, ``BDF``, ``RK23`` on the Python right-hand side; the compiled ``dop853-numba``,
-    ``radau-numba``; the fixed-step symplectic ``verlet``, ``yoshida4``) or ``auto``.
+    ``Radau``, ``BDF``, ``RK23`` on the Python right-hand side; the compiled ``dop853-numba``
+    (the default), ``radau-numba``; the fixed-step symplectic ``verlet``, ``yoshida4``) or ``auto``.
 
     * ``auto``: the compiled DOP853 unless the stiffness test finds the problem stiff, then the
-      compiled Radau IIA. Where a Hertz contact opens, [.]_+ makes the right-hand side non-smooth
-      and the error estimator no longer sees the local error (measured: F0 = 1e-3 N at rtol 1e-8
-      gives 55 % velocity error, at 1e-10 5e-7); with ``refine_gaps`` such a DOP853 run is
-      repeated at rtol / GAP_REFINEMENT and that run is returned.
+      compiled Radau IIA.
     * an explicit method on a stiff problem raises SimulationError naming the fix (at its
       stability limit an explicit method rings spuriously: 10 % velocity error for
       k_wall = 1e12 N/m at rtol 1e-8); ``allow_stiff=True`` runs it anyway.
-    * fixed-step methods run as asked (their step is the user's choice).
 
-    ``Simulation.routing`` says what was chosen and why. ``options`` go to the method (e.g.
-    ``max_steps`` of the compiled ones). Raises SimulationError if the solver fails or a state
-    is non-finite; nothing partial is returned.
+    Accuracy (``integrate.accuracy``; docs/numerics.md). Every run estimates its velocity error
+    max|v - v_exact| / max|v| by a companion run (adaptive methods: the problem at rtol/10 and
+    atol/10; fixed-step methods: Richardson with step 2h) and must meet ``solver.max_rel_error``
+    (default 1e-6):
+
+    * adaptive methods (every method but ``verlet``/``yoshida4``): where a contact opens (a
+      Hertz contact or an end spring; [.]_+ makes the right-hand side non-smooth and the step
+      control blind: F0 = 1e-3 N gives 55 % velocity error at rtol 1e-8) the run is repeated at
+      rtol/100 and atol/100 (``refine_gaps=False``: not); then, while the estimate exceeds the
+      target, at rtol and atol tightened by 10-1000x (at most 3 times, not below rtol 1e-12).
+      The refined run is returned; ``routing`` and ``refinement`` say what was re-run and why.
+      A run that cannot meet the target raises SimulationError naming the fix.
+    * fixed-step methods: a run over its target raises SimulationError with the step that
+      would meet it (the step is the caller's choice).
+    * ``max_rel_error = math.inf``: estimate only; ``None``: no estimate.
+
+    The result records ``error_estimate``, ``error_method``, ``max_rel_error``, ``refinement``,
+    ``open_contact_fraction`` and the requested tolerances (``Simulation.accuracy()``).
+    ``options`` go to the method (e.g. ``max_steps`` of the compiled ones). Raises ValueError
+    for a drive above the sampling Nyquist frequency or a pulse longer than the record
+    (``base.check_record``), SimulationError if the solver fails or a state is non-finite;
+    nothing partial is returned.
     """
-    if solver.method != "auto":
-        spec = method(solver.method)
-        if spec.kind == "symplectic":
-            return replace(spec.runner()(chain, exc, model, solver, duration_s, **options),
-                           routing="as requested (fixed step)")
-        if spec.kind == "implicit" or allow_stiff:
-            return replace(spec.runner()(chain, exc, model, solver, duration_s, **options), routing="as requested")
-    name, _, reason = choose_method(chain, model, exc, solver, duration_s, strict=True)
-    run_solver = replace(solver, method=name)
-    run = METHODS[name].runner()
-    sim = run(chain, exc, model, run_solver, duration_s, **options)
-    if solver.method == "auto":
-        reason = f"auto: {reason}"
-        if refine_gaps and name == DEFAULT_METHOD and model.contact == "hertz":
-            frac = contacts_open_fraction(chain, sim.u)
-            if frac > 0:
-                tight = replace(run_solver, rtol=solver.rtol / GAP_REFINEMENT, atol=solver.atol / GAP_REFINEMENT)
-                sim = run(chain, exc, model, tight, duration_s, **options)
-                reason += f"; contacts open ({frac:.1%} of contact-samples): re-run at rtol = {tight.rtol:g}"
-    return replace(sim, routing=reason)
+    check_record(exc, solver.dt_sample_s, duration_s)
+    name, reason = route(chain, exc, model, solver, duration_s, allow_stiff)
+    return integrate_to_target(chain, exc, model, replace(solver, method=name), duration_s, reason,
+                               refine_gaps, **options)
 
 
 def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
@@ -72,9 +88,19 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     ``lanes`` and ``out``).
 
     ``solver.method``: ``dop853-numba`` or ``auto``. Every chain runs the stiffness test: with
-    ``auto`` a stiff chain is integrated on its own by the compiled Radau IIA and its recorded
-    velocities take its row; with ``dop853-numba`` a stiff chain raises SimulationError naming
-    it and the fix. Any other method: ValueError (one ``simulate`` per chain instead).
+    ``auto`` a stiff chain is integrated on its own by :func:`simulate` (the compiled Radau IIA)
+    and its recorded velocities take its row; with ``dop853-numba`` a stiff chain raises
+    SimulationError naming it and the fix. Any other method: ValueError (one ``simulate`` per
+    chain instead).
+
+    Accuracy: every chain goes through the policy of :func:`simulate` (``accuracy.meet_target``),
+    its runs and companions integrated in batches (one batch per tolerance the chains need), so
+    every chain gets the answer ``simulate`` gives it (with ``lanes = 1`` bit for bit).
+    Contacts are screened on the velocities (displacements by the trapezoidal rule, with a
+    margin of twice its error bound); a chain in which one may have opened is integrated by
+    :func:`simulate` itself. The error is estimated on every particle: a ``record`` subset still
+    integrates (and holds, during the call) all of them. ``BatchResult`` records per chain the
+    method, rtol, atol, routing, error estimate and refinements.
     """
     if solver.method not in ("auto", DEFAULT_METHOD):
         raise ValueError(f"simulate_batch runs {DEFAULT_METHOD!r} (or 'auto'), got solver.method = "
@@ -82,32 +108,106 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     if len(excitations) != len(chains):
         raise ValueError(f"simulate_batch needs as many excitations as chains, got {len(chains)} chains "
                          f"and {len(excitations)} excitations")
+    for e in excitations:
+        check_record(e, solver.dt_sample_s, duration_s)
     explicit = replace(solver, method=DEFAULT_METHOD)
-    routed = [choose_method(c, model, e, solver, duration_s, strict=True)[0] for c, e in zip(chains, excitations)]
-    stiff = [m for m, name in enumerate(routed) if name not in EXPLICIT_METHODS]
-    if not stiff:
-        return run_batch(chains, excitations, model, explicit, duration_s, record, max_steps, lanes, out)
-    easy = [m for m in range(len(chains)) if m not in stiff]
+    routes = [route(c, e, model, solver, duration_s) for c, e in zip(chains, excitations)]
+    alone = [m for m, (name, _) in enumerate(routes) if name not in EXPLICIT_METHODS]  # stiff: simulate each
+    easy = [m for m in range(len(chains)) if m not in alone]
     n = chains[0].n_particles
-    rec = np.arange(n, dtype=np.int64) if record is None else np.asarray(record, dtype=np.int64)
-    stiff_sims = [simulate(chains[m], excitations[m], model, replace(solver, method=routed[m]), duration_s,
-                           max_steps=max_steps) for m in stiff]
-    t = stiff_sims[0].t
+    everyone = np.arange(n, dtype=np.int64)
+    rec = everyone if record is None else np.asarray(record, dtype=np.int64)
+    full = rec.size == n and np.array_equal(rec, everyone)  # else every particle is integrated, rec returned
+    direct = out is not None and full and not alone  # the asked runs write straight into out
+    outcomes, runs = _batch_policy(easy, chains, excitations, model, explicit, duration_s, rec if full else everyone,
+                                   max_steps, lanes, out if direct else None)
+    alone = sorted(alone + [m for m in easy if m not in outcomes])  # handed over: a contact may have opened
+    sims = {m: simulate(chains[m], excitations[m], model, solver, duration_s, max_steps=max_steps) for m in alone}
+    t = runs[0].t if runs else sims[alone[0]].t
     shape = (len(chains), t.size, rec.size)
     if out is not None and not (isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64):
         raise ValueError(f"simulate_batch: out must be a float64 array of shape {shape} (chains, grid points, "
                          f"recorded particles), got {getattr(out, 'shape', type(out))}")
     v = np.empty(shape) if out is None else out
     steps = np.zeros((3, len(chains)), dtype=np.int64)
-    wall, threads = sum(s.wall_time_s for s in stiff_sims), 1
-    if easy:
-        part = run_batch([chains[m] for m in easy], [excitations[m] for m in easy], model, explicit, duration_s,
-                         rec, max_steps, lanes)
-        v[easy] = part.v
-        steps[:, easy] = part.n_steps, part.n_rejected, part.n_rhs
-        wall, threads = wall + part.wall_time_s, part.n_threads
-    for m, s in zip(stiff, stiff_sims):
+    rows = {}
+    for m, o in outcomes.items():
+        res, j = o.run.result
+        if not (res.v is v and j == m):
+            v[m] = res.v[j] if full else res.v[j][:, rec]
+        steps[:, m] = res.n_steps[j], res.n_rejected[j], res.n_rhs[j]
+        rows[m] = (DEFAULT_METHOD, o.solver.rtol, o.solver.atol, "; ".join((routes[m][1], *o.steps)), o.estimate,
+                   o.how, len(o.steps), 0.0 if solver.max_rel_error is not None else math.nan)
+    for m, s in sims.items():
         v[m] = s.v[:, rec]
         steps[:, m] = s.n_steps, int(s.extra.get("n_rejected", 0)), s.n_rhs
+        rows[m] = (s.solver, s.rtol, s.atol, s.routing, s.error_estimate, s.error_method, s.n_refinements,
+                   s.open_contact_fraction)
+    cols = list(zip(*(rows[m] for m in range(len(chains)))))
     return BatchResult(t=t, v=v, record=rec, n_steps=steps[0], n_rejected=steps[1], n_rhs=steps[2],
-                       wall_time_s=wall, n_threads=threads)
+                       wall_time_s=sum(r.wall_time_s for r in runs) + sum(s.wall_time_s for s in sims.values()),
+                       n_threads=runs[0].n_threads if runs else 1, method=cols[0], rtol=np.array(cols[1], float),
+                       atol=np.array(cols[2], float), routing=cols[3], error_estimate=np.array(cols[4], float),
+                       error_method=cols[5], max_rel_error=solver.max_rel_error,
+                       n_refinements=np.array(cols[6], np.int64), open_contact_fraction=np.array(cols[7], float))
+
+
+class _Missing(Exception):
+    """A run the policy asks for that no batch has integrated yet (its key)."""
+
+
+class _HandOver(Exception):
+    """A contact may have opened in this chain's run: ``simulate`` takes the chain."""
+
+
+def _batch_policy(easy: list[int], chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
+                  solver: Solver, duration_s: float, record: NDArray[np.int64], max_steps: int, lanes: int,
+                  out: NDArray[np.float64] | None) -> tuple[dict[int, Outcome], list[BatchResult]]:
+    """``accuracy.meet_target`` for the chains ``easy``, every run it asks for integrated by
+    ``run_batch``: the policy of each pending chain is replayed from its start against the runs
+    integrated so far until it asks for one that is missing; the missing runs (grouped by solver
+    and duration) are integrated in one batch each, and so on until every policy has finished.
+    Returns the outcomes (without the chains handed over to ``simulate``) and the batches run."""
+    memo: dict[tuple[int, tuple], Run] = {}
+    screen = solver.max_rel_error is not None  # the policy needs to know about open contacts
+
+    def runner(m: int):
+        def run(s: Solver, duration: float, companion: bool) -> Run:
+            key = (s.method, s.rtol, s.atol, s.dt_sample_s, duration, companion)
+            if (m, key) not in memo:
+                raise _Missing(key)
+            got = memo[m, key]
+            if not companion and math.isnan(got.open_fraction):
+                raise _HandOver
+            return got
+        return run
+
+    base = (solver.method, solver.rtol, solver.atol, solver.dt_sample_s, duration_s, False)
+    need: dict[tuple, list[int]] = {base: list(easy)} if easy else {}
+    batches: list[BatchResult] = []
+    outcomes: dict[int, Outcome] = {}
+    pending = list(easy)
+    while need:
+        for key, ms in need.items():
+            method, rtol, atol, dt, duration, companion = key
+            s = replace(solver, rtol=rtol, atol=atol, dt_sample_s=dt)
+            res = run_batch([chains[m] for m in ms], [excitations[m] for m in ms], model, s, duration,
+                            record, max_steps, lanes, out if key == base else None)
+            batches.append(res)
+            for j, m in enumerate(ms):
+                suspect = screen and not companion and screen_open_contacts(chains[m], excitations[m], model, res.t,
+                                                                            res.v[j])
+                memo[m, key] = Run(res.v[j], math.nan if companion or suspect else 0.0, (res, j))
+        need = {}
+        for m in list(pending):
+            try:
+                outcomes[m] = meet_target(runner(m), excitations[m], solver, duration_s)
+            except SimulationError as err:
+                raise SimulationError(f"batch chain {m} ({chains[m].name!r}): {err}") from err
+            except _Missing as miss:
+                need.setdefault(miss.args[0], []).append(m)
+                continue
+            except _HandOver:
+                pass
+            pending.remove(m)
+    return outcomes, batches

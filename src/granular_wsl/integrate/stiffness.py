@@ -112,10 +112,6 @@ def choose_method(chain: Chain, model: Model, exc: Excitation, solver: Solver, d
     return solver.method, info, "as requested"
 
 
-#: when Hertz contacts open, the compiled path is re-run at rtol / GAP_REFINEMENT
-GAP_REFINEMENT = 100.0
-
-
 def dop853_stability_limits(step: float = 1e-3) -> tuple[float, float]:
     """(real, imaginary) extent of the stability region of DOP853's 12-stage method:
     the first x > 0 with |R(-x)| > 1 and the first y > 0 with |R(iy)| > 1, where

@@ -51,6 +51,11 @@ class Chain:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"chain {self.name!r}: {name} must be finite and > 0, got {v!r}")
+        overlaps = np.r_[self.delta, self.delta_actuator, self.delta_wall]
+        if not np.all(overlaps >= np.finfo(float).tiny):  # 1/delta of Eq. (4) must be finite
+            raise ValueError(f"chain {self.name!r}: precompression_N = {self.precompression_N!r} N gives a static "
+                             f"overlap of {overlaps.min():.3g} m, below the smallest normal float. Fix: a physical "
+                             "precompression_N (the paper's: 100 N)")
 
     @property
     def n_particles(self) -> int:

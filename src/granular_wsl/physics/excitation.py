@@ -7,7 +7,9 @@ Both are analytic in t, so any integrator can evaluate them between samples. Con
   slope start and end at zero (no spurious broadband kick).
 * GMSP: u0 = A exp(-4 ln2 (t - t0)^2 / FWHM^2) sin(2 pi f_c (t - t0)); FWHM is the full width
   at half maximum of the Gaussian *amplitude* envelope (docs/paper_notes.md 9; paper: 0.82 ms), and
-  sigma = FWHM / (2 sqrt(2 ln 2)).
+  sigma = FWHM / (2 sqrt(2 ln 2)). The centre t0 is ``delay_s`` (default 2 FWHM, where the
+  envelope is 2^-16 = 1.5e-5 of its peak at t = 0); the pulse is taken to last until
+  t0 + 2 FWHM (``end_s``), and ``integrate.simulate`` refuses a record that ends before that.
 """
 from __future__ import annotations
 
@@ -40,15 +42,24 @@ class Chirp:
 
 @dataclass(frozen=True)
 class GaussianPulse:
+    """Gaussian-modulated sine pulse (GMSP) of displacement amplitude ``amplitude_m`` (m),
+    carrier ``f_center_hz``, amplitude-envelope FWHM ``fwhm_s`` and centre ``delay_s`` (s after
+    the start of the run, finite and >= 0; None: 2 FWHM, so the pulse starts from ~0 without a
+    kick). A delay below ~2 FWHM starts the run inside the pulse (u0 jumps in slope at t = 0)."""
+
     amplitude_m: float
     f_center_hz: float
     fwhm_s: float = 0.82e-3
-    delay_s: float | None = None  # centre t0 of the envelope; default 2 FWHM (envelope ~1e-7 at t=0)
+    delay_s: float | None = None  # centre t0 of the envelope; None: 2 FWHM (envelope 1.5e-5 of its peak at t=0)
     kind: str = "gmsp"
 
     def __post_init__(self) -> None:
         _amplitude(self)
         _positive(self, "f_center_hz", "fwhm_s")
+        d = self.delay_s
+        if d is not None and not (isinstance(d, (int, float)) and math.isfinite(d) and d >= 0):
+            raise ValueError(f"excitation.delay_s (the pulse centre t0) must be a finite number >= 0 s, or None for "
+                             f"2 FWHM = {2 * self.fwhm_s:.3g} s; got {d!r}")
 
     @property
     def sigma_s(self) -> float:

@@ -42,8 +42,9 @@ def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, floa
 def warm_up(problem: Problem) -> None:
     """Compile (or load from the numba cache) every compiled kernel, so that timings exclude it."""
     chain, exc, model = problem.at(1e-3)
-    simulate(chain, exc, model, Solver(DEFAULT_METHOD, 1e-6, 1e-6), 1e-4)
-    simulate(chain, exc, model, Solver(STIFF_METHOD, 1e-6, 1e-6), 2e-6)
+    short = Chirp(amplitude_m=exc.amplitude_m, sweep_s=1e-4, taper_s=0.0)  # the problem's pulse outlasts 0.1 ms
+    simulate(chain, short, model, Solver(DEFAULT_METHOD, 1e-6, 1e-6, max_rel_error=None), 1e-4)
+    simulate(chain, short, model, Solver(STIFF_METHOD, 1e-6, 1e-6, max_rel_error=None), 2e-6)
     simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
 
 
@@ -62,7 +63,8 @@ def work_precision(problem: Problem, duration_s: float,
     damping off): the compiled path and the symplectic methods of ``symplectic_dts``
     ({"verlet"|"yoshida4": [dt_s, ...]}). Each problem's reference is the compiled path at
     ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
-    ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
+    Every run is as asked (``max_rel_error=None``: no error estimate, no refinement; the study
+    measures the error itself). ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
     :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
     of ``repeats`` runs of the integrator's own wall time, ``cpu_s`` the median thread CPU time
     of the whole call (robust on a shared machine). ``chosen_default`` marks the loosest compiled tolerance with error
@@ -80,8 +82,10 @@ def work_precision(problem: Problem, duration_s: float,
     if long_duration_s is not None and isinstance(exc, Chirp):
         problems.append(("damped_long", model, replace(exc, sweep_s=long_duration_s), long_duration_s))
     for problem, mdl, exc, duration_s in problems:
-        ref = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, reference_rtol, reference_rtol, dt_sample_s), duration_s)
-        ref10 = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s),
+        ref = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, reference_rtol, reference_rtol, dt_sample_s,
+                                               max_rel_error=None), duration_s)
+        ref10 = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s,
+                                           max_rel_error=None),
                          duration_s)
         bound = rel_velocity_error(ref10.v, ref.v)
         log(f"{problem}: reference {DEFAULT_METHOD} rtol={reference_rtol:g}, error bound {bound:.2e}")
@@ -97,7 +101,8 @@ def work_precision(problem: Problem, duration_s: float,
                 f"wall={wall:.4f}s steps={sim.n_steps}")
 
         for r in fast_rtols:
-            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, dt_sample_s),
+            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, dt_sample_s,
+                                                                             max_rel_error=None),
                                                      duration_s), max(repeats, 5))
             add(DEFAULT_METHOD, r, math.nan, sim, wall, cpu)
         if problem == "damped_long":
@@ -107,11 +112,13 @@ def work_precision(problem: Problem, duration_s: float,
                 if method not in SCIPY_METHODS:
                     raise ValueError(f"numerics.work_precision.scipy_methods: {method!r} is not one of {SCIPY_METHODS}")
                 for r in rtols:
-                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s),
+                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s,
+                                                                                     max_rel_error=None),
                                                              duration_s), repeats)
                     add(f"scipy.{method}", r, math.nan, sim, wall, cpu)
             for r in stiff_rtols:
-                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s),
+                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s,
+                                                                                 max_rel_error=None),
                                                          duration_s), repeats)
                 add(STIFF_METHOD, r, math.nan, sim, wall, cpu)
         else:

@@ -33,7 +33,8 @@ def test_explicit_method_on_stiff_chain_raises_with_the_fix(config, material, ca
 
 def test_explicit_method_on_the_shipped_chain_runs_as_asked(config, material) -> None:
     chain, exc, model = _problem(config, material)
-    sim = simulate(chain, exc, model, Solver("DOP853", 1e-6, 1e-9, 1e-5), 2e-4)
+    # a target this run meets (its error is ~2.5e-6), so that nothing is refined: the run as asked
+    sim = simulate(chain, exc, model, Solver("DOP853", 1e-6, 1e-9, 1e-5, max_rel_error=1e-4), 2e-4)
     assert sim.solver == "scipy.DOP853" and sim.routing == "as requested"
 
 

@@ -1,0 +1,342 @@
+"""Every run knows its error: the estimate of a run's velocity error and the policy with which
+``integrate.simulate`` meets ``Solver.max_rel_error`` (``simulate_batch`` applies it to every
+chain through the same :func:`meet_target`). docs/numerics.md ("Error estimate") has the
+measurements behind every choice.
+
+The measure is the velocity error of the work-precision report, max|v - v_exact| / max|v| over
+every sample and particle (:func:`rel_velocity_error`). It is estimated from a *companion* run of
+the same problem, compared on every sample (the error also varies within a step, where the
+dense output interpolates: a comparison on every 7th or 10th sample missed 30-46 % of it):
+
+* adaptive methods: the companion at rtol/K and atol/K, K = :data:`COMPANION_FACTOR` (10 for the
+  compiled DOP853, whose error is proportional to the tolerance; 100 for the compiled Radau IIA,
+  whose error is not). With e_c ~ e/K the difference is (1 - 1/K) e, so the estimate is
+  K/(K - 1) max|v - v_c| / max|v|. A compiled method is its own companion; a SciPy method gets
+  the compiled method of its kind (``dop853-numba`` for explicit, ``radau-numba`` for implicit:
+  SciPy's DOP853 and Radau algorithms, at rtol/K more accurate than any SciPy method at rtol,
+  and 20-100x cheaper than a SciPy run).
+* the compiled DOP853 on a smooth problem (no contact opens, a Gaussian pulse) first tries a
+  *looser* comparison: the run before a refinement (free), or a companion at K times the
+  tolerance (~0.6 of a run). With e ~ tol^a, a in [TOLERANCE_EXPONENT_MIN, 1], the run's error
+  lies in [d/(k - 1), d/(k^a_min - 1)] for a difference d to a run at k times the tolerance:
+  the run is accepted when the upper end meets the target (the estimate reported is the lower
+  end, exact for a = 1), refined when the lower end misses it by LOOSE_REFINE_MARGIN; otherwise
+  the companion at rtol/K decides. A chirp is not smooth in this sense: at its taper edges and
+  its end u0(t) has a kink, where the error is not proportional to rtol (measured 2.4x per decade).
+* fixed-step methods (``verlet``, ``yoshida4``): Richardson, the same method at step 2h,
+  e_h = |v_h - v_2h| / (2^p - 1) with the method's order p (p = 1 where contacts open).
+
+Policy (:func:`meet_target`). Where a contact opens (a Hertz contact or an end spring leaves its
+clamp [.]_+), the right-hand side is not smooth and the step control no longer sees the local
+error (F0 = 1e-3 N on the paper's chain: 55 % velocity error at rtol 1e-8, 3e-6 at 1e-9):
+every adaptive run in which contacts open is first re-run at rtol and atol / GAP_REFINEMENT.
+Then, while the estimate exceeds the target, the run is repeated at rtol and atol divided by
+10, 100 or 1000 (:func:`refinement_factor`), at most :data:`MAX_REFINEMENTS` times and not below
+:data:`RTOL_FLOOR`; a run that cannot reach the target (or whose estimate stops falling: gap
+dynamics too sensitive for point-wise accuracy) raises SimulationError naming the fix. A
+fixed-step run over its target is refused with the step that would meet it (its step is the
+caller's choice). ``max_rel_error = math.inf``: estimate only; ``None``: no estimate.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..physics.chain import Chain
+from ..physics.excitation import Chirp, Excitation, actuator_displacement
+from ..physics.motion import Model
+from .base import Simulation, SimulationError, Solver
+from .methods import DEFAULT_METHOD, METHODS, STIFF_METHOD
+
+#: the companion of an adaptive run is the problem again at rtol / COMPANION_FACTOR[companion method]:
+#: DOP853's error is proportional to rtol (measured: 10.0x per decade on the paper's 30-40 ms scenes),
+#: Radau IIA's is not (2.9x, 20x, 8.7x per decade measured on a 4-particle PTFE chain), so its
+#: companion runs two decades tighter
+COMPANION_FACTOR = {"dop853-numba": 10.0, "radau-numba": 100.0}
+#: an adaptive run in which contacts open is first re-run at rtol / GAP_REFINEMENT (and atol)
+GAP_REFINEMENT = 100.0
+#: at most this many refinements after the gap re-run
+MAX_REFINEMENTS = 3
+#: refinement stops here (its companion runs at RTOL_FLOOR / 10 = 1e-13, the work-precision reference)
+RTOL_FLOOR = 1e-12
+#: global error ~ rtol^a with a >= this (measured: 0.77 on 2 ms runs, 1.0 on 30-40 ms runs); sizes a refinement
+TOLERANCE_EXPONENT_MIN = 0.75
+#: the looser companion (rtol x K) is used only up to this rtol (beyond, a run is not in the asymptotic regime)
+LOOSE_RTOL_MAX = 1e-4
+#: a looser comparison refines without a companion at rtol/K only if its estimate exceeds the target this much
+#: (measured: the rtol x 10 companion overestimates by up to 4 % where the error grows faster than the tolerance)
+LOOSE_REFINE_MARGIN = 2.0
+#: order of the fixed-step methods (Richardson)
+FIXED_STEP_ORDER = {"verlet": 2, "yoshida4": 4}
+
+
+def rel_velocity_error(v: NDArray[np.float64], v_ref: NDArray[np.float64]) -> float:
+    """max |v - v_ref| / max |v_ref| over all samples and particles (the issue's error measure)."""
+    v = np.asarray(v)
+    v_ref = np.asarray(v_ref)
+    if v.shape != v_ref.shape:
+        raise ValueError(f"velocity arrays differ in shape: {v.shape} vs reference {v_ref.shape}")
+    scale = float(np.max(np.abs(v_ref)))
+    if not scale > 0:
+        raise ValueError("reference velocity is identically zero; relative error undefined")
+    return float(np.max(np.abs(v - v_ref)) / scale)
+
+
+def relative_compression(chain: Chain, u: NDArray[np.float64], u0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n_t, N + 1) relative compressions (delta + du)/delta of the actuator spring, the N - 1
+    Hertz contacts and the wall spring (Eqs. 4, 6a, 6b); <= 0 where a contact is open."""
+    return np.column_stack((1.0 + (u0 - u[:, 0]) / chain.delta_actuator,
+                            1.0 + (u[:, :-1] - u[:, 1:]) / chain.delta,
+                            1.0 + u[:, -1] / chain.delta_wall))
+
+
+def open_contact_fraction(chain: Chain, model: Model, u: NDArray[np.float64], u0: NDArray[np.float64]) -> float:
+    """Fraction of (sample, contact) pairs with an open contact, over the N + 1 contacts of
+    :func:`relative_compression`; 0 for the linear model (no clamp)."""
+    if model.contact != "hertz":
+        return 0.0
+    n_open = (np.count_nonzero(np.subtract(u[:, :-1], u[:, 1:]) <= -chain.delta)
+              + np.count_nonzero(np.subtract(u0, u[:, 0]) <= -chain.delta_actuator)
+              + np.count_nonzero(u[:, -1] <= -chain.delta_wall))
+    return n_open / (u.shape[0] * (u.shape[1] + 1))
+
+
+def companion_method(method: str) -> str:
+    """The method of an adaptive run's companion: a compiled method itself, else the compiled
+    method of the SciPy method's kind."""
+    spec = METHODS[method]
+    if spec.compiled:
+        return method
+    return STIFF_METHOD if spec.kind == "implicit" else DEFAULT_METHOD
+
+
+def scaled_difference(v: NDArray[np.float64], v_c: NDArray[np.float64], stride: int = 1) -> float:
+    """max |v - v_c| / max |v| on the companion's samples (every ``stride``-th sample of v)."""
+    scale = float(np.max(np.abs(v)))
+    diff = float(np.max(np.abs(v[::stride][:v_c.shape[0]] - v_c)))
+    if scale > 0:
+        return diff / scale
+    return 0.0 if diff == 0 else math.inf
+
+
+def companion_grid(n_t: int, dt_sample_s: float, stride: int) -> tuple[float, float]:
+    """(dt, duration) of a companion that samples every ``stride``-th point of a run's grid."""
+    n_c = (n_t - 1) // stride
+    return stride * dt_sample_s, n_c * stride * dt_sample_s
+
+
+def refinement_factor(estimate: float, target: float) -> float:
+    """10, 100 or 1000: the decade by which to tighten rtol and atol so that an error ~ rtol^a
+    (a >= TOLERANCE_EXPONENT_MIN) falls below half the target."""
+    need = 2.0 * (estimate / target) ** (1.0 / TOLERANCE_EXPONENT_MIN)
+    return 10.0 ** min(3, max(1, math.ceil(math.log10(need))))
+
+
+def tighter(solver: Solver, factor: float) -> Solver:
+    """The same solver with rtol and atol divided by ``factor`` (rtol not below RTOL_FLOOR)."""
+    factor = max(1.0, min(factor, solver.rtol / RTOL_FLOOR))
+    return replace(solver, rtol=solver.rtol / factor, atol=solver.atol / factor)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One integration as the policy sees it: the velocities of every particle on the run's
+    grid, the fraction of open contact-samples (NaN for a companion) and the method's result
+    (a ``Simulation``, or the place of a row in a batch)."""
+
+    v: NDArray[np.float64]
+    open_fraction: float
+    result: Any = None
+
+
+#: (solver, duration_s, companion) -> Run: how the policy integrates (``simulate``: one call of
+#: the method; ``simulate_batch``: rows of batched runs)
+Runner = Callable[[Solver, float, bool], Run]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What :func:`meet_target` returns: the run to keep, its solver, the error estimate, how
+    it was made and the refinements that led there."""
+
+    run: Run
+    solver: Solver
+    estimate: float
+    how: str
+    steps: tuple[str, ...]
+
+
+def _companion(runner: Runner, solver: Solver, duration_s: float, method: str) -> Run:
+    try:
+        return runner(solver, duration_s, True)
+    except SimulationError as err:
+        raise SimulationError(f"error estimate of the {method} run: its companion ({solver.method} at rtol = "
+                              f"{solver.rtol:g}, atol = {solver.atol:g}) failed: {err}") from err
+
+
+def _richardson(runner: Runner, run: Run, solver: Solver) -> tuple[float, str]:
+    """Estimate of a fixed-step run: the same method at step 2h (module docstring)."""
+    sim = run.result
+    n_intervals = run.v.shape[0] - 1
+    h = float(sim.extra["dt_s"])
+    stride = 1 + int(round(solver.dt_sample_s / h)) % 2  # the step 2h must fit the companion's sampling step
+    if stride > n_intervals:
+        raise SimulationError(f"{solver.method}: a record of one sampling interval with an odd number of steps has "
+                              "no room for the Richardson estimate (step 2h). Fix: a longer duration_s or an even "
+                              "number of steps per dt_sample_s")
+    dt_c, dur_c = companion_grid(run.v.shape[0], solver.dt_sample_s, stride)
+    comp = _companion(runner, replace(solver, fixed_step_s=2 * h, dt_sample_s=dt_c), dur_c, solver.method)
+    order = 1 if run.open_fraction > 0 else FIXED_STEP_ORDER[solver.method]
+    how = (f"Richardson: {solver.method} at step 2h = {2 * h:.3g} s, every {stride} samples; "
+           f"estimate = max|v_h - v_2h| / max|v_h| / (2^{order} - 1)")
+    return scaled_difference(run.v, comp.v, stride) / (2.0**order - 1.0), how
+
+
+def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, previous: tuple[Run, float] | None,
+           exc: Excitation, target: float) -> tuple[float, str, bool]:
+    """(estimate, how, accepted) for an adaptive run of ``solver`` (module docstring).
+
+    For the compiled DOP853 (whose error is proportional to rtol) on a smooth problem (no open
+    contact, a Gaussian pulse: at a chirp's taper edges and end the error is not proportional to
+    rtol, measured 2.4x per decade), first a *looser* comparison:
+    the previous run of a refinement (at ``previous[1]`` times the tolerance, free) or a companion
+    at K times the tolerance (~0.4 of a run). Under error ~ tol^a with a in [a_min, 1], the
+    run's error lies in [d/(k - 1), d/(k^a_min - 1)]: accepted if the upper end meets the target,
+    refined if the lower end misses it by LOOSE_REFINE_MARGIN. Otherwise (ambiguous, open contacts, a SciPy method) the
+    companion at tol/K decides."""
+    gaps = run.open_fraction > 0
+    name = companion_method(solver.method)
+    k = COMPANION_FACTOR[name]
+    smooth = not gaps and not isinstance(exc, Chirp)  # no clamp and no kink of u0(t)
+    if smooth and solver.method == DEFAULT_METHOD and (previous is not None or solver.rtol * k <= LOOSE_RTOL_MAX):
+        if previous is not None:
+            ratio = previous[1]
+            diff = scaled_difference(run.v, previous[0].v)
+            source = f"the run before the refinement (rtol x {ratio:g})"
+        else:
+            ratio = k
+            loose = replace(solver, rtol=solver.rtol * k, atol=solver.atol * k)
+            diff = scaled_difference(run.v, _companion(runner, loose, duration_s, solver.method).v)
+            source = f"companion run {name} at rtol = {loose.rtol:.3g}, atol = {loose.atol:.3g}"
+        lo, up = diff / (ratio - 1.0), diff / (ratio**TOLERANCE_EXPONENT_MIN - 1.0)
+        how = (f"{source}: estimate = max|v - v_c| / max|v| / ({ratio:g} - 1) (error proportional to the "
+               f"tolerance; <= {up:.2g} for an exponent >= {TOLERANCE_EXPONENT_MIN:g})")
+        if up <= target or lo > LOOSE_REFINE_MARGIN * target:
+            return lo, how, up <= target
+    tight = replace(solver, method=name, rtol=solver.rtol / k, atol=solver.atol / k)
+    est = k / (k - 1.0) * scaled_difference(run.v, _companion(runner, tight, duration_s, solver.method).v)
+    how = (f"companion run {name} at rtol = {tight.rtol:.3g}, atol = {tight.atol:.3g}: "
+           f"estimate = {k:g}/{k - 1:g} max|v - v_c| / max|v|")
+    return est, how, est <= target
+
+
+def meet_target(runner: Runner, exc: Excitation, solver: Solver, duration_s: float,
+                refine_gaps: bool = True) -> Outcome:
+    """Run ``solver.method`` (a registered method, already routed) through ``runner`` and meet
+    ``solver.max_rel_error`` by the policy of the module docstring."""
+    spec = METHODS[solver.method]
+    run = runner(solver, duration_s, False)
+    target = solver.max_rel_error
+    if target is None:
+        return Outcome(run, solver, math.nan, "not estimated (solver.max_rel_error = None)", ())
+    if spec.kind == "symplectic":
+        est, how = _richardson(runner, run, solver)
+        if est > target:
+            p = 1 if run.open_fraction > 0 else FIXED_STEP_ORDER[solver.method]
+            h = float(run.result.extra["dt_s"])
+            raise SimulationError(
+                f"{solver.method} with fixed_step_s = {h:.3g} s: estimated velocity error {est:.3g} > "
+                f"solver.max_rel_error = {target:g} ({how}). Fix: solver.fixed_step_s <= {h * (target / est) ** (1 / p) / 2:.3g} s, or an "
+                f"adaptive method ('auto' or 'dop853-numba'), or solver.max_rel_error >= {est:.2g}")
+        return Outcome(run, solver, est, how, ())
+    steps: list[str] = []
+    current = solver
+    if math.isfinite(target) and refine_gaps and run.open_fraction > 0 and solver.rtol > RTOL_FLOOR:
+        current = tighter(solver, GAP_REFINEMENT)
+        steps.append(f"contacts open ({run.open_fraction:.1%} of contact-samples): re-run at rtol = {current.rtol:g}")
+        run = runner(current, duration_s, False)
+    previous: tuple[Run, float] | None = None
+    history: list[tuple[float, float]] = []
+    while True:
+        est, how, ok = _judge(runner, run, current, duration_s, previous, exc, target)
+        history.append((current.rtol, est))
+        if ok:
+            return Outcome(run, current, est, how, tuple(steps))
+        floor = current.rtol <= RTOL_FLOOR * (1 + 1e-9)
+        stalled = len(history) > 1 and est > history[-2][1] / 2
+        if len(history) > MAX_REFINEMENTS or floor or stalled:
+            why = ("the estimate stopped falling with the tolerance" if stalled else
+                   f"rtol reached {current.rtol:g}" if floor else f"{MAX_REFINEMENTS} refinements")
+            tried = ", ".join(f"{e:.2g} at rtol {r:g}" for r, e in history)
+            gaps = (f"; contacts open in {run.open_fraction:.1%} of contact-samples: gap events make the trajectory "
+                    "sensitive, point-wise accuracy may be out of reach (reduce the drive or raise precompression_N "
+                    "to keep contacts closed)") if run.open_fraction > 0 else ""
+            raise SimulationError(
+                f"{solver.method}: estimated velocity error {est:.3g} > solver.max_rel_error = {target:g} after "
+                f"refining ({why}; estimates {tried}){gaps}. Fix: solver.max_rel_error >= {est:.2g} if this error "
+                f"is acceptable (it is recorded), or another method ('radau-numba' for stiff problems, "
+                f"'dop853-numba' otherwise), or solver.rtol/atol below {current.rtol:g}")
+        new = tighter(current, refinement_factor(est, target))
+        steps.append(f"estimate {est:.2g} > max_rel_error {target:g}: re-run at rtol = {new.rtol:g}")
+        previous = (run, current.rtol / new.rtol)
+        current = new
+        run = runner(current, duration_s, False)
+        if run.open_fraction > 0:
+            previous = None  # a gap opened: no tolerance proportionality
+
+
+def single_runner(chain: Chain, exc: Excitation, model: Model, out: Any = None, **options: Any) -> Runner:
+    """The policy's runner for one chain: one call of the method (``options`` also to compiled
+    companions). Only the first run writes into ``out`` (a companion or a refined run must not
+    overwrite the run it is compared with)."""
+    first = [out]
+
+    def run(solver: Solver, duration_s: float, companion: bool) -> Run:
+        spec = METHODS[solver.method]
+        opts = dict(options if spec.compiled or not companion else {})
+        if not companion and first[0] is not None:
+            opts["out"] = first.pop()
+        sim = spec.runner()(chain, exc, model, solver, duration_s, **opts)
+        return Run(sim.v, math.nan if companion else open_contact_fraction(chain, model, sim.u, sim.u0), sim)
+    return run
+
+
+def integrate_to_target(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
+                        routing: str, refine_gaps: bool = True, **options: Any) -> Simulation:
+    """:func:`meet_target` for one chain: the kept run as a ``Simulation`` with its accuracy
+    record (a refined run is copied into the caller's ``out`` buffers, if any)."""
+    result = meet_target(single_runner(chain, exc, model, **options), exc, solver, duration_s, refine_gaps)
+    sim = result.run.result
+    out = options.get("out")
+    if out is not None and sim.u is not out[0]:
+        np.copyto(out[0], sim.u)
+        np.copyto(out[1], sim.v)
+        sim = replace(sim, u=out[0], v=out[1])
+    refinement = "; ".join(result.steps)
+    return replace(sim, routing=f"{routing}; {refinement}" if refinement else routing,
+                   error_estimate=result.estimate, error_method=result.how, max_rel_error=solver.max_rel_error,
+                   refinement=refinement, n_refinements=len(result.steps),
+                   open_contact_fraction=result.run.open_fraction, rtol_requested=solver.rtol,
+                   atol_requested=solver.atol)
+
+
+def screen_open_contacts(chain: Chain, exc: Excitation, model: Model, t: NDArray[np.float64],
+                         v: NDArray[np.float64]) -> bool:
+    """Whether a contact may have opened in a run of which only the velocities v (n_t, N) of
+    every particle are known (``simulate_batch``): displacements by the trapezoidal rule, with a
+    margin of twice its error bound (dt^2/12) 2 max|d(v_j - v_{j+1})/dt| per contact (Euler-Maclaurin). True is
+    conservative (the chain is then checked on its full run)."""
+    if model.contact != "hertz":
+        return False
+    dt = float(t[1] - t[0])
+    u = np.zeros_like(v)
+    u[1:] = np.cumsum(0.5 * dt * (v[1:] + v[:-1]), axis=0)
+    z = relative_compression(chain, u, actuator_displacement(exc, t))
+    rel = np.column_stack((-v[:, 0], v[:, :-1] - v[:, 1:], v[:, -1]))  # d/dt of each compression, times delta
+    delta = np.r_[chain.delta_actuator, chain.delta, chain.delta_wall]
+    margin = 4.0 * dt**2 / 12.0 * np.max(np.abs(np.diff(rel, axis=0)), axis=0) / dt / delta
+    return bool(np.any(z.min(axis=0) <= margin))
