@@ -17,3 +17,5 @@ write_simulation(snakemake.output.sim, sim, {**attrs, **provenance(sc)})
 log.info("%s: %s, %d steps, %d rhs, %.2f s wall, max wall force %.4g N, amplitude %.4g m",
          sc["scene"], sim.solver, sim.n_steps, sim.n_rhs, sim.wall_time_s,
          attrs["max_transmitted_force_N"], attrs["amplitude_m"])
+log.info("%s: velocity error estimate %.3g (target max_rel_error %g; %s); routing: %s", sc["scene"],
+         sim.error_estimate, attrs["max_rel_error"], sim.error_method, sim.routing)

@@ -1,28 +1,25 @@
 """Every run knows its error: the estimate of a run's velocity error and the policy with which
-``integrate.simulate`` meets ``Solver.max_rel_error`` (``simulate_batch`` applies it to every
-chain through the same :func:`meet_target`). docs/numerics.md ("Error estimate") has the
-measurements behind every choice.
+``integrate.simulate`` meets ``Solver.max_rel_error`` (``simulate_batch`` applies the same
+:func:`meet_target` to every chain). docs/numerics.md ("Error estimate") has the measurements
+behind every choice.
 
 The measure is the velocity error of the work-precision report, max|v - v_exact| / max|v| over
 every sample and particle (:func:`rel_velocity_error`). It is estimated from a *companion* run of
-the same problem, compared on every sample (the error also varies within a step, where the
-dense output interpolates: a comparison on every 7th or 10th sample missed 30-46 % of it):
+the same problem, compared on every sample (the error varies within a step, where the dense
+output interpolates, and peaks at a chirp's kinks: a comparison on every 7th or 10th sample
+missed 30-80 % of it):
 
 * adaptive methods: the companion at rtol/K and atol/K, K = :data:`COMPANION_FACTOR` (10 for the
-  compiled DOP853, whose error is proportional to the tolerance; 100 for the compiled Radau IIA,
-  whose error is not). With e_c ~ e/K the difference is (1 - 1/K) e, so the estimate is
-  K/(K - 1) max|v - v_c| / max|v|. A compiled method is its own companion; a SciPy method gets
-  the compiled method of its kind (``dop853-numba`` for explicit, ``radau-numba`` for implicit:
-  SciPy's DOP853 and Radau algorithms, at rtol/K more accurate than any SciPy method at rtol,
-  and 20-100x cheaper than a SciPy run).
-* the compiled DOP853 on a smooth problem (no contact opens, a Gaussian pulse) first tries a
-  *looser* comparison: the run before a refinement (free), or a companion at K times the
-  tolerance (~0.6 of a run). With e ~ tol^a, a in [TOLERANCE_EXPONENT_MIN, 1], the run's error
-  lies in [d/(k - 1), d/(k^a_min - 1)] for a difference d to a run at k times the tolerance:
-  the run is accepted when the upper end meets the target (the estimate reported is the lower
-  end, exact for a = 1), refined when the lower end misses it by LOOSE_REFINE_MARGIN; otherwise
-  the companion at rtol/K decides. A chirp is not smooth in this sense: at its taper edges and
-  its end u0(t) has a kink, where the error is not proportional to rtol (measured 2.4x per decade).
+  compiled DOP853, 100 for the compiled Radau IIA, whose error falls irregularly with rtol:
+  2.9x, 20x, 8.7x per decade measured). With e_c ~ e/K the difference is (1 - 1/K) e, so the
+  estimate is K/(K - 1) max|v - v_c| / max|v|; an error that falls more slowly than rtol only
+  makes the companion's error larger and the difference a smaller part of e (measured in the
+  property test: true/estimate 0.1-1.4). A compiled method is its own companion; a SciPy method
+  gets the compiled method of its kind (``dop853-numba`` for explicit, ``radau-numba`` for
+  implicit: SciPy's DOP853 and Radau algorithms, more accurate at rtol/K than any SciPy method
+  at rtol, and 20-100x cheaper than a SciPy run). A looser companion (rtol x 10, cheaper) is not
+  used: the error is not proportional enough to rtol to extrapolate from one (measured: 2.1x
+  for a decade on a smooth pulse, 2.4x at a chirp's end; a 4.4x underestimate).
 * fixed-step methods (``verlet``, ``yoshida4``): Richardson, the same method at step 2h,
   e_h = |v_h - v_2h| / (2^p - 1) with the method's order p (p = 1 where contacts open).
 
@@ -47,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..physics.chain import Chain
-from ..physics.excitation import Chirp, Excitation, actuator_displacement
+from ..physics.excitation import Excitation, actuator_displacement
 from ..physics.motion import Model
 from .base import Simulation, SimulationError, Solver
 from .methods import DEFAULT_METHOD, METHODS, STIFF_METHOD
@@ -61,15 +58,10 @@ COMPANION_FACTOR = {"dop853-numba": 10.0, "radau-numba": 100.0}
 GAP_REFINEMENT = 100.0
 #: at most this many refinements after the gap re-run
 MAX_REFINEMENTS = 3
-#: refinement stops here (its companion runs at RTOL_FLOOR / 10 = 1e-13, the work-precision reference)
-RTOL_FLOOR = 1e-12
 #: global error ~ rtol^a with a >= this (measured: 0.77 on 2 ms runs, 1.0 on 30-40 ms runs); sizes a refinement
 TOLERANCE_EXPONENT_MIN = 0.75
-#: the looser companion (rtol x K) is used only up to this rtol (beyond, a run is not in the asymptotic regime)
-LOOSE_RTOL_MAX = 1e-4
-#: a looser comparison refines without a companion at rtol/K only if its estimate exceeds the target this much
-#: (measured: the rtol x 10 companion overestimates by up to 4 % where the error grows faster than the tolerance)
-LOOSE_REFINE_MARGIN = 2.0
+#: refinement stops here (its companion runs at RTOL_FLOOR / 10 = 1e-13, the work-precision reference)
+RTOL_FLOOR = 1e-12
 #: order of the fixed-step methods (Richardson)
 FIXED_STEP_ORDER = {"verlet": 2, "yoshida4": 4}
 
@@ -139,7 +131,8 @@ def refinement_factor(estimate: float, target: float) -> float:
 def tighter(solver: Solver, factor: float) -> Solver:
     """The same solver with rtol and atol divided by ``factor`` (rtol not below RTOL_FLOOR)."""
     factor = max(1.0, min(factor, solver.rtol / RTOL_FLOOR))
-    return replace(solver, rtol=solver.rtol / factor, atol=solver.atol / factor)
+    # 12 significant digits: 1e-8 / 10 is 1e-09, not 9.999999999999999e-10
+    return replace(solver, rtol=float(f"{solver.rtol / factor:.12g}"), atol=float(f"{solver.atol / factor:.12g}"))
 
 
 @dataclass(frozen=True)
@@ -196,37 +189,11 @@ def _richardson(runner: Runner, run: Run, solver: Solver) -> tuple[float, str]:
     return scaled_difference(run.v, comp.v, stride) / (2.0**order - 1.0), how
 
 
-def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, previous: tuple[Run, float] | None,
-           exc: Excitation, target: float) -> tuple[float, str, bool]:
-    """(estimate, how, accepted) for an adaptive run of ``solver`` (module docstring).
-
-    For the compiled DOP853 (whose error is proportional to rtol) on a smooth problem (no open
-    contact, a Gaussian pulse: at a chirp's taper edges and end the error is not proportional to
-    rtol, measured 2.4x per decade), first a *looser* comparison:
-    the previous run of a refinement (at ``previous[1]`` times the tolerance, free) or a companion
-    at K times the tolerance (~0.4 of a run). Under error ~ tol^a with a in [a_min, 1], the
-    run's error lies in [d/(k - 1), d/(k^a_min - 1)]: accepted if the upper end meets the target,
-    refined if the lower end misses it by LOOSE_REFINE_MARGIN. Otherwise (ambiguous, open contacts, a SciPy method) the
-    companion at tol/K decides."""
-    gaps = run.open_fraction > 0
+def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, target: float) -> tuple[float, str, bool]:
+    """(estimate, how, accepted) for an adaptive run of ``solver``: the companion at rtol/K and
+    atol/K (module docstring)."""
     name = companion_method(solver.method)
     k = COMPANION_FACTOR[name]
-    smooth = not gaps and not isinstance(exc, Chirp)  # no clamp and no kink of u0(t)
-    if smooth and solver.method == DEFAULT_METHOD and (previous is not None or solver.rtol * k <= LOOSE_RTOL_MAX):
-        if previous is not None:
-            ratio = previous[1]
-            diff = scaled_difference(run.v, previous[0].v)
-            source = f"the run before the refinement (rtol x {ratio:g})"
-        else:
-            ratio = k
-            loose = replace(solver, rtol=solver.rtol * k, atol=solver.atol * k)
-            diff = scaled_difference(run.v, _companion(runner, loose, duration_s, solver.method).v)
-            source = f"companion run {name} at rtol = {loose.rtol:.3g}, atol = {loose.atol:.3g}"
-        lo, up = diff / (ratio - 1.0), diff / (ratio**TOLERANCE_EXPONENT_MIN - 1.0)
-        how = (f"{source}: estimate = max|v - v_c| / max|v| / ({ratio:g} - 1) (error proportional to the "
-               f"tolerance; <= {up:.2g} for an exponent >= {TOLERANCE_EXPONENT_MIN:g})")
-        if up <= target or lo > LOOSE_REFINE_MARGIN * target:
-            return lo, how, up <= target
     tight = replace(solver, method=name, rtol=solver.rtol / k, atol=solver.atol / k)
     est = k / (k - 1.0) * scaled_difference(run.v, _companion(runner, tight, duration_s, solver.method).v)
     how = (f"companion run {name} at rtol = {tight.rtol:.3g}, atol = {tight.atol:.3g}: "
@@ -234,8 +201,7 @@ def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, previous
     return est, how, est <= target
 
 
-def meet_target(runner: Runner, exc: Excitation, solver: Solver, duration_s: float,
-                refine_gaps: bool = True) -> Outcome:
+def meet_target(runner: Runner, solver: Solver, duration_s: float, refine_gaps: bool = True) -> Outcome:
     """Run ``solver.method`` (a registered method, already routed) through ``runner`` and meet
     ``solver.max_rel_error`` by the policy of the module docstring."""
     spec = METHODS[solver.method]
@@ -248,9 +214,10 @@ def meet_target(runner: Runner, exc: Excitation, solver: Solver, duration_s: flo
         if est > target:
             p = 1 if run.open_fraction > 0 else FIXED_STEP_ORDER[solver.method]
             h = float(run.result.extra["dt_s"])
+            h_fix = h * (target / est) ** (1 / p) / 2  # error ~ h^p, with a factor 2 to spare
             raise SimulationError(
                 f"{solver.method} with fixed_step_s = {h:.3g} s: estimated velocity error {est:.3g} > "
-                f"solver.max_rel_error = {target:g} ({how}). Fix: solver.fixed_step_s <= {h * (target / est) ** (1 / p) / 2:.3g} s, or an "
+                f"solver.max_rel_error = {target:g} ({how}). Fix: solver.fixed_step_s <= {h_fix:.3g} s, or an "
                 f"adaptive method ('auto' or 'dop853-numba'), or solver.max_rel_error >= {est:.2g}")
         return Outcome(run, solver, est, how, ())
     steps: list[str] = []
@@ -259,10 +226,9 @@ def meet_target(runner: Runner, exc: Excitation, solver: Solver, duration_s: flo
         current = tighter(solver, GAP_REFINEMENT)
         steps.append(f"contacts open ({run.open_fraction:.1%} of contact-samples): re-run at rtol = {current.rtol:g}")
         run = runner(current, duration_s, False)
-    previous: tuple[Run, float] | None = None
     history: list[tuple[float, float]] = []
     while True:
-        est, how, ok = _judge(runner, run, current, duration_s, previous, exc, target)
+        est, how, ok = _judge(runner, run, current, duration_s, target)
         history.append((current.rtol, est))
         if ok:
             return Outcome(run, current, est, how, tuple(steps))
@@ -280,56 +246,17 @@ def meet_target(runner: Runner, exc: Excitation, solver: Solver, duration_s: flo
                 f"refining ({why}; estimates {tried}){gaps}. Fix: solver.max_rel_error >= {est:.2g} if this error "
                 f"is acceptable (it is recorded), or another method ('radau-numba' for stiff problems, "
                 f"'dop853-numba' otherwise), or solver.rtol/atol below {current.rtol:g}")
-        new = tighter(current, refinement_factor(est, target))
-        steps.append(f"estimate {est:.2g} > max_rel_error {target:g}: re-run at rtol = {new.rtol:g}")
-        previous = (run, current.rtol / new.rtol)
-        current = new
+        current = tighter(current, refinement_factor(est, target))
+        steps.append(f"estimate {est:.2g} > max_rel_error {target:g}: re-run at rtol = {current.rtol:g}")
         run = runner(current, duration_s, False)
-        if run.open_fraction > 0:
-            previous = None  # a gap opened: no tolerance proportionality
-
-
-def single_runner(chain: Chain, exc: Excitation, model: Model, out: Any = None, **options: Any) -> Runner:
-    """The policy's runner for one chain: one call of the method (``options`` also to compiled
-    companions). Only the first run writes into ``out`` (a companion or a refined run must not
-    overwrite the run it is compared with)."""
-    first = [out]
-
-    def run(solver: Solver, duration_s: float, companion: bool) -> Run:
-        spec = METHODS[solver.method]
-        opts = dict(options if spec.compiled or not companion else {})
-        if not companion and first[0] is not None:
-            opts["out"] = first.pop()
-        sim = spec.runner()(chain, exc, model, solver, duration_s, **opts)
-        return Run(sim.v, math.nan if companion else open_contact_fraction(chain, model, sim.u, sim.u0), sim)
-    return run
-
-
-def integrate_to_target(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
-                        routing: str, refine_gaps: bool = True, **options: Any) -> Simulation:
-    """:func:`meet_target` for one chain: the kept run as a ``Simulation`` with its accuracy
-    record (a refined run is copied into the caller's ``out`` buffers, if any)."""
-    result = meet_target(single_runner(chain, exc, model, **options), exc, solver, duration_s, refine_gaps)
-    sim = result.run.result
-    out = options.get("out")
-    if out is not None and sim.u is not out[0]:
-        np.copyto(out[0], sim.u)
-        np.copyto(out[1], sim.v)
-        sim = replace(sim, u=out[0], v=out[1])
-    refinement = "; ".join(result.steps)
-    return replace(sim, routing=f"{routing}; {refinement}" if refinement else routing,
-                   error_estimate=result.estimate, error_method=result.how, max_rel_error=solver.max_rel_error,
-                   refinement=refinement, n_refinements=len(result.steps),
-                   open_contact_fraction=result.run.open_fraction, rtol_requested=solver.rtol,
-                   atol_requested=solver.atol)
 
 
 def screen_open_contacts(chain: Chain, exc: Excitation, model: Model, t: NDArray[np.float64],
                          v: NDArray[np.float64]) -> bool:
     """Whether a contact may have opened in a run of which only the velocities v (n_t, N) of
     every particle are known (``simulate_batch``): displacements by the trapezoidal rule, with a
-    margin of twice its error bound (dt^2/12) 2 max|d(v_j - v_{j+1})/dt| per contact (Euler-Maclaurin). True is
-    conservative (the chain is then checked on its full run)."""
+    margin of twice its error bound (dt^2/12) 2 max|d(v_j - v_{j+1})/dt| per contact
+    (Euler-Maclaurin). True is conservative (the chain is then checked on its full run)."""
     if model.contact != "hertz":
         return False
     dt = float(t[1] - t[0])

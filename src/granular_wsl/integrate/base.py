@@ -112,14 +112,19 @@ class Simulation:
                 "rtol_requested": float(self.rtol_requested), "atol_requested": float(self.atol_requested)}
 
 
-def sample_grid(duration_s: float, dt_sample_s: float) -> tuple[int, NDArray[np.float64]]:
-    """(n_t, t): the uniform sampling grid 0, dt, ..., duration (s) every method writes onto."""
+def check_sampling(duration_s: float, dt_sample_s: float) -> None:
+    """A positive finite duration at least one sampling step long, else ValueError with the fix."""
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f"duration_s must be positive and finite, got {duration_s!r}")
     if dt_sample_s > duration_s:
         raise ValueError(f"solver.dt_sample_s = {dt_sample_s!r} s is longer than duration_s = {duration_s!r} s: the "
                          "record would hold a single sample. Fix: a sampling step below the duration (the paper's: "
                          "1e-6 s) or a longer duration_s")
+
+
+def sample_grid(duration_s: float, dt_sample_s: float) -> tuple[int, NDArray[np.float64]]:
+    """(n_t, t): the uniform sampling grid 0, dt, ..., duration (s) every method writes onto."""
+    check_sampling(duration_s, dt_sample_s)
     n_t = int(round(duration_s / dt_sample_s)) + 1
     return n_t, np.arange(n_t) * dt_sample_s
 
@@ -137,9 +142,10 @@ def atol_vector(chain: Chain, exc: Excitation, solver: Solver,
 
 def check_record(exc: Excitation, dt_sample_s: float, duration_s: float) -> None:
     """The drive fits the record ``integrate.simulate`` is asked for, else ValueError with the fix:
-    its top frequency (``excitation.drive_max_frequency_hz``) below the sampling Nyquist
+    a record of at least one sampling step (:func:`check_sampling`), the drive's top frequency (``excitation.drive_max_frequency_hz``) below the sampling Nyquist
     frequency 1/(2 dt_sample_s) (above it the sampled velocities alias), and a Gaussian pulse
     over by the end of the record (``GaussianPulse.end_s`` <= duration_s)."""
+    check_sampling(duration_s, dt_sample_s)
     f_drive = drive_max_frequency_hz(exc)
     nyquist = 0.5 / dt_sample_s
     if f_drive > nyquist:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,10 +15,10 @@ from numpy.typing import NDArray
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
 from ..physics.motion import Model
-from .accuracy import Outcome, Run, integrate_to_target, meet_target, screen_open_contacts
+from .accuracy import Outcome, Run, Runner, meet_target, open_contact_fraction, screen_open_contacts
 from .base import Simulation, SimulationError, Solver, check_record
 from .dop853 import BatchResult, run_batch
-from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, method
+from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, METHODS, method
 from .stiffness import choose_method
 
 
@@ -75,8 +75,39 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     """
     check_record(exc, solver.dt_sample_s, duration_s)
     name, reason = route(chain, exc, model, solver, duration_s, allow_stiff)
-    return integrate_to_target(chain, exc, model, replace(solver, method=name), duration_s, reason,
-                               refine_gaps, **options)
+    run_solver = replace(solver, method=name)
+    result = meet_target(_single_runner(chain, exc, model, **options), run_solver, duration_s, refine_gaps)
+    sim = result.run.result
+    out = options.get("out")
+    if out is not None and sim.u is not out[0]:  # a refined run: into the caller's buffers
+        np.copyto(out[0], sim.u)
+        np.copyto(out[1], sim.v)
+        sim = replace(sim, u=out[0], v=out[1])
+    refinement = "; ".join(result.steps)
+    return replace(sim, routing=f"{reason}; {refinement}" if refinement else reason,
+                   error_estimate=result.estimate, error_method=result.how, max_rel_error=solver.max_rel_error,
+                   refinement=refinement, n_refinements=len(result.steps),
+                   open_contact_fraction=result.run.open_fraction, rtol_requested=solver.rtol,
+                   atol_requested=solver.atol)
+
+
+def _single_runner(chain: Chain, exc: Excitation, model: Model, out: Any = None, **options: Any) -> Runner:
+    """``accuracy.meet_target``'s runner for one chain: one call of the method (``options`` also
+    to compiled companions; a DOP853 companion by the batch kernel, which interpolates velocities
+    only and takes the same steps bit for bit). Only the first run writes into ``out``: a
+    companion or a refined run must not overwrite the run it is compared with."""
+    first = [] if out is None else [out]
+
+    def run(solver: Solver, duration_s: float, companion: bool) -> Run:
+        spec = METHODS[solver.method]
+        opts = dict(options if spec.compiled or not companion else {})
+        if companion and solver.method == DEFAULT_METHOD:
+            return Run(run_batch([chain], [exc], model, solver, duration_s, None, lanes=1, **opts).v[0], math.nan)
+        if not companion and first:
+            opts["out"] = first.pop()
+        sim = spec.runner()(chain, exc, model, solver, duration_s, **opts)
+        return Run(sim.v, math.nan if companion else open_contact_fraction(chain, model, sim.u, sim.u0), sim)
+    return run
 
 
 def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
@@ -201,7 +232,7 @@ def _batch_policy(easy: list[int], chains: Sequence[Chain], excitations: Sequenc
         need = {}
         for m in list(pending):
             try:
-                outcomes[m] = meet_target(runner(m), excitations[m], solver, duration_s)
+                outcomes[m] = meet_target(runner(m), solver, duration_s)
             except SimulationError as err:
                 raise SimulationError(f"batch chain {m} ({chains[m].name!r}): {err}") from err
             except _Missing as miss:

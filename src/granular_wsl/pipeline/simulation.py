@@ -54,6 +54,7 @@ def run_scene(scene: Mapping[str, Any], chain_table: pd.DataFrame,
         "max_transmitted_force_N": float(np.max(np.abs(sim.f_wall))),
         **contact_opening(chain, sim),
         "atol_convention": "atol*A on u, atol*A*omega_max on v (A: drive amplitude)",
+        **sim.accuracy(),  # error_estimate, error_method, max_rel_error, refinement, ... (integrate.accuracy)
         **info,
     }
     return sim, attrs
