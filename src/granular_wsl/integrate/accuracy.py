@@ -12,9 +12,10 @@ missed 30-80 % of it):
 * adaptive methods: the companion at rtol/K and atol/K, K = :data:`COMPANION_FACTOR` (10 for the
   compiled DOP853, 100 for the compiled Radau IIA, whose error falls irregularly with rtol:
   2.9x, 20x, 8.7x per decade measured). With e_c ~ e/K the difference is (1 - 1/K) e, so the
-  estimate is K/(K - 1) max|v - v_c| / max|v|; an error that falls more slowly than rtol only
-  makes the companion's error larger and the difference a smaller part of e (measured in the
-  property test: true/estimate 0.1-1.4). A compiled method is its own companion; a SciPy method
+  estimate is K/(K - 1) max|v - v_c| / max|v|. Where the error falls more slowly than rtol (a
+  chirp's kinks, open contacts: ~2x per decade) the difference is a smaller part of e (true /
+  estimate up to 1.8 measured), so an estimate within CONFIRM_FROM-1 times the target is
+  confirmed by a second companion at rtol/K^2 and Aitken's extrapolation of the two differences. A compiled method is its own companion; a SciPy method
   gets the compiled method of its kind (``dop853-numba`` for explicit, ``radau-numba`` for
   implicit: SciPy's DOP853 and Radau algorithms, more accurate at rtol/K than any SciPy method
   at rtol, and 20-100x cheaper than a SciPy run). A looser companion (rtol x 10, cheaper) is not
@@ -32,7 +33,8 @@ Then, while the estimate exceeds the target, the run is repeated at rtol and ato
 :data:`RTOL_FLOOR`; a run that cannot reach the target (or whose estimate stops falling: gap
 dynamics too sensitive for point-wise accuracy) raises SimulationError naming the fix. A
 fixed-step run over its target is refused with the step that would meet it (its step is the
-caller's choice). ``max_rel_error = math.inf``: estimate only; ``None``: no estimate.
+caller's choice). ``max_rel_error = math.inf``: no target, the estimate is recorded (the re-run
+where contacts open still happens), nothing fails; ``None``: no estimate, the run as asked.
 """
 from __future__ import annotations
 
@@ -54,6 +56,10 @@ from .methods import DEFAULT_METHOD, METHODS, STIFF_METHOD
 #: Radau IIA's is not (2.9x, 20x, 8.7x per decade measured on a 4-particle PTFE chain), so its
 #: companion runs two decades tighter
 COMPANION_FACTOR = {"dop853-numba": 10.0, "radau-numba": 100.0}
+#: an estimate above this fraction of the target (and within it) is confirmed by a second companion two
+#: decades tighter: at a chirp's kinks and where contacts open the error falls only ~2x per decade of rtol
+#: (measured), where the first companion alone underestimates by up to 1.8x
+CONFIRM_FROM = 0.3
 #: an adaptive run in which contacts open is first re-run at rtol / GAP_REFINEMENT (and atol)
 GAP_REFINEMENT = 100.0
 #: at most this many refinements after the gap re-run
@@ -191,13 +197,26 @@ def _richardson(runner: Runner, run: Run, solver: Solver) -> tuple[float, str]:
 
 def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, target: float) -> tuple[float, str, bool]:
     """(estimate, how, accepted) for an adaptive run of ``solver``: the companion at rtol/K and
-    atol/K (module docstring)."""
+    atol/K, and near the target a second one at rtol/K^2 (module docstring)."""
     name = companion_method(solver.method)
     k = COMPANION_FACTOR[name]
-    tight = replace(solver, method=name, rtol=solver.rtol / k, atol=solver.atol / k)
-    est = k / (k - 1.0) * scaled_difference(run.v, _companion(runner, tight, duration_s, solver.method).v)
-    how = (f"companion run {name} at rtol = {tight.rtol:.3g}, atol = {tight.atol:.3g}: "
-           f"estimate = {k:g}/{k - 1:g} max|v - v_c| / max|v|")
+
+    def difference(factor: float) -> float:
+        comp = replace(solver, method=name, rtol=solver.rtol / factor, atol=solver.atol / factor)
+        return scaled_difference(run.v, _companion(runner, comp, duration_s, solver.method).v)
+
+    d1 = difference(k)
+    est = k / (k - 1.0) * d1
+    how = (f"companion run {name} at rtol/{k:g} = {solver.rtol / k:.3g}: estimate = {k:g}/{k - 1:g} "
+           "max|v - v_c| / max|v|")
+    if name == DEFAULT_METHOD and CONFIRM_FROM * target < est <= target:
+        d2 = difference(k * k)
+        # the errors e, e/rho, e/rho^2 of runs at rtol, rtol/k, rtol/k^2 give d1 = e (1 - 1/rho) and
+        # d2 = e (1 - 1/rho^2), so e = d1^2 / (2 d1 - d2) (Aitken); rho <= ~1 (no convergence): infinite
+        aitken = d1 * d1 / (2.0 * d1 - d2) if 2.0 * d1 - d2 > 0.1 * d1 else math.inf
+        est = max(est, k * k / (k * k - 1.0) * d2, aitken)
+        how += (f"; near the target, a second companion at rtol/{k * k:g} and the extrapolation "
+                f"d1^2 / (2 d1 - d2) of the two differences (the error may fall less than {k:g}x per decade)")
     return est, how, est <= target
 
 
@@ -222,7 +241,7 @@ def meet_target(runner: Runner, solver: Solver, duration_s: float, refine_gaps: 
         return Outcome(run, solver, est, how, ())
     steps: list[str] = []
     current = solver
-    if math.isfinite(target) and refine_gaps and run.open_fraction > 0 and solver.rtol > RTOL_FLOOR:
+    if refine_gaps and run.open_fraction > 0 and solver.rtol > RTOL_FLOOR:
         current = tighter(solver, GAP_REFINEMENT)
         steps.append(f"contacts open ({run.open_fraction:.1%} of contact-samples): re-run at rtol = {current.rtol:g}")
         run = runner(current, duration_s, False)

@@ -38,8 +38,9 @@ class Solver:
     must not exceed it. ``integrate.simulate`` estimates the error of every run, refines a run
     whose estimate exceeds the target (adaptive methods: tighter rtol and atol) or raises
     SimulationError naming the fix (fixed-step methods, or when refining does not converge).
-    ``math.inf``: estimate and record the error, never refine nor fail. ``None``: no estimate
-    at all, the run as asked (for studies that measure the error themselves against a
+    ``math.inf``: no target, the error is estimated and recorded, nothing is refined for it (the
+    re-run where contacts open still happens) and nothing fails. ``None``: no estimate at all,
+    the run as asked (for studies that measure the error themselves against a
     reference, such as the work-precision report)."""
 
     method: str = "dop853-numba"

@@ -64,7 +64,8 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
       A run that cannot meet the target raises SimulationError naming the fix.
     * fixed-step methods: a run over its target raises SimulationError with the step that
       would meet it (the step is the caller's choice).
-    * ``max_rel_error = math.inf``: estimate only; ``None``: no estimate.
+    * ``max_rel_error = math.inf``: no target (estimated and recorded; the re-run where contacts
+      open still happens); ``None``: no estimate, the run as asked.
 
     The result records ``error_estimate``, ``error_method``, ``max_rel_error``, ``refinement``,
     ``open_contact_fraction`` and the requested tolerances (``Simulation.accuracy()``).

@@ -13,7 +13,7 @@ from dataclasses import replace
 from typing import Callable
 
 from ..physics.chain import Chain
-from ..physics.excitation import Excitation
+from ..physics.excitation import Chirp, Excitation, GaussianPulse
 from ..physics.motion import Model
 from .base import Solver
 from .ivp import simulate, simulate_batch
@@ -41,14 +41,17 @@ def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Mode
         raise ValueError(f"warm_up: {unknown} are not compiled kernels; choose from "
                          f"{[*COMPILED_METHODS, BATCH_KERNEL]}")
     dt = min(duration_s / 20.0, 1e-6)
+    if isinstance(exc, GaussianPulse) and exc.end_s > duration_s:  # a pulse must fit the record: any drive compiles
+        exc = Chirp(exc.amplitude_m, sweep_s=duration_s, taper_s=0.0)
     rows: list[dict[str, object]] = []
     for kernel in kernels:
         t0 = time.perf_counter()
         if kernel == BATCH_KERNEL:
-            simulate_batch([chain, chain], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt), duration_s)
+            simulate_batch([chain, chain], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt, max_rel_error=None),
+                           duration_s)
         else:
             fixed = kernel in FIXED_STEP_METHODS  # the symplectic methods integrate the undamped chain only
-            solver = Solver(kernel, fixed_step_s=dt / 4 if fixed else None, dt_sample_s=dt)
+            solver = Solver(kernel, fixed_step_s=dt / 4 if fixed else None, dt_sample_s=dt, max_rel_error=None)
             simulate(chain, exc, replace(model, damping_tau_s=None) if fixed else model, solver, duration_s,
                      allow_stiff=True)
         rows.append({"kernel": kernel, "first_call_s": time.perf_counter() - t0})

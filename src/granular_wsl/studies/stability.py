@@ -4,6 +4,7 @@ judged against a reference."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
@@ -49,17 +50,20 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     warm_up(problem)
 
     def reference(chain: Chain, exc: Excitation, mdl: Model, T: float, r: float = reference_rtol) -> Simulation:
-        return simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r), T)
+        return simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, max_rel_error=None), T)  # as asked: the yardstick
 
     def case(name: str, description: str, chain: Chain, exc: Excitation, mdl: Model, T: float = duration_s,
              gaps: bool = False, energy_from: float | None = None, ref_rtol: float = reference_rtol,
              extra_check: Callable[[Simulation], tuple[bool, str]] | None = None, stiff: bool = False) -> None:
         log(f"case {name}")
-        sim = simulate(chain, exc, mdl, auto, T)
+        # where contacts open point-wise accuracy is not the criterion (the PSD is): no error target there,
+        # the run's estimate is recorded (integrate.accuracy; the re-run at rtol/100 still happens)
+        sim = simulate(chain, exc, mdl, replace(auto, max_rel_error=math.inf) if gaps else auto, T)
         reason = sim.routing.removeprefix("auto: ")
         info = stiffness_info(chain, mdl, exc, auto.rtol)
         if stiff:  # stiff: the reference is SciPy's Radau (Python rhs) at a tight tolerance
-            ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
+            ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol,
+                                                   max_rel_error=None), T)
             ref_name = f"scipy.{STIFF_REFERENCE_METHOD} rtol={stiff_reference_rtol:g}"
             limit = stiff_error_limit
         else:
@@ -71,7 +75,7 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
                                "stiffness_ratio": info.stiffness_ratio, "rtol": sim.rtol, "n_steps": sim.n_steps,
                                "wall_s": sim.wall_time_s, "reference": ref_name,
                                "energy_drift": math.nan, "contacts_open_fraction": contacts_open_fraction(chain, ref.u),
-                               "note": ""}
+                               "note": f"error estimate {sim.error_estimate:.2g}"}
         ok = True
         if gaps:
             perr = psd_relative_difference(sim.t, sim.v, ref.v)
@@ -92,7 +96,7 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
             ok = ok and drift <= drift_limit
         if extra_check is not None:
             ok2, note = extra_check(sim)
-            row["note"] = note
+            row["note"] = f"{note}; {row['note']}"
             row["criterion"] += "; " + note.split(":")[0]
             ok = ok and ok2
         row["passed"] = bool(ok)

@@ -11,14 +11,18 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from helpers.paper import ROOT, paper_problem
 
+from granular_wsl.analysis.errors import rel_velocity_error
 from granular_wsl.integrate import METHODS, Solver, SimulationError, simulate, simulate_batch
-from granular_wsl.integrate.accuracy import open_contact_fraction, rel_velocity_error
 from granular_wsl.integrate.methods import DEFAULT_METHOD
-from granular_wsl.physics import Boundary, GaussianPulse, Material, Model, build_chain
+from granular_wsl.physics import Boundary, GaussianPulse, Material, Model, build_chain, hertz_beta, max_frequency_hz
+from granular_wsl.physics.motion import contacts_open_fraction
+from granular_wsl.pipeline.config import resolve_scene
+from granular_wsl.pipeline.simulation import run_scene
 
 STEEL = Material(density=7850.0, youngs_modulus=2.0e11, poisson_ratio=0.29, radius=6.0e-3, height=1.0e-2)
 
@@ -27,8 +31,6 @@ def steel_problem(duration_s: float = 1.5e-3, n: int = 9, f0: float = 20.0):
     """Not the paper's chain: steel, 9 particles, F0 = 20 N, a GMSP at 80 % of the top mode."""
     chain = build_chain("steel", [90.0, 25.0] * ((n - 1) // 2) + [90.0] * ((n - 1) % 2), STEEL, f0,
                         Boundary(k_actuator=3e7, k_wall=8e7))
-    from granular_wsl.physics import max_frequency_hz
-
     fc = 0.8 * max_frequency_hz(chain)
     exc = GaussianPulse(1e-3 * float(chain.delta.min()), fc, min(6 / fc, duration_s / 5))
     return chain, exc, Model("hertz", 5e-3)
@@ -79,7 +81,7 @@ def test_open_contacts_refine_every_adaptive_method(method):
     weak = chain.with_(precompression_N=1e-3)
     sim = simulate(weak, exc, model, Solver(method, 1e-8, 1e-8), 2e-3)
     ref = reference(weak, exc, model, 2e-3)
-    assert open_contact_fraction(weak, model, ref.u, ref.u0) > 0.01
+    assert contacts_open_fraction(weak, ref.u) > 0.01  # Hertz contacts alone
     assert "contacts open" in sim.routing and sim.rtol <= 1e-10 and sim.n_refinements >= 1
     assert rel_velocity_error(sim.v, ref.v) <= 1e-6 and sim.error_estimate <= 1e-6
 
@@ -178,16 +180,9 @@ def test_a_record_subset_is_estimated_on_every_particle():
 
 def test_the_simulate_job_stores_the_accuracy_record(config):
     # pipeline.simulation.run_scene: the attributes of results/sims/<scene>.h5
-    import pandas as pd
-
-    from granular_wsl.pipeline.config import resolve_scene
-    from granular_wsl.pipeline.simulation import run_scene
-
     sc = resolve_scene(config, "chirp")
     sc = {**sc, "duration_s": 2e-3, "excitation": {**sc["excitation"], "sweep_s": 2e-3}}
     table = pd.DataFrame({"angle_deg": config["chains"]["paper"]["angles_deg"]})
-    from granular_wsl.physics import Material, hertz_beta
-
     mat = Material.from_config(config["material"])
     table["beta"] = [hertz_beta(a, mat) for a in table["angle_deg"]]
     sim, attrs = run_scene(sc, table)

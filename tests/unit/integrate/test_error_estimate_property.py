@@ -6,9 +6,9 @@ contact model, method, tolerance and target), seeded and reproducible. Each run 
 ``integrate.simulate`` either raises SimulationError naming the fix, or returns a trajectory whose
 stored estimate meets its target and whose true error, against an independent tight run (the
 compiled DOP853 at rtol 1e-13, or the compiled Radau IIA at 1e-12 on a stiff problem), does too.
-A reference that is not converged itself (its difference to the run 10x looser exceeds a tenth
-of the target: gap dynamics too sensitive for point-wise accuracy) cannot judge a run; such
-systems are counted and must stay rare.
+A run that disagrees with a reference that is not converged itself (its difference to the run 10x
+looser exceeds a tenth of the target: gap dynamics too sensitive for point-wise accuracy) cannot
+be judged; such systems are counted and must stay rare.
 
 The fast subset runs in the fast suite; the slow sample prints the distribution of
 true error / estimate (``pytest -s``)."""
@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from helpers.systems import System, random_system
 
+from granular_wsl.analysis.errors import rel_velocity_error
 from granular_wsl.integrate import SimulationError, simulate
-from granular_wsl.integrate.accuracy import rel_velocity_error
 from granular_wsl.integrate.stiffness import stiffness_info
 
 
@@ -50,12 +50,15 @@ def judge(s: System) -> Verdict:
 
 
 def check(v: Verdict) -> bool:
-    """The property for one system; False: the reference cannot judge it (counted by the caller)."""
+    """The property for one system; False: the run disagrees with a reference that cannot judge it
+    (counted by the caller)."""
     target = v.system.solver.max_rel_error
     if v.failed is not None:
         assert "Fix:" in v.failed, v.failed
         return True
     assert v.estimate <= target, v.system.description
+    if v.true <= target:  # agrees with the tightest run: whatever that run's own error
+        return True
     if v.reference_bound > 0.1 * target:
         return False
     assert v.true <= target + v.reference_bound, (v.true, v.estimate, v.system.description)
