@@ -64,7 +64,7 @@ def first_touch_s(nbytes: int) -> float:
 
 def main() -> None:
     chains, excs, model = sweep(M)
-    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
     n_t = int(round(DURATION / solver.dt_sample_s)) + 1
     out_bytes = M * n_t * chains[0].n_particles * 8
     # On a VM whose memory the host backs lazily, the first touch of never-used guest memory
@@ -107,7 +107,7 @@ def main() -> None:
             if rep == REPEATS - 1 and nth == threads:
                 worst = int(np.argmax(np.abs(res.v).max(axis=(1, 2))))
                 ref = integrate.simulate(chains[worst], excs[worst], model,
-                                        integrate.Solver("dop853-numba", 1e-12, 1e-12), DURATION)
+                                        integrate.Solver("dop853-numba", 1e-12, 1e-12, max_rel_error=None), DURATION)
                 err = errors.rel_velocity_error(res.v[worst], ref.v)
                 print(f"  lanes={lanes:2d}: error of the strongest-driven chain {err:.1e} (against rtol 1e-12)")
     numba.set_num_threads(threads)

@@ -22,7 +22,7 @@ DURATION = 30e-3
 chain = design_chain(DesignSpec("linear", "linear", 20e3, 19e3, graded_contacts="odd"), MAT, 100.0, BND)
 
 t0 = time.perf_counter()
-sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-8, 1e-8, 1e-6), DURATION)
+sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-8, 1e-8, 1e-6, max_rel_error=None), DURATION)
 t_ode = time.perf_counter() - t0
 r_ode = bloch.analyse(chain, EXC, sim.t, sim.u, sim.v, sim.u0)
 

@@ -30,7 +30,8 @@ BND = Boundary(4.2e7, 1.5e8)
 def run(method: str):
     t = time.perf_counter()
     df = angle_tolerance_nonlinear(ANGLES, MAT, 100.0, BND, 1.25, N_SAMPLES, 0, N_SAMPLES, 3.8e-9,
-                                   Model("hertz", 12.5e-3), Solver(method, 1e-8, 1e-8, 1e-6), 0.82e-3, 4e-3)
+                                   Model("hertz", 12.5e-3), Solver(method, 1e-8, 1e-8, 1e-6, max_rel_error=None),
+                                   0.82e-3, 4e-3)
     return time.perf_counter() - t, df
 
 

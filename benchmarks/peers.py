@@ -306,12 +306,14 @@ def main() -> None:
     chain, exc, model = paper_problem(DURATION)
 
     def ours_run(tol):
-        sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", tol, tol), DURATION)
+        sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", tol, tol, max_rel_error=None), DURATION)
         return sim.v, sim.n_steps, sim.n_rhs
 
     ours_run(1e-6)  # load/compile
-    ref = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-13, 1e-13), DURATION)
-    ref12 = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-12, 1e-12), DURATION)
+    ref = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-13, 1e-13, max_rel_error=None),
+                             DURATION)
+    ref12 = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-12, 1e-12, max_rel_error=None),
+                               DURATION)
     t_grid = ref.t
     bound = errors.rel_velocity_error(ref12.v, ref.v)
 
@@ -437,7 +439,7 @@ def run_batch(model, dfns, rounds, n_threads, single):
     strongest = int(np.argmax([e.amplitude_m for e in excs]))
     pick = sorted(set(range(0, M, max(1, M // N_ERR))) | {strongest})
     refb = integrate.simulate_batch([chains[i] for i in pick], [excs[i] for i in pick], model,
-                               integrate.Solver("dop853-numba", 1e-13, 1e-13), DURATION, lanes=1)
+                               integrate.Solver("dop853-numba", 1e-13, 1e-13, max_rel_error=None), DURATION, lanes=1)
 
     def err_rows(v, rows):  # worst error over the picked chains; v[row] is chain pick[k]'s (n_t, N)
         return max(errors.rel_velocity_error(np.asarray(v(r)), refb.v[k]) for k, r in enumerate(rows))
@@ -454,7 +456,8 @@ def run_batch(model, dfns, rounds, n_threads, single):
         def run(tol):
             nb.set_num_threads(threads)
             try:
-                r = integrate.simulate_batch(cs, es, model, integrate.Solver("dop853-numba", tol, tol), DURATION)
+                r = integrate.simulate_batch(cs, es, model, integrate.Solver("dop853-numba", tol, tol, max_rel_error=None),
+                                             DURATION)
             finally:
                 nb.set_num_threads(1)
             return r.v, int(r.n_steps.max()), int(r.n_rhs.sum())

@@ -29,7 +29,7 @@ def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
     # needs a dense state-space response, far too costly at N = 2100)
     _, exc, model = paper_problem(T)
     chain = paper().chain_with(paper_angles(n_contacts))
-    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
     n_t = int(round(T / DT)) + 1
     out = buf[: n_t * chain.n_particles].reshape(1, n_t, chain.n_particles)
     best, kernel, res = float("inf"), float("inf"), None

@@ -85,7 +85,8 @@ def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
 def fast_run(chain, exc, model, rtol, with_cpu=False, out=None):
     kw = {} if out is None else {"out": out}
     c0 = time.thread_time()
-    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION, **kw)
+    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol, max_rel_error=None), DURATION,
+                             **kw)
     cpu = time.thread_time() - c0
     return (sim, cpu) if with_cpu else sim
 

@@ -33,7 +33,7 @@ def run(chain, exc, model, solver, reps=3):
 def main() -> None:
     chain, exc, model = paper_problem(T)
     cases = {"k_wall = 1e12 N/m": (chain.with_(k_wall=1e12), model), "tau = 1e-8 s": (chain, Model("hertz", 1e-8))}
-    integrate.simulate(chain, exc, model, Solver("radau-numba", 1e-6, 1e-6), 2e-6)  # compile / load
+    integrate.simulate(chain, exc, model, Solver("radau-numba", 1e-6, 1e-6, max_rel_error=None), 2e-6)  # compile / load
     ratios = []
     for name, (c, m) in cases.items():
         for rtol in (1e-8, 1e-10):
@@ -45,7 +45,7 @@ def main() -> None:
                 if fd:  # the SciPy default: Jacobian by finite differences
                     scipy_methods.IMPLICIT_METHODS = ()
                 try:
-                    wall, sim = run(c, exc, m, Solver(method, rtol, rtol))
+                    wall, sim = run(c, exc, m, Solver(method, rtol, rtol, max_rel_error=None))
                 finally:
                     scipy_methods.IMPLICIT_METHODS = saved
                 sims[label] = (wall, sim)
