@@ -22,7 +22,8 @@ missed 30-80 % of it):
   used: the error is not proportional enough to rtol to extrapolate from one (measured: 2.1x
   for a decade on a smooth pulse, 2.4x at a chirp's end; a 4.4x underestimate).
 * fixed-step methods (``verlet``, ``yoshida4``): Richardson, the same method at step 2h,
-  e_h = |v_h - v_2h| / (2^p - 1) with the method's order p (p = 1 where contacts open).
+  e_h = |v_h - v_2h| / (2^p - 1) with the method's order p, at most 2 under a chirp (at its kinks
+  Yoshida-4's error falls as h^2.0, measured: p = 4 underestimated 4.9x) and 1 where contacts open.
 
 Policy (:func:`meet_target`). Where a contact opens (a Hertz contact or an end spring leaves its
 clamp [.]_+), the right-hand side is not smooth and the step control no longer sees the local
@@ -177,7 +178,15 @@ def _companion(runner: Runner, solver: Solver, duration_s: float, method: str) -
                               f"{solver.rtol:g}, atol = {solver.atol:g}) failed: {err}") from err
 
 
-def _richardson(runner: Runner, run: Run, solver: Solver) -> tuple[float, str]:
+def fixed_step_order(method: str, contacts_open: bool, chirp: bool) -> int:
+    """The order p of a fixed-step run's error in h: the method's (verlet 2, yoshida4 4); at most 2
+    under a chirp (its kinks: Yoshida-4's error measured to fall as h^2.0), 1 where contacts open."""
+    if contacts_open:
+        return 1
+    return min(FIXED_STEP_ORDER[method], 2) if chirp else FIXED_STEP_ORDER[method]
+
+
+def _richardson(runner: Runner, run: Run, solver: Solver, chirp: bool) -> tuple[float, str]:
     """Estimate of a fixed-step run: the same method at step 2h (module docstring)."""
     sim = run.result
     n_intervals = run.v.shape[0] - 1
@@ -189,7 +198,7 @@ def _richardson(runner: Runner, run: Run, solver: Solver) -> tuple[float, str]:
                               "number of steps per dt_sample_s")
     dt_c, dur_c = companion_grid(run.v.shape[0], solver.dt_sample_s, stride)
     comp = _companion(runner, replace(solver, fixed_step_s=2 * h, dt_sample_s=dt_c), dur_c, solver.method)
-    order = 1 if run.open_fraction > 0 else FIXED_STEP_ORDER[solver.method]
+    order = fixed_step_order(solver.method, run.open_fraction > 0, chirp)
     how = (f"Richardson: {solver.method} at step 2h = {2 * h:.3g} s, every {stride} samples; "
            f"estimate = max|v_h - v_2h| / max|v_h| / (2^{order} - 1)")
     return scaled_difference(run.v, comp.v, stride) / (2.0**order - 1.0), how
@@ -220,18 +229,20 @@ def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, target: 
     return est, how, est <= target
 
 
-def meet_target(runner: Runner, solver: Solver, duration_s: float, refine_gaps: bool = True) -> Outcome:
+def meet_target(runner: Runner, solver: Solver, duration_s: float, refine_gaps: bool = True,
+                chirp: bool = False) -> Outcome:
     """Run ``solver.method`` (a registered method, already routed) through ``runner`` and meet
-    ``solver.max_rel_error`` by the policy of the module docstring."""
+    ``solver.max_rel_error`` by the policy of the module docstring (``chirp``: the drive has
+    kinks, which lower a fixed-step method's order)."""
     spec = METHODS[solver.method]
     run = runner(solver, duration_s, False)
     target = solver.max_rel_error
     if target is None:
         return Outcome(run, solver, math.nan, "not estimated (solver.max_rel_error = None)", ())
     if spec.kind == "symplectic":
-        est, how = _richardson(runner, run, solver)
+        est, how = _richardson(runner, run, solver, chirp)
         if est > target:
-            p = 1 if run.open_fraction > 0 else FIXED_STEP_ORDER[solver.method]
+            p = fixed_step_order(solver.method, run.open_fraction > 0, chirp)
             h = float(run.result.extra["dt_s"])
             h_fix = h * (target / est) ** (1 / p) / 2  # error ~ h^p, with a factor 2 to spare
             raise SimulationError(

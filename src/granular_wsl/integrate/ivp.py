@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..physics.chain import Chain
-from ..physics.excitation import Excitation
+from ..physics.excitation import Chirp, Excitation
 from ..physics.motion import Model
 from .accuracy import Outcome, Run, Runner, meet_target, open_contact_fraction, screen_open_contacts
 from .base import Simulation, SimulationError, Solver, check_record
@@ -77,7 +77,8 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
     check_record(exc, solver.dt_sample_s, duration_s)
     name, reason = route(chain, exc, model, solver, duration_s, allow_stiff)
     run_solver = replace(solver, method=name)
-    result = meet_target(_single_runner(chain, exc, model, **options), run_solver, duration_s, refine_gaps)
+    result = meet_target(_single_runner(chain, exc, model, **options), run_solver, duration_s, refine_gaps,
+                         chirp=isinstance(exc, Chirp))
     sim = result.run.result
     out = options.get("out")
     if out is not None and sim.u is not out[0]:  # a refined run: into the caller's buffers
