@@ -21,9 +21,11 @@ missed 30-80 % of it):
   at rtol, and 20-100x cheaper than a SciPy run). A looser companion (rtol x 10, cheaper) is not
   used: the error is not proportional enough to rtol to extrapolate from one (measured: 2.1x
   for a decade on a smooth pulse, 2.4x at a chirp's end; a 4.4x underestimate).
-* fixed-step methods (``verlet``, ``yoshida4``): Richardson, the same method at step 2h,
-  e_h = |v_h - v_2h| / (2^p - 1) with the method's order p, at most 2 under a chirp (at its kinks
-  Yoshida-4's error falls as h^2.0, measured: p = 4 underestimated 4.9x) and 1 where contacts open.
+* fixed-step methods (``verlet``, ``yoshida4``): Richardson, the same method at steps 2h and 4h,
+  e_h = |v_h - v_2h| / (2^p - 1) with the order p measured from the two differences, within
+  [1, the method's order], at most 2 under a chirp (at its kinks the error falls only as ~h^2.8,
+  hidden at the larger steps by the smooth h^4 error: assuming h^4 underestimated 4.9x), 1 where
+  contacts open.
 
 Policy (:func:`meet_target`). Where a contact opens (a Hertz contact or an end spring leaves its
 clamp [.]_+), the right-hand side is not smooth and the step control no longer sees the local
@@ -178,30 +180,42 @@ def _companion(runner: Runner, solver: Solver, duration_s: float, method: str) -
                               f"{solver.rtol:g}, atol = {solver.atol:g}) failed: {err}") from err
 
 
-def fixed_step_order(method: str, contacts_open: bool, chirp: bool) -> int:
-    """The order p of a fixed-step run's error in h: the method's (verlet 2, yoshida4 4); at most 2
-    under a chirp (its kinks: Yoshida-4's error measured to fall as h^2.0), 1 where contacts open."""
-    if contacts_open:
-        return 1
-    return min(FIXED_STEP_ORDER[method], 2) if chirp else FIXED_STEP_ORDER[method]
-
-
-def _richardson(runner: Runner, run: Run, solver: Solver, chirp: bool) -> tuple[float, str]:
-    """Estimate of a fixed-step run: the same method at step 2h (module docstring)."""
-    sim = run.result
+def _richardson(runner: Runner, run: Run, solver: Solver, chirp: bool) -> tuple[float, str, float]:
+    """(estimate, how, order) of a fixed-step run of step h: the same method at steps 2h and 4h.
+    The differences d1 = |v_h - v_2h|, d2 = |v_h - v_4h| of an error C h^p give
+    d2/d1 = 2^p + 1, so the order is measured, p = log2(d2/d1 - 1), taken within [1, the method's];
+    under a chirp at most 2: at its kinks the error falls only as ~h^2.8 (Yoshida-4, measured), a
+    part that the smooth h^4 error hides at steps 2h and 4h (assuming h^4 underestimated 4.9x);
+    1 where contacts open or the 4h run fails (unstable). The estimate is d1 / (2^p - 1)."""
     n_intervals = run.v.shape[0] - 1
-    h = float(sim.extra["dt_s"])
-    stride = 1 + int(round(solver.dt_sample_s / h)) % 2  # the step 2h must fit the companion's sampling step
-    if stride > n_intervals:
+    h = float(run.result.extra["dt_s"])
+    per_sample = int(round(solver.dt_sample_s / h))
+    stride2 = 2 // math.gcd(per_sample, 2)  # samples per companion sample, so that 2h (4h) fits it
+    stride4 = 4 // math.gcd(per_sample, 4)
+    if stride2 > n_intervals:
         raise SimulationError(f"{solver.method}: a record of one sampling interval with an odd number of steps has "
                               "no room for the Richardson estimate (step 2h). Fix: a longer duration_s or an even "
                               "number of steps per dt_sample_s")
-    dt_c, dur_c = companion_grid(run.v.shape[0], solver.dt_sample_s, stride)
-    comp = _companion(runner, replace(solver, fixed_step_s=2 * h, dt_sample_s=dt_c), dur_c, solver.method)
-    order = fixed_step_order(solver.method, run.open_fraction > 0, chirp)
-    how = (f"Richardson: {solver.method} at step 2h = {2 * h:.3g} s, every {stride} samples; "
-           f"estimate = max|v_h - v_2h| / max|v_h| / (2^{order} - 1)")
-    return scaled_difference(run.v, comp.v, stride) / (2.0**order - 1.0), how
+
+    def companion(factor: int, stride: int) -> NDArray[np.float64]:
+        dt_c, dur_c = companion_grid(run.v.shape[0], solver.dt_sample_s, stride)
+        return _companion(runner, replace(solver, fixed_step_s=factor * h, dt_sample_s=dt_c), dur_c, solver.method).v
+
+    v2 = companion(2, stride2)
+    d1 = scaled_difference(run.v, v2, stride2)
+    order = 1.0
+    if run.open_fraction == 0 and stride4 <= n_intervals and d1 > 0:
+        try:
+            d2 = scaled_difference(run.v, companion(4, stride4), stride4)
+            d1_coarse = scaled_difference(run.v, v2[:: stride4 // stride2], stride4)
+            ratio = d2 / d1_coarse - 1.0 if d1_coarse > 0 else 0.0
+            cap = min(FIXED_STEP_ORDER[solver.method], 2) if chirp else FIXED_STEP_ORDER[solver.method]
+            order = min(float(cap), max(1.0, math.log2(ratio))) if ratio > 2 else 1.0
+        except SimulationError:  # the 4h run is unstable: no measured order, take the lowest
+            order = 1.0
+    how = (f"Richardson: {solver.method} at steps 2h and 4h (h = {h:.3g} s), measured order p = {order:.2g}: "
+           f"estimate = max|v_h - v_2h| / max|v_h| / (2^p - 1)")
+    return d1 / (2.0**order - 1.0), how, order
 
 
 def _judge(runner: Runner, run: Run, solver: Solver, duration_s: float, target: float) -> tuple[float, str, bool]:
@@ -233,16 +247,15 @@ def meet_target(runner: Runner, solver: Solver, duration_s: float, refine_gaps: 
                 chirp: bool = False) -> Outcome:
     """Run ``solver.method`` (a registered method, already routed) through ``runner`` and meet
     ``solver.max_rel_error`` by the policy of the module docstring (``chirp``: the drive has
-    kinks, which lower a fixed-step method's order)."""
+    kinks, which bound a fixed-step method's order by 2)."""
     spec = METHODS[solver.method]
     run = runner(solver, duration_s, False)
     target = solver.max_rel_error
     if target is None:
         return Outcome(run, solver, math.nan, "not estimated (solver.max_rel_error = None)", ())
     if spec.kind == "symplectic":
-        est, how = _richardson(runner, run, solver, chirp)
+        est, how, p = _richardson(runner, run, solver, chirp)
         if est > target:
-            p = fixed_step_order(solver.method, run.open_fraction > 0, chirp)
             h = float(run.result.extra["dt_s"])
             h_fix = h * (target / est) ** (1 / p) / 2  # error ~ h^p, with a factor 2 to spare
             raise SimulationError(

@@ -207,7 +207,10 @@ def test_radau_numba_agrees_with_the_reference_radau(case):
 def test_symplectic_methods_run_through_dynamics_simulate():
     chain, exc, _ = paper_problem(duration_s=1e-3)
     undamped = motion.Model("hertz", None)
-    via_simulate = integrate.simulate(chain, exc, undamped, integrate.Solver("yoshida4", fixed_step_s=0.25e-6), 1e-3)
+    # the accuracy target of the check below (the estimate, Richardson with order <= 2 under a chirp,
+    # is 2.7e-6 for a true error of 5.3e-7: over the default 1e-6 target, this run would be refused)
+    via_simulate = integrate.simulate(chain, exc, undamped,
+                                      integrate.Solver("yoshida4", fixed_step_s=0.25e-6, max_rel_error=1e-5), 1e-3)
     direct = symplectic.simulate_symplectic(chain, exc, undamped, 0.25e-6, 1e-3, order=4)
     assert np.array_equal(via_simulate.v, direct.v) and via_simulate.solver.endswith("yoshida4")
     ref = integrate.simulate(chain, exc, undamped, integrate.Solver("dop853-numba", 1e-12, 1e-12), 1e-3)
