@@ -334,7 +334,8 @@ class BatchResult:
 
     ``integrate.simulate_batch`` fills the per-chain record (``run_batch`` leaves it empty): the
     method, rtol, atol and routing of the run that produced each row, its error estimate (as
-    ``Simulation.error_estimate``) and how it was made, refinements and open-contact fraction."""
+    ``Simulation.error_estimate``) and how it was made, refinements and open-contact fraction;
+    its ``wall_time_s`` is that of every batch the call integrated (runs, refinements, companions)."""
 
     t: NDArray[np.float64]
     v: NDArray[np.float64]  # (M, n_t, n_record) m/s

@@ -95,16 +95,15 @@ def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, durati
 
 def _single_runner(chain: Chain, exc: Excitation, model: Model, out: Any = None, **options: Any) -> Runner:
     """``accuracy.meet_target``'s runner for one chain: one call of the method (``options`` also
-    to compiled companions; a DOP853 companion by the batch kernel, which interpolates velocities
-    only and takes the same steps bit for bit). Only the first run writes into ``out``: a
-    companion or a refined run must not overwrite the run it is compared with."""
+    to compiled companions). Only the first run writes into ``out``: a companion or a refined run
+    must not overwrite the run it is compared with. (A DOP853 companion by the batch kernel, which
+    interpolates velocities only, costs less CPU on one numba thread, 0.6-0.9x against 1.1-1.2x
+    of a run, but more on two, 1.4x: its parallel launch; measured on the paper's scenes.)"""
     first = [] if out is None else [out]
 
     def run(solver: Solver, duration_s: float, companion: bool) -> Run:
         spec = METHODS[solver.method]
         opts = dict(options if spec.compiled or not companion else {})
-        if companion and solver.method == DEFAULT_METHOD:
-            return Run(run_batch([chain], [exc], model, solver, duration_s, None, lanes=1, **opts).v[0], math.nan)
         if not companion and first:
             opts["out"] = first.pop()
         sim = spec.runner()(chain, exc, model, solver, duration_s, **opts)
