@@ -43,9 +43,9 @@ from ..physics.contact import (
     linear_stiffness,
 )
 from ..physics.excitation import Excitation, GaussianPulse
-from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
 from .design_fit import resolve_design, search_axes  # noqa: F401  (resolve_design: re-exported)
+from .linear_response import ChainSetup, pulse_metrics
 
 Profile = Literal["linear", "quadratic"]
 Graded = Literal["even", "odd"]
@@ -245,29 +245,52 @@ def evaluate_design(spec: DesignSpec, material: Material, precompression_N: floa
                     exc: "Excitation", damping_tau_s: float | None, duration_s: float,
                     model: Eccentricity = "approx", dt_s: float = 5e-6, fraction: float = 0.9,
                     f_min_hz: float = 100.0, f_max_hz: float = 3000.0) -> dict[str, float]:
-    """Localisation range and BO period of a design under a pulse, from the linearised chain.
+    """Localisation range and BO period of a design under a pulse, from the linearised chain:
+    :func:`evaluate_designs` of one design (raises its ValueError)."""
+    setup = ChainSetup(material, float(precompression_N), boundary, exc, damping_tau_s,  # type: ignore[arg-type]
+                       float(duration_s), float(fraction), model, dt_s=float(dt_s))
+    out = evaluate_designs([spec], setup, f_min_hz, f_max_hz)[0]
+    if isinstance(out, ValueError):
+        raise out
+    return out
 
-    Uses ``bloch.modal_response`` (exact for Eq. 5 after the pulse) sampled every ``dt_s``;
-    the pipeline's figures and table use the full Hertz simulation instead.
+
+#: designs evaluated together: the arrays of one chunk (a few times 2 MB per design) stay in memory
+CHUNK = 32
+
+
+def evaluate_designs(specs: Sequence[DesignSpec], setup: ChainSetup, f_min_hz: float = 100.0,
+                     f_max_hz: float = 3000.0) -> list[dict[str, float] | ValueError]:
+    """Localisation range and BO period of each design under the pulse of ``setup``, from the
+    linearised chain (Eq. 5): its angles (``design_angles``, rounded to its resolution), then
+    ``linear_response.pulse_metrics`` of the designs of one length together, ``CHUNK`` at a time.
+    A design the contact law cannot realise, or whose evaluation fails, gets its ValueError in
+    its place. The pipeline's figures and BO table use the full Hertz simulation instead.
     """
-
-    chain = design_chain(spec, material, precompression_N, boundary, model)
-    modes = eigenmodes(chain)
-    t = np.arange(exc.end_s, duration_s + dt_s / 2, dt_s)
-    u, v = bloch.modal_response(chain, exc, damping_tau_s, t, modes)
-    e = bloch.particle_energy(chain, u, v)
-    first, last = bloch.localisation_range(e, fraction)
-    per = bloch.bo_period_from_centre(t, bloch.energy_centre(e), exc.end_s, f_min_hz, f_max_hz,
-                                      pad_factor=16)
-    mbo = bloch.bo_from_modes(chain, exc, modes)
-    band = in_band_cells(chain, getattr(exc, "f_center_hz", float("nan")))
-    return {"n_in_band_cells": float(band.size),
-            "in_band_first_particle": float(2 * band.min()) if band.size else float("nan"),
-            "in_band_last_particle": float(2 * band.max()) if band.size else float("nan"),
-            "loc_first_particle": float(first), "loc_last_particle": float(last),
-            "bo_period_s": per.period_s, "bo_period_uncertainty_s": per.uncertainty_s,
-            "bo_period_eigen_s": mbo.period_s, "min_angle_deg": float(chain.angles_deg.min()),
-            "max_graded_angle_deg": float(chain.angles_deg[spec.graded_index].max())}
+    out: list[dict[str, float] | ValueError] = [ValueError("not evaluated")] * len(specs)
+    by_length: dict[int, list[tuple[int, NDArray[np.float64]]]] = {}
+    for i, spec in enumerate(specs):
+        try:
+            by_length.setdefault(spec.n_contacts, []).append(
+                (i, design_angles(spec, setup.material, setup.precompression_N, setup.model)))
+        except ValueError as err:
+            out[i] = err
+    for group in by_length.values():
+        for start in range(0, len(group), CHUNK):
+            part = group[start:start + CHUNK]
+            try:
+                rows: list[dict[str, float] | ValueError] = list(pulse_metrics(
+                    np.array([a for _, a in part]), [specs[i].graded_index for i, _ in part], setup, f_min_hz, f_max_hz))
+            except ValueError:  # find the designs that fail, one at a time
+                rows = []
+                for i, a in part:
+                    try:
+                        rows.append(pulse_metrics(a[None, :], [specs[i].graded_index], setup, f_min_hz, f_max_hz)[0])
+                    except ValueError as err:
+                        rows.append(err)
+            for (i, _), r in zip(part, rows):
+                out[i] = r
+    return out
 
 
 def claim_mismatch(metrics: Mapping[str, float], loc_first: int, loc_last: int, bo_period_s: float,
@@ -280,29 +303,38 @@ def claim_mismatch(metrics: Mapping[str, float], loc_first: int, loc_last: int, 
             + abs(metrics["bo_period_s"] / bo_period_s - 1.0) / period_weight)
 
 
-def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]], evaluate: Callable[[DesignSpec], dict[str, float]]
+def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]],
+                evaluate: Callable[[Sequence[DesignSpec]], Sequence[dict[str, float] | ValueError]]
                 ) -> list[dict[str, Any]]:
     """Evaluate ``base`` with every combination of the ``grid`` values (DesignSpec fields).
 
-    Returns one row per design: the parameters, then the metrics of ``evaluate`` (a design
-    the contact law cannot realise gets ``feasible = 0`` and the reason instead).
+    ``evaluate`` takes the designs of the grid at once and gives each one's metrics or its
+    ValueError (``evaluate_designs``). Returns one row per design: the parameters, then the
+    metrics (a design the contact law cannot realise gets ``feasible = 0`` and the reason instead).
     """
     import itertools
     from dataclasses import replace
 
     keys = list(grid)
     rows: list[dict[str, Any]] = []
+    specs: list[DesignSpec] = []
+    where: list[int] = []
     for values in itertools.product(*(grid[k] for k in keys)):
-        params = dict(zip(keys, values))
-        row: dict[str, Any] = dict(params)
+        row: dict[str, Any] = dict(zip(keys, values))
         try:
-            spec = replace(base, **params)
-            row.update(evaluate(spec))
-            row["feasible"] = 1
+            specs.append(replace(base, **row))
+            where.append(len(rows))
         except ValueError as err:
             row["feasible"] = 0
             row["reason"] = str(err).split(".")[0]
         rows.append(row)
+    for i, result in zip(where, evaluate(specs)):
+        if isinstance(result, ValueError):
+            rows[i]["feasible"] = 0
+            rows[i]["reason"] = str(result).split(".")[0]
+        else:
+            rows[i].update(result)
+            rows[i]["feasible"] = 1
     return rows
 
 
@@ -358,19 +390,16 @@ def design_search_table(name: str, cfg: Mapping[str, Any], material: Material, p
                         claim: Any | None = None) -> pd.DataFrame:
     """The grid search of a design (``cfg``: its ``designs.<name>`` settings, ``cfg["search"]``
     the grid): localisation range and BO period of every design on the linearised chain
-    (:func:`evaluate_design`) and, when the paper states a claim for it (``claim``: a row of
+    (:func:`evaluate_designs`) and, when the paper states a claim for it (``claim``: a row of
     data_ref/fig5_claims.csv), each feasible design's mismatch to that claim."""
     s = cfg["search"]
     axes = search_axes(s, cfg["profile"])
     # the base design: the config's fixed keys; the searched ones (set by every grid point) start at the grid's first
     base = DesignSpec.from_config(name, {**{k: v for k, v in cfg.items() if k != "angle_resolution_deg"},
                                          **{k: v[0] for k, v in axes.items()}})
-    exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(s["f_center_hz"]), fwhm_s=float(s["fwhm_s"]))
-    evaluate = functools.partial(
-        evaluate_design, material=material, precompression_N=float(precompression_N), boundary=boundary, exc=exc,
-        damping_tau_s=float(damping_tau_s), duration_s=float(s["duration_s"]), model=eccentricity,
-        dt_s=float(s["dt_s"]), fraction=float(s["fraction"]))
-    rows = pd.DataFrame(grid_search(base, axes, evaluate))
+    setup = ChainSetup.from_search(s, material, precompression_N, boundary, damping_tau_s, eccentricity)
+    exc = setup.excitation
+    rows = pd.DataFrame(grid_search(base, axes, functools.partial(evaluate_designs, setup=setup)))
     if not (rows["feasible"] == 1).any():
         raise ValueError(f"designs.{name}.search: none of the {len(rows)} designs of the grid is feasible "
                          "(every one failed to build or gave no localisation). Fix: widen the grid of "

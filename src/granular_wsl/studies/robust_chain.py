@@ -10,13 +10,18 @@ few eigen-sized matrix products.
 The BO period and its pair are those of ``bloch.bo_from_modes`` with the pulse spectrum
 tabulated once (``PulseTransform``); the angle gradients those of ``analysis.sensitivity``
 for one contact at a time (``pair_gradients``).
+
+Many chains at once. ``chain_metrics_stack`` and ``pair_gradients_stack`` are ``chain_metrics``
+and ``pair_gradients`` of M chains of one length (angles (M, N-1)): Eq. (2) over the whole array
+(``contact.hertz_beta_array``), the eigenmodes in one LAPACK call (``linear.stacked_eigenmodes``,
+the bits of ``eigenmodes``), the closed-form energies and the pair as stacked array operations.
+The Monte Carlo and the objective table run through them.
 """
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -24,93 +29,17 @@ from numpy.typing import NDArray
 
 from ..analysis import bloch
 from ..analysis.sensitivity import dbeta_dalpha
-from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity
+from ..physics.chain import Chain
+from ..physics.contact import Eccentricity, hertz_beta_array
 from ..physics.excitation import GaussianPulse, actuator_displacement
-from ..physics.linear import Eigenmodes, eigenmodes
-from ..physics.params import Boundary, Material
+from ..physics.linear import ChainStack, Eigenmodes, StackedModes, eigenmodes, stacked_eigenmodes
+from ..physics.params import Material
+from .linear_response import ChainSetup, PulseTransform
 from .sweeps import fold_angle
 
 __all__ = ["PulseTransform", "ChainSetup", "mean_particle_energy", "bo_pair", "chain_metrics", "pair_gradients",
-           "setting_variance", "uniform_errors", "monte_carlo"]
-
-
-class PulseTransform:
-    """The two transforms of the actuator pulse u0 the linear response needs, tabulated once on a
-    grid of ``step_hz`` and interpolated (cubic, real and imaginary parts):
-
-    * |U0(f)| = |int u0(s) e^{-2 pi i f s} ds| (``bloch.drive_spectrum``), which picks the
-      dominant BO pair (``bloch.bo_from_modes``);
-    * G(w) = int u0(s) e^{(gamma - i w) s} ds, the modal forcing Z_i = k_a phi_i(1) G(w_i) of
-      ``bloch.modal_response`` (w_i the damped angular frequency).
-
-    Both vary on the scale 1/T of the pulse length T (300 Hz for the paper's GMSP), so a 20 Hz
-    grid leaves a relative error ~(20/300)^4 ~ 2e-5 (the choice of ``studies.tolerance``'s
-    tabulated drive spectrum; tests compare with the quadratures)."""
-
-    def __init__(self, exc: GaussianPulse, damping_tau_s: float | None, f_max_hz: float,
-                 step_hz: float = 20.0, dt_quad_s: float = 1e-6) -> None:
-        from scipy.interpolate import CubicSpline
-
-        self.gamma = 0.0 if damping_tau_s is None else 0.5 / float(damping_tau_s)
-        s = np.arange(0.0, exc.end_s + dt_quad_s / 2, dt_quad_s)
-        u0 = actuator_displacement(exc, s)
-        n_fft = max(int(math.ceil(1.0 / (step_hz * dt_quad_s))), s.size)
-        f = np.fft.rfftfreq(n_fft, dt_quad_s)
-        keep = f <= f_max_hz + 2 * step_hz
-        f = f[keep]
-        # rectangle rule on the quadrature grid, by FFT; u0 is ~1e-7 of its peak at both ends of
-        # the pulse, so it equals the trapezoid rule of bloch.drive_spectrum to that order
-        u_hat = np.fft.rfft(u0, n_fft)[keep] * dt_quad_s
-        g = np.fft.rfft(u0 * np.exp(self.gamma * s), n_fft)[keep] * dt_quad_s
-        w = 2 * np.pi * f
-        self._u = CubicSpline(f, np.abs(u_hat))
-        self._g_re, self._g_im = CubicSpline(w, g.real), CubicSpline(w, g.imag)
-        self.f_max_hz = float(f[-1])
-
-    def _check(self, f_hz: NDArray[np.float64]) -> None:
-        if np.max(f_hz) > self.f_max_hz:
-            raise ValueError(f"mode at {np.max(f_hz):.6g} Hz beyond the tabulated pulse transform "
-                             f"({self.f_max_hz:.6g} Hz). Fix: tabulate to a higher f_max_hz.")
-
-    def drive(self, f_hz: NDArray[np.float64]) -> NDArray[np.float64]:
-        self._check(f_hz)
-        return np.abs(self._u(f_hz))
-
-    def forcing(self, w_rad_s: NDArray[np.float64]) -> NDArray[np.complex128]:
-        self._check(w_rad_s / (2 * np.pi))
-        return self._g_re(w_rad_s) + 1j * self._g_im(w_rad_s)
-
-
-@dataclass(frozen=True)
-class ChainSetup:
-    """What turns angles into a linear chain and its pulse response (the design search's settings)."""
-
-    material: Material
-    precompression_N: float
-    boundary: Boundary
-    excitation: GaussianPulse
-    damping_tau_s: float | None
-    duration_s: float
-    fraction: float = 0.9
-    model: Eccentricity = "approx"
-    f_max_hz: float = 6.0e4  # highest mode frequency the tabulated pulse transform covers
-
-    @classmethod
-    def from_search(cls, search: Mapping[str, Any], material: Material, precompression_N: float,
-                    boundary: Boundary, damping_tau_s: float | None, model: Eccentricity = "approx") -> "ChainSetup":
-        """The settings of a ``designs.<name>.search`` block (as ``design.design_search_table``
-        reads them: f_center_hz, fwhm_s, duration_s, fraction)."""
-        exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(search["f_center_hz"]), fwhm_s=float(search["fwhm_s"]))
-        return cls(material, float(precompression_N), boundary, exc, None if damping_tau_s is None else float(damping_tau_s),
-                   float(search["duration_s"]), float(search["fraction"]), model)
-
-    def chain(self, angles_deg: NDArray[np.float64], name: str = "robust") -> Chain:
-        return build_chain(name, angles_deg, self.material, self.precompression_N, self.boundary, self.model)
-
-    @functools.cached_property
-    def pulse(self) -> PulseTransform:
-        return PulseTransform(self.excitation, self.damping_tau_s, self.f_max_hz)
+           "setting_variance", "uniform_errors", "monte_carlo", "StackMetrics", "chain_metrics_stack",
+           "pair_gradients_stack"]
 
 
 def _window_mean(s: NDArray[np.complex128], t0: float, t1: float) -> NDArray[np.complex128]:
@@ -248,10 +177,147 @@ def monte_carlo(angles_deg: NDArray[np.float64], errors_deg: NDArray[np.float64]
     """``chain_metrics`` of every mis-set chain (angles + errors, folded into (0, 90]), with
     ``bo_pair_changed`` = 1 where the dominant pair is not the unperturbed chain's modes."""
     base = np.asarray(angles_deg, float)
-    nominal = chain_metrics(setup.chain(base, "nominal"), setup)
-    pair0 = (nominal["mode_low"], nominal["mode_high"])
-    rows = []
-    for s, err in enumerate(np.atleast_2d(errors_deg)):
-        m = chain_metrics(setup.chain(fold_angle(base + err), f"sample{s}"), setup)
-        rows.append({"sample": s, **m, "bo_pair_changed": float((m["mode_low"], m["mode_high"]) != pair0)})
-    return pd.DataFrame(rows)
+    err = np.atleast_2d(errors_deg)
+    got = chain_metrics_stack(np.vstack([base[None, :], fold_angle(base[None, :] + err)]), setup)
+    m = got.table()
+    pair0 = (m.at[0, "mode_low"], m.at[0, "mode_high"])
+    m = m.iloc[1:].reset_index(drop=True)
+    m.insert(0, "sample", np.arange(len(m)))
+    m["bo_pair_changed"] = ((m["mode_low"] != pair0[0]) | (m["mode_high"] != pair0[1])).astype(float)
+    return m
+
+
+@dataclass(frozen=True)
+class StackMetrics:
+    """``chain_metrics`` of M chains (each array (M,)), with their stack and eigenmodes."""
+
+    loc_first_particle: NDArray[np.int64]
+    loc_last_particle: NDArray[np.int64]
+    bo_period_s: NDArray[np.float64]
+    bo_low_centre_particle: NDArray[np.float64]
+    bo_high_centre_particle: NDArray[np.float64]
+    mode_low: NDArray[np.int64]
+    mode_high: NDArray[np.int64]
+    stack: ChainStack
+    modes: StackedModes
+
+    def table(self) -> pd.DataFrame:
+        """One row per chain, the columns (and float values) of ``chain_metrics``."""
+        return pd.DataFrame({k: getattr(self, k).astype(float) for k in METRICS})
+
+    def row(self, i: int) -> dict[str, float]:
+        """``chain_metrics`` of chain i."""
+        return {k: float(getattr(self, k)[i]) for k in METRICS}
+
+
+#: the keys of ``chain_metrics``, in its order
+METRICS = ("loc_first_particle", "loc_last_particle", "bo_period_s", "bo_low_centre_particle",
+           "bo_high_centre_particle", "mode_low", "mode_high")
+#: chains evaluated together by ``chain_metrics_stack`` (its (M, N, N) arrays stay small)
+CHUNK = 512
+
+
+def chain_metrics_stack(angles_deg: NDArray[np.float64], setup: ChainSetup) -> StackMetrics:
+    """``chain_metrics`` of the chains of the rows of ``angles_deg`` (M, N-1), in chunks of
+    ``CHUNK``: the same formulas as array operations over the stack (module docstring)."""
+    angles = np.atleast_2d(np.asarray(angles_deg, float))
+    parts = [_metrics_stack(angles[i:i + CHUNK], setup) for i in range(0, angles.shape[0], CHUNK)]
+    if len(parts) == 1:
+        return parts[0]
+    cat = {k: np.concatenate([getattr(p, k) for p in parts]) for k in METRICS}
+    stack = ChainStack(np.vstack([p.stack.k for p in parts]), setup.material.mass, setup.boundary.k_actuator,
+                       setup.boundary.k_wall)
+    modes = StackedModes(*(np.concatenate([getattr(p.modes, f) for p in parts])
+                           for f in ("freq_hz", "shapes", "freq_uncertainty_hz")))
+    return StackMetrics(**cat, stack=stack, modes=modes)
+
+
+def _metrics_stack(angles: NDArray[np.float64], setup: ChainSetup) -> StackMetrics:
+    stack = setup.stack(angles)
+    modes = stacked_eigenmodes(stack)
+    exc = setup.excitation
+    e = _mean_particle_energy_stack(stack, modes, setup.damping_tau_s, exc.end_s, setup.duration_s, setup.pulse)
+    first, last = bloch.localisation_ranges(e, setup.fraction)
+    lo, hi = bloch.bo_pairs(stack, modes, setup.pulse.drive(modes.freq_hz))
+    rows = np.arange(stack.n_chains)
+    period = 1.0 / (modes.freq_hz[rows, hi] - modes.freq_hz[rows, lo])
+    n = np.arange(1, stack.n_particles + 1)
+    centre = (n[None, :, None] * modes.shapes**2).sum(axis=1)  # (M, modes)
+    return StackMetrics(first, last, period, centre[rows, lo], centre[rows, hi], lo, hi, stack, modes)
+
+
+def _window_means(lam: NDArray[np.complex128], t0: float, t1: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``_window_mean`` of lam_i + conj(lam_j) and of lam_i + lam_j for every chain, (M, N, N) each:
+    (e^{s t1} - e^{s t0}) / (s T) with e^{s t} = e^{lam_i t} e^{lam_j t} (or its conjugate), N
+    exponentials per chain instead of 2 N^2. Where |s T| < 1/2 (only without damping: a mode with
+    itself, near-degenerate modes) the difference would cancel digits, and ``_window_mean`` is used."""
+    T = t1 - t0
+    e0, e1 = np.exp(lam * t0), np.exp(lam * t1)
+
+    def mean(s: NDArray[np.complex128], a0: NDArray[np.complex128], a1: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        near = np.abs(s * T) < 0.5
+        out = (a1 - a0) / np.where(near, 1.0, s * T)
+        if near.any():
+            out[near] = _window_mean(s[near], t0, t1)
+        return out
+
+    conj = (lam[:, :, None] + np.conj(lam)[:, None, :], e0[:, :, None] * np.conj(e0)[:, None, :],
+            e1[:, :, None] * np.conj(e1)[:, None, :])
+    same = (lam[:, :, None] + lam[:, None, :], e0[:, :, None] * e0[:, None, :], e1[:, :, None] * e1[:, None, :])
+    return mean(*conj), mean(*same)
+
+
+def _mean_particle_energy_stack(stack: ChainStack, modes: StackedModes, damping_tau_s: float | None, t0_s: float,
+                                t1_s: float, pulse: PulseTransform) -> NDArray[np.float64]:
+    """``mean_particle_energy`` (tabulated pulse) of every chain of the stack: (M, N), J."""
+    gamma = 0.0 if damping_tau_s is None else 0.5 / damping_tau_s
+    w = np.sqrt((2 * np.pi * modes.freq_hz) ** 2 - gamma**2)
+    g = pulse.forcing(w)
+    lam = -gamma + 1j * w
+    A = stack.k_actuator * modes.shapes[:, 0, :] * g / (stack.mass * w)
+    B = lam * A
+    m_conj, m_same = _window_means(lam, t0_s, t1_s)
+
+    def cov(x: NDArray[np.complex128]) -> NDArray[np.float64]:
+        return 0.5 * (np.real(x[:, :, None] * np.conj(x)[:, None, :] * m_conj) - np.real(x[:, :, None] * x[:, None, :] * m_same))
+
+    def quad(V: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:  # V_r C V_r^T for each row r
+        return np.sum((V @ C) * V, axis=-1)
+
+    P = modes.shapes
+    kin = 0.5 * stack.mass * quad(P, cov(B))
+    Q = cov(A)
+    pot = 0.5 * stack.k * quad(P[:, :-1] - P[:, 1:], Q)
+    e = kin.copy()
+    e[:, :-1] += 0.5 * pot
+    e[:, 1:] += 0.5 * pot
+    ends = quad(P[:, [0, -1]], Q)
+    e[:, 0] += 0.5 * stack.k_actuator * ends[:, 0]
+    e[:, -1] += 0.5 * stack.k_wall * ends[:, 1]
+    return e
+
+
+def pair_gradients_stack(metrics: StackMetrics, angles_deg: NDArray[np.float64], setup: ChainSetup
+                         ) -> NDArray[np.float64]:
+    """``pair_gradients`` of every chain of ``metrics`` (its own pair), (M, 3, N-1)."""
+    stack, modes = metrics.stack, metrics.modes
+    P = modes.shapes
+    D = P[:, :-1] - P[:, 1:]  # (M, contacts, modes)
+    angles = np.asarray(angles_deg, float)
+    beta = hertz_beta_array(angles, setup.material, setup.model)
+    dbeta = np.array([_dbeta_dalpha(a, setup.material, setup.model) for a in angles.ravel().tolist()]).reshape(angles.shape)
+    dk = (2.0 / 3.0) * stack.k / beta * dbeta
+    lam = stack.mass * (2 * np.pi * modes.freq_hz) ** 2
+    n = np.arange(1, stack.n_particles + 1)
+    X = np.swapaxes(P, 1, 2) @ (n[None, :, None] * P)
+    rows = np.arange(stack.n_chains)
+    out = []
+    for r in (metrics.mode_low, metrics.mode_high):
+        Dr = D[rows, :, r]  # (M, contacts)
+        df = modes.freq_hz[rows, r][:, None] / 2.0 * dk * Dr**2 / lam[rows, r][:, None]
+        gap = lam[rows, r][:, None] - lam
+        gap[rows, r] = np.inf
+        dc = 2.0 * dk * Dr * (D @ (X[rows, r] / gap)[:, :, None])[:, :, 0]
+        out.append((df, dc))
+    T = 1.0 / (modes.freq_hz[rows, metrics.mode_high] - modes.freq_hz[rows, metrics.mode_low])
+    return np.stack([-T[:, None] ** 2 * (out[1][0] - out[0][0]), out[0][1], out[1][1]], axis=1)

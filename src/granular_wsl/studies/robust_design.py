@@ -52,11 +52,14 @@ from .design import DesignSpec, design_angles, round_angles
 from .robust_chain import (
     ChainSetup,
     PulseTransform,
+    StackMetrics,
     bo_pair,
     chain_metrics,
+    chain_metrics_stack,
     mean_particle_energy,
     monte_carlo,
     pair_gradients,
+    pair_gradients_stack,
     setting_variance,
     uniform_errors,
 )
@@ -122,28 +125,41 @@ def _spec_of_row(base: DesignSpec, row: Mapping[str, Any]) -> DesignSpec:
 def objective_table(search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
                     resolutions_deg: Sequence[float]) -> pd.DataFrame:
     """J of every feasible row of a design search table at each resolution (one row per
-    (design, resolution)): the rounded chain's metrics, the first-order variances and J."""
+    (design, resolution)): the rounded chain's metrics, the first-order variances and J.
+
+    The rounded chains of a resolution are evaluated together (``chain_metrics_stack``,
+    ``pair_gradients_stack``), each distinct rounded chain once: many rows round to the same
+    angles."""
     ok = search[search["feasible"] == 1] if "feasible" in search else search
     if ok.empty:
         raise ValueError(f"design search table of {base.name!r} has no feasible row (column 'feasible' == 1)")
-    rows = []
-    for idx, r in ok.iterrows():
-        spec = _spec_of_row(base, r)
+    exact: list[tuple[Any, Mapping[str, Any], NDArray[np.float64]]] = []
+    for idx, r in zip(ok.index, ok.to_dict("records")):
         try:
-            exact = design_angles(spec, setup.material, setup.precompression_N, setup.model, rounded=False)
+            exact.append((idx, r, design_angles(_spec_of_row(base, r), setup.material, setup.precompression_N,
+                                                setup.model, rounded=False)))
         except ValueError:  # a refinement point the contact law cannot realise
             continue
+    results: dict[float, tuple[NDArray[np.int64], StackMetrics, NDArray[np.float64], NDArray[np.float64]]] = {}
+    for res in resolutions_deg:
+        rounded = np.array([round_angles(a, float(res)) for _, _, a in exact])
+        unique, which = np.unique(rounded, axis=0, return_inverse=True)
+        met = chain_metrics_stack(unique, setup)
+        var = (pair_gradients_stack(met, unique, setup) ** 2).sum(axis=2) * float(res) ** 2 / 12.0
+        results[float(res)] = (which.ravel(), met, var, rounded)
+    rows = []
+    for k, (idx, r, _) in enumerate(exact):
         for res in resolutions_deg:
-            ang = round_angles(exact, float(res))
-            ch = setup.chain(ang)
-            modes = eigenmodes(ch)
-            met = chain_metrics(ch, setup, modes)
-            var = setting_variance(ch, setup, float(res), met, modes)
+            which, met_all, var_all, rounded = results[float(res)]
+            u = int(which[k])
+            met = met_all.row(u)
+            var = {"var_bo_period_s2": float(var_all[u, 0]), "var_bo_low_centre": float(var_all[u, 1]),
+                   "var_bo_high_centre": float(var_all[u, 2])}
             rows.append({"search_row": int(idx), "source": r.get("source", "grid"),
-                         **{k: r[k] for k in DESIGN_KEYS if k in r},
+                         **{key: r[key] for key in DESIGN_KEYS if key in r},
                          "resolution_deg": float(res), "search_mismatch": float(r.get("mismatch", np.nan)),
                          **met, **var, **robust_objective(met, var, claim),
-                         "meets_claim_nominal": int(meets_claim(met, claim)), "min_angle_deg": float(ang.min())})
+                         "meets_claim_nominal": int(meets_claim(met, claim)), "min_angle_deg": float(rounded[k].min())})
     return pd.DataFrame(rows)
 
 

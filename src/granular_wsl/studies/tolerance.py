@@ -42,6 +42,7 @@ over the targets, which meets every target (each constraint only tightens as t_j
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal, Mapping, Sequence
@@ -51,13 +52,13 @@ import pandas as pd
 import scipy
 from numpy.typing import NDArray
 
-from ..analysis.bloch import bo_from_modes, drive_spectrum
+from ..analysis.bloch import bo_from_modes, bo_pairs, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
 from ..analysis.wsl import WSLCriteria
 from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity
+from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
-from ..physics.linear import Eigenmodes, eigenmodes
+from ..physics.linear import ChainStack, Eigenmodes, eigenmodes, stacked_eigenmodes
 from ..physics.params import Boundary, Material
 from .sweeps import fold_angle, track_wsl, wsl_reference
 
@@ -145,6 +146,13 @@ def _bo_pair(chain: Chain, modes: Eigenmodes, spectrum: _DriveSpectrum) -> tuple
     return lo, hi, 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
 
 
+@functools.lru_cache(maxsize=8)
+def _drive_table(exc: Excitation, f_max_hz: float) -> _DriveSpectrum:
+    """``_DriveSpectrum`` of ``exc`` up to ``f_max_hz``, tabulated once per process: every Monte
+    Carlo of a study shares its nominal chain, hence its table."""
+    return _DriveSpectrum(exc, f_max_hz)
+
+
 def sample_quantities(angles_deg: Sequence[float], material: Material, precompression_N: float,
                       boundary: Boundary, errors_deg: NDArray[np.float64], quantities: Sequence[str],
                       model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
@@ -152,6 +160,10 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
     """Quantities of the mis-set chains (one row per sample): each chain rebuilt through
     Eq. (2) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``sweeps.track_wsl``), the BO
     period re-picked by ``bloch.bo_from_modes`` as the pipeline would.
+
+    All chains at once: Eq. (2) over the array of angles (``contact.hertz_beta_array``) and the
+    eigenmodes in one LAPACK call (``linear.stacked_eigenmodes``), both with the bits of the
+    chain-by-chain ``build_chain`` and ``eigenmodes``; the pair by ``bloch.bo_pairs``.
 
     Columns: sample, each quantity, ``<WSLn>_mac`` per tracked WSL and ``bo_pair_changed``
     (1 where the dominant pair is not the nominal chain's modes).
@@ -166,38 +178,38 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
     want_bo = any(q.startswith("bo_") for q in quantities)
     if want_bo and bo_excitation is None:
         raise ValueError("BO quantities need the excitation that defines the dominant pair (bo_excitation)")
-    pair0, spectrum = None, None
+    err = np.atleast_2d(errors_deg)
+    angles = fold_angle(base[None, :] + err)
+    beta = hertz_beta_array(angles, material, model)
+    stack = ChainStack(linear_stiffness(beta, precompression_N), material.mass, boundary.k_actuator, boundary.k_wall)
+    modes = stacked_eigenmodes(stack)
+    n = np.arange(1, base.size + 2)
+    rows = np.arange(stack.n_chains)
+    out: dict[str, NDArray[np.float64]] = {"sample": rows}
+    if ref is not None:
+        tracked = [track_wsl(modes[s], ref) for s in range(stack.n_chains)]
+        for w in labels:
+            col = ref.index(w)
+            idx = np.array([t[0][col] for t in tracked])
+            out[f"{w}_freq_hz"] = modes.freq_hz[rows, idx]
+            out[f"{w}_centre_particle"] = (n * modes.shapes[rows, :, idx] ** 2).sum(axis=1)
+            out[f"{w}_mac"] = np.array([t[1][col] for t in tracked])
     if want_bo:
         modes0 = eigenmodes(nominal)
         b0 = bo_from_modes(nominal, bo_excitation, modes0)  # type: ignore[arg-type]
-        pair0 = (b0.mode_low, b0.mode_high)
-        spectrum = _DriveSpectrum(bo_excitation, 1.5 * float(modes0.freq_hz.max()))  # type: ignore[arg-type]
-    n = np.arange(1, base.size + 2)
-    rows = []
-    for s, err in enumerate(np.atleast_2d(errors_deg)):
-        ch = build_chain(f"sample{s}", fold_angle(base + err), material, precompression_N, boundary, model)
-        modes = eigenmodes(ch)
-        row: dict[str, float] = {"sample": s}
-        if ref is not None:
-            idx, mac = track_wsl(modes, ref)
-            for w in labels:
-                i = int(idx[ref.index(w)])
-                row[f"{w}_freq_hz"] = float(modes.freq_hz[i])
-                row[f"{w}_centre_particle"] = float((n * modes.shapes[:, i] ** 2).sum())
-                row[f"{w}_mac"] = float(mac[ref.index(w)])
-        if want_bo:
-            lo, hi, row["bo_period_s"] = _bo_pair(ch, modes, spectrum)  # type: ignore[arg-type]
-            for tag, i in (("low", lo), ("high", hi)):
-                row[f"bo_{tag}_freq_hz"] = float(modes.freq_hz[i])
-                row[f"bo_{tag}_centre_particle"] = float((n * modes.shapes[:, i] ** 2).sum())
-            row["bo_pair_changed"] = float((lo, hi) != pair0)
-        rows.append(row)
-    out = pd.DataFrame(rows)
-    missing = [q for q in quantities if q not in out.columns]
+        spectrum = _drive_table(bo_excitation, 1.5 * float(modes0.freq_hz.max()))  # type: ignore[arg-type]
+        lo, hi = bo_pairs(stack, modes, spectrum(modes.freq_hz))
+        out["bo_period_s"] = 1.0 / (modes.freq_hz[rows, hi] - modes.freq_hz[rows, lo])
+        for tag, i in (("low", lo), ("high", hi)):
+            out[f"bo_{tag}_freq_hz"] = modes.freq_hz[rows, i]
+            out[f"bo_{tag}_centre_particle"] = (n * modes.shapes[rows, :, i] ** 2).sum(axis=1)
+        out["bo_pair_changed"] = ((lo != b0.mode_low) | (hi != b0.mode_high)).astype(float)
+    table = pd.DataFrame(out)
+    missing = [q for q in quantities if q not in table.columns]
     if missing:
         raise ValueError(f"unknown quantities {missing}; the Monte Carlo gives WSL<n>_freq_hz, "
                          "WSL<n>_centre_particle, bo_period_s, bo_low/high_freq_hz, bo_low/high_centre_particle")
-    return out
+    return table
 
 
 def _std_error_of_std(x: NDArray[np.float64]) -> float:
