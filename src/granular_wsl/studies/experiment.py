@@ -132,9 +132,11 @@ def noise_psd_level(sigma_m_per_s: float, sampling_rate_hz: float, beam_angle_de
     return 2.0 * (sigma_m_per_s / c) ** 2 / sampling_rate_hz
 
 
-def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray[np.float64]) -> NDArray[np.float64]:
+def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray[np.float64],
+            spline: Any = None) -> NDArray[np.float64]:
     """v(t_query) from the uniform simulated record: exact samples where t_query hits the grid,
-    cubic spline otherwise; zero before t = 0 (the chain rests before the actuation)."""
+    cubic spline otherwise (``spline``: that of (t_sim, v) if built already); zero before t = 0
+    (the chain rests before the actuation)."""
     dt = float(t_sim[1] - t_sim[0])
     idx = (t_query - t_sim[0]) / dt
     if t_query.size and t_query.max() > t_sim[-1] + 1e-9 * dt:
@@ -144,9 +146,32 @@ def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray
     near = np.rint(idx)
     if np.all(np.abs(idx - near) < 1e-6) and near.min() >= 0:
         return v[near.astype(int)]
-    out = scipy.interpolate.CubicSpline(t_sim, v, axis=0, extrapolate=False)(np.clip(t_query, t_sim[0], t_sim[-1]))
+    if spline is None:
+        spline = scipy.interpolate.CubicSpline(t_sim, v, axis=0, extrapolate=False)
+    out = spline(np.clip(t_query, t_sim[0], t_sim[-1]))
     out[t_query < t_sim[0]] = 0.0
     return out
+
+
+class _Source:
+    """A simulated record as the vibrometer resamples it at one rate: anti-alias filtered once and
+    one cubic spline per particle built on first use, so that measuring the same record again
+    (``noise_sweep``) repeats neither."""
+
+    def __init__(self, t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settings: LDVSettings) -> None:
+        self.t_sim, self.fs, self.anti_alias = t_sim, settings.sampling_rate_hz, settings.anti_alias
+        fs_sim = 1.0 / float(t_sim[1] - t_sim[0])
+        self.v = v_sim
+        if settings.anti_alias and self.fs < fs_sim * (1 - 1e-9):
+            sos = scipy.signal.butter(8, 0.45 * self.fs, fs=fs_sim, output="sos")
+            self.v = scipy.signal.sosfiltfilt(sos, v_sim, axis=0)
+        self._splines: dict[int, Any] = {}
+
+    def sample(self, particle: int, t_query: NDArray[np.float64]) -> NDArray[np.float64]:
+        v = self.v[:, particle - 1]
+        if particle not in self._splines:
+            self._splines[particle] = scipy.interpolate.CubicSpline(self.t_sim, v, axis=0, extrapolate=False)
+        return _sample(self.t_sim, v, t_query, self._splines[particle])
 
 
 def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settings: LDVSettings,
@@ -162,12 +187,19 @@ def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settin
     v_sim = np.asarray(v_sim, float)
     if v_sim.ndim != 2 or v_sim.shape[0] != t_sim.size:
         raise ValueError(f"v_sim must be (n_t, N) with n_t = len(t_sim) = {t_sim.size}, got {v_sim.shape}")
-    n = v_sim.shape[1]
+    return _acquire(_Source(t_sim, v_sim, settings), settings, particles)
+
+
+def _acquire(src: _Source, settings: LDVSettings, particles: Sequence[int] | None) -> list[Recording]:
+    """``acquire_chain`` of the record of ``src`` (resampled at the rate of ``settings``)."""
+    if (src.fs, src.anti_alias) != (settings.sampling_rate_hz, settings.anti_alias):
+        raise ValueError("an LDV source resampled for another sampling_rate_hz or anti_alias")  # pragma: no cover
+    t_sim = src.t_sim
+    n = src.v.shape[1]
     parts = list(range(1, n + 1)) if particles is None else [int(p) for p in particles]
     for p in parts:
         if not 1 <= p <= n:
             raise ValueError(f"particle {p} is not in the chain (1..{n})")
-    fs_sim = 1.0 / float(t_sim[1] - t_sim[0])
     fs = settings.sampling_rate_hz
     # default: the whole simulated record, less 6 jitter standard deviations at the end so that a
     # late trigger never reaches past the simulation
@@ -175,17 +207,13 @@ def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settin
               else float(t_sim[-1] - t_sim[0]) - 6.0 * settings.trigger_jitter_s)
     n_rec = int(math.floor(length * fs + 1e-9)) + 1
     t_rec = np.arange(n_rec) / fs
-    v_src = v_sim
-    if settings.anti_alias and fs < fs_sim * (1 - 1e-9):
-        sos = scipy.signal.butter(8, 0.45 * fs, fs=fs_sim, output="sos")
-        v_src = scipy.signal.sosfiltfilt(sos, v_sim, axis=0)
     beams: list[NDArray[np.float64]] = []
     delays: list[float] = []
     rngs = {p: np.random.default_rng([int(settings.seed), p]) for p in parts}
     for p in parts:
         d = float(rngs[p].normal(0.0, settings.trigger_jitter_s)) if settings.trigger_jitter_s > 0 else 0.0
         delays.append(d)
-        beams.append(beam_projection(_sample(t_sim, v_src[:, p - 1], t_rec + d), settings.beam_angle_deg))
+        beams.append(beam_projection(src.sample(p, t_rec + d), settings.beam_angle_deg))
     sigma = noise_sigma(np.concatenate(beams), settings)
     out = []
     for p, d, vb in zip(parts, delays, beams):
@@ -391,17 +419,17 @@ def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LD
     simulation's own PSD (``spectra.psd_along_chain``) and peak picking (``wsl.pick_wsl_from_psd``)
     on each; one row per (snr_db, seed) with :func:`peaks_recovered` and the per-label errors."""
     rows = []
+    t_sim, v_sim = np.asarray(t_sim, float), np.asarray(v_sim, float)
+    src = _Source(t_sim, v_sim, base)  # filtered once, one spline per particle: every draw resamples the same record
+    beams_all = np.concatenate([beam_projection(v_sim[:, j], base.beam_angle_deg) for j in range(v_sim.shape[1])])
     for snr in snr_db:
         for k in range(n_seeds):
             s = replace(base, noise_mode="snr", snr_db=float(snr), seed=int(base.seed) + k)
-            t, v = assemble(acquire_chain(t_sim, v_sim, s))
+            t, v = assemble(_acquire(src, s, None))
             psd = psd_along_chain(t, v, **psd_kwargs)
             exp = pick_wsl_from_psd(psd, band_edges, criteria)
             ok = peaks_recovered(sim_peaks, exp, freq_tol_bins * psd.resolution_hz, max_rel_distance)
-            row: dict[str, Any] = {"snr_db": float(snr), "seed": s.seed,
-                                   "noise_rms_m_per_s": noise_sigma(
-                                       np.concatenate([beam_projection(v_sim[:, j], s.beam_angle_deg)
-                                                       for j in range(v_sim.shape[1])]), s),
+            row: dict[str, Any] = {"snr_db": float(snr), "seed": s.seed, "noise_rms_m_per_s": noise_sigma(beams_all, s),
                                    "resolution_hz": psd.resolution_hz, **ok}
             for sp, ep in match_peaks(sim_peaks, exp, max_rel_distance):
                 row[f"{sp.label}_freq_error_hz"] = (ep.freq_hz - sp.freq_hz) if ep else np.nan
