@@ -255,7 +255,7 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   chain: paper
   gmsp_fwhm_s: 8.2e-4
   ringdown_s: 4.0e-3       # ring-down record after the pulse: 250 Hz bins, refined by a parabola
-  solver: {method: DOP853, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # full size: dop853-numba (batch integrator)
+  solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the amplitude sweep; SciPy DOP853 gives the same rows to 8e-8, 10x below their solver error (docs/performance.md)
   angle_tolerance:         # Monte Carlo, errors uniform in +-1.25 deg (the experiment's 2.5 deg resolution); ceil(n_samples / batch_size) jobs per half-width
     nonlinear_amplitude_m: 3.8e-9
     solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the nonlinear chains, one simulate_batch call per job
