@@ -28,6 +28,7 @@ WSLs are followed by mode-shape overlap (``sweeps.track_wsl``) against the nomin
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
@@ -36,8 +37,8 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity, hertz_beta
+from ..physics.chain import Chain, chain_from_table
+from ..physics.contact import Eccentricity, hertz_beta_array
 from ..physics.gravity import stiffness_equivalent_chain
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
@@ -72,16 +73,26 @@ def check_parameters(params: Mapping[str, float]) -> None:
             raise ValueError(f"calibration parameter {k} must be positive and finite, got {v!r}")
 
 
+@functools.lru_cache(maxsize=64)
+def _betas(angles_deg: tuple[float, ...], material: Material, model: Eccentricity) -> NDArray[np.float64]:
+    """beta of Eq. (2) at every contact angle and, last, at 90 deg (``contact.hertz_beta_array``:
+    the bits of ``build_chain``), remembered: of the fitted parameters only E changes them."""
+    beta = hertz_beta_array(np.array(angles_deg + (90.0,)), material, model)
+    beta.flags.writeable = False  # shared by the chains built from it
+    return beta
+
+
 def forward_chain(model: ChainModel, params: Mapping[str, float]) -> Chain:
     """The linearised chain at ``params`` (missing keys: nominal), see the module docstring."""
     p = {**model.nominal(), **params}
     check_parameters(p)
     mat = replace(model.material, youngs_modulus=float(p["youngs_modulus"]))
     bnd = Boundary(k_actuator=float(p["k_actuator"]), k_wall=float(p["k_wall"]))
-    chain = build_chain("calibrated", model.angles_deg, mat, model.precompression_N, bnd, model.eccentricity)
+    beta = _betas(tuple(float(a) for a in model.angles_deg), mat, model.eccentricity)
+    chain = chain_from_table("calibrated", model.angles_deg, beta[:-1], mat.mass, model.precompression_N, bnd)
     n = float(p["exponent"])
     F0 = model.precompression_N
-    beta90 = hertz_beta(90.0, mat, model.eccentricity)
+    beta90 = float(beta[-1])
     delta_ref = (F0 / beta90) ** (2.0 / 3.0)
     k = n * F0 / delta_ref * (chain.beta / beta90) ** (1.0 / n) * float(p["stiffening"])
     return stiffness_equivalent_chain(chain, k, name="calibrated")
