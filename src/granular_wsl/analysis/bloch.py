@@ -317,11 +317,15 @@ def modal_response_stack(stack: ChainStack, modes: StackedModes, exc: Excitation
 
 
 def particle_energy_stack(stack: ChainStack, u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``particle_energy`` (actuator at rest) of every chain, u and v (M, N, n_t): (M, N, n_t), J."""
-    e = 0.5 * stack.mass * v**2
-    pot = 0.5 * stack.k[:, :, None] * (u[:, :-1] - u[:, 1:]) ** 2
-    e[:, :-1] += 0.5 * pot
-    e[:, 1:] += 0.5 * pot
+    """``particle_energy`` (actuator at rest) of every chain, u and v (M, N, n_t): (M, N, n_t), J
+    (in place where it can: these are the largest arrays of the design search)."""
+    e = np.multiply(v, v)
+    e *= 0.5 * stack.mass
+    half_pot = np.subtract(u[:, :-1], u[:, 1:])  # each particle's half of 1/2 k (u_j - u_j+1)^2
+    half_pot *= half_pot
+    half_pot *= 0.25 * stack.k[:, :, None]
+    e[:, :-1] += half_pot
+    e[:, 1:] += half_pot
     e[:, 0] += 0.5 * stack.k_actuator * u[:, 0] ** 2
     e[:, -1] += 0.5 * stack.k_wall * u[:, -1] ** 2
     return e
@@ -383,7 +387,7 @@ def bo_periods_from_centres(t: NDArray[np.float64], centres: NDArray[np.float64]
     if sel.sum() < 16:
         raise ValueError(f"bo_period_from_centre: fewer than 16 samples after t_start_s={t_start_s!r} s "
                          f"(record ends at {t[-1]!r} s). Fix: simulate longer.")
-    x = np.asarray(centres, float)[:, sel]
+    x = np.ascontiguousarray(np.asarray(centres, float)[:, sel])  # rows contiguous: each row sums alike alone or stacked
     n = x.shape[1]
     dt = float(np.median(np.diff(t)))
     record = dt * n
@@ -399,7 +403,7 @@ def bo_periods_from_centres(t: NDArray[np.float64], centres: NDArray[np.float64]
         raise ValueError(f"bo_period_from_centre: no frequencies in [{f_min_hz}, {f_max_hz}] Hz")
     k = np.arange(n) - (n - 1) / 2.0
     xm = x - x.mean(axis=1, keepdims=True)
-    trend = (xm @ k) / (k @ k)
+    trend = (xm * k).sum(axis=1) / (k @ k)  # row by row (a matrix-vector product mixes the rows)
     window = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)  # periodic Hann
     lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 2, f.size)  # the band and one bin either side
     spec = np.fft.rfft((xm - trend[:, None] * k) * window, nfft, axis=1)[:, lo:hi]

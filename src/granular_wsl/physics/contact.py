@@ -122,7 +122,8 @@ def hertz_beta_array(alpha_deg: ArrayLike, material: Material, model: Eccentrici
     flat = a.ravel().tolist()
     bad = [i for i, x in enumerate(flat) if not (math.isfinite(x) and MIN_ANGLE_DEG <= x <= 90.0)]
     if bad:
-        check_angle(flat[bad[0]], key=f"contact angle [{bad[0]}] of the array")
+        where = tuple(int(i) for i in np.unravel_index(bad[0], a.shape))
+        check_angle(flat[bad[0]], key=f"contact angle {list(where)} of the array")
     if model == "exact":
         return np.array([hertz_beta(x, material, model) for x in flat], dtype=float).reshape(a.shape)
     if model != "approx":

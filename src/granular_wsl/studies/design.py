@@ -303,6 +303,12 @@ def claim_mismatch(metrics: Mapping[str, float], loc_first: int, loc_last: int, 
             + abs(metrics["bo_period_s"] / bo_period_s - 1.0) / period_weight)
 
 
+def _first_sentence(err: Exception) -> str:
+    """The reason column of an infeasible design: its error up to the first sentence end (a key
+    such as designs.<name>.profile keeps its dots)."""
+    return str(err).split(". ")[0]
+
+
 def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]],
                 evaluate: Callable[[Sequence[DesignSpec]], Sequence[dict[str, float] | ValueError]]
                 ) -> list[dict[str, Any]]:
@@ -326,12 +332,12 @@ def grid_search(base: DesignSpec, grid: Mapping[str, Sequence[Any]],
             where.append(len(rows))
         except ValueError as err:
             row["feasible"] = 0
-            row["reason"] = str(err).split(".")[0]
+            row["reason"] = _first_sentence(err)
         rows.append(row)
     for i, result in zip(where, evaluate(specs)):
         if isinstance(result, ValueError):
             rows[i]["feasible"] = 0
-            rows[i]["reason"] = str(result).split(".")[0]
+            rows[i]["reason"] = _first_sentence(result)
         else:
             rows[i].update(result)
             rows[i]["feasible"] = 1

@@ -68,8 +68,9 @@ __all__ = ["Claim", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_objective", "
            "objective_table", "refine_rows", "fit_row", "summarise", "paired_gain", "select_robust",
            "robust_design_study",
            # re-exported from studies.robust_chain
-           "ChainSetup", "PulseTransform", "bo_pair", "chain_metrics", "mean_particle_energy", "monte_carlo",
-           "pair_gradients", "setting_variance", "uniform_errors"]
+           "ChainSetup", "PulseTransform", "StackMetrics", "bo_pair", "chain_metrics", "chain_metrics_stack",
+           "mean_particle_energy", "monte_carlo", "pair_gradients", "pair_gradients_stack", "setting_variance",
+           "uniform_errors"]
 
 DESIGN_KEYS = ("graded_contacts", "soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz")
 

@@ -55,10 +55,10 @@ from numpy.typing import NDArray
 from ..analysis.bloch import bo_from_modes, bo_pairs, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
 from ..analysis.wsl import WSLCriteria
-from ..physics.chain import Chain, build_chain
+from ..physics.chain import build_chain
 from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
-from ..physics.linear import ChainStack, Eigenmodes, eigenmodes, stacked_eigenmodes
+from ..physics.linear import ChainStack, eigenmodes, stacked_eigenmodes
 from ..physics.params import Boundary, Material
 from .sweeps import fold_angle, track_wsl, wsl_reference
 
@@ -131,19 +131,6 @@ class _DriveSpectrum:
             raise ValueError(f"mode at {np.max(f_hz):.6g} Hz beyond the tabulated drive spectrum "
                              f"({self.f_max_hz:.6g} Hz)")
         return np.abs(self._spline(f_hz))
-
-
-def _bo_pair(chain: Chain, modes: Eigenmodes, spectrum: _DriveSpectrum) -> tuple[int, int, float]:
-    """(low, high, T_B) of the dominant pair, the selection of ``bloch.bo_from_modes`` with the
-    tabulated drive spectrum (c_i = k_a |phi_i(1)| |U0(f_i)| / m, argmax |c_i c_j X_ij|, i < j)."""
-    c = chain.k_actuator * np.abs(modes.shapes[0]) * spectrum(modes.freq_hz) / chain.mass
-    n = np.arange(1, chain.n_particles + 1)
-    X = modes.shapes.T @ (n[:, None] * modes.shapes)
-    A = np.abs(np.outer(c, c) * X)
-    np.fill_diagonal(A, 0.0)
-    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
-    lo, hi = (int(i), int(j)) if modes.freq_hz[i] < modes.freq_hz[j] else (int(j), int(i))
-    return lo, hi, 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
 
 
 @functools.lru_cache(maxsize=8)

@@ -125,3 +125,98 @@ def test_bo_row_other_fractions_nest(chain) -> None:
     for pct, frac in ((80, 0.8), (95, 0.95)):  # each run really holds its fraction
         a, b = row[f"loc_first_{pct}"], row[f"loc_last_{pct}"]
         assert e[a - 1:b].sum() >= frac * e.sum() * (1 - 1e-12)
+
+
+# ------------------------------------------------------------------ many chains at once
+def _stack(chains):
+    from granular_wsl.physics.linear import ChainStack, stacked_eigenmodes
+
+    st = ChainStack.of(chains)
+    return st, stacked_eigenmodes(st)
+
+
+@pytest.fixture(scope="module")
+def chains():
+    # three designs besides the paper's: other profiles, graded contacts and soft angles
+    specs = [DesignSpec("a", "linear", 19.2e3, 16.5e3, graded_contacts="odd"),
+             DesignSpec("b", "linear", 17e3, 21e3, graded_contacts="even", soft_angle_deg=60.0),
+             DesignSpec("c", "quadratic", 22e3, 20e3, 17e3, graded_contacts="odd", soft_angle_deg=40.0)]
+    return [design_chain(s, MAT, 100.0, BND) for s in specs]
+
+
+def test_uniform_transform_equals_the_direct_sum() -> None:
+    # blocked e^{-i w (aB + b) h} = e^{-i w aBh} e^{-i w bh}: a few ulp per term; the sum's rounding
+    # is that of ~3000 terms, so compare with the direct sum to 1e-13 of sum |g|
+    rng = np.random.default_rng(3)
+    g = rng.normal(size=3281)
+    w = 2 * np.pi * rng.uniform(0, 4e4, size=(7, 3))
+    direct = np.exp(-1j * np.multiply.outer(w, np.arange(g.size) * 1e-6)) @ g
+    assert np.max(np.abs(bloch.uniform_transform(g, 1e-6, w) - direct)) < 1e-13 * np.abs(g).sum()
+
+
+def test_drive_spectrum_equals_the_quadrature(chain) -> None:
+    from granular_wsl.physics.excitation import actuator_displacement
+
+    f = np.linspace(0.0, 40e3, 41)
+    t = np.arange(0.0, EXC.end_s + 0.5e-6, 1e-6)
+    ref = np.abs(np.exp(-2j * np.pi * np.outer(f, t)) @ actuator_displacement(EXC, t)) * 1e-6
+    assert np.max(np.abs(bloch.drive_spectrum(EXC, f) - ref)) < 1e-12 * ref.max()
+
+
+def test_modal_response_stack_equals_modal_response(chains) -> None:
+    # the same closed form; the phase w t of a 30 ms record is rounded to ~1e-13 rad in either
+    # path and the modal sum cancels (a localised response from modes of similar size): 1e-9 of max
+    st, modes = _stack(chains)
+    t = np.arange(EXC.end_s, 30e-3, 1e-5)
+    u, v = bloch.modal_response_stack(st, modes, EXC, 12.5e-3, t)
+    e = bloch.particle_energy_stack(st, u, v)
+    for m, ch in enumerate(chains):
+        u1, v1 = bloch.modal_response(ch, EXC, 12.5e-3, t)
+        assert np.max(np.abs(u[m].T - u1)) < 1e-9 * np.max(np.abs(u1))
+        assert np.max(np.abs(v[m].T - v1)) < 1e-9 * np.max(np.abs(v1))
+        e1 = bloch.particle_energy(ch, u1, v1)
+        assert np.max(np.abs(e[m].T - e1)) < 2e-9 * np.max(e1)
+        np.testing.assert_allclose(bloch.energy_centres(e)[m], bloch.energy_centre(e1), rtol=1e-9)
+
+
+def test_stacked_ranges_pairs_and_periods(chains) -> None:
+    rng = np.random.default_rng(5)
+    e = rng.exponential(size=(40, 21)) ** 3
+    e[0] = 0.0
+    e[0, 3:6] = [1.0, 8.0, 2.0]  # the synthetic case above
+    e[1, :] = 1.0  # every run of a width ties: the first wins
+    first, last = bloch.localisation_ranges(e, 0.9)
+    assert [bloch.localisation_range(r[None, :], 0.9) for r in e] == list(zip(first, last))
+    st, modes = _stack(chains)
+    lo, hi = bloch.bo_pairs(st, modes, bloch.drive_spectrum(EXC, modes.freq_hz))
+    for m, ch in enumerate(chains):
+        ref = bloch.bo_from_modes(ch, EXC)
+        assert (lo[m], hi[m]) == (ref.mode_low, ref.mode_high)
+    # the periodogram of each row: as scipy.signal.periodogram (the test above, and rows alike)
+    t = np.arange(0, 30e-3, 5e-6)
+    x = np.array([12 + 2 * np.cos(2 * np.pi * f * t + 0.3) * np.exp(-t / 25e-3) for f in (437.0, 812.0, 1503.0)])
+    p = bloch.bo_periods_from_centres(t, x, 2e-3)
+    for r, f in zip(range(3), (437.0, 812.0, 1503.0)):
+        assert abs(p.period_s[r] - 1 / f) < p.uncertainty_s[r]
+        alone = bloch.bo_period_from_centre(t, x[r], 2e-3)
+        assert alone.period_s == p.period_s[r] and alone.uncertainty_s == p.uncertainty_s[r]
+
+
+def test_periodogram_equals_scipys(chain) -> None:
+    # the same detrend, window, padding and density scaling as scipy.signal.periodogram in another
+    # order: the refined peak agrees to rounding (1e-12 relative), on a modal response's centre
+    import math
+
+    import scipy
+
+    t = np.arange(EXC.end_s, 30e-3, 5e-6)
+    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
+    x = bloch.energy_centre(bloch.particle_energy(chain, u, v))
+    dt = float(np.median(np.diff(t)))
+    nfft = int(2 ** math.ceil(math.log2(x.size * 64)))
+    f, p = scipy.signal.periodogram(x, fs=1.0 / dt, window="hann", nfft=nfft, detrend="linear")
+    band = np.flatnonzero((f >= 100.0) & (f <= 3000.0))
+    i = int(band[np.argmax(p[band])])
+    a, b, c = np.log(p[i - 1:i + 2])
+    ref = 1.0 / (f[i] + 0.5 * (a - c) / (a - 2 * b + c) * (f[1] - f[0]))
+    assert bloch.bo_period_from_centre(t, x, EXC.end_s).period_s == pytest.approx(ref, rel=1e-12)

@@ -25,6 +25,29 @@ def test_nominal_forward_chain_is_the_paper_chain(model, paper_chain):
     np.testing.assert_allclose(cal.forward_chain(model, {}).k, paper_chain.k, rtol=1e-12)
 
 
+def test_forward_chain_has_the_bits_of_build_chain(model):
+    # the remembered beta (one hertz_beta_array per material) against build_chain at each point a
+    # fit visits: E changed, exponent, stiffening and end springs changed
+    from dataclasses import replace
+
+    from granular_wsl.physics.chain import build_chain
+    from granular_wsl.physics.gravity import stiffness_equivalent_chain
+
+    for p in ({}, {"youngs_modulus": 7.9e10, "exponent": 1.4}, {"stiffening": 1.2, "k_wall": 1.2e8}, {"exponent": 1.6}):
+        q = {**model.nominal(), **p}
+        mat = replace(model.material, youngs_modulus=q["youngs_modulus"])
+        bnd = Boundary(q["k_actuator"], q["k_wall"])
+        ch = build_chain("calibrated", model.angles_deg, mat, model.precompression_N, bnd)
+        b90 = hertz_beta(90.0, mat)
+        k = q["exponent"] * model.precompression_N / (model.precompression_N / b90) ** (2.0 / 3.0) \
+            * (ch.beta / b90) ** (1.0 / q["exponent"]) * q["stiffening"]
+        ref = stiffness_equivalent_chain(ch, k, name="calibrated")
+        got = cal.forward_chain(model, p)
+        for field in ("angles_deg", "beta", "k"):
+            assert np.array_equal(getattr(got, field), getattr(ref, field)), (p, field)
+        assert (got.mass, got.k_actuator, got.k_wall) == (ref.mass, ref.k_actuator, ref.k_wall)
+
+
 def test_modulus_and_stiffening_are_degenerate(model, ref):
     # beta ~ E so k ~ E^(2/3): E x 1.2 is exactly a stiffening of 1.2^(2/3)
     a = cal.wsl_frequencies(model, {"youngs_modulus": 1.2 * model.material.youngs_modulus}, ref)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from granular_wsl.analysis.spectra import psd_along_chain
-from granular_wsl.analysis.wsl import WSLPeak, pick_wsl_from_psd
+from granular_wsl.analysis.wsl import WSLCriteria, WSLPeak, pick_wsl_from_psd
 from granular_wsl.integrate import Solver, simulate
 from granular_wsl.physics.chain import build_chain, local_band_edges
 from granular_wsl.physics.excitation import Chirp, with_amplitude
@@ -209,6 +209,28 @@ def test_zero_noise_experiment_peaks_coincide_with_simulation(chirp_sim, fs: flo
     for s in sim_peaks:
         np.testing.assert_allclose(ex.psd_mode_shape(p_exp, s.freq_hz), ex.psd_mode_shape(p_sim, s.freq_hz),
                                    atol=1e-9 if fs == FS_SIM else 1e-2)
+
+
+def test_noise_sweep_equals_a_fresh_acquisition_per_draw(chirp_sim) -> None:
+    # noise_sweep filters the record and builds each particle's spline once for all draws; a
+    # draw's rows equal those of its own acquire_chain (filter and splines built anew), bit for bit,
+    # with the anti-alias filter (half the rate) and the trigger jitter on
+    chain, sim = chirp_sim
+    edges = local_band_edges(chain)
+    sim_peaks = pick_wsl_from_psd(psd_along_chain(sim.t, sim.v, f_max_hz=40e3), edges)
+    base = ex.LDVSettings(sampling_rate_hz=5e5, trigger_jitter_s=2e-7, seed=4)
+    psd = {"window": "hann", "nperseg": None, "t_start_s": 0.0, "f_max_hz": 40e3}
+    got = ex.noise_sweep(sim.t, sim.v, base, [20.0, -10.0], 2, sim_peaks, edges, WSLCriteria(), psd)
+    beams = np.concatenate([ex.beam_projection(sim.v[:, j], 45.0) for j in range(sim.v.shape[1])])
+    for (_, row), (snr, k) in zip(got.iterrows(), [(20.0, 0), (20.0, 1), (-10.0, 0), (-10.0, 1)]):
+        s = ex.LDVSettings(sampling_rate_hz=5e5, trigger_jitter_s=2e-7, seed=4 + k, noise_mode="snr", snr_db=snr)
+        t, v = ex.assemble(ex.acquire_chain(sim.t, sim.v, s))
+        p = psd_along_chain(t, v, **psd)
+        ok = ex.peaks_recovered(sim_peaks, pick_wsl_from_psd(p, edges), p.resolution_hz)
+        assert row["noise_rms_m_per_s"] == ex.noise_sigma(beams, s) and row["resolution_hz"] == p.resolution_hz
+        assert all(row[key] == val or (isinstance(val, float) and math.isnan(val) and math.isnan(row[key]))
+                   for key, val in ok.items())
+    assert got["success"].iloc[0] and not got["success"].iloc[-1]  # 20 dB recovers the WSLs, -10 dB does not
 
 
 @pytest.mark.slow

@@ -28,11 +28,13 @@ from granular_wsl.studies.robust_design import (
     Claim,
     bo_pair,
     chain_metrics,
+    chain_metrics_stack,
     fit_row,
     mean_particle_energy,
     monte_carlo,
     objective_table,
     pair_gradients,
+    pair_gradients_stack,
     paired_gain,
     refine_rows,
     robust_design_study,
@@ -41,6 +43,7 @@ from granular_wsl.studies.robust_design import (
     setting_variance,
     uniform_errors,
 )
+from granular_wsl.studies.sweeps import fold_angle
 
 
 @pytest.fixture(scope="module")
@@ -131,6 +134,45 @@ def test_first_order_variance_matches_the_monte_carlo_in_the_linear_range(quadra
         d = x - x.mean()
         se = sd * math.sqrt((np.mean(d**4) / np.mean(d**2) ** 2 - 1) / (4 * x.size))
         assert abs(sd - fo) <= 3 * se + 0.02 * fo, (q, sd, fo, se)
+
+
+def test_stacked_metrics_gradients_and_monte_carlo_have_the_bits_of_one_chain_at_a_time(quadratic):
+    # chain_metrics_stack / pair_gradients_stack / monte_carlo (stacked) against chain_metrics,
+    # pair_gradients and the per-chain loop the study ran before: identical bits, on mis-set
+    # chains of both resolutions whose pair sometimes changes
+    _, setup, ch = quadratic
+    err = uniform_errors(ch.angles_deg.size, 2.5, 40, 21)
+    ang = np.vstack([ch.angles_deg[None, :], fold_angle(ch.angles_deg[None, :] + err),
+                     round_angles(ch.angles_deg, 0.3)[None, :]])
+    got = chain_metrics_stack(ang, setup)
+    grads = pair_gradients_stack(got, ang, setup)
+    for i, a in enumerate(ang):
+        c = setup.chain(a)
+        modes = eigenmodes(c)
+        ref = chain_metrics(c, setup, modes)
+        assert got.row(i) == ref
+        assert np.array_equal(grads[i], pair_gradients(c, setup, int(ref["mode_low"]), int(ref["mode_high"]), modes))
+    mc = monte_carlo(ch.angles_deg, err, setup)
+    pair0 = (got.mode_low[0], got.mode_high[0])
+    loop = pd.DataFrame([{"sample": s, **got.row(s + 1), "bo_pair_changed": float((got.mode_low[s + 1], got.mode_high[s + 1])
+                                                                                     != pair0)} for s in range(err.shape[0])])
+    pd.testing.assert_frame_equal(mc, loop, check_exact=True)
+    assert 0 < mc["bo_pair_changed"].sum() < len(mc)
+
+
+def test_objective_table_evaluates_each_rounded_chain_once_as_alone(config, material, small_search, claims):
+    # rows that round to the same angles share one evaluation: every row equals its own chain's
+    # chain_metrics and setting_variance, as objective_table computed them row by row
+    lin_base, lin_setup = _family(config, material, "linear")
+    obj = objective_table(small_search, lin_base, lin_setup, Claim.from_row(claims.loc["linear"]), [2.5])
+    assert len(obj) == len(small_search)
+    for _, r in obj.iterrows():
+        spec = replace(lin_base, graded_contacts=r["graded_contacts"], soft_angle_deg=float(r["soft_angle_deg"]),
+                       f_b_start_hz=float(r["f_b_start_hz"]), f_b_end_hz=float(r["f_b_end_hz"]), angle_resolution_deg=None)
+        c = lin_setup.chain(round_angles(design_angles(spec, lin_setup.material, lin_setup.precompression_N), 2.5))
+        met = chain_metrics(c, lin_setup)
+        var = setting_variance(c, lin_setup, 2.5, met)
+        assert all(r[k] == v for k, v in {**met, **var}.items())
 
 
 def test_common_random_numbers():

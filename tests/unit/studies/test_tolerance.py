@@ -15,15 +15,15 @@ from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
-from granular_wsl.studies.sweeps import fold_angle
+from granular_wsl.studies.sweeps import fold_angle, track_wsl, wsl_reference
 from granular_wsl.studies.tolerance import (
     Target,
-    _bo_pair,
     _DriveSpectrum,
     _uniform_errors,
     allocate,
     first_order_vs_mc,
     linear_range_deg,
+    sample_quantities,
     tolerance_budget,
 )
 
@@ -84,21 +84,44 @@ def test_first_order_equals_sampled_chains_for_small_errors(paper, material):
 
 
 def test_monte_carlo_bo_pair_is_bloch_bo_from_modes(paper, material):
-    # The tabulated drive spectrum picks the same dominant pair and period as bloch.bo_from_modes,
-    # including chains (sigma 0.5 deg) where the pair differs from the nominal one.
+    # The Monte Carlo (all chains at once) picks the same dominant pair and period as
+    # bloch.bo_from_modes, including chains (sigma 0.5 deg) where the pair differs from the nominal one.
     ch, bnd, exc, _ = paper
-    spec = _DriveSpectrum(exc, 1.5 * float(eigenmodes(ch).freq_hz.max()))
     err = _uniform_errors(np.full(ch.angles_deg.size, math.sqrt(3) * 0.5), 12, 5)
-    pairs = set()
-    for e in err:
+    smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, ["bo_period_s"], bo_excitation=exc)
+    for e, (_, row) in zip(err, smp.iterrows()):
         c = build_chain("s", fold_angle(ch.angles_deg + e), material, ch.precompression_N, bnd)
         m = eigenmodes(c)
         ref = bo_from_modes(c, exc, m)
-        lo, hi, T = _bo_pair(c, m, spec)
-        assert (lo, hi) == (ref.mode_low, ref.mode_high)
-        assert T == pytest.approx(ref.period_s, rel=1e-12)
-        pairs.add((lo, hi))
-    assert len(pairs) > 1
+        assert (m.freq_hz[ref.mode_low], m.freq_hz[ref.mode_high]) == (row["bo_low_freq_hz"], row["bo_high_freq_hz"])
+        assert row["bo_period_s"] == pytest.approx(ref.period_s, rel=1e-12)
+    assert smp["bo_pair_changed"].sum() > 0
+
+
+def test_monte_carlo_equals_the_chain_by_chain_loop(paper, material):
+    # every column of the stacked Monte Carlo has the bits of one build_chain + eigenmodes +
+    # track_wsl + tabulated-spectrum pick per chain (the loop the study ran before)
+    ch, bnd, exc, _ = paper
+    qs = ["WSL1_freq_hz", "WSL3_centre_particle", "bo_period_s", "bo_low_centre_particle"]
+    err = _uniform_errors(np.full(ch.angles_deg.size, math.sqrt(3) * 0.3), 25, 11)
+    smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, qs, bo_excitation=exc)
+    ref = wsl_reference(ch)
+    spec = _DriveSpectrum(exc, 1.5 * float(eigenmodes(ch).freq_hz.max()))
+    n = np.arange(1, ch.n_particles + 1)
+    for s, e in enumerate(err):
+        c = build_chain(f"s{s}", fold_angle(ch.angles_deg + e), material, ch.precompression_N, bnd)
+        m = eigenmodes(c)
+        idx, mac = track_wsl(m, ref)
+        for w in ("WSL1", "WSL3"):
+            i = int(idx[ref.index(w)])
+            assert smp.at[s, f"{w}_freq_hz"] == m.freq_hz[i] and smp.at[s, f"{w}_mac"] == mac[ref.index(w)]
+            assert smp.at[s, f"{w}_centre_particle"] == float((n * m.shapes[:, i] ** 2).sum())
+        amp = c.k_actuator * np.abs(m.shapes[0]) * spec(m.freq_hz) / c.mass
+        A = np.abs(np.outer(amp, amp) * (m.shapes.T @ (n[:, None] * m.shapes)))
+        np.fill_diagonal(A, 0.0)
+        lo, hi = sorted(np.unravel_index(int(np.argmax(np.triu(A))), A.shape))
+        assert smp.at[s, "bo_period_s"] == 1.0 / float(m.freq_hz[hi] - m.freq_hz[lo])
+        assert smp.at[s, "bo_low_centre_particle"] == float((n * m.shapes[:, lo] ** 2).sum())
 
 
 def test_budget_rows_and_first_order_sigma(paper):
