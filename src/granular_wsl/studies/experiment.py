@@ -134,9 +134,8 @@ def noise_psd_level(sigma_m_per_s: float, sampling_rate_hz: float, beam_angle_de
 
 def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray[np.float64],
             spline: Any = None) -> NDArray[np.float64]:
-    """v(t_query) from the uniform simulated record: exact samples where t_query hits the grid,
-    cubic spline otherwise (``spline``: that of (t_sim, v) if built already); zero before t = 0
-    (the chain rests before the actuation)."""
+    """v(t_query) from the uniform simulated record: exact samples where t_query hits the grid, cubic
+    spline otherwise (``spline``, if built already); zero before t = 0 (the chain rests before the actuation)."""
     dt = float(t_sim[1] - t_sim[0])
     idx = (t_query - t_sim[0]) / dt
     if t_query.size and t_query.max() > t_sim[-1] + 1e-9 * dt:
@@ -146,32 +145,27 @@ def _sample(t_sim: NDArray[np.float64], v: NDArray[np.float64], t_query: NDArray
     near = np.rint(idx)
     if np.all(np.abs(idx - near) < 1e-6) and near.min() >= 0:
         return v[near.astype(int)]
-    if spline is None:
-        spline = scipy.interpolate.CubicSpline(t_sim, v, axis=0, extrapolate=False)
+    spline = spline if spline is not None else scipy.interpolate.CubicSpline(t_sim, v, axis=0, extrapolate=False)
     out = spline(np.clip(t_query, t_sim[0], t_sim[-1]))
     out[t_query < t_sim[0]] = 0.0
     return out
 
 
 class _Source:
-    """A simulated record as the vibrometer resamples it at one rate: anti-alias filtered once and
-    one cubic spline per particle built on first use, so that measuring the same record again
-    (``noise_sweep``) repeats neither."""
+    """A simulated record as the vibrometer resamples it at one rate: anti-alias filtered once, one
+    cubic spline per particle built on first use (``noise_sweep`` measures one record many times)."""
 
     def __init__(self, t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settings: LDVSettings) -> None:
-        self.t_sim, self.fs, self.anti_alias = t_sim, settings.sampling_rate_hz, settings.anti_alias
-        fs_sim = 1.0 / float(t_sim[1] - t_sim[0])
-        self.v = v_sim
-        if settings.anti_alias and self.fs < fs_sim * (1 - 1e-9):
-            sos = scipy.signal.butter(8, 0.45 * self.fs, fs=fs_sim, output="sos")
-            self.v = scipy.signal.sosfiltfilt(sos, v_sim, axis=0)
-        self._splines: dict[int, Any] = {}
+        fs, fs_sim = settings.sampling_rate_hz, 1.0 / float(t_sim[1] - t_sim[0])
+        self.t_sim, self.v, self.splines = t_sim, v_sim, {}
+        if settings.anti_alias and fs < fs_sim * (1 - 1e-9):
+            self.v = scipy.signal.sosfiltfilt(scipy.signal.butter(8, 0.45 * fs, fs=fs_sim, output="sos"), v_sim, axis=0)
 
     def sample(self, particle: int, t_query: NDArray[np.float64]) -> NDArray[np.float64]:
         v = self.v[:, particle - 1]
-        if particle not in self._splines:
-            self._splines[particle] = scipy.interpolate.CubicSpline(self.t_sim, v, axis=0, extrapolate=False)
-        return _sample(self.t_sim, v, t_query, self._splines[particle])
+        if particle not in self.splines:
+            self.splines[particle] = scipy.interpolate.CubicSpline(self.t_sim, v, axis=0, extrapolate=False)
+        return _sample(self.t_sim, v, t_query, self.splines[particle])
 
 
 def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settings: LDVSettings,
@@ -191,9 +185,7 @@ def acquire_chain(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], settin
 
 
 def _acquire(src: _Source, settings: LDVSettings, particles: Sequence[int] | None) -> list[Recording]:
-    """``acquire_chain`` of the record of ``src`` (resampled at the rate of ``settings``)."""
-    if (src.fs, src.anti_alias) != (settings.sampling_rate_hz, settings.anti_alias):
-        raise ValueError("an LDV source resampled for another sampling_rate_hz or anti_alias")  # pragma: no cover
+    """``acquire_chain`` of the record of ``src``, made with the sampling rate and anti_alias of ``settings``."""
     t_sim = src.t_sim
     n = src.v.shape[1]
     parts = list(range(1, n + 1)) if particles is None else [int(p) for p in particles]
@@ -419,8 +411,7 @@ def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LD
     simulation's own PSD (``spectra.psd_along_chain``) and peak picking (``wsl.pick_wsl_from_psd``)
     on each; one row per (snr_db, seed) with :func:`peaks_recovered` and the per-label errors."""
     rows = []
-    t_sim, v_sim = np.asarray(t_sim, float), np.asarray(v_sim, float)
-    src = _Source(t_sim, v_sim, base)  # filtered once, one spline per particle: every draw resamples the same record
+    src = _Source(np.asarray(t_sim, float), np.asarray(v_sim, float), base)  # every draw resamples this record
     beams_all = np.concatenate([beam_projection(v_sim[:, j], base.beam_angle_deg) for j in range(v_sim.shape[1])])
     for snr in snr_db:
         for k in range(n_seeds):
