@@ -48,7 +48,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from ..physics.linear import eigenmodes
-from .design import DesignSpec, design_angles, round_angles
+from .design import DesignSpec, design_angles, round_angles, rounded_design_angles
 from .robust_chain import (
     ChainSetup,
     PulseTransform,
@@ -134,22 +134,20 @@ def objective_table(search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, c
     ok = search[search["feasible"] == 1] if "feasible" in search else search
     if ok.empty:
         raise ValueError(f"design search table of {base.name!r} has no feasible row (column 'feasible' == 1)")
-    exact: list[tuple[Any, Mapping[str, Any], NDArray[np.float64]]] = []
-    for idx, r in zip(ok.index, ok.to_dict("records")):
-        try:
-            exact.append((idx, r, design_angles(_spec_of_row(base, r), setup.material, setup.precompression_N,
-                                                setup.model, rounded=False)))
-        except ValueError:  # a refinement point the contact law cannot realise
-            continue
+    records = list(zip(ok.index, ok.to_dict("records")))
+    angles = rounded_design_angles([_spec_of_row(base, r) for _, r in records], setup.material, setup.precompression_N,
+                                   setup.model, [float(x) for x in resolutions_deg])
+    # a refinement point the contact law cannot realise is left out
+    realised = [(idx, r, a) for (idx, r), a in zip(records, angles) if not isinstance(a, ValueError)]
     results: dict[float, tuple[NDArray[np.int64], StackMetrics, NDArray[np.float64], NDArray[np.float64]]] = {}
     for res in resolutions_deg:
-        rounded = np.array([round_angles(a, float(res)) for _, _, a in exact])
+        rounded = np.array([a[float(res)] for _, _, a in realised])
         unique, which = np.unique(rounded, axis=0, return_inverse=True)
         met = chain_metrics_stack(unique, setup)
         var = (pair_gradients_stack(met, unique, setup) ** 2).sum(axis=2) * float(res) ** 2 / 12.0
         results[float(res)] = (which.ravel(), met, var, rounded)
     rows = []
-    for k, (idx, r, _) in enumerate(exact):
+    for k, (idx, r, _) in enumerate(realised):
         for res in resolutions_deg:
             which, met_all, var_all, rounded = results[float(res)]
             u = int(which[k])
