@@ -11,16 +11,22 @@ tilted by d f_b/d n per unit cell, Delta f ~ |d f_b/d n|. Definitions used here:
 * **Localisation range**: the shortest run of consecutive particles holding at least
   ``fraction`` (default 90 %) of the time-averaged energy after the pulse has ended.
 * **Energy centre** n_c(t) = sum_n n E_n / sum_n E_n (particles numbered 1..N).
-* **BO period from the simulation**: 1 / the peak of the Hann-windowed, zero-padded periodogram
-  (``scipy.signal.periodogram``) of n_c(t) after the pulse, searched in a band of slow
-  frequencies; uncertainty T^2 / (2 T_w), half the Rayleigh resolution 1/T_w of a record of
-  length T_w, propagated to the period (the record, not the peak finder, limits it).
+* **BO period from the simulation**: 1 / the peak of the linearly detrended, Hann-windowed,
+  zero-padded periodogram of n_c(t) after the pulse (``scipy.signal.periodogram``'s density,
+  computed here with one real FFT for many records), searched in a band of slow frequencies and
+  refined by a parabola through the log periodogram; uncertainty T^2 / (2 T_w), half the
+  Rayleigh resolution 1/T_w of a record of length T_w, propagated to the period (the record,
+  not the peak finder, limits it).
 * **BO period from the eigenmodes**: the linear chain's modes i are excited with velocity
   amplitudes c_i = k_a phi_i(1) |U0(f_i)| / m (U0 the Fourier transform of the actuator
   displacement; exact after the pulse for the undamped Eq. 5, and the mass-proportional
   damping -m/tau u' decays all modes alike). The slow part of sum_n n E_n then carries lines
   at f_j - f_i with amplitude |c_i c_j X_ij|, X_ij = sum_n n phi_i(n) phi_j(n); the strongest
   line gives T_B = 1/Delta f of the dominant (usually adjacent) pair of excited modes.
+
+The second half of the module evaluates many chains of one length at once (a ``ChainStack``):
+the modal response, energies, localisation ranges, periodograms and BO pairs as stacked arrays,
+for the design search and the robust design (thousands of chains each).
 """
 from __future__ import annotations
 

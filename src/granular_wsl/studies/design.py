@@ -348,15 +348,17 @@ def evaluate_design(spec: DesignSpec, material: Material, precompression_N: floa
     return out
 
 
-#: designs evaluated together: the arrays of one chunk (a few times 2 MB per design) stay in memory
-CHUNK = 32
+#: designs evaluated together: at most 32, and their response arrays (about ten of chains x
+#: particles x samples doubles) within this many bytes
+CHUNK, CHUNK_BYTES = 32, 256 * 2**20
 
 
 def evaluate_designs(specs: Sequence[DesignSpec], setup: ChainSetup, f_min_hz: float = 100.0,
                      f_max_hz: float = 3000.0) -> list[dict[str, float] | ValueError]:
     """Localisation range and BO period of each design under the pulse of ``setup``, from the
     linearised chain (Eq. 5): its angles (``design_angles``, rounded to its resolution), then
-    ``linear_response.pulse_metrics`` of the designs of one length together, ``CHUNK`` at a time.
+    ``linear_response.pulse_metrics`` of the designs of one length together (``CHUNK`` at a time,
+    fewer for long records).
     A design the contact law cannot realise, or whose evaluation fails, gets its ValueError in
     its place. The pipeline's figures and BO table use the full Hertz simulation instead.
     """
@@ -369,8 +371,10 @@ def evaluate_designs(specs: Sequence[DesignSpec], setup: ChainSetup, f_min_hz: f
         except ValueError as err:
             out[i] = err
     for group in by_length.values():
-        for start in range(0, len(group), CHUNK):
-            part = group[start:start + CHUNK]
+        n_t = int((setup.duration_s - setup.excitation.end_s) / setup.dt_s) + 1
+        chunk = max(1, min(CHUNK, CHUNK_BYTES // (10 * 8 * (group[0][1].size + 1) * max(n_t, 1))))
+        for start in range(0, len(group), chunk):
+            part = group[start:start + chunk]
             try:
                 rows: list[dict[str, float] | ValueError] = list(pulse_metrics(
                     np.array([a for _, a in part]), [specs[i].graded_index for i, _ in part], setup, f_min_hz, f_max_hz))
