@@ -1,6 +1,6 @@
 """The linearised chain (Eq. 5) under the design search's pulse, for many chains at once: the
-settings (``ChainSetup``), the pulse's transforms tabulated once (``PulseTransform``) and the
-search's metrics of a stack of chains (``pulse_metrics``).
+settings (``ChainSetup``), the pulse's transforms tabulated once (``PulseTransform``, for the
+robust design's closed-form energies) and the search's metrics of a stack of chains (``pulse_metrics``).
 
 ``pulse_metrics`` evaluates M chains of one length (angles (M, N-1)) together: Eq. (2) over the
 array of angles (``contact.hertz_beta_array``), the eigenmodes in one LAPACK call
@@ -8,8 +8,8 @@ array of angles (``contact.hertz_beta_array``), the eigenmodes in one LAPACK cal
 modal response after the pulse sampled every ``dt_s`` (``bloch.modal_response_stack``: exact for
 Eq. 5 after the pulse), the localisation range of the time-averaged particle energy, the BO
 period from the energy centre (periodogram zero padded 16 times) and from the dominant eigenmode
-pair (``bloch.bo_from_modes``), and the unit cells whose local optical band (Eq. 6) contains the
-pulse's centre frequency.
+pair (the selection of ``bloch.bo_from_modes``), and the unit cells whose local optical band
+(Eq. 6) contains the pulse's centre frequency.
 """
 from __future__ import annotations
 
