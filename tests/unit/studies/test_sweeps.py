@@ -97,6 +97,23 @@ def test_hertz_softening_is_quadratic_in_amplitude(weak_and_strong):
     assert b["max_tensile_strain"] / a["max_tensile_strain"] == pytest.approx(2.0, rel=0.1)
 
 
+def test_the_compiled_integrator_gives_the_sweeps_rows_within_solver_error(paper_chain, weak_and_strong):
+    # config.yaml's sweeps integrate with dop853-numba; at a drive where contact 2 opens (1.2 um:
+    # the right-hand side of Eq. 4 is not smooth there) its row equals SciPy DOP853's to well
+    # inside either's own error at rtol 1e-8, which against rtol 1e-12 is below 1e-6 for these
+    # columns (measured 1.5e-7 to 7.8e-7; the two agree to 7.6e-8), and to rounding (1e-12) where contacts stay closed
+    ref = sweeps.wsl_reference(paper_chain)
+    model, compiled = Model("hertz", 12.5e-3), Solver("dop853-numba", 1e-8, 1e-8, 1e-6)
+    weak = sweeps.amplitude_point(paper_chain, ref, "WSL1", 4e-9, model, compiled, 0.82e-3, 4e-3)
+    for k in ("freq_hz", "pair_energy_fraction", "max_tensile_strain"):
+        assert weak[k] == pytest.approx(weak_and_strong[0][k], rel=1e-12), k
+    opening = [sweeps.amplitude_point(paper_chain, ref, "WSL1", 1.2e-6, model, s, 0.82e-3, 4e-3)
+               for s in (compiled, Solver("DOP853", 1e-8, 1e-8, 1e-6))]
+    assert opening[0]["open_fraction"] > 0 and opening[0]["open_fraction"] == opening[1]["open_fraction"]
+    for k in ("freq_hz", "pair_energy_fraction", "participation", "max_tensile_strain", "max_compressive_strain"):
+        assert opening[0][k] == pytest.approx(opening[1][k], rel=1e-6), k
+
+
 def test_opening_amplitude_estimates():
     est = sweeps.opening_amplitude([1e-9, 5e-7, 1e-6], [0.001, 0.6, 1.2])
     assert est["linear_estimate_m"] == pytest.approx(1e-6)
