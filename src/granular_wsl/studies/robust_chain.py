@@ -15,13 +15,16 @@ Many chains at once. ``chain_metrics_stack`` and ``pair_gradients_stack`` are ``
 and ``pair_gradients`` of M chains of one length (angles (M, N-1)): Eq. (2) over the whole array
 (``contact.hertz_beta_array``), the eigenmodes in one LAPACK call (``linear.stacked_eigenmodes``,
 the bits of ``eigenmodes``), the closed-form energies and the pair as stacked array operations.
-The Monte Carlo and the objective table run through them.
+The Monte Carlo and the objective table run through them; the objective table's rounded angles
+come from ``rounded_design_angles`` (all designs' roots of Eq. (2) at once, checked against the
+rounding boundaries).
 """
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -30,16 +33,117 @@ from numpy.typing import NDArray
 from ..analysis import bloch
 from ..analysis.sensitivity import dbeta_dalpha
 from ..physics.chain import Chain
-from ..physics.contact import Eccentricity, hertz_beta_array
+from ..physics.contact import Eccentricity, hertz_beta, hertz_beta_array
 from ..physics.excitation import GaussianPulse, actuator_displacement
 from ..physics.linear import ChainStack, Eigenmodes, StackedModes, eigenmodes, stacked_eigenmodes
 from ..physics.params import Material
+from .design import (
+    ALPHA_MIN_DEG,
+    DesignSpec,
+    angle_for_stiffness,
+    design_angles,
+    round_angles,
+    stiffness_for_band_edge,
+    stiffness_of_angle,
+)
 from .linear_response import ChainSetup, PulseTransform
 from .sweeps import fold_angle
 
 __all__ = ["PulseTransform", "ChainSetup", "mean_particle_energy", "bo_pair", "chain_metrics", "pair_gradients",
            "setting_variance", "uniform_errors", "monte_carlo", "StackMetrics", "chain_metrics_stack",
-           "pair_gradients_stack"]
+           "pair_gradients_stack", "rounded_design_angles"]
+
+
+#: a rounded angle is taken from the fast roots only this far (deg) from a rounding boundary
+ROUNDING_MARGIN_DEG = 1e-9
+
+
+def rounded_design_angles(specs: Sequence[DesignSpec], material: Material, precompression_N: float,
+                          model: Eccentricity, resolutions_deg: Sequence[float]
+                          ) -> list[dict[float, NDArray[np.float64]] | ValueError]:
+    """``design.round_angles(design.design_angles(spec, rounded=False), r)`` of each design at each resolution r,
+    its ValueError in its place if the contact law cannot realise it; many designs at once.
+
+    Rounding needs the exact angle only to the side of a rounding boundary: the graded angles
+    come from ``_roots_of_beta`` (all at once, to < 1e-12 deg of the root), and where one lies
+    within ROUNDING_MARGIN_DEG of a boundary (a multiple of r plus r/2) ``design_angles``' own
+    root (``design.angle_for_stiffness``) replaces it. That root is itself within 1e-12 deg of the root, so every
+    rounded angle equals that of ``design_angles`` (tested)."""
+    out: list[dict[float, NDArray[np.float64]] | ValueError] = [ValueError("not evaluated")] * len(specs)
+    k90 = stiffness_of_angle(90.0, material, precompression_N, model)
+    kmax = stiffness_of_angle(ALPHA_MIN_DEG, material, precompression_N, model)
+    rows, targets = [], []
+    for i, spec in enumerate(specs):
+        k_h = stiffness_for_band_edge(spec.target_f_b_hz(), material.mass)
+        k_s = stiffness_of_angle(spec.soft_angle_deg, material, precompression_N, model)
+        if np.any(k_h < k_s) or np.any(~np.isfinite(k_h)) or np.any(k_h < k90 * (1 - 1e-12)) or np.any(k_h >= kmax):
+            try:  # the message naming the design, cell and contact
+                design_angles(spec, material, precompression_N, model, rounded=False)
+            except ValueError as err:
+                out[i] = err
+                continue
+        rows.append(i)
+        targets.append(k_h)
+    if not rows:
+        return out
+    k = np.concatenate(targets)
+    angle = np.full(k.size, 90.0)
+    solve = k > k90
+    log_beta = np.log((k[solve] / (1.5 * precompression_N ** (1.0 / 3.0))) ** 1.5)
+    angle[solve] = _roots_of_beta(log_beta, material, model)
+    start = 0
+    for i, k_h in zip(rows, targets):
+        spec = specs[i]
+        exact = np.full(spec.n_contacts, float(spec.soft_angle_deg))
+        exact[spec.graded_index] = angle[start:start + k_h.size]
+        start += k_h.size
+        per: dict[float, NDArray[np.float64]] = {}
+        for r in resolutions_deg:
+            x = exact[spec.graded_index] / float(r)
+            near = np.abs(x - np.floor(x) - 0.5) * float(r) < ROUNDING_MARGIN_DEG
+            a = exact.copy()
+            if near.any():
+                a[spec.graded_index[near]] = [angle_for_stiffness(float(kk), material, float(precompression_N), model)
+                                              for kk in k_h[near]]
+            per[float(r)] = round_angles(a, float(r))
+        out[i] = per
+    return out
+
+
+def _roots_of_beta(log_beta: NDArray[np.float64], material: Material, model: Eccentricity) -> NDArray[np.float64]:
+    """The angles (deg) with log beta(alpha) = log_beta (each strictly between beta(90 deg) and
+    beta(ALPHA_MIN_DEG): bracketed, and beta decreases strictly), all at once: the Illinois
+    variant of regula falsi in log alpha (nearly linear: beta ~ alpha^(-1/2) at small angles) on
+    ``contact.hertz_beta_array``, until the bracket is 1e-12 deg wide."""
+    def f(log_a: NDArray[np.float64]) -> NDArray[np.float64]:
+        a = np.clip(np.exp(log_a), ALPHA_MIN_DEG, 90.0)  # exp(log 90) may round above 90
+        return np.log(hertz_beta_array(a, material, model)) - log_beta[todo]
+
+    n = log_beta.size
+    lo, hi = np.full(n, math.log(ALPHA_MIN_DEG)), np.full(n, math.log(90.0))
+    f_lo = np.log(hertz_beta(ALPHA_MIN_DEG, material, model)) - log_beta  # > 0
+    f_hi = np.log(hertz_beta(90.0, material, model)) - log_beta  # < 0
+    side = np.zeros(n, dtype=np.int8)
+    x = np.exp(0.5 * (lo + hi))
+    for _ in range(200):
+        todo = np.flatnonzero(np.exp(hi) - np.exp(lo) > 1e-12)
+        if not todo.size:
+            break
+        c = hi[todo] - f_hi[todo] * (hi[todo] - lo[todo]) / (f_hi[todo] - f_lo[todo])
+        c = np.clip(c, lo[todo], hi[todo])
+        fc = f(c)
+        x[todo] = np.exp(c)
+        done = fc == 0
+        up = fc < 0  # c replaces hi (beta below the target: the root is at a smaller angle)
+        for mask, (end, f_end, other_f, tag) in ((up, (hi, f_hi, f_lo, 1)), (~up, (lo, f_lo, f_hi, -1))):
+            idx = todo[mask]
+            end[idx], f_end[idx] = c[mask], fc[mask]
+            other_f[idx[side[idx] == tag]] /= 2.0  # the other end kept twice: halve it (Illinois)
+            side[idx] = tag
+        lo[todo[done]] = hi[todo[done]] = c[done]
+    else:  # pragma: no cover - the bracket halves at least every other step
+        raise RuntimeError("_roots_of_beta did not converge")
+    return x
 
 
 def _window_mean(s: NDArray[np.complex128], t0: float, t1: float) -> NDArray[np.complex128]:

@@ -48,7 +48,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from ..physics.linear import eigenmodes
-from .design import DesignSpec, design_angles, round_angles, rounded_design_angles
+from .design import DesignSpec, design_angles, round_angles
 from .robust_chain import (
     ChainSetup,
     PulseTransform,
@@ -60,6 +60,7 @@ from .robust_chain import (
     monte_carlo,
     pair_gradients,
     pair_gradients_stack,
+    rounded_design_angles,
     setting_variance,
     uniform_errors,
 )

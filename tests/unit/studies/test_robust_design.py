@@ -270,3 +270,38 @@ def test_study_rows_and_seed_guard(config, material, small_search, claims):
     assert s.loc["fit_exact", "meets_claim_nominal"] == 1
     assert np.isfinite(s.loc["robust", ["gain_std_ratio", "gain_objective_ratio", "gain_claim_fraction"]]).all()
     assert len(st.samples) == 3 * 40
+
+
+def test_rounded_angles_of_many_designs_equal_rounding_design_angles() -> None:
+    """rounded_design_angles (fast roots, design_angles' own root near a rounding boundary) gives
+    the angles of round_angles(design_angles(...)) bit for bit, at both resolutions; a design the
+    contact law cannot realise gets design_angles' error. Designs of another material and F0, and
+    one whose graded angle sits on a boundary of the 0.3 deg grid (12.15 deg, inside the margin)."""
+    from granular_wsl.physics.params import Material
+    from granular_wsl.studies.design import angle_for_stiffness, stiffness_of_angle
+    from granular_wsl.studies.robust_chain import _roots_of_beta, rounded_design_angles
+
+    mat = Material(density=2500.0, youngs_modulus=6.3e10, poisson_ratio=0.22, radius=8e-3, height=15e-3)
+    f0 = 60.0
+    on_boundary = float(np.sqrt(2 * stiffness_of_angle(12.15, mat, f0) / mat.mass) / (2 * np.pi))
+    rng = np.random.default_rng(2)
+    specs = [DesignSpec("r", "linear", float(a), float(b), graded_contacts=g, soft_angle_deg=s)
+             for a, b, g, s in zip(rng.uniform(17e3, 26e3, 30), rng.uniform(17e3, 26e3, 30), ["even", "odd"] * 15,
+                                   [90.0, 60.0, 40.0] * 10)]
+    specs += [DesignSpec("edge", "linear", on_boundary, on_boundary, graded_contacts="odd"),
+              DesignSpec("too_stiff", "linear", 21e3, 2e6), DesignSpec("too_soft", "linear", 5e3, 5e3)]
+    got = rounded_design_angles(specs, mat, f0, "approx", [0.3, 2.5])
+    for spec, g in zip(specs, got):
+        try:
+            exact = design_angles(spec, mat, f0, rounded=False)
+        except ValueError as err:
+            assert isinstance(g, ValueError) and str(g) == str(err)
+            continue
+        for r in (0.3, 2.5):
+            assert np.array_equal(g[r], round_angles(exact, r)), (spec, r)
+    assert np.allclose(design_angles(specs[-3], mat, f0, rounded=False)[0::2], 12.15, atol=1e-11)  # on the boundary
+    # the fast roots themselves: within 1e-12 deg of brentq's (whose own tolerance is 1e-13 + 1e-14 |alpha|)
+    k = stiffness_of_angle(90.0, mat, f0) * rng.uniform(1.001, 8.0, 400)
+    ref = np.array([angle_for_stiffness(x, mat, f0) for x in k])
+    fast = _roots_of_beta(np.log((k / (1.5 * f0 ** (1 / 3))) ** 1.5), mat, "approx")
+    assert np.max(np.abs(fast - ref)) < 2e-12
