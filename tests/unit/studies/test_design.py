@@ -171,4 +171,3 @@ def test_remembered_roots_equal_fresh_ones_and_errors_name_the_cell() -> None:
     unreachable = DesignSpec("too_stiff", "linear", 21e3, 2e6, graded_contacts="odd")
     with pytest.raises(ValueError, match=r"designs\.too_stiff cell 3 \(contact 5\): got k = .*Fix: lower the target"):
         design_angles(unreachable, MAT, F0)
-
