@@ -28,11 +28,13 @@ from granular_wsl.studies.robust_design import (
     Claim,
     bo_pair,
     chain_metrics,
+    chain_metrics_stack,
     fit_row,
     mean_particle_energy,
     monte_carlo,
     objective_table,
     pair_gradients,
+    pair_gradients_stack,
     paired_gain,
     refine_rows,
     robust_design_study,
@@ -41,6 +43,7 @@ from granular_wsl.studies.robust_design import (
     setting_variance,
     uniform_errors,
 )
+from granular_wsl.studies.sweeps import fold_angle
 
 
 @pytest.fixture(scope="module")
@@ -131,6 +134,45 @@ def test_first_order_variance_matches_the_monte_carlo_in_the_linear_range(quadra
         d = x - x.mean()
         se = sd * math.sqrt((np.mean(d**4) / np.mean(d**2) ** 2 - 1) / (4 * x.size))
         assert abs(sd - fo) <= 3 * se + 0.02 * fo, (q, sd, fo, se)
+
+
+def test_stacked_metrics_gradients_and_monte_carlo_have_the_bits_of_one_chain_at_a_time(quadratic):
+    # chain_metrics_stack / pair_gradients_stack / monte_carlo (stacked) against chain_metrics,
+    # pair_gradients and the per-chain loop the study ran before: identical bits, on mis-set
+    # chains of both resolutions whose pair sometimes changes
+    _, setup, ch = quadratic
+    err = uniform_errors(ch.angles_deg.size, 2.5, 40, 21)
+    ang = np.vstack([ch.angles_deg[None, :], fold_angle(ch.angles_deg[None, :] + err),
+                     round_angles(ch.angles_deg, 0.3)[None, :]])
+    got = chain_metrics_stack(ang, setup)
+    grads = pair_gradients_stack(got, ang, setup)
+    for i, a in enumerate(ang):
+        c = setup.chain(a)
+        modes = eigenmodes(c)
+        ref = chain_metrics(c, setup, modes)
+        assert got.row(i) == ref
+        assert np.array_equal(grads[i], pair_gradients(c, setup, int(ref["mode_low"]), int(ref["mode_high"]), modes))
+    mc = monte_carlo(ch.angles_deg, err, setup)
+    pair0 = (got.mode_low[0], got.mode_high[0])
+    loop = pd.DataFrame([{"sample": s, **got.row(s + 1), "bo_pair_changed": float((got.mode_low[s + 1], got.mode_high[s + 1])
+                                                                                     != pair0)} for s in range(err.shape[0])])
+    pd.testing.assert_frame_equal(mc, loop, check_exact=True)
+    assert 0 < mc["bo_pair_changed"].sum() < len(mc)
+
+
+def test_objective_table_evaluates_each_rounded_chain_once_as_alone(config, material, small_search, claims):
+    # rows that round to the same angles share one evaluation: every row equals its own chain's
+    # chain_metrics and setting_variance, as objective_table computed them row by row
+    lin_base, lin_setup = _family(config, material, "linear")
+    obj = objective_table(small_search, lin_base, lin_setup, Claim.from_row(claims.loc["linear"]), [2.5])
+    assert len(obj) == len(small_search)
+    for _, r in obj.iterrows():
+        spec = replace(lin_base, graded_contacts=r["graded_contacts"], soft_angle_deg=float(r["soft_angle_deg"]),
+                       f_b_start_hz=float(r["f_b_start_hz"]), f_b_end_hz=float(r["f_b_end_hz"]), angle_resolution_deg=None)
+        c = lin_setup.chain(round_angles(design_angles(spec, lin_setup.material, lin_setup.precompression_N), 2.5))
+        met = chain_metrics(c, lin_setup)
+        var = setting_variance(c, lin_setup, 2.5, met)
+        assert all(r[k] == v for k, v in {**met, **var}.items())
 
 
 def test_common_random_numbers():
@@ -228,3 +270,38 @@ def test_study_rows_and_seed_guard(config, material, small_search, claims):
     assert s.loc["fit_exact", "meets_claim_nominal"] == 1
     assert np.isfinite(s.loc["robust", ["gain_std_ratio", "gain_objective_ratio", "gain_claim_fraction"]]).all()
     assert len(st.samples) == 3 * 40
+
+
+def test_rounded_angles_of_many_designs_equal_rounding_design_angles() -> None:
+    """rounded_design_angles (fast roots, design_angles' own root near a rounding boundary) gives
+    the angles of round_angles(design_angles(...)) bit for bit, at both resolutions; a design the
+    contact law cannot realise gets design_angles' error. Designs of another material and F0, and
+    one whose graded angle sits on a boundary of the 0.3 deg grid (12.15 deg, inside the margin)."""
+    from granular_wsl.physics.params import Material
+    from granular_wsl.studies.design import angle_for_stiffness, stiffness_of_angle
+    from granular_wsl.studies.robust_chain import _roots_of_beta, rounded_design_angles
+
+    mat = Material(density=2500.0, youngs_modulus=6.3e10, poisson_ratio=0.22, radius=8e-3, height=15e-3)
+    f0 = 60.0
+    on_boundary = float(np.sqrt(2 * stiffness_of_angle(12.15, mat, f0) / mat.mass) / (2 * np.pi))
+    rng = np.random.default_rng(2)
+    specs = [DesignSpec("r", "linear", float(a), float(b), graded_contacts=g, soft_angle_deg=s)
+             for a, b, g, s in zip(rng.uniform(17e3, 26e3, 30), rng.uniform(17e3, 26e3, 30), ["even", "odd"] * 15,
+                                   [90.0, 60.0, 40.0] * 10)]
+    specs += [DesignSpec("edge", "linear", on_boundary, on_boundary, graded_contacts="odd"),
+              DesignSpec("too_stiff", "linear", 21e3, 2e6), DesignSpec("too_soft", "linear", 5e3, 5e3)]
+    got = rounded_design_angles(specs, mat, f0, "approx", [0.3, 2.5])
+    for spec, g in zip(specs, got):
+        try:
+            exact = design_angles(spec, mat, f0, rounded=False)
+        except ValueError as err:
+            assert isinstance(g, ValueError) and str(g) == str(err)
+            continue
+        for r in (0.3, 2.5):
+            assert np.array_equal(g[r], round_angles(exact, r)), (spec, r)
+    assert np.allclose(design_angles(specs[-3], mat, f0, rounded=False)[0::2], 12.15, atol=1e-11)  # on the boundary
+    # the fast roots themselves: within 1e-12 deg of brentq's (whose own tolerance is 1e-13 + 1e-14 |alpha|)
+    k = stiffness_of_angle(90.0, mat, f0) * rng.uniform(1.001, 8.0, 400)
+    ref = np.array([angle_for_stiffness(x, mat, f0) for x in k])
+    fast = _roots_of_beta(np.log((k / (1.5 * f0 ** (1 / 3))) ** 1.5), mat, "approx")
+    assert np.max(np.abs(fast - ref)) < 2e-12
