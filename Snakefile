@@ -1,5 +1,5 @@
 # granular-wsl: Wannier-Stark ladders and Bloch oscillations in 1D granular crystals.
-# Thin entry point: configuration, validation, stage files, default target.
+# Thin entry point: configuration, validation, stage files, the default target and the per-scene one.
 from snakemake.utils import min_version
 
 min_version("9.0")
@@ -35,6 +35,19 @@ rule all:
     input:
         ALL_TARGETS,
         scene_targets(),
+
+
+# One scene's products and nothing else: `snakemake --cores 2 results/scenes/<scene>.done`
+# (the file lists them). Gathered tables and figures come with `all` or their own path.
+rule scene:
+    input:
+        lambda w: scene_products(w.scene),
+    output:
+        "results/scenes/{scene}.done",
+    log:
+        "logs/scene/{scene}.log",
+    shell:
+        "printf '%s\\n' {input} > {output} 2> {log}"
 
 
 # `snakemake --report` after a partial run: one message naming every missing file.

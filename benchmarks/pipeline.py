@@ -4,7 +4,11 @@
     python benchmarks/pipeline.py imports [--runs 3] # start-up cost of every workflow script
     python benchmarks/pipeline.py loop [--chain dimer] [--keep]
                                                      # in a fresh copy of the working tree:
-                                                     # clean run, no-op rerun, one-angle change
+                                                     # clean run, no-op rerun, one-angle change,
+                                                     # the plans of two targets, the goals
+    python benchmarks/pipeline.py plans              # the jobs Fig. 3 and one scene's target plan
+    python benchmarks/pipeline.py kernels            # one, two side by side, and a cached compile
+    python benchmarks/pipeline.py compare A B        # every table and HDF5 file of two results/ folders
 
 report. Every rule writes ``benchmark:`` files under ``results/benchmarks/rules/`` (wall ``s``,
 ``cpu_time``, ``max_rss``; Snakemake's own measurement of the job process). The job graph comes
@@ -25,7 +29,21 @@ environment: ``snakemake --cores N`` from clean, the same again (nothing to do),
 angle of one chain changed by a config overlay: the jobs Snakemake plans (``-n``) and the time to
 run them. The numba cache is this environment's (warm after the first run on a machine). Printed
 beside: Snakemake's own no-op on a one-rule Snakefile, and a fixed workload timed before and
-after (``host_probe``), since this VM's speed follows its host from hour to hour.
+after (``host_probe``), since this VM's speed follows its host from hour to hour. Last, the
+goals of issue 22 beside what was measured.
+
+plans. ``snakemake -n`` in a fresh copy of the working tree of ``results/figures/fig3.png`` and
+of one scene's target ``results/scenes/chirp.done``: the jobs and the scenes and chains they
+belong to (the goal: only the chirp scene's).
+
+kernels. Whether rule compile_kernels earns its place: in a copy of the package without numba's
+cache, the wall and CPU time of one process compiling the DOP853 kernel (its first call), of two
+processes doing so side by side (two jobs started together in a fresh environment), and of one
+process after the cache is written.
+
+compare. Two ``results/`` folders file by file: each CSV's data (below its ``#`` provenance lines)
+byte for byte, each HDF5 dataset exactly and each attribute by value; prints what differs,
+what exists on one side only, and the provenance-line changes in a summary line.
 """
 from __future__ import annotations
 
@@ -242,6 +260,7 @@ def loop(chain: str, cores: int, keep: bool) -> None:
             cfg = yaml.safe_load(f)
         if chain not in cfg["chains"]:
             sys.exit(f"pipeline.py: --chain {chain!r} is not a chain of config.yaml ({sorted(cfg['chains'])})")
+        plans_text = plan_lines(work)  # from scratch
         clean, _ = _run(["--cores", str(cores), "--quiet"], work)
         noop, _ = _run(["--cores", str(cores), "--quiet"], work)
         noop2, _ = _run(["--cores", str(cores), "--quiet"], work)
@@ -262,11 +281,165 @@ def loop(chain: str, cores: int, keep: bool) -> None:
               f"{sum(v for k, v in plan.items() if k != 'all')} jobs rerun in {changed:.1f} s: "
               + ", ".join(f"{k} x{v}" for k, v in plan.items() if k != "all"))
         report(work, cores)
+        print()
+        print("\n".join(goal_lines(clean, min(noop, noop2), changed, plan, chain, plans_text)))
     finally:
         if keep:
             print(f"kept {work}")
         else:
             shutil.rmtree(work, ignore_errors=True)
+
+
+def planned_list(text: str) -> list[tuple[str, str]]:
+    """(rule, wildcards) of every job a ``snakemake -n`` run lists (rule `all` left out)."""
+    import re
+
+    out = []
+    for m in re.finditer(r"^(?:local)?rule (\w+):\n((?:[ \t]+.*(?:\n|$))*)", text, flags=re.M):
+        if m.group(1) != "all":
+            w = re.search(r"^\s+wildcards: (.*)$", m.group(2), flags=re.M)
+            out.append((m.group(1), w.group(1).strip() if w else ""))
+    return sorted(set(out))
+
+
+PLAN_TARGETS = {"fig3": ["results/figures/fig3.png"], "scene chirp": ["results/scenes/chirp.done"]}
+
+
+def plan_lines(work: Path) -> list[str]:
+    lines = []
+    for name, targets in PLAN_TARGETS.items():
+        jobs = planned_list(_run(["-n", "--cores", "2", *targets], work)[1])
+        owners = sorted({w.split("=", 1)[1] for _, w in jobs if w.startswith(("scene=", "chain="))})
+        lines.append(f"{name}: {len(jobs)} jobs ({', '.join(f'{r}[{w}]' if w else r for r, w in jobs)}); "
+                     f"scenes and chains: {owners}")
+    return lines
+
+
+def plans() -> None:
+    with tempfile.TemporaryDirectory(prefix="granular_wsl_plans_") as d:
+        _copy_tree(Path(d))
+        print("\n".join(plan_lines(Path(d))))
+
+
+_KERNEL_CALL = """
+import time
+t0 = time.perf_counter()
+from granular_wsl.pipeline.config import problem_from_config
+from granular_wsl.integrate import Solver, simulate
+chain, exc, model = problem_from_config("config.yaml", "chirp").at(1e-3)
+t1 = time.perf_counter()
+simulate(chain, exc, model, Solver("dop853-numba", dt_sample_s=1e-6), 2e-5)
+print(f"{t1 - t0:.2f} {time.perf_counter() - t1:.2f}")
+"""
+
+
+def _timed_processes(n: int, pythonpath: Path) -> tuple[float, float, list[str]]:
+    """Wall time of ``n`` processes making the first DOP853 call side by side, their summed CPU
+    time (of the children) and what each printed (import s, first call s)."""
+    env = {**os.environ, "PYTHONPATH": str(pythonpath)}
+    c0 = os.times()
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, "-c", _KERNEL_CALL], cwd=ROOT, env=env, stdout=subprocess.PIPE, text=True)
+             for _ in range(n)]
+    outs = [p.communicate()[0].strip() for p in procs]
+    wall = time.perf_counter() - t0
+    c1 = os.times()
+    return wall, (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system), outs
+
+
+def kernels() -> None:
+    import granular_wsl
+
+    with tempfile.TemporaryDirectory(prefix="granular_wsl_kernels_") as d:
+        pkg = Path(d) / "granular_wsl"
+        shutil.copytree(Path(granular_wsl.__file__).parent, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+        rows = [("one process, cold cache", *_timed_processes(1, Path(d)))]
+        shutil.rmtree(pkg)
+        shutil.copytree(Path(granular_wsl.__file__).parent, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+        rows.append(("two processes side by side, cold", *_timed_processes(2, Path(d))))
+        rows.append(("one process, cache written", *_timed_processes(1, Path(d))))
+    print(f"{'':36s} {'wall s':>7s} {'cpu s':>7s}  (import s, first call s) per process")
+    for name, wall, cpu, outs in rows:
+        print(f"{name:36s} {wall:7.1f} {cpu:7.1f}  {outs}")
+
+
+def _csv_data(path: Path) -> tuple[list[str], list[str]]:
+    lines = path.read_text().splitlines()
+    body = [ln for ln in lines if not ln.startswith("#")]
+    return lines[:len(lines) - len(body)], body
+
+
+_PROVENANCE_ATTRS = {"config_hash", "code_fingerprint", "package_version", "wall_time_s", "simulation_config_hash"}
+
+
+def _h5_diff(a: Path, b: Path) -> list[str]:
+    import h5py
+    import numpy as np
+
+    out = []
+    with h5py.File(a) as ha, h5py.File(b) as hb:
+        names: list[str] = []
+        ha.visit(names.append)
+        other: list[str] = []
+        hb.visit(other.append)
+        out += [f"dataset {n} only in A" for n in sorted(set(names) - set(other))]
+        out += [f"dataset {n} only in B" for n in sorted(set(other) - set(names))]
+        for n in sorted(set(names) & set(other)):
+            if isinstance(ha[n], h5py.Dataset):
+                x, y = ha[n][()], hb[n][()]
+                if x.shape != y.shape or not np.array_equal(x, y, equal_nan=x.dtype.kind == "f"):
+                    err = float(np.max(np.abs(x - y))) if x.shape == y.shape and x.dtype.kind == "f" else float("nan")
+                    out.append(f"dataset {n} differs (max |A-B| {err:.3g})")
+        for k in sorted(set(ha.attrs) | set(hb.attrs)):
+            va, vb = ha.attrs.get(k), hb.attrs.get(k)
+            if str(va) != str(vb):  # provenance and timing attributes by name, others with their values
+                out.append(f"attr {k}" if k in _PROVENANCE_ATTRS else f"attr {k}: {str(va)[:80]!r} -> {str(vb)[:80]!r}")
+    return out
+
+
+def compare(a: Path, b: Path) -> None:
+    files_a = {p.relative_to(a).as_posix() for p in a.rglob("*") if p.is_file()}
+    files_b = {p.relative_to(b).as_posix() for p in b.rglob("*") if p.is_file()}
+    skip = ("benchmarks/rules/",)  # measured times
+    only_a, only_b = sorted(files_a - files_b), sorted(files_b - files_a)
+    same, stamped, differ = 0, 0, []
+    for rel in sorted(files_a & files_b):
+        if rel.startswith(skip) or not rel.endswith((".csv", ".h5")):
+            continue
+        if rel.endswith(".csv"):
+            (ha, da), (hb, db) = _csv_data(a / rel), _csv_data(b / rel)
+            if da != db:
+                n = sum(x != y for x, y in zip(da, db)) + abs(len(da) - len(db))
+                differ.append(f"{rel}: {n} of {max(len(da), len(db))} data lines differ")
+            else:
+                same += 1
+                stamped += ha != hb
+        else:
+            d = _h5_diff(a / rel, b / rel)
+            if d:
+                differ.append(f"{rel}: " + "; ".join(d))
+            else:
+                same += 1
+    print(f"A = {a}\nB = {b}")
+    print(f"{same} CSV/HDF5 files equal (CSV data byte for byte; {stamped} of them with other '#' lines)")
+    for line in differ:
+        print("DIFFERS  " + line)
+    for rel in only_a:
+        print("ONLY A   " + rel)
+    for rel in only_b:
+        print("ONLY B   " + rel)
+
+
+GOALS = {"clean": 60.0, "noop": 2.5, "angle": 10.0}
+
+
+def goal_lines(clean: float, noop: float, angle: float, angle_jobs: dict[str, int], chain: str,
+               plans_text: list[str]) -> list[str]:
+    return [f"goal: clean run <= {GOALS['clean']:.0f} s: {clean:.1f} s",
+            f"goal: no-op <= {GOALS['noop']} s: {noop:.2f} s",
+            f"goal: one angle <= {GOALS['angle']:.0f} s, only chain {chain!r}'s jobs: {angle:.1f} s, "
+            + ", ".join(f"{k} x{v}" for k, v in angle_jobs.items() if k != "all"),
+            *(f"goal: {t}" for t in plans_text)]
 
 
 def main() -> None:
@@ -281,12 +454,23 @@ def main() -> None:
     lp.add_argument("--chain", default="dimer")
     lp.add_argument("--cores", type=int, default=2)
     lp.add_argument("--keep", action="store_true")
+    sub.add_parser("plans")
+    sub.add_parser("kernels")
+    c = sub.add_parser("compare")
+    c.add_argument("a", type=Path)
+    c.add_argument("b", type=Path)
     a = ap.parse_args()
     print(f"{os.uname().nodename}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}\n")
     if a.mode == "report":
         report(a.dir.resolve(), a.cores)
     elif a.mode == "imports":
         imports(a.runs)
+    elif a.mode == "plans":
+        plans()
+    elif a.mode == "kernels":
+        kernels()
+    elif a.mode == "compare":
+        compare(a.a.resolve(), a.b.resolve())
     else:
         loop(a.chain, a.cores, a.keep)
 

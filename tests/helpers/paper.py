@@ -7,7 +7,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
-from granular_wsl.pipeline.scene import problem_from_config
+from granular_wsl.pipeline.config import problem_from_config
 from granular_wsl.studies.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[2]

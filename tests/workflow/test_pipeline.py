@@ -54,7 +54,7 @@ def small_run(tmp_path_factory):
 
 @pytest.mark.slow
 def test_small_chain_end_to_end(small_run):
-    t = pd.read_csv(small_run / "results/tables/wsl_peaks.csv")
+    t = pd.read_csv(small_run / "results/tables/wsl_peaks.csv", comment="#")
     for col in ("scene", "label", "source", "freq_hz", "freq_uncertainty_hz", "peak_particles",
                 "paper_freq_hz", "rel_error"):
         assert col in t.columns
@@ -71,7 +71,7 @@ def test_small_chain_end_to_end(small_run):
         assert h["v"].shape == (12001, 9) and h["t"].attrs["units"] == "s"
         for a in ("solver", "rtol", "atol", "n_steps", "wall_time_s", "package_version", "config_hash"):
             assert a in h.attrs
-    chain = pd.read_csv(small_run / "results/chains/short.csv")
+    chain = pd.read_csv(small_run / "results/chains/short.csv", comment="#")
     assert list(chain.columns[:1]) == ["contact"] and len(chain) == 8
 
 

@@ -204,7 +204,7 @@ def test_two_clean_runs_identical(tmp_path):
     assert not any("sims/chirp" in f for f in files)  # the paper's scenes did not run
     for f in tables:
         if f.startswith("results/benchmarks/kernels/"):  # timings; the kernels compiled must agree
-            a, b = (pd.read_csv(wd / f)["kernel"].tolist() for wd in wds)
+            a, b = (pd.read_csv(wd / f, comment="#")["kernel"].tolist() for wd in wds)
             assert a == b and a, f"{f}: {a} against {b}"
             continue
         assert (wds[0] / f).read_bytes() == (wds[1] / f).read_bytes(), f"{f} differs between runs"
@@ -238,42 +238,21 @@ def test_code_fingerprint_follows_the_code(tmp_path):
     assert len(code_fingerprint()) == 16  # the installed package
 
 
-def test_layer_fingerprint_ignores_the_layers_above(tmp_path):
-    # a layer's fingerprint covers it, the layers below it and pipeline/, nothing above it
-    from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
-
-    (tmp_path / "__init__.py").write_text("")
-    for layer in LAYERS:
-        (tmp_path / layer).mkdir()
-        (tmp_path / layer / "m.py").write_text(f"name = {layer!r}\n")
-    before = {layer: code_fingerprint(tmp_path, layer) for layer in LAYERS}
-    (tmp_path / "plotting" / "m.py").write_text("name = 'edited'\n")
-    code_fingerprint.cache_clear()
-    after = {layer: code_fingerprint(tmp_path, layer) for layer in LAYERS}
-    assert [layer for layer in LAYERS if after[layer] != before[layer]] == ["plotting", "pipeline"]
-    (tmp_path / "physics" / "m.py").write_text("name = 'edited'\n")
-    code_fingerprint.cache_clear()
-    assert all(code_fingerprint(tmp_path, layer) != after[layer] for layer in LAYERS)
-    with pytest.raises(ValueError, match="unknown layer"):
-        code_fingerprint(tmp_path, "figures")
-
-
 def test_every_rule_reruns_on_a_code_change():
-    # each rule passes the package fingerprint as a param (Snakemake's params rerun trigger)
+    # each rule with a script passes its script's code fingerprint (its import closure,
+    # pipeline.provenance.script_fingerprints) as its first param: Snakemake's params rerun trigger
     import re
     from pathlib import Path
-
-    from granular_wsl.pipeline.provenance import LAYERS
 
     rules_dir = Path(__file__).resolve().parents[2] / "workflow" / "rules"
     for f in sorted(rules_dir.glob("*.smk")):
         for block in re.split(r"\nrule ", f.read_text())[1:]:
             name = block.split(":", 1)[0]
-            if name == "all":
-                continue
+            script = re.search(r'script:\n        "\.\./scripts/(\w+)\.py"', block)
+            assert script, f"{f.name}: rule {name} runs no workflow/scripts/ adapter"
             m = re.search(r'params:\n        code=CODE\["(\w+)"\],', block)
-            assert m, f"{f.name}: rule {name} lacks params code=CODE[<layer>] as its first param"
-            assert m.group(1) in LAYERS, f"{f.name}: rule {name}: unknown layer {m.group(1)!r}"
+            assert m, f"{f.name}: rule {name} lacks params code=CODE[<script>] as its first param"
+            assert m.group(1) == script.group(1), f"{f.name}: rule {name}: CODE[{m.group(1)!r}] is not its script's"
 
 
 def test_read_h5_refuses_incomplete_files_and_names_missing_datasets(tmp_path):

@@ -56,9 +56,9 @@ TABLES = [
     "results/tables/angle_tolerance_summary.csv",
 ]
 TARGETS = [t for t in TABLES if not t.endswith("_summary.csv")]
-#: jobs of the slice besides the sweep points (chain, contact_law, eigenmodes, compile_kernels,
-#: simulate, psd, wsl_psd, wsl_eigen, angle_tolerance_table): one SLURM job each
-N_SINGLE_JOBS = 9
+#: jobs of the slice besides the sweep points (chain with its eigenmodes, contact_law,
+#: compile_kernels, simulate, psd with its WSL peaks, wsl_eigen, angle_tolerance_table): one SLURM job each
+N_SINGLE_JOBS = 7
 RUN_TIMEOUT_S = 600
 
 FAILING_SCRIPT = '''"""Fault injection (tests/workflow/test_slurm_cluster.py): part of the table, then exit 1."""
@@ -239,9 +239,10 @@ def test_monte_carlo_through_slurm_equals_one_local_batch(runs):
     _assert_ok(runs["one_batch"])
     cluster, one = runs["faults"]["wd"], runs["one_batch"]["wd"]
     assert len(list((one / "results" / "sweeps" / "angle_tolerance").glob("*.csv"))) == 1
-    for t in MC_TABLES:
-        assert (cluster / t).read_bytes() == (one / t).read_bytes(), f"{t}: 8 batches differ from 1"
-    table = pd.read_csv(cluster / MC_TABLES[0])
+    for t in MC_TABLES:  # the data, byte for byte; the '#' provenance lines name each run's batch size
+        data = [[ln for ln in (wd / t).read_text().splitlines() if not ln.startswith("#")] for wd in (cluster, one)]
+        assert data[0] == data[1], f"{t}: 8 batches differ from 1"
+    table = pd.read_csv(cluster / MC_TABLES[0], comment="#")
     nl = table[table.method == "nonlinear"]
     assert sorted(set(nl["sample"])) == [0, 40, 80, 120] and len(table) == N_SWEEP * BATCH * 3 + len(nl)
     assert set(nl.integrator) == {"simulate_batch(dop853-numba, lanes=1)"}

@@ -47,7 +47,7 @@ def test_edited_recording_reruns_and_outputs_name_their_files(tmp_path):
     with h5py.File(wd / "results/experiment/tiny_chirp.h5") as h:
         files = yaml.safe_load(h.attrs.get("recordings_sha256", "{}"))
     sha3 = hashlib.sha256((folder / "particle_03.csv").read_bytes()).hexdigest()
-    table = pd.read_csv(wd / target)
+    table = pd.read_csv(wd / target, comment="#")
     assert "Nothing to be done" in snakemake(wd, "-n", target).stdout
     # every v_beam of one particle set to 0: the experiment job is out of date
     p = folder / "particle_03.csv"

@@ -1,15 +1,18 @@
-# Stage: analysis (granular_wsl.analysis): PSD maps, WSL peak picking, the WSL table, space-time
-# maps and the cost of simplified models.
+# Stage: analysis (granular_wsl.analysis): per scene the PSD map with its WSL peaks, the space-time
+# map and the cost of a simplified model; gathered over the scenes, the WSL table and the
+# model-error table. Consumers read the per-scene tables; the gathered ones are for people.
 
 
 rule psd:
     input:
         sim="results/sims/{scene}.h5",
+        chain=scene_chain_csv,
     output:
         psd="results/psd/{scene}.h5",
+        wsl="results/wsl/psd_{scene}.csv",
     params:
-        code=CODE["analysis"],
-        psd=lambda w: scene(w.scene)["psd"],
+        code=CODE["psd"],
+        scene=scene_params,
     log:
         "logs/psd/{scene}.log",
     benchmark:
@@ -20,26 +23,9 @@ rule psd:
         "../scripts/psd.py"
 
 
-rule wsl_psd:
-    input:
-        psd="results/psd/{scene}.h5",
-        chain=scene_chain_csv,
-    output:
-        table="results/wsl/psd_{scene}.csv",
-    params:
-        code=CODE["analysis"],
-        scene=scene_params,
-    log:
-        "logs/wsl_psd/{scene}.log",
-    benchmark:
-        "results/benchmarks/rules/wsl_psd/{scene}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
-    script:
-        "../scripts/wsl_psd.py"
-
-
 rule wsl_table:
+    # Gathered: its solver-error column comes from the work-precision report, which no per-scene
+    # table needs.
     input:
         psd=lambda w: [f"results/wsl/psd_{s}.csv" for s in scenes_with("wsl_peaks")],
         eigen=lambda w: [f"results/wsl/eigen_{s}.csv" for s in scenes_with("wsl_peaks")],
@@ -48,9 +34,10 @@ rule wsl_table:
     output:
         table="results/tables/wsl_peaks.csv",
     params:
-        code=CODE["analysis"],
+        code=CODE["wsl_table"],
         scenes=lambda w: scenes_with("wsl_peaks"),
         paper_ref=lambda w: {s: scene(s)["paper_ref"] for s in scenes_with("wsl_peaks")},
+        physics=lambda w: [scene_physics(s) for s in scenes_with("wsl_peaks")],
     log:
         "logs/wsl_table.log",
     benchmark:
@@ -63,27 +50,47 @@ rule wsl_table:
 
 rule model_error:
     input:
-        sims=lambda w: [f"results/sims/{s}.h5" for s in scenes_with("model_error")],
-        full=lambda w: [f"results/sims/full_model/{s}.h5" for s in scenes_with("model_error")],
+        sim="results/sims/{scene}.h5",
+        full="results/sims/full_model/{scene}.h5",
     output:
-        table="results/tables/model_error.csv",
+        table="results/model_error/{scene}.csv",
     params:
-        code=CODE["studies"],
-        scenes=lambda w: scenes_with("model_error"),
-        psd={s: scene(s)["psd"] for s in SCENES},
+        code=CODE["model_error"],
+        psd=lambda w: scene(w.scene)["psd"],
+        physics=lambda w: scene_physics(w.scene),
     log:
-        "logs/model_error.log",
+        "logs/model_error/{scene}.log",
     benchmark:
-        "results/benchmarks/rules/model_error.tsv"
+        "results/benchmarks/rules/model_error/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
     script:
         "../scripts/model_error.py"
 
 
+rule model_error_table:
+    input:
+        parts=lambda w: [f"results/model_error/{s}.csv" for s in scenes_with("model_error")],
+    output:
+        table="results/tables/model_error.csv",
+    params:
+        code=CODE["gather_table"],
+        physics=lambda w: [scene_physics(s) for s in scenes_with("model_error")],
+    log:
+        "logs/model_error_table.log",
+    benchmark:
+        "results/benchmarks/rules/model_error_table.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    script:
+        "../scripts/gather_table.py"
+
+
 PRODUCTS["psd"] = lambda s: [f"results/psd/{s}.h5"]
-PRODUCTS["wsl_peaks"] = lambda s: ["results/tables/wsl_peaks.csv", f"results/wsl/psd_{s}.csv"]
-PRODUCTS["model_error"] = lambda s: ["results/tables/model_error.csv"]
+PRODUCTS["wsl_peaks"] = lambda s: [f"results/wsl/psd_{s}.csv", f"results/wsl/eigen_{s}.csv"]
+GATHERED["wsl_peaks"] = lambda: ["results/tables/wsl_peaks.csv"]
+PRODUCTS["model_error"] = lambda s: [f"results/model_error/{s}.csv"]
+GATHERED["model_error"] = lambda: ["results/tables/model_error.csv"]
 
 
 rule spacetime:
@@ -92,7 +99,7 @@ rule spacetime:
     output:
         data="results/spacetime/{scene}.h5",
     params:
-        code=CODE["analysis"],
+        code=CODE["spacetime"],
         decimate=10,
     log:
         "logs/spacetime/{scene}.log",

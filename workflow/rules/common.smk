@@ -5,7 +5,8 @@ import sys
 
 from granular_wsl.pipeline.config import (ConfigError, is_simplified, merge_files, resolve_scene, unknown_target_problems,
                                           validate_config, verification_scene_name)
-from granular_wsl.pipeline.provenance import LAYERS, code_fingerprint
+from granular_wsl.pipeline.provenance import modules_fingerprint, script_fingerprints
+from granular_wsl.pipeline.resolve import chain_settings
 
 # --configfile overlays (Snakemake has merged them already): say which overlay redefines which
 # scene key, and refuse a merge that mixes two excitation kinds in one scene.
@@ -22,10 +23,15 @@ try:
 except ConfigError as err:  # stop before any job runs, with the message only
     sys.exit(f"granular-wsl: {err}")
 
-# The code fingerprint of each layer of the package (the layer, those below it and pipeline/),
-# passed as a param to every job so that Snakemake's params rerun trigger reruns exactly the jobs
-# whose code changed: an edit of plotting/ reruns figures, not simulations.
-CODE = {layer: code_fingerprint(layer=layer) for layer in LAYERS}
+# The code fingerprint of each workflow script: the script and every package module it imports,
+# directly or through others (its import closure, pipeline.provenance). Passed as the first param
+# of every rule (code=CODE["<script>"]), so Snakemake's params rerun trigger reruns exactly the
+# jobs whose code changed: an edit of studies/tolerance.py reruns the tolerance budgets only.
+CODE = script_fingerprints(os.path.join(workflow.basedir, "workflow", "scripts"))
+# The kernel warm-up's code is what its jobs compile: the integrators behind the front door
+# (integrate.ivp and its closure), which the closure of every job that integrates contains. So
+# compile_kernels reruns exactly when all of them do, never on its own (see integrate.smk).
+CODE["compile_kernels"] = modules_fingerprint(["granular_wsl.integrate.ivp"])
 
 SCENES = sorted(config["scenes"])
 CHAINS = sorted(config["chains"])
@@ -48,12 +54,14 @@ wildcard_constraints:
     chain=_one_of(CHAINS + DESIGNS),
 
 
-# Each scene resolved once (global settings merged with the scene's own); getters share it.
+# Each chain's and scene's settings resolved once (pipeline.resolve: global settings, then the
+# chain's own, then the scene's); getters share them.
+_CHAIN_SETTINGS = {c: chain_settings(config, c) for c in CHAINS + DESIGNS}
 _RESOLVED = {s: resolve_scene(config, s) for s in SCENES}
 
 
 def scene(name):
-    """The resolved scene (read-only: rules receive it as params)."""
+    """The resolved scene (read-only)."""
     return _RESOLVED[name]
 
 
@@ -61,18 +69,50 @@ def scenes_with(product):
     return [s for s in SCENES if product in scene(s)["products"]]
 
 
+def job_scene(name):
+    """The resolved scene as a job parameter: without what no job of the scene reads (its list of
+    products, its paper_ref, which only the gathered WSL table reads), so that adding a product
+    reruns no simulation."""
+    return {k: v for k, v in scene(name).items() if k not in ("products", "paper_ref")}
+
+
 def scene_params(wildcards):
-    return scene(wildcards.scene)
+    return job_scene(wildcards.scene)
+
+
+def eigen_params(wildcards):
+    """What a scene's eigenmodes and eigen WSLs depend on: its chain's settings and WSL criteria."""
+    sc = scene(wildcards.scene)
+    return {k: sc[k] for k in ("scene", "chain", "material", "chain_material", "precompression_N", "boundary",
+                               "eccentricity", "wsl")}
+
+
+def scene_physics(name):
+    """A scene's chain, material, F0 and boundary (what the gathered tables record per scene)."""
+    return {k: scene(name)[k] for k in ("scene", "chain", "material", "precompression_N", "boundary")}
+
+
+def chain_setting(key):
+    """Getter of one of the settings a chain is built with (pipeline.resolve.chain_settings:
+    material, precompression_N, boundary, eccentricity), for rules with a {chain} wildcard."""
+    return lambda wildcards: _CHAIN_SETTINGS[wildcards.chain][key]
+
+
+def chain_of(name):
+    """The settings chain (or design) ``name`` is built with."""
+    return _CHAIN_SETTINGS[name]
 
 
 def scene_chain_csv(wildcards):
     return f"results/chains/{scene(wildcards.scene)['chain']}.csv"
 
 
-def needs_wsl_table(wildcards):
-    """simulate input: the eigen WSL table when the scene's GMSP is centred at a 'WSL<n>' label."""
-    fc = config["scenes"][wildcards.scene]["excitation"].get("f_center_hz")
-    return {"wsl": f"results/wsl/eigen_{wildcards.scene}.csv"} if isinstance(fc, str) else {}
+def sim_params(wildcards):
+    """The scene as the parameter of its simulation: without its PSD settings, and without its WSL
+    criteria unless its pulse is centred at a 'WSL<n>' label (found among its eigenmodes)."""
+    sc = job_scene(wildcards.scene)
+    drop = {"psd"} | (set() if isinstance(sc["excitation"].get("f_center_hz"), str) else {"wsl"})
+    return {k: v for k, v in sc.items() if k not in drop}
 
 
 def scene_full_tau(wildcards):
@@ -82,17 +122,29 @@ def scene_full_tau(wildcards):
 
 # Targets requested by the default target `all`: each stage file appends its own.
 ALL_TARGETS = []
-# product name -> function(scene) -> list of paths; each stage file registers its products.
+# product name -> function(scene) -> the scene's own outputs of that product (what
+# results/scenes/<scene>.done requests); each stage file registers its products.
 PRODUCTS = {}
+# product name -> function() -> the tables or figures gathering every scene with that product
+# (requested by `all`, never by a scene's own target).
+GATHERED = {}
+
+
+def scene_products(name):
+    """Every output of scene ``name``'s products, and nothing gathered from other scenes."""
+    out = []
+    for p in scene(name)["products"]:
+        if p not in PRODUCTS:
+            raise ValueError(f"scenes.{name}.products: no rule provides product {p!r}")
+        out.extend(PRODUCTS[p](name))
+    return sorted(set(out))
 
 
 def scene_targets():
-    out = []
-    for s in SCENES:
-        for p in scene(s)["products"]:
-            if p not in PRODUCTS:
-                raise ValueError(f"scenes.{s}.products: no rule provides product {p!r}")
-            out.extend(PRODUCTS[p](s))
+    """What `all` requests for the scenes: every scene's products and the gathered outputs."""
+    out = [f for s in SCENES for f in scene_products(s)]
+    for p in sorted({p for s in SCENES for p in scene(s)["products"]}):
+        out.extend(GATHERED.get(p, lambda: [])())
     return sorted(set(out))
 
 

@@ -45,20 +45,21 @@ def bloch_scenes():
 
 
 def bloch_scene_params(wildcards):
-    """Resolved bloch scenes with their analysis settings (scenes.<s>.bloch)."""
-    return {s: {**scene(s), "bloch": config["scenes"][s]["bloch"]} for s in bloch_scenes()}
+    """The resolved scene with its analysis settings (scenes.<s>.bloch)."""
+    return {**job_scene(wildcards.scene), "bloch": config["scenes"][wildcards.scene]["bloch"]}
 
 
-def bloch_designs(wildcards):
-    """Config settings of the bloch scenes' chains (those that are designs)."""
-    return {scene(s)["chain"]: job_settings(resolve_design(config["designs"], scene(s)["chain"]))
-            for s in bloch_scenes() if scene(s)["chain"] in DESIGNS}
+def bloch_design(wildcards):
+    """Config settings of the scene's chain when it is a design ({} otherwise)."""
+    c = scene(wildcards.scene)["chain"]
+    return job_settings(resolve_design(config["designs"], c)) if c in DESIGNS else {}
 
 
-def bloch_fit_files(wildcards):
-    """Fit file of each bloch scene's chain that is a fitted design: {chain: path}."""
-    return {c: _fit_file(fit_source(config["designs"], c)) for c in bloch_designs(wildcards)
-            if fit_source(config["designs"], c)}
+def bloch_fit_file(wildcards):
+    """The fit file of the scene's chain when it is a fitted design: {"fit": path}."""
+    c = scene(wildcards.scene)["chain"]
+    src = fit_source(config["designs"], c) if c in DESIGNS else None
+    return {"fit": _fit_file(src)} if src else {}
 
 
 def fig5_scenes(kind):
@@ -67,8 +68,10 @@ def fig5_scenes(kind):
 
 
 def fig5_provenance(wildcards):
-    return {"designs": {d: job_settings(v) for d, v in config["designs"].items()},
-            "scenes": {s: scene(s) for s in scenes_with("fig5")}}
+    """What Fig. 5 draws: its scenes and the designs they run on."""
+    chains = {scene(s)["chain"] for s in scenes_with("fig5")}
+    return {"designs": {d: job_settings(resolve_design(config["designs"], d)) for d in sorted(chains) if d in DESIGNS},
+            "scenes": {s: job_scene(s) for s in scenes_with("fig5")}}
 
 
 DESIGNS_SEARCHED = [d for d in DESIGNS if "search" in config["designs"][d]]

@@ -63,9 +63,11 @@ def _experiment_products(s):
            f"results/experiment/wsl_{s}.csv", f"results/experiment/spacetime/{s}.h5"]
     if not ldv_real_folder(s):
         out.append(f"results/experiment/recordings/{s}/manifest.csv")
-    if "wsl_peaks" in scene(s)["products"]:
-        out.append("results/tables/experiment_vs_simulation.csv")
     return out
+
+
+def _experiment_gathered():
+    return ["results/tables/experiment_vs_simulation.csv"] if comparison_scenes() else []
 
 
 def fig_cfg():
@@ -75,7 +77,7 @@ def fig_cfg():
 def fig3_inputs(wildcards):
     s = fig_cfg()["psd_scene"]
     return {"psd_sim": f"results/psd/{s}.h5", "psd_exp": f"results/experiment/psd/{s}.h5",
-            "wsl_sim": "results/tables/wsl_peaks.csv", "wsl_exp": f"results/experiment/wsl_{s}.csv",
+            "wsl_sim": f"results/wsl/psd_{s}.csv", "wsl_exp": f"results/experiment/wsl_{s}.csv",
             "chain": f"results/chains/{scene(s)['chain']}.csv"}
 
 
@@ -83,7 +85,7 @@ def fig4_inputs(wildcards):
     rows = fig_cfg()["spacetime"]
     return {"sim": [f"results/spacetime/{r['scene']}.h5" for r in rows],
             "exp": [f"results/experiment/spacetime/{r['scene']}.h5" for r in rows],
-            "wsl": "results/tables/wsl_peaks.csv"}
+            "wsl": f"results/wsl/psd_{fig_cfg()['psd_scene']}.csv"}
 
 
 def fig_params(wildcards):

@@ -70,13 +70,14 @@ def studies_physics():
     """Everything needed to rebuild the sweeps' chain from its angles (Eq. 2)."""
     if not STUDIES_ON:
         return {}
+    own = chain_of(SWEEPS["chain"])
     return {
         "chain": SWEEPS["chain"],
         "angles_deg": list(config["chains"][SWEEPS["chain"]]["angles_deg"]),
-        "material": config["material"],
-        "precompression_N": config["precompression_N"],
-        "boundary": config["boundary"],
-        "eccentricity": config["contact_law"]["eccentricity"],
+        "material": own["material"],
+        "precompression_N": own["precompression_N"],
+        "boundary": own["boundary"],
+        "eccentricity": own["eccentricity"],
         "damping_tau_s": config["damping_tau_s"],
         "wsl": config["wsl"],
     }
@@ -104,4 +105,5 @@ def amplitude_space_point(wildcards):
 
 
 def sweep_settings_for_figure():
-    return {"sweeps": SWEEPS, "calibration_half_width_deg": config["calibration"]["angle_half_width_deg"]}
+    return {"sweeps": SWEEPS, "calibration_half_width_deg": config["calibration"]["angle_half_width_deg"],
+            "physics": studies_physics()}

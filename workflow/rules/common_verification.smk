@@ -17,12 +17,13 @@ def numerics_stability_params(wildcards):
 
 def verification_scene(section):
     """The resolved scene whose problem numerics.<section> runs on (numerics.<section>.scene, or its default: pipeline.config.verification_scene_name),
-    with numerics.work_precision.chain replacing its chain where given."""
+    with numerics.work_precision.chain replacing its chain (and that chain's settings) where given."""
     cfg = config["numerics"][section]
-    sc = dict(scene(verification_scene_name(config, section)))
-    if cfg.get("chain") is not None:
-        sc["chain"] = cfg["chain"]
-    return sc
+    name = verification_scene_name(config, section)
+    if cfg.get("chain") is None:
+        return job_scene(name)
+    moved = {**config, "scenes": {**config["scenes"], name: {**config["scenes"][name], "chain": cfg["chain"]}}}
+    return {k: v for k, v in resolve_scene(moved, name).items() if k not in ("products", "paper_ref")}
 
 
 def verification_chain_csv(section):

@@ -1,16 +1,21 @@
 # Stage: integrate (granular_wsl.integrate): nonlinear simulation of Eq. (4) with (6a)/(6b) and damping.
+# Every job that integrates takes a table of rule compile_kernels as input: in a fresh environment
+# each compiled kernel is compiled once, not by jobs side by side (twice the CPU, measured by
+# benchmarks/pipeline.py kernels). compile_kernels reruns only with the integrators' code, and
+# then so does every such job (CODE["compile_kernels"], common.smk). Not ancient(): Snakemake does
+# not check a job behind a rerunning one through an ancient() input for its own changes
+# (snakemake/snakemake#4166), so an edit of the integrators would leave the simulations stale.
 
 
 rule simulate:
     input:
-        unpack(needs_wsl_table),
         chain=scene_chain_csv,
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/{scene}.h5",
     params:
-        code=CODE["integrate"],
-        scene=scene_params,
+        code=CODE["simulate"],
+        scene=sim_params,
     log:
         "logs/simulate/{scene}.log",
     benchmark:
@@ -24,14 +29,13 @@ rule simulate:
 rule simulate_full_model:
     # The reference for a scene that drops part of the model: the same scene with Eq. (4) in full.
     input:
-        unpack(needs_wsl_table),
         chain=scene_chain_csv,
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/full_model/{scene}.h5",
     params:
-        code=CODE["integrate"],
-        scene=scene_params,
+        code=CODE["simulate"],
+        scene=sim_params,
         full_model_tau_s=scene_full_tau,
     log:
         "logs/simulate_full_model/{scene}.log",
@@ -44,18 +48,18 @@ rule simulate_full_model:
 
 
 rule compile_kernels:
-    # One job per group of integrate.warm.KERNEL_GROUPS, before every job that integrates: each
-    # compiled kernel is compiled once (numba cache=True), not by several jobs side by side.
+    # One job per group of integrate.warm.KERNEL_GROUPS, each compiled kernel called once on the
+    # paper's printed chain (data_ref/): it depends on the integrators' code and on no chain,
+    # scene or material of the config.
     input:
-        chain=lambda w: verification_chain_csv("stability"),
+        parameters="data_ref/model_parameters.csv",
+        angles="data_ref/contact_angles.csv",
     output:
         table="results/benchmarks/kernels/{group}.csv",
     wildcard_constraints:
         group="explicit|implicit",
     params:
-        code=CODE["integrate"],
-        scene=lambda w: verification_scene("stability"),
-        eccentricity=config["contact_law"]["eccentricity"],
+        code=CODE["compile_kernels"],
         duration_s=config["numerics"]["compile_kernels"]["sweep_s"],
         run_s=config["numerics"]["compile_kernels"]["run_s"],
     log:

@@ -1,12 +1,12 @@
 # Stage: physics (granular_wsl.physics): the contact law (Eq. 1-2), the chains with their band
-# edges (Eq. 6), the linear eigenmodes (Eq. 5) and the WSL states among them.
+# edges (Eq. 6) and linear eigenmodes (Eq. 5), and the WSL states among a scene's eigenmodes.
 
 
 rule contact_law:
     output:
         table="results/tables/contact_law.csv",
     params:
-        code=CODE["physics"],
+        code=CODE["contact_law"],
         material=config["material"],
         precompression_N=config["precompression_N"],
         eccentricity=config["contact_law"]["eccentricity"],
@@ -23,19 +23,23 @@ rule contact_law:
 
 ALL_TARGETS.append("results/tables/contact_law.csv")
 
+
 rule chain:
+    # One job per chain: its contact table, local band edges and eigenmodes, at the chain's own
+    # material, F0 and boundary (chains.<chain>, else the global ones).
     output:
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
+        eigenmodes="results/tables/eigenmodes_{chain}.csv",
     wildcard_constraints:
         chain=_one_of(CHAINS),
     params:
-        code=CODE["physics"],
+        code=CODE["chain"],
         angles_deg=lambda w: config["chains"][w.chain]["angles_deg"],
-        material=config["material"],
-        precompression_N=config["precompression_N"],
-        boundary=config["boundary"],
-        eccentricity=config["contact_law"]["eccentricity"],
+        material=chain_setting("material"),
+        precompression_N=chain_setting("precompression_N"),
+        boundary=chain_setting("boundary"),
+        eccentricity=chain_setting("eccentricity"),
     log:
         "logs/chain/{chain}.log",
     benchmark:
@@ -46,36 +50,19 @@ rule chain:
         "../scripts/chain.py"
 
 
-ALL_TARGETS.extend(f"results/chains/{c}.csv" for c in CHAINS)
-
-rule eigenmodes:
-    input:
-        chain="results/chains/{chain}.csv",
-    output:
-        table="results/tables/eigenmodes_{chain}.csv",
-    params:
-        code=CODE["physics"],
-        material=config["material"],
-        precompression_N=config["precompression_N"],
-        boundary=config["boundary"],
-    log:
-        "logs/eigenmodes/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/eigenmodes/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
-    script:
-        "../scripts/eigenmodes.py"
+ALL_TARGETS.extend(f"results/{f}" for c in CHAINS for f in (f"chains/{c}.csv", f"tables/eigenmodes_{c}.csv"))
 
 
 rule wsl_eigen:
+    # A scene's eigenmodes and the WSL states among them, at the scene's material, F0 and boundary.
     input:
         chain=scene_chain_csv,
     output:
         table="results/wsl/eigen_{scene}.csv",
+        eigenmodes="results/eigenmodes/{scene}.csv",
     params:
-        code=CODE["analysis"],
-        scene=scene_params,
+        code=CODE["wsl_eigen"],
+        scene=eigen_params,
     log:
         "logs/wsl_eigen/{scene}.log",
     benchmark:
@@ -86,8 +73,4 @@ rule wsl_eigen:
         "../scripts/wsl_eigen.py"
 
 
-ALL_TARGETS.extend(f"results/tables/eigenmodes_{c}.csv" for c in CHAINS)
-PRODUCTS["eigen"] = lambda s: [
-    f"results/tables/eigenmodes_{scene(s)['chain']}.csv",
-    f"results/wsl/eigen_{s}.csv",
-]
+PRODUCTS["eigen"] = lambda s: [f"results/wsl/eigen_{s}.csv", f"results/eigenmodes/{s}.csv"]

@@ -9,7 +9,7 @@ rule fig1e:
         png=report("results/figures/fig1e.png", caption="../report/fig1e.rst", category="Figures"),
         pdf="results/figures/fig1e.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["fig1"],
         figures=fig_params,
     log:
         "logs/figures/fig1e.log",
@@ -29,9 +29,9 @@ rule fig2:
         png=report("results/figures/fig2.png", caption="../report/fig2.rst", category="Figures"),
         pdf="results/figures/fig2.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["fig2"],
         figures=fig_params,
-        material=config["material"],
+        material=lambda w: chain_of(fig_cfg()["dimer_chain"])["material"],
     log:
         "logs/figures/fig2.log",
     benchmark:
@@ -49,7 +49,7 @@ rule fig3:
         png=report("results/figures/fig3.png", caption="../report/fig3.rst", category="Figures"),
         pdf="results/figures/fig3.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["fig3"],
         figures=fig3_params,
     log:
         "logs/figures/fig3.log",
@@ -68,7 +68,7 @@ rule fig4:
         png=report("results/figures/fig4.png", caption="../report/fig4.rst", category="Figures"),
         pdf="results/figures/fig4.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["fig4"],
         figures=fig_params,
         psd_scene=lambda w: fig_cfg()["psd_scene"],
     log:
@@ -90,14 +90,14 @@ rule fig5:
         band_edges=lambda w: [f"results/tables/band_edges_{scene(s)['chain']}.csv" for s in fig5_scenes("chirp")],
         chains=lambda w: [f"results/chains/{scene(s)['chain']}.csv" for s in fig5_scenes("chirp")],
         sims=lambda w: [f"results/sims/{s}.h5" for s in fig5_scenes("gmsp")],
-        bloch="results/tables/bloch_oscillations.csv",
+        bloch=lambda w: [f"results/bloch/{s}.csv" for s in fig5_scenes("gmsp")],
     output:
         png=report("results/figures/fig5.png", caption="../report/fig5.rst", category="Figures"),
         pdf="results/figures/fig5.pdf",
         png_raw="results/figures/fig5_raw.png",
         pdf_raw="results/figures/fig5_raw.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["fig5"],
         psd_scenes=lambda w: fig5_scenes("chirp"),
         pulse_scenes=lambda w: fig5_scenes("gmsp"),
         f_range_hz=config["figures"]["f_range_hz"],
@@ -114,4 +114,6 @@ rule fig5:
         "../scripts/fig5.py"
 
 
-PRODUCTS["fig5"] = lambda s: [f"results/figures/{f}.{e}" for f in ("fig5", "fig5_raw") for e in ("png", "pdf")]
+# A fig5 scene's own output is its panel's data: a chirp scene's PSD map, a pulse scene's BO row.
+PRODUCTS["fig5"] = lambda s: [f"results/psd/{s}.h5" if scene(s)["excitation"]["kind"] == "chirp" else f"results/bloch/{s}.csv"]
+GATHERED["fig5"] = lambda: [f"results/figures/{f}.{e}" for f in ("fig5", "fig5_raw") for e in ("png", "pdf")]

@@ -13,7 +13,7 @@ rule ldv_record:
     output:
         manifest="results/experiment/recordings/{scene}/manifest.csv",
     params:
-        code=CODE["studies"],
+        code=CODE["experiment"],
         ldv=ldv_settings,
     log:
         "logs/ldv_record/{scene}.log",
@@ -37,7 +37,7 @@ rule experiment:
         wsl="results/experiment/wsl_{scene}.csv",
         spacetime="results/experiment/spacetime/{scene}.h5",
     params:
-        code=CODE["studies"],
+        code=CODE["experiment"],
         scene=experiment_scene_settings,
         # |v| maxima over the same time blocks as rule spacetime (10 simulation samples)
         block_s=lambda w: 10 * float(scene(w.scene)["solver"]["dt_sample_s"]),
@@ -60,10 +60,11 @@ rule experiment_vs_simulation:
         table=report("results/tables/experiment_vs_simulation.csv",
                      caption="../report/experiment_vs_simulation.rst", category="Tables"),
     params:
-        code=CODE["studies"],
+        code=CODE["experiment_vs_simulation"],
         scenes=lambda w: comparison_scenes(),
         sources=lambda w: {s: ("real" if ldv_real_folder(s) else "synthetic") for s in comparison_scenes()},
         match_rel_distance=config["experiment"]["match_rel_distance"],
+        physics=lambda w: [scene_physics(s) for s in comparison_scenes()],
     log:
         "logs/experiment_vs_simulation.log",
     benchmark:
@@ -87,7 +88,7 @@ rule noise_sweep:
         png=report("results/figures/noise_sweep.png", caption="../report/noise_sweep.rst", category="Figures"),
         pdf="results/figures/noise_sweep.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["noise_sweep"],
         ldv=ldv_settings,
         sweep=config["experiment"]["noise_sweep"],
         scene=sweep_scene_settings,
@@ -102,6 +103,7 @@ rule noise_sweep:
 
 
 PRODUCTS["experiment"] = _experiment_products
+GATHERED["experiment"] = _experiment_gathered
 if config["experiment"]["noise_sweep"]["scene"] in scenes_with("wsl_peaks"):
     ALL_TARGETS.extend(["results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
                         "results/figures/noise_sweep.png", "results/figures/noise_sweep.pdf"])

@@ -17,7 +17,7 @@ rule robust_design:
         png=report("results/figures/robust_design.png", caption="../report/robust_design.rst", category="Studies"),
         pdf="results/figures/robust_design.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["robust_design"],
         settings=ROBUST,
         designs=robust_designs,
         material=config["material"],

@@ -12,7 +12,7 @@ rule sweep_angle_tolerance:
     output:
         table=f"results/sweeps/angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.csv",
     params:
-        code=CODE["studies"],
+        code=CODE["sweep_angle_tolerance"],
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
         point=angle_space_point,
@@ -35,7 +35,7 @@ rule sweep_amplitude:
     output:
         table=f"results/sweeps/amplitude/{AMP_SPACE.wildcard_pattern}.csv",
     params:
-        code=CODE["studies"],
+        code=CODE["sweep_amplitude"],
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
         point=amplitude_space_point,
@@ -61,7 +61,7 @@ rule angle_tolerance_table:
         png=report("results/figures/sweep_angle_tolerance.png", caption="../report/sweep_angle_tolerance.rst", category="Studies"),
         pdf="results/figures/sweep_angle_tolerance.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["sweep_table"],
         study="angle_tolerance",
         half_width_deg=config["calibration"]["angle_half_width_deg"],
         settings=sweep_settings_for_figure(),
@@ -84,7 +84,7 @@ rule amplitude_sweep_table:
         png=report("results/figures/sweep_amplitude.png", caption="../report/sweep_amplitude.rst", category="Studies"),
         pdf="results/figures/sweep_amplitude.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["sweep_table"],
         study="amplitude",
         half_width_deg=config["calibration"]["angle_half_width_deg"],
         settings=sweep_settings_for_figure(),
@@ -109,7 +109,7 @@ rule calibration:
         png=report("results/figures/calibration.png", caption="../report/calibration.rst", category="Studies"),
         pdf="results/figures/calibration.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["calibration"],
         physics=studies_physics(),
         calibration=config["calibration"],
     log:
@@ -133,7 +133,7 @@ rule claims:
     output:
         table=report("results/tables/claims.csv", caption="../report/claims.rst", category="Studies"),
     params:
-        code=CODE["studies"],
+        code=CODE["claims"],
         physics=studies_physics(),
         claims=config["claims"],
         damping_tau_s=config["damping_tau_s"],

@@ -11,11 +11,11 @@ rule sensitivities:
     output:
         table="results/tables/sensitivities_{chain}.csv",
     params:
-        code=CODE["analysis"],
-        material=config["material"],
-        precompression_N=config["precompression_N"],
-        boundary=config["boundary"],
-        eccentricity=config["contact_law"]["eccentricity"],
+        code=CODE["sensitivities"],
+        material=chain_setting("material"),
+        precompression_N=chain_setting("precompression_N"),
+        boundary=chain_setting("boundary"),
+        eccentricity=chain_setting("eccentricity"),
         wsl=config["wsl"],
         bo_scene=sensitivity_bo_scene,
     log:
@@ -39,7 +39,7 @@ rule tolerance_budget:
                    category="Studies"),
         pdf="results/figures/tolerance_budget_{scene}.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["tolerance_budget"],
         scene=scene_params,
         eccentricity=config["contact_law"]["eccentricity"],
         settings=budget_settings,

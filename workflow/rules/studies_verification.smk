@@ -16,7 +16,7 @@ rule work_precision:
         png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
         pdf="results/figures/work_precision.pdf",
     params:
-        code=CODE["plotting"],
+        code=CODE["work_precision"],
         wp=numerics_wp_params,
         scene=verification_scene("work_precision"),
         eccentricity=config["contact_law"]["eccentricity"],
@@ -37,7 +37,7 @@ rule stability:
     output:
         table="results/tables/stability.csv",
     params:
-        code=CODE["studies"],
+        code=CODE["stability"],
         stability=numerics_stability_params,
         scene=verification_scene("stability"),
         eccentricity=config["contact_law"]["eccentricity"],

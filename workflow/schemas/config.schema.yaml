@@ -72,7 +72,10 @@ properties:
   chains:
     type: object
     minProperties: 1
-    description: Named chains; N = len(angles_deg) + 1 particles.
+    description: >
+      Named chains; N = len(angles_deg) + 1 particles. A chain may set its own material,
+      precompression_N and boundary (merged over the global ones, pipeline.resolve.chain_settings);
+      its tables and its scenes use them.
     additionalProperties:
       type: object
       additionalProperties: false
@@ -88,6 +91,20 @@ properties:
           minimum: 3
           description: Optional check; must equal len(angles_deg) + 1.
         description: {type: string}
+        material:
+          $ref: material_override.schema.yaml
+        precompression_N:
+          type: number
+          exclusiveMinimum: 0
+          description: The chain's own static compression F0 in N (default the global precompression_N); its scenes inherit it.
+        boundary:
+          type: object
+          additionalProperties: false
+          minProperties: 1
+          description: The chain's own end springs (any of the keys of the global boundary, merged over it); its scenes inherit them.
+          properties:
+            k_actuator_N_per_m: {type: number, exclusiveMinimum: 0, description: "k_a of this chain, N/m."}
+            k_wall_N_per_m: {type: number, exclusiveMinimum: 0, description: "k_e of this chain, N/m."}
   scenes:
     type: object
     minProperties: 1

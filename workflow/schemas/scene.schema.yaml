@@ -50,7 +50,9 @@ properties:
       contact: {enum: [hertz, linear], default: hertz}
       damping: {type: boolean, default: true}
   damping_tau_s: {type: number, exclusiveMinimum: 0, description: "Override of the global damping_tau_s."}
-  precompression_N: {type: number, exclusiveMinimum: 0, description: "Override of the global F0."}
+  material:
+    $ref: material_override.schema.yaml
+  precompression_N: {type: number, exclusiveMinimum: 0, description: "Override of the chain's F0 (the chain's own, else the global one)."}
   boundary: {type: object, additionalProperties: false, properties: {k_actuator_N_per_m: {type: number, exclusiveMinimum: 0}, k_wall_N_per_m: {type: number, exclusiveMinimum: 0}}}
   solver: {type: object, description: "Overrides of the global solver settings; keys, types, ranges and method names are checked against solver.schema.yaml (granular_wsl.pipeline.config)."}
   psd: {type: object, description: "Overrides of the global psd settings."}

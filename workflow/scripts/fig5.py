@@ -1,6 +1,9 @@
 """Rule fig5: tailored Bloch oscillations (granular_wsl.plotting.fig5): PSD maps of the designs
-under the chirp with the band edges, |v| space-time maps under the GMSP at f_c."""
+under the chirp with the band edges, |v| space-time maps under the GMSP at f_c with each pulse
+scene's BO row (results/bloch/<scene>.csv)."""
 from pathlib import Path
+
+import pandas as pd
 
 from granular_wsl import plotting
 from granular_wsl.pipeline.io import read_csv, read_psd, read_simulation
@@ -9,10 +12,10 @@ from granular_wsl.pipeline.provenance import provenance
 
 log = script_logger(snakemake)
 p, inp = snakemake.params, snakemake.input
+bloch = pd.concat([read_csv(f) for f in inp.bloch], ignore_index=True).set_index("scene")
 data = ([read_csv(f) for f in inp.chains], [Path(f).stem for f in inp.chains], [read_csv(f) for f in inp.band_edges],
-        [read_psd(f)[0] for f in inp.psd], [read_simulation(f)[0] for f in inp.sims],
-        read_csv(inp.bloch).set_index("scene"), list(p.pulse_scenes), tuple(p.f_range_hz), float(p.psd_decades),
-        p.t_max_s)
+        [read_psd(f)[0] for f in inp.psd], [read_simulation(f)[0] for f in inp.sims], bloch, list(p.pulse_scenes),
+        tuple(p.f_range_hz), float(p.psd_decades), p.t_max_s)
 out = snakemake.output
 for raw, paths in ((False, [out.png, out.pdf]), (True, [out.png_raw, out.pdf_raw])):
     plotting.save(plotting.fig5(*data, raw=raw), paths, provenance(p.provenance),

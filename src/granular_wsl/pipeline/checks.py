@@ -9,12 +9,12 @@ from typing import Any, Mapping
 
 from ..analysis.wsl import WSLCriteria, pick_wsl_from_modes
 from ..integrate.methods import FIXED_STEP_METHODS
-from ..physics.chain import build_chain, chain_from_table, local_band_edges
+from ..physics.chain import build_chain, local_band_edges
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
 from ..studies.design import DesignSpec, design_chain
 from ..studies.design_fit import design_problems, fit_source, resolve_design
-from .resolve import resolve_scene, verification_scene_name
+from .resolve import chain_settings, resolve_scene, verification_scene_name
 
 WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
 
@@ -50,23 +50,23 @@ def name_problems(config: Mapping[str, Any]) -> list[str]:
 
 def _wsl_labels(config: Mapping[str, Any], sname: str, cache: dict[Any, list[str]]) -> list[str]:
     """WSL labels among the eigenmodes of scene ``sname``'s chain, as rules chain (or
-    design_chain) and wsl_eigen find them: the chain's angles and beta at the global F0 and
-    boundary, then the scene's F0 and boundary (``scene.chain_for_scene``). A designed chain is
-    built from its design (closed-form inverse of Eq. 2/6, milliseconds)."""
+    design_chain) and wsl_eigen find them: the chain's angles (a designed chain's from its design,
+    closed-form inverse of Eq. 2/6 at the chain's settings, milliseconds) with the scene's
+    material, F0 and boundary (``scene.chain_for_scene``)."""
     sc = resolve_scene(config, sname)
     name = sc["chain"]
-    key = (name, repr(sc["precompression_N"]), repr(sorted(sc["boundary"].items())), repr(sorted(sc["wsl"].items())))
+    key = (name, repr(sc["material"]), repr(sc["precompression_N"]), repr(sorted(sc["boundary"].items())),
+           repr(sorted(sc["wsl"].items())))
     if key not in cache:
-        mat = Material.from_config(config["material"])
-        f0, bnd, ecc = float(config["precompression_N"]), Boundary.from_config(config["boundary"]), \
-            config["contact_law"]["eccentricity"]
+        own = chain_settings(config, name)
         if name in (config.get("chains") or {}):
-            base = build_chain(name, config["chains"][name]["angles_deg"], mat, f0, bnd, ecc)
+            angles = config["chains"][name]["angles_deg"]
         else:
             spec = DesignSpec.from_config(name, resolve_design(config["designs"], name))
-            base = design_chain(spec, mat, f0, bnd, ecc)
-        chain = chain_from_table(name, base.angles_deg, base.beta, mat.mass, float(sc["precompression_N"]),
-                                 Boundary.from_config(sc["boundary"]))
+            angles = design_chain(spec, Material.from_config(own["material"]), float(own["precompression_N"]),
+                                  Boundary.from_config(own["boundary"]), own["eccentricity"]).angles_deg
+        chain = build_chain(name, angles, Material.from_config(sc["material"]), float(sc["precompression_N"]),
+                            Boundary.from_config(sc["boundary"]), sc["eccentricity"])
         peaks = pick_wsl_from_modes(eigenmodes(chain), local_band_edges(chain), WSLCriteria(**sc["wsl"]))
         cache[key] = [p.label for p in peaks]
     return cache[key]
@@ -200,7 +200,8 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
 
 #: requested paths that name a scene or a chain (see docs/ARCHITECTURE.md, Outputs)
 _SCENE_TARGET = re.compile(r"^(?:\./)?results/(?:sims/full_model|sims|psd|spacetime|experiment)/(?P<n>[^/]+)\.h5$"
-                           r"|^(?:\./)?results/wsl/(?:psd|eigen)_(?P<m>[^/]+)\.csv$")
+                           r"|^(?:\./)?results/(?:wsl/psd_|wsl/eigen_|eigenmodes/|bloch/|model_error/)(?P<m>[^/]+)\.csv$"
+                           r"|^(?:\./)?results/scenes/(?P<d>[^/]+)\.done$")
 
 
 _CHAIN_TARGET = re.compile(r"^(?:\./)?results/(?:chains/|tables/band_edges_|tables/eigenmodes_)(?P<n>[^/]+)\.csv$")
@@ -214,8 +215,8 @@ def unknown_target_problems(targets: list[str], config: Mapping[str, Any]) -> li
     chains = sorted(chain_names(config))
     for t in targets:
         m = _SCENE_TARGET.match(t)
-        if m and (m["n"] or m["m"]) not in scenes:
-            problems.append(f"target {t}: unknown scene {m['n'] or m['m']!r}. Known scenes: {scenes}. "
+        if m and (m["n"] or m["m"] or m["d"]) not in scenes:
+            problems.append(f"target {t}: unknown scene {m['n'] or m['m'] or m['d']!r}. Known scenes: {scenes}. "
                             "Fix: request one of them or define the scene under 'scenes:'.")
         m = _CHAIN_TARGET.match(t)
         if m and m["n"] not in chains:

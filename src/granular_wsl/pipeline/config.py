@@ -13,8 +13,10 @@ from pathlib import Path
 from typing import Any, Mapping, MutableMapping
 
 import jsonschema
+import pandas as pd
 import yaml
 
+from ..studies.problem import Problem
 from .checks import semantic_problems, unknown_target_problems
 from .resolve import (
     ConfigError,
@@ -23,6 +25,7 @@ from .resolve import (
     resolve_scene,
     verification_scene_name,
 )
+from .scene import verification_problem
 
 # ------------------------------------------------------------------------------ YAML syntax
 # libyaml's safe loader when PyYAML was built with it (the same grammar as yaml.SafeLoader, ~10x faster)
@@ -288,6 +291,22 @@ def merge_files(files: list[str | Path], base: str | Path = "config.yaml") -> tu
     return merged, notes
 
 
+def problem_from_config(config_file: str | Path, scene_name: str = "chirp") -> Problem:
+    """The verification problem of ``scene_name`` straight from a config file (validated against
+    ``workflow/schemas/`` beside it, defaults filled): for benchmarks and tests, which then run on
+    exactly the chain, material and drive the pipeline would use. The scene's chain must be one of
+    the config's ``chains`` (a designed chain needs the pipeline's design step)."""
+    config_file = Path(config_file)
+    cfg = check_files([], base=config_file)
+    sc = resolve_scene(cfg, scene_name)
+    chains = cfg.get("chains") or {}
+    if sc["chain"] not in chains:
+        raise ConfigError(f"{config_file}: scene {scene_name!r} runs on {sc['chain']!r}, which is not under 'chains:' "
+                          "(a designed chain). Fix: name a scene on a configured chain.")
+    table = pd.DataFrame({"angle_deg": [float(a) for a in chains[sc["chain"]]["angles_deg"]]})
+    return verification_problem(sc, table, cfg["contact_law"]["eccentricity"])
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m granular_wsl.pipeline.config [--base config.yaml] [OVERLAY.yaml ...]``: exit 0 and say so
     when the merged configuration is valid, else print every problem and exit 1."""
@@ -311,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 __all__ = ["ConfigError", "check_files", "check_yaml_file", "is_simplified", "load_schema", "merge_files",
-           "resolve_scene", "semantic_problems", "unknown_target_problems", "validate_config",
+           "problem_from_config", "resolve_scene", "semantic_problems", "unknown_target_problems", "validate_config",
            "verification_scene_name"]
 
 

@@ -3,6 +3,14 @@
 Writers go to a temporary file in the target folder and ``os.replace`` it into place, so an
 interrupted job never leaves a half-written file under the final name. HDF5 files carry a
 ``complete = 1`` attribute written last; readers refuse files without it.
+
+CSV tables say what made them in ``#`` lines above the header (:data:`PROVENANCE_KEYS`, one
+``# key: <JSON>`` line each): the package version, the rule and its wildcards, the hash of the
+job's parameters, its code fingerprint and the material, F0 and boundary of every chain or scene
+among its parameters. A workflow job sets them once (``pipeline.logs.script_logger`` calls
+:func:`set_table_provenance`); every table it writes carries them. Read a table with
+:func:`read_csv` or ``pandas.read_csv(path, comment="#")``, its provenance with
+:func:`read_provenance`.
 """
 from __future__ import annotations
 
@@ -124,13 +132,63 @@ def read_psd(path: str | os.PathLike[str]) -> tuple[PSD, dict[str, Any]]:
     return psd, attrs
 
 
-def write_csv(path: str | os.PathLike[str], table: pd.DataFrame | Mapping[str, Any]) -> None:
-    """Tidy CSV, written atomically, floats with 12 significant digits (stable across runs)."""
+#: the provenance lines of a table, in order (see the module docstring)
+PROVENANCE_KEYS = ("package_version", "rule", "wildcards", "config_hash", "code_fingerprint", "physics")
+_TITLE = "# granular-wsl table; '#' lines: what made it (read the table with pandas.read_csv(path, comment='#'))"
+_TABLE_PROVENANCE: dict[str, Any] | None = None
+
+
+def set_table_provenance(provenance: Mapping[str, Any] | None) -> None:
+    """What every table this process writes with :func:`write_csv` records (None: nothing)."""
+    global _TABLE_PROVENANCE
+    _TABLE_PROVENANCE = None if provenance is None else dict(provenance)
+
+
+def _provenance_lines(provenance: Mapping[str, Any]) -> str:
+    unknown = sorted(set(provenance) - set(PROVENANCE_KEYS))
+    if unknown:
+        raise ValueError(f"table provenance: unknown keys {unknown}; known: {PROVENANCE_KEYS}")
+    lines = [_TITLE] + [f"# {k}: {json.dumps(provenance[k], sort_keys=True, default=str)}"
+                        for k in PROVENANCE_KEYS if provenance.get(k) not in (None, {}, [])]
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: str | os.PathLike[str], table: pd.DataFrame | Mapping[str, Any],
+              provenance: Mapping[str, Any] | None = None) -> None:
+    """Tidy CSV, written atomically, floats with 12 significant digits (stable across runs), below
+    the ``#`` lines of ``provenance`` (default: what :func:`set_table_provenance` set, if anything)."""
     df = table if isinstance(table, pd.DataFrame) else pd.DataFrame(table)
+    prov = _TABLE_PROVENANCE if provenance is None else provenance
     with atomic_path(path) as tmp:
-        df.to_csv(tmp, index=False, float_format="%.12g", lineterminator="\n")
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            if prov:
+                f.write(_provenance_lines(prov))
+            df.to_csv(f, index=False, float_format="%.12g", lineterminator="\n")
 
 
 def read_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """Read a result table or a ``data_ref`` table ('#' lines are the citation header)."""
+    """Read a result table or a ``data_ref`` table ('#' lines: provenance or citation header)."""
     return pd.read_csv(path, comment="#", low_memory=False)  # one dtype per column, read whole
+
+
+def read_provenance(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The provenance lines of a table written by :func:`write_csv` ({} if it has none)."""
+    out: dict[str, Any] = {}
+    with open(path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            key, sep, value = line[1:].strip().partition(": ")
+            if sep and key in PROVENANCE_KEYS:
+                out[key] = json.loads(value)
+    return out
+
+
+def gather_csv(paths: Sequence[str | os.PathLike[str]]) -> pd.DataFrame:
+    """The rows of several tables, one after another, as the text they were written with (every
+    cell a string, empty where a table lacks a column; columns in order of first appearance): a
+    table gathered from per-scene tables and written with :func:`write_csv` has exactly their rows."""
+    frames = [pd.read_csv(p, comment="#", dtype=str, keep_default_na=False) for p in paths]
+    if not frames:
+        return pd.DataFrame()
+    return pd.concat(frames, ignore_index=True, sort=False).fillna("")

@@ -2,24 +2,27 @@
 studies layers."""
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
 
 from ..integrate import Solver
-from ..physics.chain import Chain, chain_from_table
+from ..physics.chain import Chain, build_chain, chain_from_table
 from ..physics.excitation import Chirp, Excitation, GaussianPulse, with_amplitude
 from ..physics.motion import Model, linear_wall_force_per_metre
 from ..physics.params import Boundary, Material
 from ..studies.problem import Problem
-from .config import ConfigError, check_files, resolve_scene
 
 
 def chain_for_scene(scene: Mapping[str, Any], chain_table: pd.DataFrame) -> Chain:
-    """The scene's chain from its table (angles, beta), with the scene's F0 and boundary."""
+    """The scene's chain from its table (angles, beta), with the scene's material, F0 and boundary.
+    A scene whose material is not its chain's (``chain_material``, ``pipeline.resolve``) gets beta
+    from Eq. (2) at its own material, not the table's."""
     mat = Material.from_config(scene["material"])
+    if scene.get("chain_material", scene["material"]) != scene["material"]:
+        return build_chain(scene["chain"], chain_table["angle_deg"].to_numpy(), mat, float(scene["precompression_N"]),
+                           Boundary.from_config(scene["boundary"]), scene["eccentricity"])
     return chain_from_table(scene["chain"], chain_table["angle_deg"].to_numpy(),
                             chain_table["beta"].to_numpy(), mat.mass, float(scene["precompression_N"]),
                             Boundary.from_config(scene["boundary"]))
@@ -84,19 +87,3 @@ def verification_problem(scene: Mapping[str, Any], chain_table: pd.DataFrame, ec
                    eccentricity=eccentricity, model=model_for_scene(scene), shape=excitation_shape(scene, wsl_freqs),
                    max_force_N=None if "max_force_N" not in amp else float(amp["max_force_N"]),
                    displacement_m=None if "displacement_m" not in amp else float(amp["displacement_m"]))
-
-
-def problem_from_config(config_file: str | Path, scene_name: str = "chirp") -> Problem:
-    """The verification problem of ``scene_name`` straight from a config file (validated against
-    ``workflow/schemas/`` beside it, defaults filled): for benchmarks and tests, which then run on
-    exactly the chain, material and drive the pipeline would use. The scene's chain must be one of
-    the config's ``chains`` (a designed chain needs the pipeline's design step)."""
-    config_file = Path(config_file)
-    cfg = check_files([], base=config_file)
-    sc = resolve_scene(cfg, scene_name)
-    chains = cfg.get("chains") or {}
-    if sc["chain"] not in chains:
-        raise ConfigError(f"{config_file}: scene {scene_name!r} runs on {sc['chain']!r}, which is not under 'chains:' "
-                          "(a designed chain). Fix: name a scene on a configured chain.")
-    table = pd.DataFrame({"angle_deg": [float(a) for a in chains[sc["chain"]]["angles_deg"]]})
-    return verification_problem(sc, table, cfg["contact_law"]["eccentricity"])

@@ -101,11 +101,11 @@ def test_designed_chain_through_snakemake(tmp_path) -> None:
                           "results/tables/bloch_oscillations.csv"], cwd=tmp_path,
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
-    t = pd.read_csv(tmp_path / "results/tables/bloch_oscillations.csv").set_index("scene")
+    t = pd.read_csv(tmp_path / "results/tables/bloch_oscillations.csv", comment="#").set_index("scene")
     assert list(t.index) == ["bo", "bo_r"]
     assert t.loc["bo_r", "angle_resolution_deg"] == 2.5 and np.isnan(t.loc["bo", "angle_resolution_deg"])
     assert (t["paper_bo_period_s"] == 2.43e-3).all()
-    ch = pd.read_csv(tmp_path / "results/chains/tilt_r.csv")
+    ch = pd.read_csv(tmp_path / "results/chains/tilt_r.csv", comment="#")
     assert len(ch) == 8 and np.allclose(ch["angle_deg"] / 2.5, np.round(ch["angle_deg"] / 2.5))
     # the simulated (Hertz) period agrees with 1/Delta f of the linear modes
     assert abs(t.loc["bo", "bo_period_s"] - t.loc["bo", "bo_period_eigen_s"]) < 2 * t.loc["bo", "bo_period_uncertainty_s"]

@@ -230,10 +230,10 @@ def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-3000:]
     files = result_files(wd)
     assert not [f for f in files if f.startswith("results/experiment/recordings")], files  # no synthetic LDV ran
-    exp = pd.read_csv(wd / "results/experiment/wsl_tiny_chirp.csv")
+    exp = pd.read_csv(wd / "results/experiment/wsl_tiny_chirp.csv", comment="#")
     assert list(exp["label"]) == ["WSL1"] and exp.loc[0, "peak_particles"] == "3;4"
     assert exp.loc[0, "freq_hz"] == pytest.approx(f0, abs=10.0)  # 10 Hz = one bin of the 0.1 s record
-    table = pd.read_csv(wd / "results/tables/experiment_vs_simulation.csv")
+    table = pd.read_csv(wd / "results/tables/experiment_vs_simulation.csv", comment="#")
     assert set(table["exp_source"]) == {"real"}
     assert {"label", "sim_freq_hz", "exp_freq_hz", "rel_error", "paper_sim_freq_hz"} <= set(table.columns)
 

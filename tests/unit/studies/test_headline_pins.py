@@ -20,7 +20,7 @@ from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
 from granular_wsl.pipeline.io import read_csv
-from granular_wsl.pipeline.scene import problem_from_config
+from granular_wsl.pipeline.config import problem_from_config
 from granular_wsl.studies.design import evaluate_design
 
 
