@@ -6,7 +6,7 @@
 (b) After a real run of small scenes on three small chains (a quartz pair and a steel one), each
     edit of a table of (edit, expected jobs) plans exactly the jobs that depend on it: an angle of
     one chain, one scene's drive, its PSD settings, a new product, an overlay switch, and edits of
-    the package's code (``pipeline.provenance``: a job's code fingerprint covers its script's import
+    the package's code (``pipeline.closure``: a job's code fingerprint covers its script's import
     closure), in a private copy of the package so that the edits touch nothing real.
 (c) The fingerprint's import closure, the tables' provenance lines and the per-chain and per-scene
     material, F0 and boundary, at unit level and on the run of (b).
@@ -31,7 +31,7 @@ from wfcopy import ROOT, SNAKEMAKE, tiny_config, workflow_copy
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.pipeline import provenance as pv
+from granular_wsl.pipeline import closure as cl
 from granular_wsl.pipeline.io import gather_csv, read_csv, read_provenance, write_csv
 from granular_wsl.pipeline.resolve import chain_settings, resolve_scene
 from granular_wsl.pipeline.scene import chain_for_scene
@@ -349,9 +349,9 @@ def _package(root: Path, files: dict[str, str]) -> Path:
 
 
 def _closure(pkg: Path, script: str) -> list[str]:
-    graph = pv.import_graph(pkg)
-    own = pv._parse(script.encode(), "__script__", False, pkg.name)
-    return pv.import_closure(own.imports, graph, [own])
+    graph = cl.import_graph(pkg)
+    own = cl._parse(script.encode(), "__script__", False, pkg.name)
+    return cl.import_closure(own.imports, graph, [own])
 
 
 def test_the_closure_follows_imports_and_lazy_registries(tmp_path):
@@ -387,42 +387,42 @@ def test_fingerprints_follow_the_code_not_its_comments(tmp_path):
     pkg = tmp_path / "granular_wsl"
     shutil.copytree(PACKAGE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
     scripts = ROOT / "workflow" / "scripts"
-    before = pv.script_fingerprints(scripts, pkg)
+    before = cl.script_fingerprints(scripts, pkg)
     assert set(before) == {p.stem for p in scripts.glob("*.py")} and all(len(v) == 16 for v in before.values())
-    assert pv.script_fingerprints(scripts, pkg) == before  # stable, and the second start reads the cache
+    assert cl.script_fingerprints(scripts, pkg) == before  # stable, and the second start reads the cache
     for f in pkg.rglob("*.py"):  # comments and a reformatted line are not code
         f.write_text("# a comment\n" + f.read_text().replace("from __future__ import annotations",
                                                              "from __future__ import (annotations)"))
-    assert pv.script_fingerprints(scripts, pkg) == before
+    assert cl.script_fingerprints(scripts, pkg) == before
     tol = pkg / "studies" / "tolerance.py"
     tol.write_text(tol.read_text() + "\nEDITED = 1\n")
-    after = pv.script_fingerprints(scripts, pkg)
+    after = cl.script_fingerprints(scripts, pkg)
     assert {s for s in before if before[s] != after[s]} == {"tolerance_budget"}
     io = pkg / "pipeline" / "io.py"  # every script writes through pipeline.io
     io.write_text(io.read_text() + "\nEDITED = 1\n")
-    assert all(v != after[s] for s, v in pv.script_fingerprints(scripts, pkg).items())
+    assert all(v != after[s] for s, v in cl.script_fingerprints(scripts, pkg).items())
 
 
 @pytest.mark.slow
 def test_the_closure_covers_what_a_script_loads(tmp_path):
     # an independent route: the package modules a fresh interpreter holds after a script's imports
-    graph = pv.import_graph()
+    graph = cl.import_graph()
     for script in sorted((ROOT / "workflow" / "scripts").glob("*.py")):
         head = "\n".join(ast.unparse(n) for n in ast.parse(script.read_text()).body
                          if isinstance(n, (ast.Import, ast.ImportFrom)))
         code = head + "\nimport sys\nprint('\\n'.join(m for m in sys.modules if m.startswith('granular_wsl')))"
         loaded = set(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                                     cwd=tmp_path).stdout.split())
-        own = pv._parse(script.read_bytes(), "__script__", False)
-        closure = set(pv.import_closure(own.imports, graph, [own]))
+        own = cl._parse(script.read_bytes(), "__script__", False)
+        closure = set(cl.import_closure(own.imports, graph, [own]))
         assert loaded <= closure, f"{script.name}: loads {sorted(loaded - closure)} outside its closure"
 
 
 def test_every_job_that_integrates_runs_the_kernels_of_the_warm_up():
     # compile_kernels' fingerprint is the front door's closure; each job that takes its tables must
     # run all of it, so that the warm-up never reruns without them (workflow/rules/integrate.smk)
-    graph = pv.import_graph()
-    kernels = set(pv.import_closure(["granular_wsl.integrate.ivp"], graph))
+    graph = cl.import_graph()
+    kernels = set(cl.import_closure(["granular_wsl.integrate.ivp"], graph))
     users = set()  # the scripts of the rules with a kernels table among their inputs
     for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
         for block in re.split(r"\nrule ", smk.read_text())[1:]:
@@ -430,8 +430,8 @@ def test_every_job_that_integrates_runs_the_kernels_of_the_warm_up():
                 users.add(re.search(r"scripts/(\w+)\.py", block).group(1))
     assert {"simulate", "sweep_amplitude", "sweep_angle_tolerance", "work_precision", "stability"} <= users
     for script in users:
-        own = pv._parse((ROOT / "workflow" / "scripts" / f"{script}.py").read_bytes(), "__script__", False)
-        missing = kernels - set(pv.import_closure(own.imports, graph, [own]))
+        own = cl._parse((ROOT / "workflow" / "scripts" / f"{script}.py").read_bytes(), "__script__", False)
+        missing = kernels - set(cl.import_closure(own.imports, graph, [own]))
         assert not missing, f"{script}: its closure lacks {sorted(missing)}"
 
 

@@ -291,11 +291,10 @@ def test_robust_design_table(run):
 
 def planned_jobs(dry_run_output: str) -> set[tuple[str, str]]:
     """(rule, wildcards) of each job a ``snakemake -n`` run lists."""
-    jobs = set()
-    for block in re.split(r"\n\s*\n", dry_run_output):
-        m = re.search(r"^(?:local)?rule (\w+):", block, flags=re.M)
-        if m and m.group(1) != "all":
-            w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
+    jobs = set()  # each job's block: its "rule" line and the indented lines below it
+    for m in re.finditer(r"^(?:local)?rule (\w+):\n((?:[ \t]+.*(?:\n|$))*)", dry_run_output, flags=re.M):
+        if m.group(1) != "all":
+            w = re.search(r"^\s+wildcards: (.*)$", m.group(2), flags=re.M)
             jobs.add((m.group(1), w.group(1).strip() if w else ""))
     return jobs
 

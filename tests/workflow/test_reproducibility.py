@@ -240,7 +240,7 @@ def test_code_fingerprint_follows_the_code(tmp_path):
 
 def test_every_rule_reruns_on_a_code_change():
     # each rule with a script passes its script's code fingerprint (its import closure,
-    # pipeline.provenance.script_fingerprints) as its first param: Snakemake's params rerun trigger
+    # pipeline.closure.script_fingerprints) as its first param: Snakemake's params rerun trigger
     import re
     from pathlib import Path
 

@@ -5,7 +5,7 @@ import sys
 
 from granular_wsl.pipeline.config import (ConfigError, is_simplified, merge_files, resolve_scene, unknown_target_problems,
                                           validate_config, verification_scene_name)
-from granular_wsl.pipeline.provenance import modules_fingerprint, script_fingerprints
+from granular_wsl.pipeline.closure import modules_fingerprint, script_fingerprints
 from granular_wsl.pipeline.resolve import chain_settings
 
 # --configfile overlays (Snakemake has merged them already): say which overlay redefines which
