@@ -40,12 +40,15 @@ rule all:
 # One scene's products and nothing else: `snakemake --cores 2 results/scenes/<scene>.done`
 # (the file lists them). Gathered tables and figures come with `all` or their own path.
 rule scene:
+    localrule: True
     input:
         lambda w: scene_products(w.scene),
     output:
         "results/scenes/{scene}.done",
     log:
         "logs/scene/{scene}.log",
+    conda:
+        "workflow/envs/granular-wsl.yaml"
     shell:
         "printf '%s\\n' {input} > {output} 2> {log}"
 
