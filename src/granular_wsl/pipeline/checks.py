@@ -396,7 +396,8 @@ def semantic_problems(config: Mapping[str, Any]) -> list[str]:
 # -------------------------------------------------------------------------- command line targets
 #: requested paths that name a scene or a chain (see docs/ARCHITECTURE.md, Outputs)
 _SCENE_TARGET = re.compile(r"^(?:\./)?results/(?:sims/full_model|sims|psd|spacetime|experiment)/(?P<n>[^/]+)\.h5$"
-                           r"|^(?:\./)?results/wsl/(?:psd|eigen)_(?P<m>[^/]+)\.csv$")
+                           r"|^(?:\./)?results/(?:wsl/psd_|wsl/eigen_|eigenmodes/|bloch/|model_error/)(?P<m>[^/]+)\.csv$"
+                           r"|^(?:\./)?results/scenes/(?P<d>[^/]+)\.done$")
 
 
 _CHAIN_TARGET = re.compile(r"^(?:\./)?results/(?:chains/|tables/band_edges_|tables/eigenmodes_)(?P<n>[^/]+)\.csv$")
@@ -410,8 +411,8 @@ def unknown_target_problems(targets: list[str], config: Mapping[str, Any]) -> li
     chains = sorted(chain_names(config))
     for t in targets:
         m = _SCENE_TARGET.match(t)
-        if m and (m["n"] or m["m"]) not in scenes:
-            problems.append(f"target {t}: unknown scene {m['n'] or m['m']!r}. Known scenes: {scenes}. "
+        if m and (m["n"] or m["m"] or m["d"]) not in scenes:
+            problems.append(f"target {t}: unknown scene {m['n'] or m['m'] or m['d']!r}. Known scenes: {scenes}. "
                             "Fix: request one of them or define the scene under 'scenes:'.")
         m = _CHAIN_TARGET.match(t)
         if m and m["n"] not in chains:

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..integrate import Solver
-from ..physics.chain import Chain, chain_from_table
+from ..physics.chain import Chain, build_chain, chain_from_table
 from ..physics.excitation import Chirp, Excitation, GaussianPulse, with_amplitude
 from ..physics.motion import (
     WEAK_DRIVE_OVERLAP_FRACTION,
@@ -25,8 +25,13 @@ from .io import read_csv
 
 
 def chain_for_scene(scene: Mapping[str, Any], chain_table: pd.DataFrame) -> Chain:
-    """The scene's chain from its table (angles, beta), with the scene's F0 and boundary."""
+    """The scene's chain from its table (angles, beta), with the scene's material, F0 and boundary.
+    A scene whose material is not its chain's (``chain_material``, ``pipeline.resolve``) gets beta
+    from Eq. (2) at its own material, not the table's."""
     mat = Material.from_config(scene["material"])
+    if scene.get("chain_material", scene["material"]) != scene["material"]:
+        return build_chain(scene["chain"], chain_table["angle_deg"].to_numpy(), mat, float(scene["precompression_N"]),
+                           Boundary.from_config(scene["boundary"]), scene["eccentricity"])
     return chain_from_table(scene["chain"], chain_table["angle_deg"].to_numpy(),
                             chain_table["beta"].to_numpy(), mat.mass, float(scene["precompression_N"]),
                             Boundary.from_config(scene["boundary"]))

@@ -36,7 +36,7 @@ from ..physics.params import Boundary, Material
 from ..studies.design import DesignSpec, design_chain
 from ..studies.design_fit import fit_source, resolve_design
 from .provenance import config_hash
-from .resolve import resolve_scene
+from .resolve import chain_settings, resolve_scene
 from .scene import drive_amplitude, excitation_shape, model_for_scene
 
 #: one scene's output may hold at most this fraction of the machine's memory: the simulate job
@@ -103,7 +103,7 @@ def _chain_angles(config: Mapping[str, Any], name: str, material: Material, f0: 
     designs = config.get("designs") or {}
     if name not in designs or fit_source(designs, name):
         return None
-    settings, ecc = resolve_design(designs, name), config["contact_law"]["eccentricity"]
+    settings, ecc = resolve_design(designs, name), chain_settings(config, name)["eccentricity"]
     spec = DesignSpec.from_config(name, settings)
     return _cached("design_angles", [name, settings, sorted(vars(material).items()), f0, vars(boundary), ecc],
                    lambda: [float(a) for a in design_chain(spec, material, f0, boundary, ecc).angles_deg])
@@ -115,21 +115,23 @@ def _physical(config: Mapping[str, Any], sc: Mapping[str, Any]) -> tuple[Materia
 
 
 def chain_validity_problems(config: Mapping[str, Any]) -> list[str]:
-    """Hertz validity of every configured chain at the global material and F0 (its tables are
-    built there), and of the angle-tolerance Monte Carlo's perturbed angles."""
+    """Hertz validity of every configured chain at its own material and F0 (``resolve.chain_settings``:
+    its tables are built there), and of the angle-tolerance Monte Carlo's perturbed angles."""
     out: list[str] = []
-    mat, f0 = Material.from_config(config["material"]), float(config["precompression_N"])
-    ecc = config["contact_law"]["eccentricity"]
     for name, ch in sorted((config.get("chains") or {}).items()):
+        own = chain_settings(config, name)
+        mat, f0, ecc = Material.from_config(own["material"]), float(own["precompression_N"]), own["eccentricity"]
         angles = [float(a) for a in ch["angles_deg"]]
-        out += _cached("hertz", [angles, dict(config["material"]), f0, ecc, f"chains.{name}"],
+        out += _cached("hertz", [angles, dict(own["material"]), f0, ecc, f"chains.{name}"],
                        lambda: hertz_validity_problems(angles, mat, f0, ecc, where=f"chains.{name}"))
     sweeps = config.get("sweeps") or {}
     if sweeps.get("chain") in (config.get("chains") or {}):
         grid = "full" if sweeps.get("full_size") else "default"
         hw = max(sweeps["angle_tolerance"][grid]["half_widths_deg"])
         amin = min(float(a) for a in config["chains"][sweeps["chain"]]["angles_deg"])
-        bound = _cached("min_angle", [dict(config["material"]), f0, ecc],
+        own = chain_settings(config, sweeps["chain"])
+        mat, f0, ecc = Material.from_config(own["material"]), float(own["precompression_N"]), own["eccentricity"]
+        bound = _cached("min_angle", [dict(own["material"]), f0, ecc],
                         lambda: min_valid_angle_deg(mat, f0, ecc))
         if hw < amin and amin - hw < bound:
             out.append(f"sweeps.angle_tolerance.{grid}.half_widths_deg: got {hw!r}; chain {sweeps['chain']!r}'s "
@@ -146,18 +148,19 @@ def scene_validity_problems(config: Mapping[str, Any], sname: str) -> list[str]:
     out = _memory_problems(config, sc)
     if out:  # its linear response would be as long as its record: fix the record first
         return out
-    mat, f0, bnd = _physical(config, sc)
-    angles = _chain_angles(config, sc["chain"], mat, f0, bnd)
+    own = chain_settings(config, sc["chain"])  # a design is built at its chain's settings, then runs at the scene's
+    angles = _chain_angles(config, sc["chain"], Material.from_config(own["material"]), float(own["precompression_N"]),
+                           Boundary.from_config(own["boundary"]))
     if angles is None:  # a fitted design: its chain exists only after rule design_fit
         return out + _sampling_problems(config, sc, None, None)
-    payload = {"scene": sc, "angles": angles, "eccentricity": config["contact_law"]["eccentricity"]}
+    payload = {"scene": sc, "angles": angles}
     return out + _cached("scene", payload, lambda: _scene_physics(config, sc, angles))
 
 
 def _scene_physics(config: Mapping[str, Any], sc: Mapping[str, Any], angles: list[float]) -> list[str]:
     key = f"scenes.{sc['scene']}"
     mat, f0, bnd = _physical(config, sc)
-    ecc = config["contact_law"]["eccentricity"]
+    ecc = sc["eccentricity"]
     out = hertz_validity_problems(angles, mat, f0, ecc, where=f"{key} (chain {sc['chain']!r}, its F0 and material)")
     if out:
         return out
