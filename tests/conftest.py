@@ -3,23 +3,42 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
 
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.pipeline.config import validate_config
+from granular_wsl.pipeline.config import load_schema, validate_config
 from granular_wsl.pipeline.io import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
 
-@pytest.fixture(scope="session")
-def config() -> dict:
+def shipped_config() -> dict:
+    """config.yaml as the pipeline reads it: checked against the schema, defaults filled.
+
+    The semantic checks (``pipeline.checks``) run too, but only a schema error stops here: those
+    checks use the library (WSL labels from the eigenmodes, PSD windows), so a fault in the
+    library would otherwise turn every test that needs the config's numbers into a setup ERROR.
+    The tests of the checks and of the library report such a fault as a failure instead
+    (``tests/unit/pipeline/test_config_trust.py::test_shipped_config_labels_resolve`` validates
+    the whole file)."""
     with open(ROOT / "config.yaml") as f:
         cfg = yaml.safe_load(f)
-    return dict(validate_config(cfg, SCHEMA))
+    try:
+        validate_config(cfg, SCHEMA)  # fills the defaults in place before the semantic checks
+    except Exception:
+        errors = list(jsonschema.Draft202012Validator(load_schema(SCHEMA)).iter_errors(cfg))
+        if errors:
+            raise
+    return dict(cfg)
+
+
+@pytest.fixture(scope="session")
+def config() -> dict:
+    return shipped_config()
 
 
 @pytest.fixture(scope="session")

@@ -52,6 +52,10 @@ def test_periodogram_recovers_known_period() -> None:
     t = np.arange(0, 30e-3, 5e-6)
     x = 12 + 2 * np.cos(2 * np.pi * 437.0 * t + 0.3) * np.exp(-t / 25e-3)
     r = bloch.bo_period_from_centre(t, x, 2e-3)
+    # the padded, refined periodogram peak is off by < 1e-3 of the Rayleigh bin 1/T_w (the side
+    # lobes of the image at -f and of the removed trend; measured 1e-4; see
+    # test_uncertainties.py), i.e. 8e-5 of the period here, 1/500 of the stated uncertainty
+    assert abs(1 / r.period_s - 437.0) < 1e-3 / r.record_s
     assert abs(r.period_s - 1 / 437.0) < r.uncertainty_s
 
 
@@ -61,9 +65,45 @@ def test_bo_period_equals_inverse_spacing_of_dominant_modes(chain) -> None:
     t = np.arange(EXC.end_s, 30e-3, 5e-6)
     u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
     r = bloch.analyse(chain, EXC, t, u, v)
+    # the centre's periodogram peak is the dominant line pulled by its neighbours: the method's
+    # error is the worst-case pull of the next lines of the slow spectrum (|c_i c_j X_ij|, at
+    # any phase) through the Hann kernel, computed from the modes (1.3 % here: lines of 28 %
+    # and 25 % of the dominant one at -1.5 and +2.7 Rayleigh bins); measured 0.50 %
+    bound = _blend_bound_hz(chain, r)
+    assert 0 < bound < 0.5 * (1 / r.period.record_s)  # less than the stated half-bin uncertainty
+    assert abs(1 / r.period.period_s - 1 / r.modal.period_s) <= bound
     assert r.period.period_s == pytest.approx(r.modal.period_s, abs=r.period.uncertainty_s)
     # and the dominant pair is adjacent in frequency: a ladder step, not a double one
     assert r.modal.mode_high - r.modal.mode_low == 1
+
+
+def _blend_bound_hz(chain, r: bloch.BOAnalysis, n_lines: int = 3) -> float:
+    """Largest shift of the Hann periodogram peak of the dominant slow line caused by the next
+    ``n_lines - 1`` lines of the energy-centre spectrum at their worst phases (Hz)."""
+    from granular_wsl.physics.linear import eigenmodes
+
+    modes = eigenmodes(chain)
+    c = r.modal.amplitude
+    n = np.arange(1, chain.n_particles + 1)
+    a = np.triu(np.abs(np.outer(c, c) * (modes.shapes.T @ (n[:, None] * modes.shapes))), 1)
+    top = np.argsort(a.ravel())[::-1][:n_lines]
+    amp = a.ravel()[top] / a.ravel()[top[0]]
+    i, j = np.unravel_index(top, a.shape)
+    rayleigh = 1.0 / r.period.record_s
+    dist = (np.abs(modes.freq_hz[j] - modes.freq_hz[i]) - 1.0 / r.modal.period_s) / rayleigh  # bins
+
+    def kern(nu):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.sinc(nu) / (1.0 - nu**2)
+        return np.where(np.isclose(np.abs(nu), 1.0), 0.5, k)
+
+    nu = np.linspace(-0.5, 0.5, 2001)
+    worst = 0.0
+    phases = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    for ph in np.array(np.meshgrid(*[phases] * (n_lines - 1))).reshape(n_lines - 1, -1).T:
+        s = kern(nu) + sum(a_k * np.exp(1j * p_k) * kern(nu - d_k) for a_k, p_k, d_k in zip(amp[1:], ph, dist[1:]))
+        worst = max(worst, abs(float(nu[np.argmax(np.abs(s))])))
+    return worst * rayleigh
 
 
 @pytest.mark.slow

@@ -30,8 +30,14 @@ def test_psd_peaks_equal_eigenfrequencies_within_resolution(paper_chain, chirp_r
     from_eig = {p.label: p for p in pick_wsl_from_modes(eigenmodes(paper_chain), be)}
     assert {"WSL1", "WSL2", "WSL3"} <= set(from_psd)
     for label in ("WSL1", "WSL2", "WSL3"):
-        # an independent check: a spectral peak of the time-domain solution vs the eigenvalue
-        assert abs(from_psd[label].freq_hz - from_eig[label].freq_hz) <= psd.resolution_hz
+        # an independent check: a spectral peak of the time-domain solution vs the eigenvalue.
+        # The refined peak of an isolated ringing line is off by < 0.016 bin (the log-parabola
+        # bias of the Hann window, test_uncertainties.py); the damping moves the line by
+        # 1/(32 pi^2 tau^2 f) ~ 1e-3 Hz and the Hertz nonlinearity at 0.55 N by ~1e-6 relative
+        # (the amplitude sweep); what remains is the chirp's forced response under the line
+        # (measured 0.01-0.05 bin): 0.1 bin bounds the sum, 1/5 of the stated half-bin
+        assert abs(from_psd[label].freq_hz - from_eig[label].freq_hz) <= 0.1 * psd.resolution_hz
+        assert abs(from_psd[label].freq_hz - from_eig[label].freq_hz) <= from_psd[label].freq_uncertainty_hz
         assert from_psd[label].peak_particles == from_eig[label].peak_particles
 
 
@@ -39,7 +45,12 @@ def test_psd_peaks_match_paper(paper_chain, chirp_run, paper_wsl):
     _, psd = chirp_run
     got = {p.label: p for p in pick_wsl_from_psd(psd, local_band_edges(paper_chain))}
     for _, row in paper_wsl[paper_wsl.source == "numerical"].iterrows():
-        assert got[row.label].freq_hz == pytest.approx(row.freq_hz, rel=5e-3)
+        # the paper's four-digit values (+-0.025 %) sit 0.10-0.17 % above our eigenfrequencies
+        # (test_headline_pins: its chirp length and FFT resolution are not given), and the PSD
+        # peaks equal the eigenfrequencies to 0.1 bin (1e-4 relative): so -0.18 % to -0.09 %,
+        # where a 1 % stiffness error (0.5 % in frequency) fails
+        dev = got[row.label].freq_hz / row.freq_hz - 1
+        assert -1.8e-3 < dev < -0.9e-3, (row.label, dev)
         if isinstance(row.peak_particles, str):
             assert got[row.label].peak_particles == parse_particles(row.peak_particles)
 

@@ -107,9 +107,19 @@ def test_budget_rows_and_first_order_sigma(paper):
     b = tolerance_budget(table, ch.angles_deg, targets, 5.0)
     comb = b[b.quantity == "all"]
     assert len(comb) == ch.angles_deg.size
-    for t in targets:  # the combined tolerances meet every target (first order)
-        row = b[b.quantity == t.quantity].iloc[0]
-        assert row.sigma_at_tolerance <= row.target_sigma * (1 + 1e-9)
+    comb_tol = comb.sort_values("contact").tolerance_deg.to_numpy()
+    for t in targets:
+        rows = b[b.quantity == t.quantity].sort_values("contact")
+        row = rows.iloc[0]
+        # the target's sigma is its half-width over the coverage factor (k = 2 by default)
+        assert row.target_sigma == pytest.approx(t.half_width * abs(row.nominal) / 2.0, rel=1e-12)
+        # its own tolerances give exactly that sigma (uniform errors: sigma = t / sqrt 3) ...
+        g = rows.derivative.to_numpy()
+        own = math.sqrt(np.sum(g**2 * rows.tolerance_deg.to_numpy() ** 2) / 3)
+        assert own == pytest.approx(row.target_sigma, rel=1e-9)
+        # ... and the combined ones (the smallest over the targets) at most that, as stated
+        at = math.sqrt(np.sum(g**2 * comb_tol**2) / 3)
+        assert row.sigma_at_tolerance == pytest.approx(at, rel=1e-12) and at <= row.target_sigma * (1 + 1e-9)
     share = b[b.quantity == "WSL1_freq_hz"].set_index("contact").variance_share
     assert share.idxmax() == 2 and share.sum() == pytest.approx(1.0)  # the 5 deg contact
 
