@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import shutil
+
 import jsonschema
 import pytest
 import yaml
@@ -14,6 +16,44 @@ from granular_wsl.pipeline.io import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+
+
+# --- runs shared by the workflow tests (tests/shared_runs.py), started when collection ends -----
+
+@pytest.fixture(scope="session")
+def pipeline_run():
+    """results/ of a pipeline run of every rule and its configuration (tests/shared_runs.py)."""
+    from shared_runs import wait_for_pipeline_run
+
+    return wait_for_pipeline_run()
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Start the runs the selected tests will read (``wfcopy.EARLY``), so that they run while the
+    tests before them run."""
+    if session.config.option.collectonly:
+        return
+    import shared_runs  # noqa: F401 (registers pipeline_run)
+    from wfcopy import EARLY
+
+    for fixture, starter in EARLY.items():
+        items = [item for item in session.items if fixture in getattr(item, "fixturenames", ())]
+        if items:
+            starter(items)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Interrupt runs still going; remove the shared run's copy when every test passed."""
+    import sys
+
+    wf = sys.modules.get("wfcopy")
+    if wf is None:
+        return
+    for run in wf.STARTED:
+        run.stop()
+    if session.testsfailed == 0:
+        for d in wf.TEMP_DIRS:
+            shutil.rmtree(d, ignore_errors=True)
 
 
 def shipped_config() -> dict:

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Sequence
 
 import yaml
+
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -43,6 +47,72 @@ TINY_SCENES: dict[str, Any] = {
 #: Targets of the tiny chirp scene (never the default target: that runs the paper's scenes).
 TINY_TARGETS = ["results/wsl/psd_tiny_chirp.csv", "results/wsl/eigen_tiny_chirp.csv"]
 #: (not results/tables/wsl_peaks.csv: it aggregates every wsl_peaks scene, the paper's too)
+
+
+#: targets that reach every rule of the workflow (tests/workflow/test_every_rule.py)
+TARGETS = [
+    "results/tables/design_search_linear.csv", "results/tables/design_search_quadratic.csv",
+    "results/tables/claims.csv", "results/tables/calibration.csv", "results/tables/model_error.csv",
+    "results/tables/stability.csv", "results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
+    "results/tables/angle_tolerance.csv", "results/tables/amplitude_sweep.csv",
+    "results/tables/bloch_oscillations.csv", "results/tables/wsl_peaks.csv",
+    "results/figures/fig3.png", "results/figures/fig4.png", "results/figures/fig5.png",
+    "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
+    "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
+    "results/benchmarks/work_precision.csv", "results/tables/sensitivities_paper.csv",
+    "results/tables/tolerance_budget_pulse_wsl1.csv", "results/tables/robust_design.csv",
+]
+
+
+def shrunk_config() -> dict:
+    """config.yaml with its studies shrunk (sweep samples, noise levels, design grids,
+    stability and work-precision durations) so that every rule runs in minutes: the
+    configuration of the shared pipeline run when the repository's results are not expected."""
+    from helpers.fig5_fits import FITTED
+
+    with open(ROOT / "config.yaml") as f:
+        cfg = yaml.safe_load(f)
+    wp = cfg["numerics"]["work_precision"]
+    wp.update({"duration_s": 5.0e-4, "long_duration_s": 2.0e-3, "repeats": 3,
+               "fast_rtols": [1.0e-6, 1.0e-8, 1.0e-10], "stiff_rtols": [1.0e-6, 1.0e-8],
+               "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]}})
+    cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
+                                         "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
+    cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})
+    # (the angle-tolerance Monte Carlo keeps its shipped 2 x 250 chains, ~4 s per batch: the SLURM
+    # tests compare their cluster run of it with this run)
+    cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
+    cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
+    cfg["sensitivity"]["budget"]["check_samples"] = 200
+    cfg["sensitivity"]["robust_design"].update({"samples": 30, "screen_top_k": 2, "screen_samples": 10, "bootstrap": 10,
+                                                "refine": {"span_hz": 100.0, "points": 2}})
+    # design grids of a few points around the full searches' winners (tests/helpers/fig5_fits.py),
+    # both graded parities; linear's f_b_end axis reaches down to linear_inband's 17.75 kHz
+    for name, d in cfg["designs"].items():
+        s = d.get("search")
+        if not s:
+            continue
+        won = FITTED[name]
+        for key in ("f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
+            if key in s:
+                s[key] = [won[key] - s[key][2], won[key] + s[key][2], s[key][2]]
+        if name == "linear":
+            s["f_b_end_hz"][0] = FITTED["linear_inband"]["f_b_end_hz"]
+        s["graded_contacts"] = ["even", "odd"]
+        if "soft_angle_deg" in s:
+            s["soft_angle_deg"] = [won["soft_angle_deg"]]
+    return cfg
+
+
+def planned_jobs(dry_run_output: str) -> set[tuple[str, str]]:
+    """(rule, wildcards) of each job a ``snakemake -n`` run lists."""
+    jobs = set()
+    for block in re.split(r"\n\s*\n", dry_run_output):
+        m = re.search(r"^(?:local)?rule (\w+):", block, flags=re.M)
+        if m and m.group(1) != "all":
+            w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
+            jobs.add((m.group(1), w.group(1).strip() if w else ""))
+    return jobs
 
 
 def tiny_config() -> dict[str, Any]:
@@ -80,3 +150,87 @@ def result_files(wd: Path) -> list[str]:
     """Every file under ``wd/results`` (relative paths, sorted)."""
     base = wd / "results"
     return sorted(str(p.relative_to(wd)) for p in base.rglob("*") if p.is_file()) if base.exists() else []
+
+
+class Background:
+    """A command (default: the Snakemake CLI with ``args``) run in ``wd`` that starts before the
+    tests that read it and runs while other tests run (``start``, idempotent), then is waited
+    for (``result``). Output goes to ``wd/.test-run.log`` (a pipe could fill and stall the
+    run). The run is a process group of its own: a time-out or the end of the session
+    interrupts it (SIGINT: Snakemake cancels its cluster jobs and removes incomplete outputs),
+    then kills what is left."""
+
+    def __init__(self, wd: Path, args: Sequence[str], timeout: float, command: Sequence[str] = SNAKEMAKE,
+                 env: dict[str, str] | None = None):
+        self.wd, self.args, self.timeout = wd, [*command, *args], float(timeout)
+        self.env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"} if env is None else env
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.t0 = self.wall_s = 0.0
+        self.log = wd / ".test-run.log"
+
+    def start(self) -> "Background":
+        if self.proc is None:
+            with open(self.log, "wb") as out:
+                self.proc = subprocess.Popen(self.args, cwd=self.wd, env=self.env, stdout=out,
+                                             stderr=subprocess.STDOUT, start_new_session=True)
+            self.t0 = time.monotonic()
+        return self
+
+    def result(self) -> subprocess.CompletedProcess[str]:
+        """Wait for the run (starting it if nobody did); its output is the ``stdout``."""
+        self.start()
+        assert self.proc is not None
+        try:
+            self.proc.wait(timeout=max(1.0, self.timeout - (time.monotonic() - self.t0)))
+        except subprocess.TimeoutExpired:
+            self.stop()
+            raise AssertionError(f"{' '.join(self.args)} in {self.wd} ran past {self.timeout:.0f} s; "
+                                 f"its output: {self.log}\n{self.log.read_text(errors='replace')[-3000:]}") from None
+        self.wall_s = self.wall_s or time.monotonic() - self.t0
+        return subprocess.CompletedProcess(self.proc.args, self.proc.returncode, self.log.read_text(errors="replace"), "")
+
+    def stop(self) -> None:
+        """Interrupt a run still going (SIGINT to its group, 120 s grace, then SIGKILL)."""
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        try:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            self.proc.wait(timeout=120)
+        except (subprocess.TimeoutExpired, ProcessLookupError):
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.proc.wait()
+
+
+#: starters of runs to begin when collection ends, by the fixture name that needs them: tests
+#: register them at import (``start_early``), tests/conftest.py calls those whose fixture a
+#: selected test uses (pytest_collection_finish), with those tests, so only what will be read runs
+EARLY: dict[str, Callable[[list[Any]], object]] = {}
+#: every Background started, stopped at the end of the session if still running
+STARTED: list[Background] = []
+#: scratch directories of the early runs, removed at the end of a session in which every test passed
+TEMP_DIRS: list[Path] = []
+
+
+def scratch(prefix: str) -> Path:
+    """A new scratch directory for an early run (pytest's tmp_path does not exist yet)."""
+    import tempfile
+
+    d = Path(tempfile.mkdtemp(prefix=prefix))
+    TEMP_DIRS.append(d)
+    return d
+
+
+def start_early(fixture: str, starter: Callable[[], object] | Callable[[list[Any]], object],
+                with_items: bool = False) -> None:
+    """Run ``starter`` when collection ends if a selected test uses ``fixture`` (``with_items``:
+    it is given those tests, e.g. to start only their parameters' runs)."""
+    EARLY[fixture] = starter if with_items else (lambda _items: starter())  # type: ignore[misc,call-arg]
+
+
+def background(wd: Path, args: Sequence[str], timeout: float, **kw: Any) -> Background:
+    run = Background(wd, args, timeout, **kw)
+    STARTED.append(run)
+    return run

@@ -75,10 +75,11 @@ TaskPlugin=task/none
 MpiDefault=none
 SwitchType=switch/none
 # no accounting daemon; finished jobs stay visible to squeue/scontrol for MinJobAge seconds
+# (an hour: the tests read them after the rest of a CI session)
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 JobCompType=jobcomp/none
-MinJobAge=600
+MinJobAge=3600
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU_Memory

@@ -17,6 +17,7 @@ tests/wfcopy.py), after the YAML blocks of the same page that name a file in the
 """
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 import re
@@ -31,7 +32,7 @@ HERE = Path(__file__).resolve().parent
 for _p in (HERE, HERE.parent):  # wfcopy lives in tests/ (or beside this file)
     if (_p / "wfcopy.py").exists() and str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
-from wfcopy import ROOT, workflow_copy  # noqa: E402
+from wfcopy import ROOT, background, scratch, start_early, workflow_copy  # noqa: E402
 
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 RUN_LANGS = {"bash", "sh", "shell", "python", "py"}
@@ -208,28 +209,48 @@ def test_overlay_block_is_a_valid_config(block, tmp_path):
     assert r.returncode == 0, f"{block.id}: {r.stdout}{r.stderr}"
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("block", params(of_kind("dry")))
-def test_dry_run_block_plans(block, tmp_path):
-    wd = private_copy(tmp_path, block.page)
+def _script(block: Block) -> str:
+    """The bash script a block runs: as written, or for ``run: dry`` every ``snakemake`` line
+    with ``--dry-run --quiet``."""
+    if block.marker != ("run", "dry"):
+        return block.text
+    lines = []
     for line in block.text.splitlines():
         cmd = line.split("#")[0].strip()
-        if not cmd:
-            continue
-        if cmd.startswith("snakemake "):
-            cmd += " --dry-run --quiet"
-        r = subprocess.run(["bash", "-euo", "pipefail", "-c", cmd], cwd=wd, capture_output=True, text=True,
-                           timeout=300, env=run_env())
-        assert r.returncode == 0, f"{block.id}: `{cmd}` failed:\n{r.stdout[-3000:]}{r.stderr[-3000:]}"
+        if cmd:
+            lines.append(cmd + (" --dry-run --quiet" if cmd.startswith("snakemake ") else ""))
+    return "\n".join(lines) + "\n"
+
+
+@functools.lru_cache(maxsize=None)
+def _block_run(block: Block):
+    """The block's script in a private copy, started when collection ends (tests/conftest.py)."""
+    wd = private_copy(scratch("granular-wsl-docs-block-"), block.page)
+    return background(wd, ["bash", "-euo", "pipefail", "-c", _script(block)], BLOCK_TIMEOUT_S, command=(),
+                      env=run_env()).start()
+
+
+start_early("block_run", lambda items: [_block_run(i.callspec.params["block"]) for i in items
+                                        if i.callspec.params.get("block") is not None], with_items=True)
+
+
+@pytest.fixture
+def block_run(block):
+    return _block_run(block)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("block", params(of_kind("dry")))
+def test_dry_run_block_plans(block, block_run):
+    r = block_run.result()
+    assert r.returncode == 0, f"{block.id}: failed:\n{r.stdout[-6000:]}"
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("block", params(of_kind(None, {"bash", "sh", "shell"})))
-def test_shell_block_runs(block, tmp_path):
-    wd = private_copy(tmp_path, block.page)
-    r = subprocess.run(["bash", "-euo", "pipefail", "-c", block.text], cwd=wd, capture_output=True, text=True,
-                       timeout=BLOCK_TIMEOUT_S, env=run_env())
-    assert r.returncode == 0, f"{block.id} failed:\n{r.stdout[-3000:]}{r.stderr[-3000:]}"
+def test_shell_block_runs(block, block_run):
+    r = block_run.result()
+    assert r.returncode == 0, f"{block.id} failed:\n{r.stdout[-6000:]}"
 
 
 @pytest.mark.slow
@@ -303,47 +324,83 @@ def test_every_image_in_the_docs_exists():
 
 
 # --- the quoted numbers are the pipeline's ----------------------------------------------------
+# Each check parses the numbers a page quotes and compares them with the table they come from, at
+# the rounding the page shows: a rerun that moves a result fails here until the page follows.
+# Without results/ they skip; where the results are expected (CI runs the pipeline first,
+# tests/helpers/ci.py) they fail.
 
 TABLES = ROOT / "results" / "tables"
-needs_results = pytest.mark.skipif(not (TABLES / "wsl_peaks.csv").exists()
-                                   or not (TABLES / "bloch_oscillations.csv").exists(),
-                                   reason="needs results/tables/ of a pipeline run: snakemake --cores 2")
+README, INDEX, RESULTS = ROOT / "README.md", ROOT / "docs" / "index.md", ROOT / "docs" / "results.md"
 
 
-def agrees(quoted: str, value: float) -> bool:
-    """``quoted`` is ``value`` rounded to the digits it shows."""
-    decimals = len(quoted.split(".")[1]) if "." in quoted else 0
-    return abs(float(quoted) - value) <= 0.5 * 10.0 ** -decimals * (1 + 1e-9)
+def table(name: str):
+    """A table of results/tables/, or skip (fail where the results are expected)."""
+    import pandas as pd
+    from helpers.ci import results_expected, skip_or_fail
+
+    path = TABLES / name
+    if not path.is_file():
+        skip_or_fail(f"needs results/tables/{name} of a pipeline run: snakemake --cores 2", results_expected(),
+                     "the results are expected here (CI runs snakemake --cores 2 before pytest)")
+    return pd.read_csv(path, comment="#")
+
+
+def agrees(quoted: str, value: float, scale: float = 1.0) -> bool:
+    """``quoted`` (a page's text: '−' minus, '+' sign and thousands separators allowed) is
+    ``value * scale`` rounded to the digits it shows."""
+    q = quoted.replace("−", "-").replace(",", "").replace("+", "")
+    mantissa = q.lower().split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exp = int(q.lower().split("e")[1]) if "e" in q.lower() else 0
+    return abs(float(q) - value * scale) <= 0.5 * 10.0 ** (exp - decimals) * (1 + 1e-9)
+
+
+def find(pattern: str, page: Path, n: int | None = None) -> list:
+    """Every match of ``pattern`` on ``page`` (at least one, or exactly ``n``): a page that stops
+    quoting a number fails here instead of passing unchecked."""
+    found = re.findall(pattern, page.read_text(), flags=re.M)
+    assert found and (n is None or len(found) == n), \
+        f"{page.relative_to(ROOT)} no longer quotes /{pattern}/ as expected ({len(found)} matches)"
+    return found
 
 
 @pytest.mark.needs_results
-@needs_results
 def test_quoted_wsl_frequencies_are_the_pipelines():
-    import pandas as pd
-
-    t = pd.read_csv(TABLES / "wsl_peaks.csv", comment="#")
+    t = table("wsl_peaks.csv")
     t = t[t["scene"] == "chirp"].set_index(["source", "label"])
-    row = re.compile(r"^\| (WSL\d) \| [\d.]+ kHz \| ([\d.]+) Hz \| ([\d.]+) ± ([\d.]+) Hz \|", re.M)
-    checked = 0
-    for page in (ROOT / "README.md", ROOT / "docs" / "index.md", ROOT / "docs" / "results.md"):
-        for label, eig, psd, unc in row.findall(page.read_text()):
+    row = r"^\| (WSL\d) \| [\d.]+ kHz \| ([\d.]+) Hz \| ([\d.]+) ± ([\d.]+) Hz \|"
+    for page in (README, INDEX, RESULTS):
+        found = find(row, page, 3)
+        for label, eig, psd, unc in found:
             assert agrees(eig, t.loc[("eigen", label), "freq_hz"]), (page.name, label, eig)
             assert agrees(psd, t.loc[("psd", label), "freq_hz"]), (page.name, label, psd)
             assert agrees(unc, t.loc[("psd", label), "freq_uncertainty_hz"]), (page.name, label, unc)
-            checked += 1
-    assert checked >= 9  # three WSLs on each of the three pages
+    # results.md: the relative error of the PSD peak and the localisation, ours / the paper's
+    full = r"^\| (WSL\d) \| [\d.]+ kHz \| [\d.]+ Hz \| [\d.]+ ± [\d.]+ Hz \| ([−+\d.]+) % \| \{([\d, ]+)\} / (\{[\d, ]+\}|—) \|"
+    for label, rel, ours, theirs in find(full, RESULTS, 3):
+        psd = t.loc[("psd", label)]
+        assert agrees(rel, psd["rel_error"], 100), (label, rel)
+        assert ours.replace(" ", "").replace(",", ";") == psd["peak_particles"], (label, ours)
+        paper = psd["paper_peak_particles"]
+        assert theirs.strip("{}").replace(" ", "").replace(",", ";") == ("—" if not isinstance(paper, str) else paper)
+    # the prose: PSD and eigenmodes agree to X Hz; both are A-B % below the paper
+    labels = ["WSL1", "WSL2", "WSL3"]
+    gap = max(abs(t.loc[("psd", w), "freq_hz"] - t.loc[("eigen", w), "freq_hz"]) for w in labels)
+    below = [-t.loc[(s, w), "rel_error"] for s in ("eigen", "psd") for w in labels]
+    for page in (README, RESULTS):
+        (hz,) = find(r"agree to ([\d.]+) Hz", page, 1)
+        assert agrees(hz, gap), (page.name, hz, gap)
+        ((lo, hi),) = find(r"([\d.]+)[-–]([\d.]+) % below the paper", page, 1)
+        assert agrees(lo, min(below), 100) and agrees(hi, max(below), 100), (page.name, lo, hi, below)
 
 
 @pytest.mark.needs_results
-@needs_results
 def test_quoted_bloch_periods_are_the_pipelines():
-    import pandas as pd
-
-    t = pd.read_csv(TABLES / "bloch_oscillations.csv", comment="#").set_index("scene")
+    t = table("bloch_oscillations.csv").set_index("scene")
     ms = lambda scene, col: 1e3 * float(t.loc[scene, col])  # noqa: E731
     # the Fig. 5 table on the results page: one row per bloch scene
-    row = re.compile(r"^\| (bo_\w+) \| [^|]+ \| (\d+)–(\d+) / \d+–\d+ \| ([\d.]+) ± ([\d.]+) ms \| ([\d.]+) ms \|", re.M)
-    rows = row.findall((ROOT / "docs" / "results.md").read_text())
+    row = r"^\| (bo_\w+) \| [^|]+ \| (\d+)–(\d+) / \d+–\d+ \| ([\d.]+) ± ([\d.]+) ms \| ([\d.]+) ms \|"
+    rows = find(row, RESULTS)
     assert len(rows) == len(t), f"results.md lists {len(rows)} bloch scenes, the table has {len(t)}"
     for scene, first, last, period, unc, eig in rows:
         assert (int(first), int(last)) == (t.loc[scene, "loc_first_particle"], t.loc[scene, "loc_last_particle"]), scene
@@ -351,10 +408,8 @@ def test_quoted_bloch_periods_are_the_pipelines():
         assert agrees(unc, ms(scene, "bo_period_uncertainty_s")), (scene, unc)
         assert agrees(eig, ms(scene, "bo_period_eigen_s")), (scene, eig)
     # the headline pairs on README and the home page: linear first, then quadratic
-    pair = re.compile(r"([\d.]+) ± ([\d.]+) ms")
-    for page in (ROOT / "README.md", ROOT / "docs" / "index.md"):
-        found = pair.findall(page.read_text())
-        assert len(found) == 2, (page.name, found)
+    for page in (README, INDEX):
+        found = find(r"([\d.]+) ± ([\d.]+) ms", page, 2)
         for (period, unc), scene in zip(found, ("bo_linear", "bo_quadratic")):
             assert agrees(period, ms(scene, "bo_period_s")) and agrees(unc, ms(scene, "bo_period_uncertainty_s")), \
                 (page.name, scene, period, unc)
@@ -370,23 +425,151 @@ def _figures_missing() -> list[str]:
 
 
 @pytest.mark.needs_results
-@pytest.mark.skipif(bool(_figures_missing()), reason="needs results/figures/ of a full pipeline run: snakemake --cores 2")
 def test_figure_copies_are_current():
+    from helpers.ci import results_expected, skip_or_fail
+
+    missing = _figures_missing()
+    if missing:
+        skip_or_fail(f"needs results/figures/ of a full pipeline run ({missing[0]} missing): snakemake --cores 2",
+                     results_expected(), "the results are expected here (CI runs snakemake --cores 2 before pytest)")
     r = subprocess.run([sys.executable, str(ROOT / "docs" / "copy_figures.py"), "--check"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
 
 
 @pytest.mark.needs_results
-@needs_results
 def test_quoted_angle_sensitivity_is_the_pipelines():
-    import pandas as pd
-
-    t = pd.read_csv(TABLES / "sensitivities_paper.csv", comment="#")
+    t = table("sensitivities_paper.csv")
     t = t[(t["quantity"] == "WSL1_freq_hz") & (t["parameter"] == "angle_deg")].set_index("contact")
-    quoted = re.search(r"WSL1 depends almost only\s+on contact (\d+) \(the [\d.]+° contact, −(\d+) Hz per degree\)",
-                       (ROOT / "README.md").read_text())
-    assert quoted, "README no longer quotes the dominant contact of WSL1"
-    contact, hz = int(quoted.group(1)), quoted.group(2)
-    assert int(t["derivative"].abs().idxmax()) == contact
-    assert agrees(hz, -float(t.loc[contact, "derivative"]))
+    ((contact, hz),) = find(r"WSL1 depends almost only\s+on contact (\d+) \(the [\d.]+° contact, −(\d+) Hz per degree\)",
+                            README, 1)
+    assert int(t["derivative"].abs().idxmax()) == int(contact)
+    assert agrees(hz, -float(t.loc[int(contact), "derivative"]))
+
+
+def _robust(t, family: str, resolution: float, role: str):
+    r = t[(t["family"] == family) & (t["resolution_deg"] == resolution) & (t["role"] == role)]
+    assert len(r) == 1, (family, resolution, role)
+    return r.iloc[0]
+
+
+@pytest.mark.needs_results
+def test_quoted_robust_design_shares_are_the_pipelines():
+    t = table("robust_design.csv")
+    # README and results.md: the whole claim met at 0.3 deg, robust against the rounded fit
+    readme = r"in ([\d.]+) % of chains against ([\d.]+) % for the rounded linear fit, and in ([\d.]+) % against ([\d.]+) % for the quadratic"
+    ((lin_rob, lin_fit, quad_rob, quad_fit),) = find(readme, README, 1)
+    prose = [(r"twice as often \(([\d.]+) % against ([\d.]+) %\)", "linear"),
+             (r"the quadratic one in ([\d.]+) % of chains against ([\d.]+) %", "quadratic")]
+    quoted = {"linear": [(lin_rob, lin_fit)], "quadratic": [(quad_rob, quad_fit)]}
+    for pattern, family in prose:
+        quoted[family] += find(pattern, RESULTS, 1)
+    for family, pairs in quoted.items():
+        rob, fit = (_robust(t, family, 0.3, role).frac_all_claim for role in ("robust", "fit_rounded"))
+        for q_rob, q_fit in pairs:
+            assert agrees(q_rob, rob, 100) and agrees(q_fit, fit, 100), (family, q_rob, q_fit, rob, fit)
+    # results.md, the range alone (quadratic) and the fits at exact angles
+    ((rng_rob, rng_fit),) = find(r"\(the range alone: ([\d.]+) % against\s+([\d.]+) %\)", RESULTS, 1)
+    assert agrees(rng_rob, _robust(t, "quadratic", 0.3, "robust").frac_range_claim, 100)
+    assert agrees(rng_fit, _robust(t, "quadratic", 0.3, "fit_rounded").frac_range_claim, 100)
+    ((ex_lin, ex_quad),) = find(r"meet the whole claim in ([\d.]+) % and ([\d.]+) % of chains", RESULTS, 1)
+    assert agrees(ex_lin, _robust(t, "linear", 0.3, "fit_exact").frac_all_claim, 100)
+    assert agrees(ex_quad, _robust(t, "quadratic", 0.3, "fit_exact").frac_all_claim, 100)
+    # the results table: nominal T_B and its std, rounded fit -> robust, the claim shares with
+    # their standard errors and the paired gain, the J ratio
+    row = (r"^\| (linear|quadratic), ([\d.]+)° \| [^|]+ \| \d+–\d+, ([\d.]+) ms → \d+–\d+, ([\d.]+) ms \| "
+           r"([\d.]+) ± ([\d.]+) → ([\d.]+) ± ([\d.]+) ms \((?:gain )?([\d.]+) ± ([\d.]+)\) \| ([^|]+) \| ([\d.]+) ± ([\d.]+) \|")
+    rows = find(row, RESULTS, 4)
+    for fam, res, t_fit, t_rob, sd_fit, se_fit, sd_rob, se_rob, gain, gain_se, claim, j, j_se in rows:
+        fit, rob = (_robust(t, fam, float(res), role) for role in ("fit_rounded", "robust"))
+        ms = 1e3
+        for q, v in ((t_fit, fit.nominal_bo_period_s), (t_rob, rob.nominal_bo_period_s), (sd_fit, fit.bo_period_std_s),
+                     (se_fit, fit.bo_period_std_se_s), (sd_rob, rob.bo_period_std_s), (se_rob, rob.bo_period_std_se_s)):
+            assert agrees(q, v, ms), (fam, res, q, v)
+        assert agrees(gain, rob.gain_std_ratio) and agrees(gain_se, rob.gain_std_ratio_se), (fam, res, gain)
+        assert agrees(j, rob.gain_objective_ratio) and agrees(j_se, rob.gain_objective_ratio_se), (fam, res, j)
+        shares = re.fullmatch(r"\s*([\d.]+) ± ([\d.]+) % → ([\d.]+) ± ([\d.]+) %(?: \(\+([\d.]+) ± ([\d.]+) pp\))?\s*", claim)
+        none = re.fullmatch(r"\s*0 → 0 of (\d+) chains\s*", claim)
+        assert shares or none, (fam, res, claim)
+        if none:
+            assert fit.frac_all_claim == rob.frac_all_claim == 0 and int(none.group(1)) == rob.n_samples
+            continue
+        a, a_se, b, b_se, d, d_se = shares.groups()
+        for q, v in ((a, fit.frac_all_claim), (a_se, fit.frac_all_claim_se), (b, rob.frac_all_claim),
+                     (b_se, rob.frac_all_claim_se)):
+            assert agrees(q, v, 100), (fam, res, q, v)
+        if d is not None:
+            assert agrees(d, rob.gain_claim_fraction, 100) and agrees(d_se, rob.gain_claim_fraction_se, 100)
+
+
+CALIBRATION_CASES = {"modulus only": "modulus", "stiffening only": "stiffening", "exponent only": "exponent",
+                     "modulus + exponent": "modulus_exponent"}
+SYMBOLS = {"E": ("youngs_modulus", 1e-9), "s": ("stiffening", 1.0), "n": ("exponent", 1.0)}
+
+
+@pytest.mark.needs_results
+def test_quoted_calibration_is_the_pipelines():
+    t = table("calibration.csv")
+    exp = t[(t["data"] == "experiment") & t["sigma_model"].str.startswith("angle cov")]
+    row = r"^\| (modulus only|stiffening only|exponent only|modulus \+ exponent) \| ([^|]+) \| ([\d.]+) \((\d+)\) \| ([\d.]+) \| (\w+)"
+    rows = find(row, RESULTS, 4)
+    for name, fitted, chi2, dof, p, verdict in rows:
+        case = exp[exp["case"] == CALIBRATION_CASES[name]].set_index("parameter")
+        first = case.iloc[0]
+        assert agrees(chi2, first.chi2) and int(dof) == first.dof and agrees(p, first.p_value), (name, chi2, dof, p)
+        assert first.verdict == verdict, (name, verdict)
+        params = re.findall(r"([Esn]) = ([\d.]+) ± ([\d.]+)( GPa)?(?: \(([+−][\d.]+) %\))?", fitted)
+        assert len(params) == len(case), (name, fitted)
+        for sym, value, std, _, rel in params:
+            col, scale = SYMBOLS[sym]
+            assert agrees(value, case.loc[col, "fitted"], scale) and agrees(std, case.loc[col, "std"], scale), (name, sym)
+            if rel:
+                assert agrees(rel, case.loc[col, "rel_change"], 100), (name, rel)
+    # the headline: one uniform stiffening by ~X % (s = A +- B)
+    ((pct, s, s_std),) = find(r"stiffening of the contacts by ≈ (\d+) % \(s = ([\d.]+) ± ([\d.]+)\)", RESULTS, 1)
+    st = exp[exp["case"] == "stiffening"].iloc[0]
+    assert agrees(pct, st.rel_change, 100) and agrees(s, st.fitted) and agrees(s_std, st["std"]), (pct, s, s_std)
+    # the synthetic proof: three WSLs only, truth -> fitted +- std
+    syn = t[t["data"] == "synthetic"]
+    for sym, case in (("s", "synthetic_wsl_stiffening"), ("n", "synthetic_wsl_exponent")):
+        ((truth, value, std),) = find(rf"\b{sym} = ([\d.]+) → ([\d.]+) ± ([\d.]+)", RESULTS, 1)
+        r = syn[syn["case"] == case].iloc[0]
+        assert agrees(truth, r.truth) and agrees(value, r.fitted) and agrees(std, r["std"]), (case, value, std)
+
+
+@pytest.mark.needs_results
+def test_quoted_experiment_and_noise_sweep_are_the_pipelines():
+    t = table("experiment_vs_simulation.csv").set_index("label")
+    row = r"^\| (WSL\d) \| ([\d.]+) \| ([\d.]+) \| ([+\-−][\d.]+e-\d+) \| ([\d;]+) / ([\d;]+) \| (\d+) / (\d+) \| ([\d.]+) % \|"
+    for label, sim, exp, rel, p_sim, p_exp, paper_sim, paper_exp, paper_rel in find(row, RESULTS, 3):
+        r = t.loc[label]
+        assert agrees(sim, r.sim_freq_hz) and agrees(exp, r.exp_freq_hz) and agrees(rel, r.rel_error), (label, sim, exp, rel)
+        assert (p_sim, p_exp) == (r.sim_peak_particles, r.exp_peak_particles), label
+        assert (float(paper_sim), float(paper_exp)) == (r.paper_sim_freq_hz, r.paper_exp_freq_hz)
+        assert agrees(paper_rel, r.paper_rel_error, 100), label
+    s = table("noise_sweep_summary.csv").set_index("snr_db")
+    ((snr,),) = [find(r"^\| SNR \(dB\) \|((?: [-\d]+ \|)+)$", RESULTS, 1)]
+    ((rate,),) = [find(r"^\| success rate \|((?: [\d.]+ \|)+)$", RESULTS, 1)]
+    ((found,),) = [find(r"^\| WSLs found \(mean\) \|((?: [\d.]+ \|)+)$", RESULTS, 1)]
+    cells = [c.split("|")[:-1] for c in (snr, rate, found)]
+    snrs = [float(x) for x in cells[0]]
+    assert sorted(snrs, reverse=True) == sorted(s.index, reverse=True), snrs
+    for db, a, b in zip(snrs, cells[1], cells[2]):
+        assert agrees(a.strip(), s.success_rate[db]) and agrees(b.strip(), s.n_exp_mean[db]), (db, a, b)
+
+
+@pytest.mark.needs_results
+def test_quoted_angle_tolerance_is_the_pipelines():
+    t = table("angle_tolerance_summary.csv")
+    lin = t[t["method"] == "linear"].set_index("wsl")
+    (hw,) = find(r"error uniform in ±([\d.]+)° \(half the experiment", RESULTS, 1)
+    lin = lin[lin["half_width_deg"] == float(hw)]
+    row = (r"^\| (WSL\d) \(contact \d+, [\d.]+°\) \| ([\d.]+) Hz \| (\d+) \[(\d+), (\d+)\] Hz \| ([\d.]+)–([\d.]+) kHz \| "
+           r"([\d.]+) % \| ([\d.]+); ([\d.]+) \| ([\d.]+) \|")
+    for label, nom, sd, lo, hi, p05, p95, rel, frac, frac05, mac in find(row, RESULTS, 3):
+        r = lin.loc[label]
+        for q, v, scale in ((nom, r.freq_nominal_hz, 1), (sd, r.freq_std_hz, 1), (lo, r.freq_std_ci_lo_hz, 1),
+                            (hi, r.freq_std_ci_hi_hz, 1), (p05, r.freq_p05_hz, 1e-3), (p95, r.freq_p95_hz, 1e-3),
+                            (rel, r.rel_shift_std, 100), (frac, r.pair_energy_fraction_mean, 1),
+                            (frac05, r.pair_energy_fraction_p05, 1), (mac, r.mac_min, 1)):
+            assert agrees(q, v, scale), (label, q, v)

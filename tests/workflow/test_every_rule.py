@@ -1,14 +1,15 @@
-"""Every rule of the workflow runs under test, on a shrunken configuration, and its tables
-are checked for their columns, finite values and verdicts (not only for existence).
+"""Every rule of the workflow runs under test, and its tables are checked for their columns,
+finite values and verdicts (not only for existence).
 
-One snakemake invocation in one module-scoped fixture (a private workflow copy,
-``tests/wfcopy.py``): the paper's chain and scenes as shipped, with the studies shrunk
-(sweep samples, noise levels, design grids, stability and work-precision durations) so that
-the whole run takes minutes. Marked ``slow``.
+The run is the session's shared ``pipeline_run`` (tests/shared_runs.py): in CI the
+repository's own results of the shipped config.yaml (``.ci/run`` makes them before pytest),
+elsewhere one snakemake invocation in a private copy with the studies shrunk (sweep samples,
+noise levels, design grids, stability and work-precision durations; ``wfcopy.shrunk_config``)
+so that it takes minutes. The checks hold for both: sizes are read from the run's config.
+Marked ``slow``.
 """
 from __future__ import annotations
 
-import copy
 import re
 
 import numpy as np
@@ -16,66 +17,18 @@ import pandas as pd
 import pytest
 import yaml
 from helpers.fig5_fits import FITTED
-from wfcopy import ROOT, snakemake, workflow_copy
+from wfcopy import ROOT, TARGETS, planned_jobs, shrunk_config, snakemake  # noqa: F401 (re-exported)
 
 pytestmark = pytest.mark.slow
 
-TARGETS = [
-    "results/tables/design_search_linear.csv", "results/tables/design_search_quadratic.csv",
-    "results/tables/claims.csv", "results/tables/calibration.csv", "results/tables/model_error.csv",
-    "results/tables/stability.csv", "results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
-    "results/tables/angle_tolerance.csv", "results/tables/amplitude_sweep.csv",
-    "results/tables/bloch_oscillations.csv", "results/tables/wsl_peaks.csv",
-    "results/figures/fig3.png", "results/figures/fig4.png", "results/figures/fig5.png",
-    "results/figures/fig1e.png", "results/figures/fig2.png", "results/tables/contact_law.csv",
-    "results/tables/eigenmodes_paper.csv", "results/tables/experiment_vs_simulation.csv",
-    "results/benchmarks/work_precision.csv", "results/tables/sensitivities_paper.csv",
-    "results/tables/tolerance_budget_pulse_wsl1.csv", "results/tables/robust_design.csv",
-]
-
-
-def shrunk_config() -> dict:
-    with open(ROOT / "config.yaml") as f:
-        cfg = yaml.safe_load(f)
-    cfg = copy.deepcopy(cfg)
-    wp = cfg["numerics"]["work_precision"]
-    wp.update({"duration_s": 5.0e-4, "long_duration_s": 2.0e-3, "repeats": 3,
-               "fast_rtols": [1.0e-6, 1.0e-8, 1.0e-10], "stiff_rtols": [1.0e-6, 1.0e-8],
-               "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]}})
-    cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
-                                         "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
-    cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})
-    cfg["sweeps"]["angle_tolerance"]["default"] = {"half_widths_deg": [1.25], "seed": 0, "n_samples": 40,
-                                                   "batch_size": 40, "nonlinear_every": 40}
-    cfg["sweeps"]["amplitude"]["default"] = {"wsl": ["WSL1"], "drives": [0.0043, 0.9]}
-    cfg["sensitivity"]["monte_carlo"].update({"sigmas_deg": [0.1, 1.5], "samples": 60})
-    cfg["sensitivity"]["budget"]["check_samples"] = 200
-    cfg["sensitivity"]["robust_design"].update({"samples": 30, "screen_top_k": 2, "screen_samples": 10, "bootstrap": 10,
-                                                "refine": {"span_hz": 100.0, "points": 2}})
-    # design grids of a few points around the full searches' winners (tests/helpers/fig5_fits.py),
-    # both graded parities; linear's f_b_end axis reaches down to linear_inband's 17.75 kHz
-    for name, d in cfg["designs"].items():
-        s = d.get("search")
-        if not s:
-            continue
-        won = FITTED[name]
-        for key in ("f_b_start_hz", "f_b_mid_hz", "f_b_end_hz"):
-            if key in s:
-                s[key] = [won[key] - s[key][2], won[key] + s[key][2], s[key][2]]
-        if name == "linear":
-            s["f_b_end_hz"][0] = FITTED["linear_inband"]["f_b_end_hz"]
-        s["graded_contacts"] = ["even", "odd"]
-        if "soft_angle_deg" in s:
-            s["soft_angle_deg"] = [won["soft_angle_deg"]]
-    return cfg
+@pytest.fixture(scope="module")
+def run(pipeline_run):
+    return pipeline_run.wd
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    wd = workflow_copy(tmp_path_factory.mktemp("every_rule"), shrunk_config())
-    res = snakemake(wd, "--cores", "2", *TARGETS, timeout=1500)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return wd
+def cfg(pipeline_run):
+    return pipeline_run.config
 
 
 def table(wd, name: str) -> pd.DataFrame:
@@ -164,7 +117,7 @@ def test_calibration_table_verdicts(run):
     assert np.all(np.abs(syn.z_truth) < 3)
     exp = t[(t.data == "experiment") & (t.sigma_model.str.startswith("angle cov"))].set_index("case")
     assert exp.loc["stiffening", "verdict"] == "consistent" and exp.loc["exponent", "verdict"] == "rejected"
-    # with 40 angle draws instead of 500 the covariance is noisier: s within 0.02 of the docs' 1.19
+    # the angle covariance from the Monte Carlo's 500 draws: s within 0.02 of the docs' 1.19
     assert exp.loc["stiffening", "fitted"] == pytest.approx(1.19, abs=0.02)
     floor = t[(t.data == "experiment") & t.sigma_model.str.contains("floor only")]
     assert (floor.verdict == "rejected").all()
@@ -195,25 +148,28 @@ def test_stability_verdicts_all_pass(run):
     assert routes["paper"] == "dop853-numba"
 
 
-def test_noise_sweep_success_falls_with_noise(run):
+def test_noise_sweep_success_falls_with_noise(run, cfg):
     s = table(run, "noise_sweep_summary.csv").set_index("snr_db")
-    assert len(s) == 2
+    levels = sorted(float(x) for x in cfg["experiment"]["noise_sweep"]["snr_db"])
+    assert sorted(s.index) == levels and {20.0, -20.0} <= set(levels)
     assert_finite(s[["n_seeds", "success_rate", "n_exp_mean", "noise_rms_m_per_s"]])
-    # at 20 dB every draw finds the three WSLs within 0.1 Hz of the simulation; at -20 dB none
+    # at 20 dB every draw finds the three WSLs within 1 Hz (0.04 bin) of the simulation; at -20 dB none
     assert s.success_rate[20.0] == 1.0 and s.n_matched_mean[20.0] == 3 and s.max_freq_error_hz[20.0] < 1.0
     assert s.success_rate[-20.0] == 0.0
     assert s.noise_rms_m_per_s[-20.0] == pytest.approx(100 * s.noise_rms_m_per_s[20.0], rel=1e-6)  # 40 dB apart
     t = table(run, "noise_sweep.csv")
-    assert set(t.snr_db) == {20.0, -20.0}
+    assert sorted(set(t.snr_db)) == levels
 
 
-def test_sweep_tables(run):
+def test_sweep_tables(run, cfg):
     a = table(run, "angle_tolerance.csv")
     lin = a[a.method == "linear"]
     assert set(lin.wsl) >= {"WSL1", "WSL2"}
     assert_finite(lin[["freq_hz", "mode_index", "mac", "pair_energy_fraction", "participation", "centre_particle",
                        "freq_nominal_hz", "rel_shift", "key_angle_error_deg"]])
-    assert np.all(np.abs(lin.key_angle_error_deg) <= 1.25)
+    mc = cfg["sweeps"]["angle_tolerance"]["default"]
+    assert len(lin) == 3 * mc["n_samples"] * len(mc["half_widths_deg"])  # every chain, three WSLs
+    assert np.all(np.abs(lin.key_angle_error_deg) <= max(mc["half_widths_deg"]))
     for w, g in lin.groupby("wsl"):  # +-1.25 deg moves the WSLs by per cents, never by half
         assert 0 < g.freq_hz.std() < 0.1 * g.freq_hz.mean(), w
     nl = a[a.method != "linear"]
@@ -224,10 +180,10 @@ def test_sweep_tables(run):
     assert_finite(summ[summ.method == "linear"].select_dtypes("number"))
     assert_finite(summ[["freq_nominal_hz", "freq_mean_hz", "mac_min"]])  # (std of one nonlinear draw: NaN)
     m = table(run, "amplitude_sweep.csv").sort_values("drive")
-    assert len(m) == 2
+    assert sorted(m.drive) == sorted(float(d) for d in cfg["sweeps"]["amplitude"]["default"]["drives"])
     assert_finite(m.select_dtypes("number"))
     # the weakest drive rings at the linear WSL1; near opening the Hertz contact softens it
-    assert abs(m.rel_shift_vs_linear.iloc[0]) < 1e-5 and m.rel_shift_vs_linear.iloc[1] < -1e-3
+    assert abs(m.rel_shift_vs_linear.iloc[0]) < 1e-5 and m.rel_shift_vs_linear.iloc[-1] < -1e-3
     s = table(run, "amplitude_sweep_summary.csv")
     assert_finite(s.select_dtypes("number"), allow_nan=("opening_amplitude_interpolated_m",))
 
@@ -289,26 +245,16 @@ def test_robust_design_table(run):
     assert (run / "results" / "figures" / "robust_design.png").stat().st_size > 0
 
 
-def planned_jobs(dry_run_output: str) -> set[tuple[str, str]]:
-    """(rule, wildcards) of each job a ``snakemake -n`` run lists."""
-    jobs = set()
-    for block in re.split(r"\n\s*\n", dry_run_output):
-        m = re.search(r"^(?:local)?rule (\w+):", block, flags=re.M)
-        if m and m.group(1) != "all":
-            w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
-            jobs.add((m.group(1), w.group(1).strip() if w else ""))
-    return jobs
-
-
-def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run):
+def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run, cfg, tmp_path):
     # the everyday loop: one contact angle of the dimer chain changed in the config; Snakemake
     # plans that chain's jobs and the figure that draws it, and nothing of the other chains
-    with open(run / "config.yaml") as f:
-        angles = list(yaml.safe_load(f)["chains"]["dimer"]["angles_deg"])
+    # (a dry run: the overlay lives outside the run's directory, which may be the repository)
+    angles = list(cfg["chains"]["dimer"]["angles_deg"])
     angles[1] = float(angles[1]) + 0.5
-    (run / "one_angle.yaml").write_text(yaml.safe_dump({"chains": {"dimer": {"angles_deg": angles}}}))
+    overlay = tmp_path / "one_angle.yaml"
+    overlay.write_text(yaml.safe_dump({"chains": {"dimer": {"angles_deg": angles}}}))
     # targets before --configfile, which takes every following word as a config file
-    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", "one_angle.yaml")
+    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", str(overlay))
     assert res.returncode == 0, res.stderr[-3000:]
     planned = planned_jobs(res.stdout + res.stderr)
     assert ("chain", "chain=dimer") in planned, planned
@@ -318,13 +264,12 @@ def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run):
     assert res.returncode == 0 and planned_jobs(res.stdout + res.stderr) == set(), res.stdout[-2000:]
 
 
-def test_editing_a_description_reruns_nothing(run):
+def test_editing_a_description_reruns_nothing(run, cfg, tmp_path):
     # descriptions are text for people (no output carries them): new descriptions for every design
     # (searched, fitted, rounded) plan no job, where they used to rerun the design searches
-    with open(run / "config.yaml") as f:
-        designs = yaml.safe_load(f)["designs"]
-    overlay = {"designs": {d: {"description": f"edited description of {d}"} for d in designs}}
-    (run / "descriptions.yaml").write_text(yaml.safe_dump(overlay))
-    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", "descriptions.yaml")
+    overlay = tmp_path / "descriptions.yaml"
+    overlay.write_text(yaml.safe_dump({"designs": {d: {"description": f"edited description of {d}"}
+                                                   for d in cfg["designs"]}}))
+    res = snakemake(run, "-n", "--cores", "2", *TARGETS, "--configfile", "config.yaml", str(overlay))
     assert res.returncode == 0, res.stderr[-3000:]
     assert planned_jobs(res.stdout + res.stderr) == set(), res.stdout[-2000:]

@@ -1,6 +1,7 @@
 """End-to-end: a small user-defined chain and scenes through snakemake in a temporary directory."""
 from __future__ import annotations
 
+import functools
 import shutil
 import subprocess
 import sys
@@ -10,7 +11,7 @@ import h5py
 import pandas as pd
 import pytest
 import yaml
-from conftest import ROOT
+from wfcopy import ROOT, Background, background, scratch, start_early
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
@@ -43,13 +44,22 @@ def _run(wd: Path, *args: str) -> subprocess.CompletedProcess:
                           timeout=600)
 
 
+@functools.lru_cache(maxsize=1)
+def _small_run() -> Background:
+    """The small scenes' run, started when collection ends (tests/conftest.py)."""
+    wd = _workdir(scratch("granular-wsl-e2e-"), SMALL)
+    return background(wd, ["--cores", "2", "results/tables/wsl_peaks.csv", "results/spacetime/pulse.h5",
+                           "results/tables/contact_law.csv"], 600).start()
+
+
+start_early("small_run", _small_run)
+
+
 @pytest.fixture(scope="module")
-def small_run(tmp_path_factory):
-    wd = _workdir(tmp_path_factory.mktemp("e2e"), SMALL)
-    res = _run(wd, "results/tables/wsl_peaks.csv", "results/spacetime/pulse.h5",
-               "results/tables/contact_law.csv")
-    assert res.returncode == 0, res.stderr[-3000:]
-    return wd
+def small_run():
+    res = _small_run().result()
+    assert res.returncode == 0, res.stdout[-3000:]
+    return _small_run().wd
 
 
 @pytest.mark.slow

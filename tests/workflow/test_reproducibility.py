@@ -17,12 +17,12 @@
 """
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import signal
 import subprocess
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import h5py
@@ -32,8 +32,11 @@ import pytest
 from wfcopy import (
     SNAKEMAKE,
     TINY_TARGETS,
+    background,
     result_files,
+    scratch,
     snakemake,
+    start_early,
     tiny_config,
     workflow_copy,
 )
@@ -188,13 +191,28 @@ FIGURES = ["results/figures/fig1e.png", "results/figures/fig2.png"]  # + PDFs; p
 MAY_DIFFER = ("results/benchmarks/", "results/sims/")
 
 
+@functools.lru_cache(maxsize=1)
+def _two_clean_runs() -> list:
+    """Two runs side by side (one core each) in fresh copies, started when collection ends."""
+    base = scratch("granular-wsl-two-runs-")
+    return [background(workflow_copy(base / name), ["--cores", "1", *TINY_TARGETS, *EXPERIMENT, *FIGURES], 600).start()
+            for name in ("run1", "run2")]
+
+
+start_early("two_clean_runs", _two_clean_runs)
+
+
+@pytest.fixture
+def two_clean_runs():
+    return _two_clean_runs()
+
+
 @pytest.mark.slow
-def test_two_clean_runs_identical(tmp_path):
-    wds = [workflow_copy(tmp_path / name) for name in ("run1", "run2")]
-    with ThreadPoolExecutor(2) as pool:  # concurrently: one core each
-        procs = list(pool.map(lambda wd: snakemake(wd, "--cores", "1", *TINY_TARGETS, *EXPERIMENT, *FIGURES), wds))
-    for p in procs:
-        assert p.returncode == 0, p.stderr[-3000:]
+def test_two_clean_runs_identical(two_clean_runs):
+    wds = [run.wd for run in two_clean_runs]
+    for run in two_clean_runs:
+        p = run.result()
+        assert p.returncode == 0, p.stdout[-3000:]
     files = result_files(wds[0])
     assert files == result_files(wds[1])
     tables = [f for f in files if f.endswith(".csv")]

@@ -1,17 +1,18 @@
 """Real runs on a SLURM cluster through `--profile profiles/slurm` (marked `slurm`, `slow`).
 
 Needs a running cluster: `tests/cluster/local_slurm.sh start` (root; .ci/run does it) starts a
-one-node one on this machine. Without sbatch, a cluster or the executor plugin, every test here
-skips with the reason.
+one-node one on this machine. Without sbatch, a cluster or the executor plugin every test here
+skips with the reason; in CI as root (tests/helpers/ci.py) it fails with it instead.
 
 Snakemake runs of one pipeline slice (contact law table, the paper chain's eigenmodes, the
-chirp scene's WSL tables, the angle-tolerance Monte Carlo grown to 8 batches of 20 chains by a
---configfile overlay), started side by side, each in its own copy of the workflow:
-  * `local`: `--cores 2`, the reference;
-  * `one_batch`: `--cores 2`, the Monte Carlo tables alone, the same 160 chains in one batch;
+chirp scene's WSL tables, the angle-tolerance Monte Carlo in its batches), each in its own copy
+of the workflow with the configuration of the session's shared pipeline run
+(tests/shared_runs.py: the repository's own results in CI, a shrunk run elsewhere), which
+is the reference. They start when collection ends and run while the other tests run:
   * `faults`: through the profile, while a watcher cancels the contact_law job with `scancel`
     once it runs and SIGKILLs the simulate job's script process on the node; the profile's
-    `retries` must resubmit both and the tables must equal the local ones byte for byte;
+    `retries` must resubmit both and the tables must equal the reference's byte for byte;
+  * `one_batch`: `--cores 2`, the Monte Carlo tables alone, the same chains in one batch;
   * `fail`: contact_law only, in a copy whose script writes part of its table and then exits 1
     on every attempt; the run must stop naming the rule, the SLURM job id and its log, with no
     table left behind.
@@ -20,6 +21,7 @@ submission instead of the plugin's 40 s, squeue instead of sacct: there is no ac
 """
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 import re
@@ -33,33 +35,26 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from wfcopy import ROOT, SNAKEMAKE, workflow_copy
+from shared_runs import pipeline_plan
+from helpers.ci import cluster_expected, skip_or_fail
+from wfcopy import ROOT, background, planned_jobs, scratch, snakemake, start_early, workflow_copy
 
 PROFILE = ROOT / "profiles" / "slurm"
 TEST_PROFILE = ROOT / "tests" / "cluster" / "profile"
 CLUSTER_SCRIPT = ROOT / "tests" / "cluster" / "local_slurm.sh"
 
-N_SWEEP = 8
-BATCH = 20
-#: the angle-tolerance Monte Carlo in N_SWEEP batches of BATCH chains, every 40th chain nonlinear
-#: (4 chains x 3 WSLs through simulate_batch); ONE_BATCH: the same study as a single job
-MC = {"half_widths_deg": [1.25], "seed": 0, "n_samples": N_SWEEP * BATCH, "batch_size": BATCH, "nonlinear_every": 40}
-OVERLAY = {"sweeps": {"angle_tolerance": {"default": MC}}}
-ONE_BATCH = {"sweeps": {"angle_tolerance": {"default": {**MC, "batch_size": N_SWEEP * BATCH}}}}
 MC_TABLES = ["results/tables/angle_tolerance.csv", "results/tables/angle_tolerance_summary.csv"]
 TABLES = [
     "results/tables/contact_law.csv",
     "results/tables/eigenmodes_paper.csv",
     "results/wsl/psd_chirp.csv",
     "results/wsl/eigen_chirp.csv",
-    "results/tables/angle_tolerance.csv",
-    "results/tables/angle_tolerance_summary.csv",
+    *MC_TABLES,
 ]
 TARGETS = [t for t in TABLES if not t.endswith("_summary.csv")]
-#: jobs of the slice besides the sweep points (chain, contact_law, eigenmodes, compile_kernels,
-#: simulate, psd, wsl_psd, wsl_eigen, angle_tolerance_table): one SLURM job each
-N_SINGLE_JOBS = 9
-RUN_TIMEOUT_S = 600
+RUN_TIMEOUT_S = 1200
+#: the profile's groups: a group job holds up to this many sweep points (profiles/slurm group-components)
+GROUPED_RULES = {"sweep_angle_tolerance", "sweep_amplitude"}
 
 FAILING_SCRIPT = '''"""Fault injection (tests/workflow/test_slurm_cluster.py): part of the table, then exit 1."""
 from pathlib import Path
@@ -84,8 +79,13 @@ def _cluster_problem() -> str | None:
 
 
 _PROBLEM = _cluster_problem()
-pytestmark = [pytest.mark.slurm, pytest.mark.slow,
-              pytest.mark.skipif(_PROBLEM is not None, reason=_PROBLEM or "")]
+pytestmark = [pytest.mark.slurm, pytest.mark.slow]
+
+
+def _monte_carlo(cfg: dict) -> tuple[dict, list[float], int]:
+    """(settings, half-widths, batches per half-width) of the config's angle-tolerance study."""
+    mc = cfg["sweeps"]["angle_tolerance"]["default"]
+    return mc, [float(h) for h in mc["half_widths_deg"]], -(-int(mc["n_samples"]) // int(mc["batch_size"]))
 
 
 # ---------------------------------------------------------------- cluster helpers
@@ -150,49 +150,57 @@ class FaultInjector(threading.Thread):
 
 # ---------------------------------------------------------------- the three runs
 
-def _start(wd: Path, *args: str) -> subprocess.Popen[str]:
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
-    return subprocess.Popen([*SNAKEMAKE, *args], cwd=wd, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-
-
 def _cluster_args() -> list[str]:
     return ["--profile", str(PROFILE), "--workflow-profile", str(TEST_PROFILE)]
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    base = tmp_path_factory.mktemp("slurm_cluster")
-    overlay = base / "overlay.yaml"
-    overlay.write_text(yaml.safe_dump(OVERLAY, sort_keys=False))
-    shipped = (ROOT / "config.yaml").read_text()
+@functools.lru_cache(maxsize=1)
+def _start_runs() -> dict:
+    """Copies of the workflow with the shared run's configuration, their runs started (once)."""
+    ref = pipeline_plan()
+    mc, _, _ = _monte_carlo(ref.config)
+    base = scratch("granular-wsl-slurm-")
     one_batch = base / "one_batch.yaml"
-    one_batch.write_text(yaml.safe_dump(ONE_BATCH, sort_keys=False))
-    wds = {name: workflow_copy(base / name, shipped) for name in ("local", "one_batch", "faults", "fail")}
+    one_batch.write_text(yaml.safe_dump({"sweeps": {"angle_tolerance": {"default": {**mc, "batch_size": mc["n_samples"]}}}},
+                                        sort_keys=False))
+    wds = {name: workflow_copy(base / name, ref.config_text) for name in ("one_batch", "faults", "fail", "plan")}
     (wds["fail"] / "workflow" / "scripts" / "contact_law.py").write_text(FAILING_SCRIPT)
-    conf = ["--configfile", str(overlay)]
-    t0 = time.monotonic()
-    procs = {
-        "local": _start(wds["local"], *TARGETS, "--cores", "2", *conf),
-        "one_batch": _start(wds["one_batch"], *MC_TABLES, "--cores", "2", "--configfile", str(one_batch)),
-        "faults": _start(wds["faults"], *TARGETS, *_cluster_args(), *conf),
-        "fail": _start(wds["fail"], "results/tables/contact_law.csv", *_cluster_args(), *conf),
+    jobs = {
+        "faults": background(wds["faults"], [*TARGETS, *_cluster_args()], RUN_TIMEOUT_S).start(),
+        "fail": background(wds["fail"], ["results/tables/contact_law.csv", *_cluster_args()], RUN_TIMEOUT_S).start(),
+        "one_batch": background(wds["one_batch"], [*MC_TABLES, "--cores", "2", "--configfile", str(one_batch)],
+                                RUN_TIMEOUT_S).start(),
     }
     injector = FaultInjector(wds["faults"])
     injector.start()
-    out, wall = {}, {}
+    return {"base": base, "wds": wds, "jobs": jobs, "injector": injector}
+
+
+if _PROBLEM is None:
+    start_early("runs", _start_runs)
+
+
+@pytest.fixture(scope="module")
+def runs(pipeline_run):
+    if _PROBLEM is not None:
+        skip_or_fail(_PROBLEM, cluster_expected(),
+                     "CI as root must run the cluster tests (.ci/run starts tests/cluster/local_slurm.sh)")
+    started = _start_runs()
+    out = {}
     try:
-        for name, p in procs.items():
-            out[name] = p.communicate(timeout=RUN_TIMEOUT_S)[0]
-            wall[name] = time.monotonic() - t0
+        for name, job in started["jobs"].items():
+            res = job.result()
+            out[name] = {"wd": job.wd, "rc": res.returncode, "out": res.stdout, "wall_s": job.wall_s}
     finally:
-        injector.done.set()
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)  # snakemake cancels its SLURM jobs
-                p.wait(timeout=120)
-    return {name: {"wd": wds[name], "rc": procs[name].returncode, "out": out[name], "wall_s": wall[name]}
-            for name in procs} | {"injector": injector}
+        started["injector"].done.set()
+        for job in started["jobs"].values():
+            job.stop()
+    # the slice's jobs as planned (a dry run in a fresh copy): one SLURM job each, but the
+    # profile's groups; read here so that a merge or split of rules is followed, not assumed
+    plan = snakemake(started["wds"]["plan"], "-n", *TARGETS, "--cores", "2", timeout=300)
+    assert plan.returncode == 0, plan.stderr[-3000:]
+    return out | {"injector": started["injector"], "reference": pipeline_run,
+                  "planned": planned_jobs(plan.stdout + plan.stderr)}
 
 
 SUBMIT = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: (\S+)\)\.")
@@ -215,36 +223,41 @@ def _assert_ok(run: dict) -> None:
 
 # ---------------------------------------------------------------- tests
 
-def test_local_reference_run_completes(runs):
-    _assert_ok(runs["local"])
+def test_reference_run_has_the_slice(runs):
+    ref = runs["reference"].wd
     for t in TABLES:
-        assert (runs["local"]["wd"] / t).is_file(), t
+        assert (ref / t).is_file(), t
 
 
-def test_cluster_tables_equal_local_tables_byte_for_byte(runs):
-    """Through SLURM, with a cancelled and a killed job on the way, the slice gives the same CSVs."""
+def test_cluster_tables_equal_the_reference_byte_for_byte(runs):
+    """Through SLURM, with a cancelled and a killed job on the way, the slice gives the same CSVs
+    as the shared pipeline run (another DAG, run locally), sweep parts included."""
     _assert_ok(runs["faults"])
-    local, cluster = runs["local"]["wd"], runs["faults"]["wd"]
-    parts = sorted(p.relative_to(local) for p in (local / "results" / "sweeps").rglob("*.csv"))
-    assert len(parts) == N_SWEEP
+    ref, cluster = runs["reference"].wd, runs["faults"]["wd"]
+    _, hws, n_batches = _monte_carlo(runs["reference"].config)
+    parts = sorted(p.relative_to(cluster) for p in (cluster / "results" / "sweeps" / "angle_tolerance").glob("*.csv"))
+    assert len(parts) == len(hws) * n_batches
     for t in [*TABLES, *map(str, parts)]:
-        a, b = (local / t).read_bytes(), (cluster / t).read_bytes()
-        assert a == b, f"{t}: cluster table differs from the local one"
+        a, b = (ref / t).read_bytes(), (cluster / t).read_bytes()
+        assert a == b, f"{t}: cluster table differs from the reference run's"
 
 
 def test_monte_carlo_through_slurm_equals_one_local_batch(runs):
-    """The Monte Carlo in 8 grouped SLURM batches gives the merged tables of the same study run
+    """The Monte Carlo in grouped SLURM batches gives the merged tables of the same study run
     locally as one batch: a chain's draws and its nonlinear run do not depend on its batch."""
     _assert_ok(runs["faults"])
     _assert_ok(runs["one_batch"])
     cluster, one = runs["faults"]["wd"], runs["one_batch"]["wd"]
-    assert len(list((one / "results" / "sweeps" / "angle_tolerance").glob("*.csv"))) == 1
+    mc, hws, n_batches = _monte_carlo(runs["reference"].config)
+    assert n_batches >= 2, "the configuration's Monte Carlo has one batch: nothing to compare"
+    assert len(list((one / "results" / "sweeps" / "angle_tolerance").glob("*.csv"))) == len(hws)
     for t in MC_TABLES:
-        assert (cluster / t).read_bytes() == (one / t).read_bytes(), f"{t}: 8 batches differ from 1"
+        assert (cluster / t).read_bytes() == (one / t).read_bytes(), f"{t}: {n_batches} batches differ from 1"
     table = pd.read_csv(cluster / MC_TABLES[0])
     nl = table[table.method == "nonlinear"]
-    assert sorted(set(nl["sample"])) == [0, 40, 80, 120] and len(table) == N_SWEEP * BATCH * 3 + len(nl)
-    assert set(nl.integrator) == {"simulate_batch(dop853-numba, lanes=1)"}
+    n, every = int(mc["n_samples"]), int(mc["nonlinear_every"])
+    assert sorted(set(nl["sample"])) == list(range(0, n, every)) and len(table) == len(hws) * n * 3 + len(nl)
+    assert set(nl.integrator) == {f"simulate_batch({runs['reference'].config['sweeps']['angle_tolerance']['solver']['method']}, lanes=1)"}
 
 
 def test_cancelled_job_is_retried(runs):
@@ -266,32 +279,38 @@ def test_killed_process_is_retried(runs):
 
 
 def test_sweep_points_share_one_slurm_job(runs):
-    """Counts the sbatch calls: one per single job, one for all 8 sweep points, one per retry;
-    slurmctld's own list of the run's jobs agrees, and the group job's SLURM log ran all 8."""
+    """Counts the sbatch calls: one per planned single job, one for all the sweep points (up to
+    20 per group job), one per retry; slurmctld's own list of the run's jobs agrees, and the
+    group job's SLURM log ran every point."""
     run = runs["faults"]
+    _, hws, n_batches = _monte_carlo(runs["reference"].config)
+    singles = [j for j in runs["planned"] if j[0] not in GROUPED_RULES]
+    points = [j for j in runs["planned"] if j[0] == "sweep_angle_tolerance"]
+    assert len(points) == len(hws) * n_batches, points
     subs = _submissions(run["out"])
     groups = [s for s in subs if s[0] == "group_sweeps"]
-    assert len(groups) == 1, subs
-    assert len(subs) == N_SINGLE_JOBS + 1 + 2, subs  # + the two retries
+    assert len(groups) == -(-len(points) // 20), subs
+    assert len(subs) == len(singles) + len(groups) + 2, subs  # + the two retries
     assert len(_squeue(run["wd"])) == len(subs)
     group_log = groups[0][2].read_text()
-    points = set(re.findall(r"wildcards: half_width_deg=1\.25, batch=(\d+)", group_log))
-    assert points == {str(i) for i in range(N_SWEEP)}, group_log[-3000:]
-    assert group_log.count("(Rule: sweep_angle_tolerance)") >= N_SWEEP
+    ran = set(re.findall(r"wildcards: half_width_deg=([\d.]+), batch=(\d+)", group_log))
+    assert ran == {(f"{h:g}", str(i)) for h in hws for i in range(n_batches)}, group_log[-3000:]
+    assert group_log.count("(Rule: sweep_angle_tolerance)") >= len(points)
 
 
 def test_group_job_asks_for_one_cpu_and_the_summed_runtime(runs):
     """The group job's members run one after another (the plugin gives the job's Snakemake
     --jobs 1): the profile's per-job CPU cap makes the request 1 CPU, one member's memory and
-    N_SWEEP x one member's runtime, not N_SWEEP CPUs side by side."""
+    the members' summed runtime, not one CPU per member side by side."""
     (_, jid, _), = [s for s in _submissions(runs["faults"]["out"]) if s[0] == "group_sweeps"]
     info = subprocess.run(["scontrol", "show", "job", jid], capture_output=True, text=True, timeout=30).stdout
     with open(PROFILE / "config.yaml") as f:
         member = yaml.safe_load(f)["set-resources"]["sweep_angle_tolerance"]
     at1 = lambda expr: int(eval(str(expr), {"__builtins__": {}}, {"attempt": 1}))  # noqa: E731
+    n_points = len([j for j in runs["planned"] if j[0] == "sweep_angle_tolerance"])
     assert re.search(r"\bNumCPUs=1\b", info), info
     assert f"mem={at1(member['mem_mb'])}M" in info, info
-    h, m = divmod(N_SWEEP * at1(member["runtime"]), 60)
+    h, m = divmod(n_points * at1(member["runtime"]), 60)
     assert f"TimeLimit={h:02d}:{m:02d}:00" in info, info
 
 

@@ -32,7 +32,7 @@ def test_psd_peaks_equal_eigenfrequencies_within_resolution(paper_chain, chirp_r
     for label in ("WSL1", "WSL2", "WSL3"):
         # an independent check: a spectral peak of the time-domain solution vs the eigenvalue.
         # The refined peak of an isolated ringing line is off by < 0.016 bin (the log-parabola
-        # bias of the Hann window, test_uncertainties.py); the damping moves the line by
+        # bias of the Hann window, test_uncertainty_analysis.py); the damping moves the line by
         # 1/(32 pi^2 tau^2 f) ~ 1e-3 Hz and the Hertz nonlinearity at 0.55 N by ~1e-6 relative
         # (the amplitude sweep); what remains is the chirp's forced response under the line
         # (measured 0.01-0.05 bin): 0.1 bin bounds the sum, 1/5 of the stated half-bin

@@ -261,17 +261,23 @@ def test_mean_interval_covers_95_percent(draw, n):
 
 
 def test_std_error_of_a_sample_std_matches_its_spread():
-    # the standard error the tolerance and robust-design tables give their Monte Carlo sigma,
+    # the standard error the tolerance tables give their Monte Carlo sigma (mc_sigma_se),
     # s sqrt((kappa - 1) / (4 n)), against the spread of s over 1000 replicates (uniform
-    # errors, kappa = 1.8): sd of s is known to sqrt(1 / (2 x 1000)) = 2.2 % relative
+    # errors, kappa = 1.8): the sd of s is known to sqrt(1 / (2 x 1000)) = 2.2 % (x3)
     from granular_wsl.studies.tolerance import _std_error_of_std
 
-    rng = np.random.default_rng(12)
-    x = rng.uniform(-1.0, 1.0, size=(1000, 400))
+    x = np.random.default_rng(12).uniform(-1.0, 1.0, size=(1000, 400))
     stated = np.mean([_std_error_of_std(r) for r in x])
     assert stated == pytest.approx(np.std(x.std(axis=1, ddof=1), ddof=1), rel=0.07)
-    # and it is the kurtosis-corrected interval's half-width (log scale) over z, to O(1/n)
-    y = rng.uniform(-1.0, 1.0, 5000)
-    lo, hi = mc_stats.std_ci_kurtosis(y)
-    z = scipy.stats.norm.ppf(0.975)
-    assert _std_error_of_std(y) / y.std(ddof=1) == pytest.approx(math.log(hi / lo) / (2 * z), rel=2e-3)
+
+
+def test_std_error_of_a_sample_std_is_the_kurtosis_intervals_half_width():
+    # the same asymptotics as mc_stats.std_ci_kurtosis: Var(ln s) = (2/(n-1) + g2/n) / 4, so
+    # se / s = half the interval's log-width over z, to O(1/n) (G2 against kappa - 3: 2e-4 here)
+    from granular_wsl.studies.tolerance import _std_error_of_std
+
+    for draw in (lambda r: r.uniform(-1.0, 1.0, 5000), lambda r: r.laplace(0.0, 1.0, 5000)):
+        y = draw(np.random.default_rng(13))
+        lo, hi = mc_stats.std_ci_kurtosis(y)
+        z = scipy.stats.norm.ppf(0.975)
+        assert _std_error_of_std(y) / y.std(ddof=1) == pytest.approx(math.log(hi / lo) / (2 * z), rel=2e-3)

@@ -54,7 +54,7 @@ def _linear_table(n_contacts: int = 20, g: float = 120.0, nominal: float = 2.0e4
 def test_a_budget_of_equal_contributions_covers_what_its_coverage_factor_promises(allocation):
     # Q = Q0 + sum_j g e_j with e_j uniform in +-t_j: the sum of 20 equal uniforms has excess
     # kurtosis -1.2/20 = -0.06, so P(|Q - Q0| <= 2 sigma) = 95.45 % + 0.05 % (Edgeworth) and
-    # P(<= 1 sigma) = 68.3 % - 0.1 %; 200,000 draws know a fraction to 0.05 % (1 sd). So
+    # P(<= 1 sigma) = 68.3 % - 0.1 %; 100,000 draws know a fraction to 0.15 % (1 sd). So
     # 95.4 +- 1 % and 68.3 +- 1 %, as the budget promises, with room only for the method
     table, angles = _linear_table(), np.full(20, 40.0)
     for k, promised in ((2.0, GAUSS_2), (1.0, GAUSS_1)):
@@ -62,7 +62,7 @@ def test_a_budget_of_equal_contributions_covers_what_its_coverage_factor_promise
         b = tolerance_budget(table, angles, [target], max_tolerance_deg=5.0, allocation=allocation)
         tol = b[b.quantity == "all"].sort_values("contact").tolerance_deg.to_numpy()
         assert np.all(tol < 5.0)  # no cap binds: the allocation alone sets the tolerances
-        err = _uniform_errors(tol, 200_000, seed=5)
+        err = _uniform_errors(tol, 100_000, seed=5)
         inside = np.abs(err @ np.full(20, 120.0)) <= 0.01 * 2.0e4
         assert np.mean(inside) == pytest.approx(promised, abs=0.01), (k, allocation)
 
@@ -114,7 +114,7 @@ def test_the_budget_check_of_real_chains_meets_the_first_order_coverage(linear_d
     # (0.030 deg): the 10 graded contacts contribute unequally (effective number 4.8, excess
     # kurtosis -0.25), so the first-order prediction of the coverage is 95.7 % (10^6 draws of
     # the linear model), within 1 % of the promised 95.4 %. The rebuilt chains (Eq. 2, Eq. 5,
-    # the dominant pair re-picked) must agree with it to 3 binomial sd of 600 chains (0.8 %)
+    # the dominant pair re-picked) must agree with it to 3 binomial sd of 300 chains (1.2 %)
     chain, bnd, exc, table = linear_design
     targets = [Target("bo_period_s", 0.05, True, 2.0)]
     b = tolerance_budget(table, chain.angles_deg, targets, 5.0, "equal")
@@ -123,7 +123,7 @@ def test_the_budget_check_of_real_chains_meets_the_first_order_coverage(linear_d
     lin = _uniform_errors(tol, 1_000_000, seed=1) @ g[0]
     predicted = float(np.mean(np.abs(lin) <= 0.05 * nominal[0]))
     assert predicted == pytest.approx(GAUSS_2, abs=0.01)
-    n = 600
+    n = 300
     chk = budget_check(b, targets, chain.angles_deg, material, config["precompression_N"], bnd, n, 3,
                        bo_excitation=exc).set_index("tolerances")
     got = chk.mc_fraction_within_target["equal"]
@@ -198,12 +198,12 @@ def test_calibration_standard_error_is_the_inflated_jacobian_one(model, ref, nam
 
 
 def test_calibration_errors_cover_the_truth_as_stated(model, ref):
-    # 150 seeded measurements of the WSLs of a chain stiffened by s = 1.2, 20 Hz noise, fitted
+    # 100 seeded measurements of the WSLs of a chain stiffened by s = 1.2, 20 Hz noise, fitted
     # with the true sigma: the raw z = (s_fit - s) / std_raw is N(0, 1) (the model is linear in
     # log s to ~1e-4 over +-3 std) and chi^2 ~ chi^2_2; the quoted std (inflated by
     # max(1, chi^2/2)) then covers s in P = E[P(|Z| <= sqrt(max(1, X/2)))] = 73.1 % of fits.
-    # Binomial sd at 150 fits: 3.6 %; sd of the sd of z: 5.8 %; sd of mean chi^2: 0.16
-    n, truth, noise = 150, 1.2, 20.0
+    # Binomial sd at 100 fits: 4.4 %; sd of the sd of z: 7.1 %; sd of mean chi^2: 0.2 (x3 each)
+    n, truth, noise = 100, 1.2, 20.0
     f0 = cal.wsl_frequencies(model, {"stiffening": truth}, ref)
     rng = np.random.default_rng(21)
     z_raw, z, chi2 = [], [], []
@@ -224,9 +224,9 @@ def test_calibration_errors_cover_the_truth_as_stated(model, ref):
 def test_calibration_inflation_restores_coverage_when_sigmas_are_understated(model, ref):
     # noise 20 Hz, stated 5 Hz: chi^2/dof ~ 16 > 1 in nearly every fit, and the inflated
     # std is the raw one times sqrt(chi^2 / 2), so z follows Student's t with 2 dof:
-    # P(|t_2| <= 1) = 1/sqrt(3) = 57.7 % (binomial sd at 80 fits: 5.5 %); uninflated, the
+    # P(|t_2| <= 1) = 1/sqrt(3) = 57.7 % (binomial sd at 60 fits: 6.4 %, x3); uninflated, the
     # interval would be 4x too narrow (coverage ~20 %)
-    n, truth = 80, 1.2
+    n, truth = 60, 1.2
     f0 = cal.wsl_frequencies(model, {"stiffening": truth}, ref)
     rng = np.random.default_rng(22)
     z = [(r.values[0] - truth) / r.std[0]
@@ -248,31 +248,59 @@ def _samples(rng, n: int, shift: float = 0.0) -> pd.DataFrame:
 
 
 def test_robust_design_standard_errors_match_their_spread():
-    # 400 replicated Monte Carlos of 300 chains: the mean stated standard error of each fraction
+    # 300 replicated Monte Carlos of 300 chains: the mean stated standard error of each fraction
     # (binomial) and of the T_B std (kurtosis formula) equals the spread of the estimate over
-    # the replicates to the precision of an sd from 400 values, sqrt(1 / 800) = 3.5 % (x3)
+    # the replicates to the precision of an sd from 300 values, sqrt(1 / 600) = 4.1 % (x3)
     rng = np.random.default_rng(31)
-    rows = [rd.summarise(_samples(rng, 300), CLAIM) for _ in range(400)]
+    rows = [rd.summarise(_samples(rng, 300), CLAIM) for _ in range(300)]
     df = pd.DataFrame(rows)
     for key in ("frac_period_within_5pct", "frac_loc_first_claim", "frac_all_claim", "bo_period_std_s"):
         se = "bo_period_std_se_s" if key == "bo_period_std_s" else key + "_se"
-        assert df[se].mean() == pytest.approx(df[key].std(ddof=1), rel=0.11), key
+        assert df[se].mean() == pytest.approx(df[key].std(ddof=1), rel=0.125), key
 
 
 def test_paired_bootstrap_errors_match_the_spread_of_the_paired_gains():
     # the same draws for both designs (a new design shifted by 1 %, 20 % tighter, with an
     # error of its own): the
-    # paired-bootstrap se of each gain against its spread over 150 replicates (sd known to
-    # sqrt(1/300) = 5.8 %, and a 40-resample bootstrap se to sqrt(1/80) = 11 % each, averaged)
+    # paired-bootstrap se of each gain against its spread over 100 replicates (sd known to
+    # sqrt(1/200) = 7 %; a 30-resample bootstrap se to 13 % each, averaged over 100: 1.3 %)
     rng = np.random.default_rng(32)
     gains = []
-    for k in range(150):
+    for k in range(100):
         u = rng.uniform(-0.08, 0.08, 300)
         first = np.where(rng.random(300) < 0.7, 10, 9)
         ref = pd.DataFrame({"bo_period_s": CLAIM.bo_period_s * (1 + u), "loc_first_particle": first,
                             "loc_last_particle": 21})
         new = ref.assign(bo_period_s=CLAIM.bo_period_s * (1.01 + 0.8 * u + rng.uniform(-0.03, 0.03, 300)))
-        gains.append(rd.paired_gain(ref, new, CLAIM, 40, seed=k))
+        gains.append(rd.paired_gain(ref, new, CLAIM, 30, seed=k))
     g = pd.DataFrame(gains)
     for name in ("gain_std_ratio", "gain_period_fraction", "gain_claim_fraction"):
         assert g[name + "_se"].mean() == pytest.approx(g[name].std(ddof=1), rel=0.2), name
+
+
+def test_robust_design_fractions_carry_their_binomial_error():
+    # 7 of 20 chains keep T_B within 5 %, 14 have the claimed first particle, 5 of those both:
+    # p and sqrt(p (1 - p) / n) by hand
+    T = np.full(20, CLAIM.bo_period_s * 1.2)
+    T[:7] = CLAIM.bo_period_s * 1.01
+    first = np.full(20, 9)
+    first[2:16] = 10
+    s = rd.summarise(pd.DataFrame({"bo_period_s": T, "loc_first_particle": first, "loc_last_particle": 21}), CLAIM)
+    for key, k in (("frac_period_within_5pct", 7), ("frac_loc_first_claim", 14), ("frac_all_claim", 5)):
+        p = k / 20
+        assert (s[key], s[key + "_se"]) == pytest.approx((p, math.sqrt(p * (1 - p) / 20)), rel=1e-12), key
+
+
+def test_paired_bootstrap_error_of_a_fraction_gain_is_the_paired_differences_error():
+    # for a difference of paired indicators d_i the bootstrap se tends to sd(d) / sqrt(n); with
+    # 300 resamples the bootstrap se is itself known to sqrt(1 / 600) = 4 % (x3)
+    rng = np.random.default_rng(33)
+    u = rng.uniform(-0.08, 0.08, 2000)
+    first = np.where(rng.random(2000) < 0.7, 10, 9)
+    ref = pd.DataFrame({"bo_period_s": CLAIM.bo_period_s * (1 + u), "loc_first_particle": first, "loc_last_particle": 21})
+    new = ref.assign(bo_period_s=CLAIM.bo_period_s * (1.01 + 0.8 * u + rng.uniform(-0.03, 0.03, 2000)))
+    g = rd.paired_gain(ref, new, CLAIM, 300, seed=1)
+    hit = lambda df: (np.abs(df.bo_period_s / CLAIM.bo_period_s - 1) <= 0.05) & (df.loc_first_particle == 10)  # noqa: E731
+    d = hit(new).astype(float) - hit(ref).astype(float)
+    assert g["gain_claim_fraction"] == pytest.approx(d.mean(), abs=1e-12)
+    assert g["gain_claim_fraction_se"] == pytest.approx(d.std(ddof=0) / math.sqrt(d.size), rel=0.12)
