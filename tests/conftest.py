@@ -42,6 +42,16 @@ def pytest_collection_finish(session: pytest.Session) -> None:
             starter(items)
 
 
+def pytest_terminal_summary(terminalreporter) -> None:
+    """The wall time of each run started early: what the session spent beside the tests."""
+    import sys
+
+    wf = sys.modules.get("wfcopy")
+    for run in getattr(wf, "STARTED", []):
+        if run.wall_s:
+            terminalreporter.write_line(f"early run {run.label}: {run.wall_s:6.1f} s, exit {run.proc.returncode}")
+
+
 def pytest_sessionfinish(session: pytest.Session) -> None:
     """Interrupt runs still going; remove the shared run's copy when every test passed."""
     import sys

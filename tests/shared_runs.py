@@ -54,7 +54,7 @@ def pipeline_plan() -> PipelineRun:
     if results_expected():
         return PipelineRun(ROOT, (ROOT / "config.yaml").read_text(), False, None)
     wd = workflow_copy(scratch("granular-wsl-pipeline-run-"), shrunk_config())
-    job = background(wd, ["--cores", "2", *TARGETS], PIPELINE_TIMEOUT_S).start()
+    job = background(wd, ["--cores", "2", *TARGETS], PIPELINE_TIMEOUT_S, label="shared pipeline run (shrunk)").start()
     return PipelineRun(wd, (wd / "config.yaml").read_text(), True, job)
 
 

@@ -161,11 +161,12 @@ class Background:
     then kills what is left."""
 
     def __init__(self, wd: Path, args: Sequence[str], timeout: float, command: Sequence[str] = SNAKEMAKE,
-                 env: dict[str, str] | None = None):
+                 env: dict[str, str] | None = None, label: str | None = None):
         self.wd, self.args, self.timeout = wd, [*command, *args], float(timeout)
+        self.label = label or wd.name
         self.env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"} if env is None else env
         self.proc: subprocess.Popen[bytes] | None = None
-        self.t0 = self.wall_s = 0.0
+        self.t0 = self.started_at = self.ended_at = 0.0
         self.log = wd / ".test-run.log"
 
     def start(self) -> "Background":
@@ -173,7 +174,7 @@ class Background:
             with open(self.log, "wb") as out:
                 self.proc = subprocess.Popen(self.args, cwd=self.wd, env=self.env, stdout=out,
                                              stderr=subprocess.STDOUT, start_new_session=True)
-            self.t0 = time.monotonic()
+            self.t0, self.started_at = time.monotonic(), time.time()
         return self
 
     def result(self) -> subprocess.CompletedProcess[str]:
@@ -186,8 +187,13 @@ class Background:
             self.stop()
             raise AssertionError(f"{' '.join(self.args)} in {self.wd} ran past {self.timeout:.0f} s; "
                                  f"its output: {self.log}\n{self.log.read_text(errors='replace')[-3000:]}") from None
-        self.wall_s = self.wall_s or time.monotonic() - self.t0
+        self.ended_at = self.ended_at or self.log.stat().st_mtime
         return subprocess.CompletedProcess(self.proc.args, self.proc.returncode, self.log.read_text(errors="replace"), "")
+
+    @property
+    def wall_s(self) -> float:
+        """Start to the run's last output (its end, once waited for), s; 0 before."""
+        return self.ended_at - self.started_at if self.ended_at else 0.0
 
     def stop(self) -> None:
         """Interrupt a run still going (SIGINT to its group, 120 s grace, then SIGKILL)."""

@@ -227,7 +227,7 @@ def _block_run(block: Block):
     """The block's script in a private copy, started when collection ends (tests/conftest.py)."""
     wd = private_copy(scratch("granular-wsl-docs-block-"), block.page)
     return background(wd, ["bash", "-euo", "pipefail", "-c", _script(block)], BLOCK_TIMEOUT_S, command=(),
-                      env=run_env()).start()
+                      env=run_env(), label=f"docs block {block.id}").start()
 
 
 start_early("block_run", lambda items: [_block_run(i.callspec.params["block"]) for i in items

@@ -49,7 +49,7 @@ def _small_run() -> Background:
     """The small scenes' run, started when collection ends (tests/conftest.py)."""
     wd = _workdir(scratch("granular-wsl-e2e-"), SMALL)
     return background(wd, ["--cores", "2", "results/tables/wsl_peaks.csv", "results/spacetime/pulse.h5",
-                           "results/tables/contact_law.csv"], 600).start()
+                           "results/tables/contact_law.csv"], 600, label="test_pipeline small scenes").start()
 
 
 start_early("small_run", _small_run)

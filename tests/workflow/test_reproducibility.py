@@ -195,8 +195,8 @@ MAY_DIFFER = ("results/benchmarks/", "results/sims/")
 def _two_clean_runs() -> list:
     """Two runs side by side (one core each) in fresh copies, started when collection ends."""
     base = scratch("granular-wsl-two-runs-")
-    return [background(workflow_copy(base / name), ["--cores", "1", *TINY_TARGETS, *EXPERIMENT, *FIGURES], 600).start()
-            for name in ("run1", "run2")]
+    return [background(workflow_copy(base / name), ["--cores", "1", *TINY_TARGETS, *EXPERIMENT, *FIGURES], 600,
+                       label=f"clean {name}").start() for name in ("run1", "run2")]
 
 
 start_early("two_clean_runs", _two_clean_runs)

@@ -166,10 +166,11 @@ def _start_runs() -> dict:
     wds = {name: workflow_copy(base / name, ref.config_text) for name in ("one_batch", "faults", "fail", "plan")}
     (wds["fail"] / "workflow" / "scripts" / "contact_law.py").write_text(FAILING_SCRIPT)
     jobs = {
-        "faults": background(wds["faults"], [*TARGETS, *_cluster_args()], RUN_TIMEOUT_S).start(),
-        "fail": background(wds["fail"], ["results/tables/contact_law.csv", *_cluster_args()], RUN_TIMEOUT_S).start(),
+        "faults": background(wds["faults"], [*TARGETS, *_cluster_args()], RUN_TIMEOUT_S, label="slurm faults").start(),
+        "fail": background(wds["fail"], ["results/tables/contact_law.csv", *_cluster_args()], RUN_TIMEOUT_S,
+                           label="slurm fail").start(),
         "one_batch": background(wds["one_batch"], [*MC_TABLES, "--cores", "2", "--configfile", str(one_batch)],
-                                RUN_TIMEOUT_S).start(),
+                                RUN_TIMEOUT_S, label="slurm one_batch (local)").start(),
     }
     injector = FaultInjector(wds["faults"])
     injector.start()

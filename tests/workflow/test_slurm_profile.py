@@ -11,13 +11,17 @@ import re
 
 import pytest
 import yaml
+from helpers.ci import in_ci, skip_or_fail
 from wfcopy import ROOT, snakemake, workflow_copy
 
 PROFILE = ROOT / "profiles" / "slurm"
 
-pytestmark = pytest.mark.skipif(
-    importlib.util.find_spec("snakemake_executor_plugin_slurm") is None,
-    reason="snakemake-executor-plugin-slurm not installed (pip install -e '.[slurm]')")
+
+@pytest.fixture(autouse=True)
+def _plugin():
+    if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
+        skip_or_fail("snakemake-executor-plugin-slurm not installed (pip install -e '.[slurm]')", in_ci(),
+                     "CI installs the [test] extra, which brings it")
 
 
 def _profile() -> dict:
@@ -70,11 +74,13 @@ def test_every_job_gets_the_profile_resources(dry_run):
 
 
 def test_profile_rules_exist(dry_run):
-    """A renamed rule would silently fall back to the defaults: every rule the profile names exists."""
-    wd, _ = dry_run
-    listed = snakemake(wd, "--list-rules", timeout=120)
-    assert listed.returncode == 0, listed.stderr[-2000:]
-    rules = set(listed.stdout.split())
+    """A renamed rule would silently fall back to the defaults: every rule the profile names exists
+    (as a rule of workflow/rules/, and as a job of the default target's dry run)."""
+    _, proc = dry_run
+    rules = set()
+    for smk in [ROOT / "Snakefile", *(ROOT / "workflow" / "rules").glob("*.smk")]:
+        rules |= set(re.findall(r"^(?:local)?rule (\w+):", smk.read_text(), flags=re.M))
+    assert {rule for rule, _ in _jobs(proc.stdout + proc.stderr)} <= rules
     prof = _profile()
     grouped = {g.split("=")[0] for g in prof["groups"]}
     assert set(prof["set-resources"]) <= rules, set(prof["set-resources"]) - rules

@@ -14,6 +14,8 @@
   adds it to the half-bin.
 * The Monte Carlo intervals of ``mc_stats`` used by the summaries: coverage of the mean's
   interval by simulation (the standard deviation's intervals are in test_mc_stats.py).
+* The eigenfrequencies' bound (``physics.linear.eigenmodes``, the eigen rows of wsl_peaks.csv):
+  a uniform chain's closed-form spectrum, and a second solver.
 """
 from __future__ import annotations
 
@@ -281,3 +283,45 @@ def test_std_error_of_a_sample_std_is_the_kurtosis_intervals_half_width():
         lo, hi = mc_stats.std_ci_kurtosis(y)
         z = scipy.stats.norm.ppf(0.975)
         assert _std_error_of_std(y) / y.std(ddof=1) == pytest.approx(math.log(hi / lo) / (2 * z), rel=2e-3)
+
+
+# ------------------------------------------------------------------ eigenfrequencies
+def test_eigenfrequencies_of_a_uniform_chain_are_within_their_stated_bound(paper_chain):
+    # a chain of N equal contacts with end springs of the same stiffness k: K = k tridiag(-1, 2, -1),
+    # lambda_j = 4 k sin^2(j pi / (2 (N + 1))) exactly; the backward-stable tridiagonal solver
+    # must land within its stated bound eps N ||K|| / (8 pi^2 m f) of that (the closed form's own
+    # rounding is a few ulps of lambda, far inside)
+    from dataclasses import replace
+
+    from granular_wsl.physics.chain import build_chain
+    from granular_wsl.physics.linear import eigenmodes
+    from granular_wsl.physics.params import Boundary, Material
+
+    mat = Material(density=2187.0, youngs_modulus=7.2e10, poisson_ratio=0.17, radius=9e-3, height=1.8e-2)
+    base = build_chain("uniform", [90.0] * 30, mat, 100.0, Boundary(k_actuator=1e7, k_wall=1e7))
+    k = float(base.k[0])
+    chain = replace(base, k_actuator=k, k_wall=k)
+    modes = eigenmodes(chain)
+    n = chain.n_particles
+    exact = np.sqrt(4 * k * np.sin(np.arange(1, n + 1) * np.pi / (2 * (n + 1))) ** 2 / chain.mass) / (2 * np.pi)
+    assert np.all(np.abs(modes.freq_hz - exact) <= modes.freq_uncertainty_hz)
+    assert np.all(modes.freq_uncertainty_hz > 0)
+
+
+def test_eigenfrequency_bound_is_the_first_order_image_of_the_eigenvalue_bound(paper_chain):
+    # the stated df is dlambda / (8 pi^2 m f) for dlambda = eps N max|lambda|: the change of
+    # f = sqrt(lambda / m) / (2 pi) under that dlambda, to first order (its relative second-order
+    # rest is dlambda / (4 lambda) < 1e-12 here)
+    from granular_wsl.physics.linear import eigenmodes
+
+    modes = eigenmodes(paper_chain)
+    lam = (2 * np.pi * modes.freq_hz) ** 2 * paper_chain.mass
+    dlam = np.finfo(float).eps * paper_chain.n_particles * lam.max()
+    f_new = np.sqrt((lam + dlam) / paper_chain.mass) / (2 * np.pi)
+    df = dlam / (4 * np.pi**2 * paper_chain.mass * (f_new + modes.freq_hz))  # f_new - f, without cancellation
+    np.testing.assert_allclose(modes.freq_uncertainty_hz, df, rtol=1e-9)
+    # and a second, independent solver (LAPACK's dense symmetric one) agrees within twice the bound
+    K = np.diag(np.r_[paper_chain.k_actuator + paper_chain.k[0], paper_chain.k[:-1] + paper_chain.k[1:],
+                      paper_chain.k[-1] + paper_chain.k_wall]) - np.diag(paper_chain.k, 1) - np.diag(paper_chain.k, -1)
+    dense = np.sqrt(np.linalg.eigvalsh(K) / paper_chain.mass) / (2 * np.pi)
+    assert np.all(np.abs(dense - modes.freq_hz) <= 2 * modes.freq_uncertainty_hz)
