@@ -105,13 +105,17 @@ def shrunk_config() -> dict:
 
 
 def planned_jobs(dry_run_output: str) -> set[tuple[str, str]]:
-    """(rule, wildcards) of each job a ``snakemake -n`` run lists."""
+    """(rule, wildcards) of each job a ``snakemake -n`` run lists (each job's block runs from its
+    ``rule <name>:`` line to the next one; Snakemake separates them by timestamps, not always by
+    blank lines)."""
     jobs = set()
-    for block in re.split(r"\n\s*\n", dry_run_output):
-        m = re.search(r"^(?:local)?rule (\w+):", block, flags=re.M)
-        if m and m.group(1) != "all":
-            w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
-            jobs.add((m.group(1), w.group(1).strip() if w else ""))
+    starts = list(re.finditer(r"^(?:local)?rule (\w+):\s*$", dry_run_output, flags=re.M))
+    for m, nxt in zip(starts, [*starts[1:], None]):
+        if m.group(1) == "all":
+            continue
+        block = dry_run_output[m.end():nxt.start() if nxt else len(dry_run_output)]
+        w = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
+        jobs.add((m.group(1), w.group(1).strip() if w else ""))
     return jobs
 
 

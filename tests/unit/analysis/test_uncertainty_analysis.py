@@ -129,17 +129,22 @@ def test_peak_frequencies_of_the_work_precision_report_are_refined_the_same_way(
         assert (f - f_true) / BIN == pytest.approx(parabola_bias(hann_kernel, d), abs=1e-6)
 
 
-def test_peak_frequency_error_measures_a_known_shift():
-    # two records whose line differs by 0.2 Hz (0.008 bin): the reported solver error is that
-    # shift, up to the change of the parabola bias between the two offsets (its slope is at
-    # most 0.08 per bin, so 0.008 bin x 0.08 = 6e-4 bin = 0.016 Hz)
-    f_ref = (K0 + 0.31) * BIN
+@pytest.mark.parametrize("d0,shift_hz", [(0.31, 0.2), (0.46, 2.0)])
+def test_peak_frequency_error_measures_a_known_shift(d0, shift_hz):
+    # two records whose line differs by a known shift (inside one bin, and across a bin edge:
+    # 0.46 -> 0.54 bin, the nearest bin changes): the reported solver error is that shift plus
+    # the change of the parabola bias between the two offsets, computed from the window
+    f_ref = (K0 + d0) * BIN
     t, v_ref = _chain_signal(f_ref)
-    _, v = _chain_signal(f_ref + 0.2)
+    _, v = _chain_signal(f_ref + shift_hz)
+
+    def offset(f):  # offset of f from its nearest bin, in bins
+        return (f / BIN + 0.5) % 1.0 - 0.5
+
     got = errors.peak_frequency_error_hz(t, v, v_ref, n_peaks=1)
-    want = 0.2 + BIN * (parabola_bias(hann_kernel, 0.31 + 0.2 / BIN) - parabola_bias(hann_kernel, 0.31))
+    want = shift_hz + BIN * (parabola_bias(hann_kernel, offset(f_ref + shift_hz)) - parabola_bias(hann_kernel, d0))
     assert got == pytest.approx(want, abs=1e-5)
-    assert got == pytest.approx(0.2, abs=0.02)
+    assert got == pytest.approx(shift_hz, abs=2 * HANN_MAX_BIAS * BIN)
 
 
 @pytest.mark.parametrize("d", [-0.3, 0.25])
