@@ -15,6 +15,8 @@
 # Exit status: 0 done; 2 cannot run here (not root, no apt-get, packages not installable),
 # with the reason on stderr; 1 the daemons did not come up (log excerpts on stderr).
 set -euo pipefail
+# the daemons (slurmctld, slurmd, munged) live in sbin, which a non-login PATH may lack
+export PATH="$PATH:/usr/sbin:/sbin"
 
 RUN_DIR=${GRANULAR_WSL_SLURM_DIR:-/run/granular-wsl-slurm}
 CONF=/etc/slurm/slurm.conf
