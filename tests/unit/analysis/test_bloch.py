@@ -53,7 +53,7 @@ def test_periodogram_recovers_known_period() -> None:
     x = 12 + 2 * np.cos(2 * np.pi * 437.0 * t + 0.3) * np.exp(-t / 25e-3)
     r = bloch.bo_period_from_centre(t, x, 2e-3)
     # the padded, refined periodogram peak is off by < 1e-3 of the Rayleigh bin 1/T_w (the side
-    # lobes of the image at -f and of the removed trend; measured 1e-4; see
+    # lobes of the image at -f and of the removed trend; measured 3e-6 bin here; see
     # test_uncertainty_analysis.py), i.e. 8e-5 of the period here, 1/500 of the stated uncertainty
     assert abs(1 / r.period_s - 437.0) < 1e-3 / r.record_s
     assert abs(r.period_s - 1 / 437.0) < r.uncertainty_s
