@@ -3,23 +3,92 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import shutil
+
+import jsonschema
 import pytest
 import yaml
 
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.pipeline.config import validate_config
+from granular_wsl.pipeline.config import load_schema, validate_config
 from granular_wsl.pipeline.io import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
 
+# --- runs shared by the workflow tests (tests/shared_runs.py), started when collection ends -----
+
 @pytest.fixture(scope="session")
-def config() -> dict:
+def pipeline_run():
+    """results/ of a pipeline run of every rule and its configuration (tests/shared_runs.py)."""
+    from shared_runs import wait_for_pipeline_run
+
+    return wait_for_pipeline_run()
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Start the runs the selected tests will read (``wfcopy.EARLY``), so that they run while the
+    tests before them run."""
+    if session.config.option.collectonly:
+        return
+    import shared_runs  # noqa: F401 (registers pipeline_run)
+    from wfcopy import EARLY
+
+    for fixture, starter in EARLY.items():
+        items = [item for item in session.items if fixture in getattr(item, "fixturenames", ())]
+        if items:
+            starter(items)
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """The wall time of each run started early: what the session spent beside the tests."""
+    import sys
+
+    wf = sys.modules.get("wfcopy")
+    for run in getattr(wf, "STARTED", []):
+        if run.wall_s:
+            terminalreporter.write_line(f"early run {run.label}: {run.wall_s:6.1f} s, exit {run.proc.returncode}")
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Interrupt runs still going; remove the shared run's copy when every test passed."""
+    import sys
+
+    wf = sys.modules.get("wfcopy")
+    if wf is None:
+        return
+    for run in wf.STARTED:
+        run.stop()
+    if session.testsfailed == 0:
+        for d in wf.TEMP_DIRS:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def shipped_config() -> dict:
+    """config.yaml as the pipeline reads it: checked against the schema, defaults filled.
+
+    The semantic checks (``pipeline.checks``) run too, but only a schema error stops here: those
+    checks use the library (WSL labels from the eigenmodes, PSD windows), so a fault in the
+    library would otherwise turn every test that needs the config's numbers into a setup ERROR.
+    The tests of the checks and of the library report such a fault as a failure instead
+    (``tests/unit/pipeline/test_config_trust.py::test_shipped_config_labels_resolve`` validates
+    the whole file)."""
     with open(ROOT / "config.yaml") as f:
         cfg = yaml.safe_load(f)
-    return dict(validate_config(cfg, SCHEMA))
+    try:
+        validate_config(cfg, SCHEMA)  # fills the defaults in place before the semantic checks
+    except Exception:
+        errors = list(jsonschema.Draft202012Validator(load_schema(SCHEMA)).iter_errors(cfg))
+        if errors:
+            raise
+    return dict(cfg)
+
+
+@pytest.fixture(scope="session")
+def config() -> dict:
+    return shipped_config()
 
 
 @pytest.fixture(scope="session")

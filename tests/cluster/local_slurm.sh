@@ -15,6 +15,8 @@
 # Exit status: 0 done; 2 cannot run here (not root, no apt-get, packages not installable),
 # with the reason on stderr; 1 the daemons did not come up (log excerpts on stderr).
 set -euo pipefail
+# the daemons (slurmctld, slurmd, munged) live in sbin, which a non-login PATH may lack
+export PATH="$PATH:/usr/sbin:/sbin"
 
 RUN_DIR=${GRANULAR_WSL_SLURM_DIR:-/run/granular-wsl-slurm}
 CONF=/etc/slurm/slurm.conf
@@ -75,10 +77,11 @@ TaskPlugin=task/none
 MpiDefault=none
 SwitchType=switch/none
 # no accounting daemon; finished jobs stay visible to squeue/scontrol for MinJobAge seconds
+# (an hour: the tests read them after the rest of a CI session)
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 JobCompType=jobcomp/none
-MinJobAge=600
+MinJobAge=3600
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU_Memory
