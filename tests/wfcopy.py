@@ -75,7 +75,10 @@ def shrunk_config() -> dict:
     wp = cfg["numerics"]["work_precision"]
     wp.update({"duration_s": 5.0e-4, "long_duration_s": 2.0e-3, "repeats": 3,
                "fast_rtols": [1.0e-6, 1.0e-8, 1.0e-10], "stiff_rtols": [1.0e-6, 1.0e-8],
-               "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]}})
+               "scipy_rtols": {"DOP853": [1.0e-7]}, "symplectic_dt_s": {"yoshida4": [5.0e-7]},
+               # the 2 ms "long" problem sweeps its chirp 20x faster than the 40 ms one: at the scenes'
+               # rtol 1e-8 its error is 2.5e-6, so 1e-6 would (rightly) fail the scenes' tolerance
+               "target_error": 1.0e-5})
     cfg["numerics"]["stability"].update({"duration_s": 1.0e-3, "stiff_duration_s": 5.0e-4,
                                          "undamped_duration_s": 5.0e-3, "undamped_sweep_s": 1.0e-3})
     cfg["experiment"]["noise_sweep"].update({"snr_db": [20.0, -20.0], "seeds": 2})

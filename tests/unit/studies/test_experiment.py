@@ -246,6 +246,7 @@ def test_real_recordings_folder_through_the_workflow(tmp_path: Path) -> None:
         sc["products"] = [p for p in sc["products"] if p != "experiment"]
     cfg["scenes"]["tiny_chirp"]["products"].append("experiment")
     cfg["experiment"] = {"recordings": {"tiny_chirp": str(folder)}}
+    cfg["figures"].update({"psd_scene": None, "spacetime": []})  # Figs. 3-4 draw measured scenes: none here
     wd = workflow_copy(tmp_path / "wf", cfg)
     res = snakemake(wd, "--cores", "1", "results/tables/experiment_vs_simulation.csv",
                     "results/experiment/wsl_tiny_chirp.csv")
