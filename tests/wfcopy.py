@@ -37,7 +37,7 @@ TINY_SCENES: dict[str, Any] = {
         "chain": "tiny",
         "excitation": {"kind": "gmsp", "f_center_hz": "WSL1", "fwhm_s": 8.2e-4,
                        "amplitude": {"displacement_m": 3.8e-9}},
-        "duration_s": 0.003,
+        "duration_s": 0.0035,  # the pulse lasts until t0 + 2 FWHM = 3.28 ms
         "solver": {"rtol": 1.0e-6, "atol": 1.0e-6},
         "products": ["spacetime"],
     },

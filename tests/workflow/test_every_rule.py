@@ -246,11 +246,12 @@ def test_robust_design_table(run):
 
 
 def test_changing_one_angle_of_one_chain_reruns_only_that_chain(run, cfg, tmp_path):
-    # the everyday loop: one contact angle of the dimer chain changed in the config; Snakemake
-    # plans that chain's jobs and the figure that draws it, and nothing of the other chains
+    # the everyday loop: the soft contact angle of the dimer chain changed in the config (every
+    # second contact, so that it stays the uniform dimer Fig. 2a needs); Snakemake plans that
+    # chain's jobs and the figure that draws it, and nothing of the other chains
     # (a dry run: the overlay lives outside the run's directory, which may be the repository)
-    angles = list(cfg["chains"]["dimer"]["angles_deg"])
-    angles[1] = float(angles[1]) + 0.5
+    angles = [float(a) for a in cfg["chains"]["dimer"]["angles_deg"]]
+    angles[1::2] = [a + 0.5 for a in angles[1::2]]
     overlay = tmp_path / "one_angle.yaml"
     overlay.write_text(yaml.safe_dump({"chains": {"dimer": {"angles_deg": angles}}}))
     # targets before --configfile, which takes every following word as a config file

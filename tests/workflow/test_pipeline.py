@@ -26,7 +26,7 @@ for _sc in SMALL["scenes"].values():
 SMALL["scenes"].update({
         "sweep": {"chain": "short", "duration_s": 0.012, "products": ["psd", "wsl_peaks"],
                   "excitation": {"kind": "chirp", "sweep_s": 0.006, "amplitude": {"max_force_N": 0.5}}},
-        "pulse": {"chain": "short", "duration_s": 0.003, "products": ["spacetime"],
+        "pulse": {"chain": "short", "duration_s": 0.0035, "products": ["spacetime"],
                   "excitation": {"kind": "gmsp", "f_center_hz": "WSL1", "amplitude": {"displacement_m": 4e-9}}},
 })
 

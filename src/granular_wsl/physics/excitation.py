@@ -19,6 +19,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+#: a Gaussian pulse lasts until t0 + PULSE_TAIL_FWHM FWHM (``GaussianPulse.end_s``): its envelope
+#: exp(-4 ln2 (t - t0)^2 / FWHM^2) is then 2^-16 = 1.5e-5 of its peak. The config gate and
+#: ``integrate.simulate`` both refuse a record that ends before.
+PULSE_TAIL_FWHM = 2.0
+
 
 @dataclass(frozen=True)
 class Chirp:
@@ -71,7 +76,8 @@ class GaussianPulse:
 
     @property
     def end_s(self) -> float:
-        return self.t0_s + 2.0 * self.fwhm_s
+        """t0 + PULSE_TAIL_FWHM FWHM: where the envelope has fallen to 2^-16 of its peak."""
+        return self.t0_s + PULSE_TAIL_FWHM * self.fwhm_s
 
 
 Excitation = Chirp | GaussianPulse

@@ -7,12 +7,12 @@ the fix. This is the only gate: ``python -m granular_wsl.pipeline.config`` and `
 exactly these checks."""
 from __future__ import annotations
 
-import math
 import os
 import re
 from typing import Any, Callable, Mapping
 
 from ..integrate.methods import FIXED_STEP_METHODS
+from ..physics.excitation import PULSE_TAIL_FWHM
 from ..studies.design_fit import design_problems, seed_problem
 
 from .recordings import RecordingError, recording_files
@@ -129,15 +129,10 @@ def _scene_problems(config: Mapping[str, Any], sname: str, sc: Mapping[str, Any]
     return out
 
 
-#: a GMSP is inside the record when its envelope exp(-4 ln2 (t - t0)^2 / FWHM^2) has fallen to this
-#: fraction of its peak (-60 dB) before the record ends: at t0 + PULSE_TAIL_FWHM FWHM
-PULSE_END_ENVELOPE = 1e-3
-PULSE_TAIL_FWHM = math.sqrt(math.log(1.0 / PULSE_END_ENVELOPE) / (4.0 * math.log(2.0)))  # 1.58
-
-
 def _drive_problems(sname: str, exc: Mapping[str, Any], dur: Any) -> list[str]:
     """The drive against itself and the record: a GMSP's centre frequency, the chirp's sweep and
-    taper, the pulse (delay + PULSE_TAIL_FWHM FWHM) inside the record."""
+    taper, the pulse inside the record (until ``physics.excitation.GaussianPulse.end_s``, as
+    ``integrate.simulate`` checks it)."""
     out: list[str] = []
     key = f"scenes.{sname}.excitation"
     if exc.get("kind") == "chirp":
@@ -164,9 +159,9 @@ def _drive_problems(sname: str, exc: Mapping[str, Any], dur: Any) -> list[str]:
         if isinstance(fwhm, (int, float)) and isinstance(dur, (int, float)):
             t0 = 2.0 * fwhm if delay is None else float(delay)
             end = t0 + PULSE_TAIL_FWHM * fwhm
-            if end > dur:
-                out.append(f"{key}: the pulse (envelope centre {t0:g} s, fwhm_s = {fwhm!r} s) lasts until {end:.4g} s, "
-                           f"where its envelope has fallen to {PULSE_END_ENVELOPE:g} of its peak, but the record ends "
+            if end > dur * (1 + 1e-12):
+                out.append(f"{key}: the pulse (envelope centre {t0:g} s, fwhm_s = {fwhm!r} s) lasts until {end:.4g} s "
+                           f"(t0 + {PULSE_TAIL_FWHM:g} FWHM, where its envelope is 1.5e-5 of its peak), but the record ends "
                            f"at scenes.{sname}.duration_s = {dur!r} s: part of the drive would be cut off. Fix: make "
                            f"duration_s >= {end:.4g} s, or shorten fwhm_s" + (" or delay_s." if delay is not None else "."))
     return out
