@@ -361,17 +361,25 @@ def test_command_line_and_snakemake_refuse_the_same_configs(tmp_path):
     and `snakemake -n` both exit non-zero with the same message, and no job starts."""
     import subprocess
     import sys
+    from concurrent.futures import ThreadPoolExecutor
 
-    wd = workflow_copy(tmp_path / "wf")
-    diffs = []
-    for name, mutate, *_ in CASES:
-        (wd / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
-        cli = subprocess.run([sys.executable, "-m", "granular_wsl.pipeline.config"], cwd=wd, capture_output=True,
-                             text=True, timeout=120)
-        smk = snakemake(wd, "-n", *TINY_TARGETS, timeout=180)
-        if cli.returncode == 0 or smk.returncode == 0:
-            diffs.append(f"{name}: exit {cli.returncode} (config CLI) / {smk.returncode} (snakemake)")
-        elif _gate_message(cli.stderr) != _gate_message(smk.stdout + smk.stderr):
-            diffs.append(f"{name}:\n{_gate_message(cli.stderr)}\n  !=\n{_gate_message(smk.stdout + smk.stderr)}")
+    wds = [workflow_copy(tmp_path / f"wf{i}") for i in range(2)]  # two copies: two cases at a time
+
+    def compare(i: int) -> list[str]:
+        wd, out = wds[i], []
+        for name, mutate, *_ in CASES[i::2]:
+            (wd / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
+            cli = subprocess.run([sys.executable, "-m", "granular_wsl.pipeline.config"], cwd=wd, capture_output=True,
+                                 text=True, timeout=120)
+            smk = snakemake(wd, "-n", *TINY_TARGETS, timeout=180)
+            if cli.returncode == 0 or smk.returncode == 0:
+                out.append(f"{name}: exit {cli.returncode} (config CLI) / {smk.returncode} (snakemake)")
+            elif _gate_message(cli.stderr) != _gate_message(smk.stdout + smk.stderr):
+                out.append(f"{name}:\n{_gate_message(cli.stderr)}\n  !=\n{_gate_message(smk.stdout + smk.stderr)}")
+        return out
+
+    with ThreadPoolExecutor(2) as pool:
+        diffs = [d for part in pool.map(compare, range(2)) for d in part]
     assert not diffs, "\n".join(diffs)
-    assert result_files(wd) == [] and not (wd / "logs").exists()
+    for wd in wds:
+        assert result_files(wd) == [] and not (wd / "logs").exists()
