@@ -8,7 +8,7 @@ The compiled families load numba when first used: ``simulate``, ``simulate_batch
 ``BatchResult`` are imported from ``integrate.ivp`` on first access, so that a job that only
 reads simulations does not pay for the compiler.
 """
-from .base import Simulation, SimulationError, Solver, atol_vector, sample_grid
+from .base import Save, Simulation, SimulationError, Solver, atol_vector, sample_grid
 from .methods import (
     COMPILED_METHODS,
     FIXED_STEP_METHODS,
@@ -19,10 +19,11 @@ from .methods import (
 )
 
 __all__ = ["BatchResult", "COMPILED_METHODS", "FIXED_STEP_METHODS", "METHODS", "METHOD_NAMES", "Method",
-           "SCIPY_METHODS", "Simulation", "SimulationError", "Solver", "atol_vector", "choose_method",
+           "SCIPY_METHODS", "Save", "SavedBatch", "Simulation", "SimulationError", "Solver", "atol_vector", "choose_method",
            "sample_grid", "simulate", "simulate_batch", "stiffness_info"]
 
-_LAZY = {"simulate": "ivp", "simulate_batch": "ivp", "BatchResult": "dop853", "choose_method": "stiffness",
+_LAZY = {"simulate": "ivp", "simulate_batch": "ivp", "BatchResult": "dop853", "SavedBatch": "dop853",
+         "choose_method": "stiffness",
          "stiffness_info": "stiffness"}
 
 

@@ -1,19 +1,21 @@
-"""What every integration method shares: the settings (:class:`Solver`), the result
-(:class:`Simulation`), the error (:class:`SimulationError`), the sampling grid and the absolute
-tolerances relative to the drive scale."""
+"""What every integration method shares: the settings (:class:`Solver`), what a run stores
+(:class:`Save`), the result (:class:`Simulation`), the error (:class:`SimulationError`), the
+sampling grid and the absolute tolerances relative to the drive scale."""
 from __future__ import annotations
 
+import functools
+import inspect
 import math
-from dataclasses import dataclass, field
-from typing import Any, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
-from ..physics.motion import velocity_scale
-from .methods import FIXED_STEP_METHODS
+from ..physics.motion import Model, velocity_scale
+from .methods import FIXED_STEP_METHODS, METHODS
 
 
 class SimulationError(RuntimeError):
@@ -69,6 +71,73 @@ class Simulation:
     wall_time_s: float
     extra: dict = field(default_factory=dict)
     routing: str = ""  # which method ran and why (``integrate.simulate``)
+    particles: NDArray[np.int64] | None = None  # columns of u and v (``Save``); None: every particle
+    energy: NDArray[np.float64] | None = None  # (n_t, N) J per particle, if ``Save(energy=True)``
+
+
+VARIABLES = ("u", "v")
+
+
+@dataclass(frozen=True)
+class Save:
+    """What a run stores, in the manner of diffrax's ``SaveAt`` (``simulate(..., save=)``,
+    ``simulate_batch(..., save=)``). Default: u and v of every particle on every sample.
+
+    * ``particles``: the 0-based particles whose u and v are stored (their order is the columns'),
+      None for all; ``Simulation.particles`` names them.
+    * ``variables``: which of "u" (displacements) and "v" (velocities); the one left out is an
+      array with no columns.
+    * ``every``: keep every k-th sample of the ``dt_sample_s`` grid, t = 0, k dt, 2k dt, ... (the
+      values equal those of the full grid, bit for bit: the steps are the same).
+    * ``energy``: also the energy of every particle on the kept samples (J; ``Simulation.energy``,
+      (n_t, N)): m v_i^2 / 2, half the potential of each of its contacts and its whole end spring,
+      so that the sum over the particles is ``physics.energy.energy`` of the run. The compiled
+      DOP853 computes it as it runs, without storing u and v.
+
+    The wall force ``Simulation.f_wall`` and the drive ``u0`` are always kept (on the kept samples).
+    """
+
+    particles: tuple[int, ...] | None = None
+    variables: tuple[str, ...] = VARIABLES
+    every: int = 1
+    energy: bool = False
+
+    def __post_init__(self) -> None:
+        if self.particles is not None:
+            parts = tuple(self.particles)
+            if not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) for i in parts) or not parts:
+                raise ValueError(f"save.particles must be a non-empty sequence of particle indices (0-based) "
+                                 f"or None for all, got {self.particles!r}")
+            if len(set(parts)) != len(parts):
+                raise ValueError(f"save.particles lists a particle twice: {self.particles!r}")
+            object.__setattr__(self, "particles", tuple(int(i) for i in parts))
+        variables = (self.variables,) if isinstance(self.variables, str) else tuple(self.variables)
+        if not set(variables) <= set(VARIABLES) or len(set(variables)) != len(variables):
+            raise ValueError(f"save.variables must be a subset of {VARIABLES}, got {self.variables!r}")
+        object.__setattr__(self, "variables", tuple(v for v in VARIABLES if v in variables))
+        if not (isinstance(self.every, (int, np.integer)) and not isinstance(self.every, bool) and self.every >= 1):
+            raise ValueError(f"save.every must be a positive integer (keep every k-th sample), got {self.every!r}")
+        object.__setattr__(self, "every", int(self.every))
+        if not isinstance(self.energy, (bool, np.bool_)):
+            raise ValueError(f"save.energy must be True or False, got {self.energy!r}")
+        object.__setattr__(self, "energy", bool(self.energy))
+
+    def particle_indices(self, n_particles: int) -> NDArray[np.int64]:
+        """The saved particles of a chain of ``n_particles``; ValueError naming any out of range."""
+        if self.particles is None:
+            return np.arange(n_particles, dtype=np.int64)
+        idx = np.asarray(self.particles, dtype=np.int64)
+        bad = idx[(idx < 0) | (idx >= n_particles)]
+        if bad.size:
+            raise ValueError(f"save.particles: particle {int(bad[0])} does not exist in a chain of {n_particles} "
+                             f"particles (0-based indices 0..{n_particles - 1})")
+        return idx
+
+    def arrays(self, n_particles: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """(particles whose u is stored, particles whose v is stored)."""
+        idx = self.particle_indices(n_particles)
+        none = np.empty(0, dtype=np.int64)
+        return (idx if "u" in self.variables else none), (idx if "v" in self.variables else none)
 
 
 
@@ -89,3 +158,62 @@ def atol_vector(chain: Chain, exc: Excitation, solver: Solver,
     A, omega_max = velocity_scale(chain, exc) if scale is None else scale
     return np.concatenate((np.full(n, solver.atol * A), np.full(n, solver.atol * A * omega_max)))
 
+
+
+def saving_runner(name: str, save: Save | None, chain: Chain, model: Model) -> Callable[..., Simulation]:
+    """The ``run`` of method ``name`` (``integrate.METHODS``) keeping what ``save`` asks for: the
+    method itself when it takes ``save=`` (the compiled DOP853 stores only that), else its full
+    run cut down by :func:`apply_save`."""
+    run = METHODS[name].runner()
+    if save is None:
+        return run
+    if "save" in inspect.signature(run).parameters:
+        return functools.partial(run, save=save)
+
+    def run_and_cut(*args: Any, **kwargs: Any) -> Simulation:
+        return apply_save(run(*args, **kwargs), save, chain, model)
+    return run_and_cut
+
+
+def apply_save(sim: Simulation, save: Save, chain: Chain, model: Model) -> Simulation:
+    """A full run (every particle's u and v on every sample) reduced to what ``save`` asks for."""
+    idx = save.particle_indices(chain.n_particles)
+    k = save.every
+    u, v = sim.u[::k], sim.v[::k]
+    none = np.empty((u.shape[0], 0))
+    u0 = np.ascontiguousarray(sim.u0[::k])
+    return replace(sim, t=np.ascontiguousarray(sim.t[::k]), u=u[:, idx] if "u" in save.variables else none,
+                   v=v[:, idx] if "v" in save.variables else none, u0=u0,
+                   f_wall=np.ascontiguousarray(sim.f_wall[::k]),
+                   particles=None if save.particles is None else idx,
+                   energy=particle_energy(chain, model, u, v, u0) if save.energy else None)
+
+
+def particle_energy(chain: Chain, model: Model, u: NDArray[np.float64], v: NDArray[np.float64],
+                    u0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The energy of each particle (n_t, N), J: m v_i^2 / 2, half the potential of each of its
+    contacts and the whole of its end spring, the potentials of ``physics.energy.energy`` (whose
+    H(t) is the sum over the particles). ``Save(energy=True)`` of a method that does not compute
+    it as it runs."""
+    e = 0.5 * chain.mass * v**2
+    du = u[:, :-1] - u[:, 1:]
+    F0 = chain.precompression_N
+    if model.contact == "hertz":
+        x = du / chain.delta
+        xc = np.maximum(x, -1.0)
+        with np.errstate(divide="ignore"):
+            G = 0.4 * np.expm1(2.5 * np.log1p(xc)) - xc
+        p = F0 * chain.delta * np.where(x < -1.0, G - (x - xc), G)
+        xa = (u0 - u[:, 0]) / chain.delta_actuator
+        xe = u[:, -1] / chain.delta_wall
+        ea = F0 * chain.delta_actuator * np.where(xa >= -1.0, 0.5 * xa**2, -0.5 - xa)
+        ee = F0 * chain.delta_wall * np.where(xe >= -1.0, 0.5 * xe**2, -0.5 - xe)
+    else:
+        p = 0.5 * chain.k * du**2
+        ea = 0.5 * chain.k_actuator * (u0 - u[:, 0]) ** 2
+        ee = 0.5 * chain.k_wall * u[:, -1] ** 2
+    e[:, :-1] += 0.5 * p
+    e[:, 1:] += 0.5 * p
+    e[:, 0] += ea
+    e[:, -1] += ee
+    return e

@@ -50,18 +50,22 @@ from ..physics.excitation import Chirp, Excitation, GaussianPulse
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver
 
-# Layout of the scalar parameter vector of one chain.
-P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ = range(7)
-N_SCALARS = 7
-# Layout of the excitation vector: kind (0 chirp, 1 gmsp), A, then per kind
+# Layout of the scalar parameter vector of one chain. P_MASS, P_EA, P_EE serve the energy per
+# particle of ``dop853``'s on-the-fly reduction: m, and F0 delta_a, F0 delta_e (k_a, k_e if linear).
+P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ, P_MASS, P_EA, P_EE = range(10)
+N_SCALARS = 10
+# Layout of the excitation vector: kind (KIND_CHIRP, KIND_GMSP), A, then per kind
 #   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)
 N_EXC = 6
+KIND_CHIRP, KIND_GMSP = 0.0, 1.0
 
 # Status codes of the compiled integrators.
-OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS = 0, 1, 2, 3
+OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS, BAD_EXCITATION = 0, 1, 2, 3, 4
 STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or singular problem)",
                NON_FINITE: "non-finite state (NaN/inf): check the chain's stiffnesses and the drive",
-               MAX_STEPS: "exceeded max_steps"}
+               MAX_STEPS: "exceeded max_steps",
+               BAD_EXCITATION: "unknown excitation kind code (known: 0 chirp, 1 gmsp; build the vector "
+                               "with compiled.excitation_params)"}
 
 
 def kernel_fingerprint(folder: Path | None = None) -> str:
@@ -105,7 +109,7 @@ drop_stale_cache()  # before any kernel of integrate/ loads its cache (kernels c
 SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 11))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def sin_reduced(x: float) -> float:
     """sin(x) for |x| <= pi, branch-free so that loops over chains vectorise (libm's sine does
     not): folded to |x| <= pi/2 by sin(pi - x) = sin(x), then the Taylor polynomial to x^21.
@@ -128,37 +132,57 @@ def sin_reduced(x: float) -> float:
     return x + x * (x2 * p)
 
 
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def chirp_phase(t: float, f1: float, f2: float, T: float) -> float:
+    """Phase of the chirp at t with whole cycles removed, in [-pi, pi]."""
+    cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
+    return 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def chirp_window(t: float, T: float, r: float) -> float:
+    """Cosine-squared taper over the chirp's first and last r seconds (1 in between)."""
+    w = 1.0
+    if r > 0.0:
+        if t < r:
+            w = np.sin(np.pi * t / (2 * r)) ** 2
+        if t > T - r:
+            w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
+    return w
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def gmsp_exponent(s: float, fwhm: float) -> float:
+    """Exponent of the pulse's Gaussian envelope at s = t - t0."""
+    return -4 * math.log(2.0) * s**2 / fwhm**2
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def gmsp_phase(s: float, fc: float) -> float:
+    """Phase of the pulse's carrier at s = t - t0 with whole cycles removed, in [-pi, pi]."""
+    cycles = fc * s
+    return 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # not inlined: inlining its branches slows rhs 2x
 def drive_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
     """(amplitude, phase) with u0(t) = amplitude * sin(phase), phase in [-pi, pi].
 
     Same formulas as ``excitation.actuator_displacement``, except that whole cycles are removed
     from the phase before the sine; u0 then differs from NumPy's by the rounding of the phase
-    itself, a few ulp of 2 pi f t (tested).
+    itself, a few ulp of 2 pi f t (tested). An unknown kind code gives a NaN amplitude; the
+    kernels refuse such a vector before they start (status BAD_EXCITATION).
     """
     A = ex[1]
-    if ex[0] == 0.0:  # chirp
-        f1 = ex[2]
-        f2 = ex[3]
+    if ex[0] == KIND_CHIRP:
         T = ex[4]
-        r = ex[5]
         if t < 0.0 or t > T:
             return 0.0, 0.0
-        cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
-        w = 1.0
-        if r > 0.0:
-            if t < r:
-                w = np.sin(np.pi * t / (2 * r)) ** 2
-            if t > T - r:
-                w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
-        return A * w, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
-    # Gaussian-modulated sine
-    fc = ex[2]
-    fwhm = ex[3]
-    s = t - ex[4]
-    env = np.exp(-4 * math.log(2.0) * s**2 / fwhm**2)
-    cycles = fc * s
-    return A * env, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+        return A * chirp_window(t, T, ex[5]), chirp_phase(t, ex[2], ex[3], T)
+    if ex[0] == KIND_GMSP:
+        s = t - ex[4]
+        return A * np.exp(gmsp_exponent(s, ex[3])), gmsp_phase(s, ex[2])
+    return math.nan, 0.0
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -169,19 +193,86 @@ def drive_u0(t: float, ex: NDArray[np.float64]) -> float:
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
-    the compiled path; tested against ``excitation.actuator_displacement``)."""
-    out = np.empty(t.size)
-    phase = np.empty(t.size)
-    for i in range(t.size):
-        out[i], phase[i] = drive_parts(t[i], ex)
-    for i in range(t.size):  # the sines at once (vectorises)
-        out[i] = out[i] * sin_reduced(phase[i])
-    return out
+def excitation_kinds_known(ex: NDArray[np.float64]) -> bool:
+    """Whether every row of ``ex`` (L, N_EXC) carries a kind code the compiled drives know."""
+    for l in range(ex.shape[0]):
+        if ex[l, 0] != KIND_CHIRP and ex[l, 0] != KIND_GMSP:
+            return False
+    return True
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def drive_points(w, ts, amp, sine, par, stride, p0, p1, any_chirp, any_gmsp, scratch):
+    """The drive at points p0 <= p < p1 of the flat array w, u0(w[ts + p]) = w[amp + p] * w[sine + p]
+    for the excitation vector (w[par + k stride + p], k < N_EXC: ``excitation_params``, one column
+    per point): ``drive_parts``' amplitude and the sine of its phase bit for bit, in loops that
+    vectorise (a kernel multiplies the two where it uses u0, as ``drive_u0`` inlined does).
+    Chirps: every point's phase and sine at once, then the points inside a taper again with their
+    window (libm's sine, as ``drive_parts``). Pulses: the exponents and phases at once, libm's exp
+    point by point, then the sines at once. ``any_chirp`` / ``any_gmsp``: whether some point has
+    that kind; w[scratch:] holds 2 (p1 - p0) values."""
+    if any_chirp:
+        taper = False
+        for p in range(p0, p1):
+            t = w[ts + p]
+            T = w[par + 4 * stride + p]
+            r = w[par + 5 * stride + p]
+            inside = (t >= 0.0) & (t <= T)
+            s = sin_reduced(chirp_phase(t, w[par + 2 * stride + p], w[par + 3 * stride + p], T))
+            w[amp + p] = w[par + stride + p] if inside else 0.0
+            w[sine + p] = s if inside else 0.0
+            taper |= inside & ((t < r) | (t > T - r))
+        if taper:
+            for p in range(p0, p1):
+                t = w[ts + p]
+                T = w[par + 4 * stride + p]
+                r = w[par + 5 * stride + p]
+                if w[par + p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
+                    w[amp + p] = w[par + stride + p] * chirp_window(t, T, r)
+    if any_gmsp:
+        m = p1 - p0
+        for p in range(p0, p1):
+            s = w[ts + p] - w[par + 4 * stride + p]
+            w[scratch + p - p0] = gmsp_exponent(s, w[par + 3 * stride + p])
+            w[scratch + m + p - p0] = gmsp_phase(s, w[par + 2 * stride + p])
+        for k in range(m):
+            w[scratch + k] = np.exp(w[scratch + k])
+        for p in range(p0, p1):
+            gmsp = w[par + p] == KIND_GMSP
+            a = w[par + stride + p] * w[scratch + p - p0]
+            s = sin_reduced(w[scratch + m + p - p0])
+            w[amp + p] = a if gmsp else w[amp + p]
+            w[sine + p] = s if gmsp else w[sine + p]
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _u0_points(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    n = t.size
+    w = np.empty((N_EXC + 5) * n)  # times, amplitudes, sines, the vector per point, scratch
+    for p in range(n):
+        w[p] = t[p]
+    for k in range(N_EXC):
+        for p in range(n):
+            w[(3 + k) * n + p] = ex[k]
+    drive_points(w, 0, n, 2 * n, 3 * n, n, 0, n, ex[0] == KIND_CHIRP, ex[0] == KIND_GMSP, (3 + N_EXC) * n)
+    out = np.empty(n)
+    for p in range(n):
+        out[p] = w[n + p] * w[2 * n + p]
+    return out
+
+
+def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Compiled u0(t) on an array of times: the drive as the kernels see it (``Simulation.u0`` of
+    the compiled path; tested against ``excitation.actuator_displacement``). ValueError for a
+    vector whose kind code the compiled drives do not know."""
+    ex = np.ascontiguousarray(ex, dtype=np.float64)
+    if ex.shape != (N_EXC,) or ex[0] not in (KIND_CHIRP, KIND_GMSP):
+        raise ValueError(f"u0_compiled: {ex!r} is not an excitation vector of a known kind (0 chirp, "
+                         "1 gmsp); build it with compiled.excitation_params from a Chirp or a GaussianPulse")
+    return _u0_points(np.ascontiguousarray(t, dtype=np.float64), ex)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def g_exact(x: float) -> float:
     """(1 + x)_+^{3/2} - 1, cancellation-free; NaN stays NaN (a NaN is never an open contact)."""
     if x < -1.0:
@@ -194,7 +285,7 @@ def g_exact(x: float) -> float:
 X_SERIES = 0.05
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def g_series(x: float) -> float:
     """g(x) = sum_{k=1}^{11} C(3/2, k) x^k for |x| < X_SERIES (Horner, 11 multiply-adds, no sqrt/div).
 
@@ -215,6 +306,32 @@ def g_series(x: float) -> float:
     p = 0.375 + x * p
     p = 1.5 + x * p
     return x * p
+
+
+#: Taylor coefficients C(3/2, k) / (k + 1), k = 1..11, of the contact potential
+#: G(x) = int_0^x g = sum_k C(3/2, k) x^(k+1) / (k+1): ``g_series`` integrated term by term (its
+#: remainder bound holds a fortiori)
+G_SERIES = tuple(math.prod(1.5 - i for i in range(k)) / math.factorial(k) / (k + 1) for k in range(1, 12))
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def hertz_potential(x: float) -> float:
+    """G(x) = 2/5 ((1 + x)_+^{5/2} - 1) - x of ``physics.energy`` (dimensionless): its series for
+    |x| < X_SERIES, else expm1/log1p as there (beyond the gap g = -1 and G grows like -x)."""
+    if abs(x) < X_SERIES:
+        p = G_SERIES[10]
+        for k in range(9, -1, -1):
+            p = G_SERIES[k] + x * p
+        return x * x * p
+    xc = max(x, -1.0)
+    G = 0.4 * math.expm1(2.5 * math.log1p(xc)) - xc
+    return G - (x - xc) if x < -1.0 else G
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def spring_potential(x: float) -> float:
+    """int_0^x max(s, -1) ds of the one-sided end springs (dimensionless), as ``physics.energy``."""
+    return 0.5 * x * x if x >= -1.0 else -0.5 - x
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -246,7 +363,7 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
     damp = sc[P_DAMP]
     u0 = drive_u0(t, ex)
     if sc[P_HERTZ] != 0.0:
-        # series form unless some contact is far from the static state (see rhs_lanes)
+        # series form unless some contact is far from the static state (see dop853._rhs)
         n_far = 0
         for j in range(nc):
             x = (y[j] - y[j + 1]) * inv_delta[j]
@@ -276,74 +393,6 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
     dy[n + nc] = f[nc - 1] - fe - damp * y[n + nc]
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
-    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
-
-    Same arithmetic as ``rhs`` lane by lane (the series/exact switch is taken per group)."""
-    n = y.size // L // 2
-    nc = n - 1
-    hertz = sc[P_HERTZ * L] != 0.0
-    for l in range(L):  # drive amplitude and phase per chain (branches), into fa/fe as scratch
-        fa[l], fe[l] = drive_parts(t, ex[l])
-    for l in range(L):  # the sines of all chains at once (vectorises)
-        fa[l] = fa[l] * sin_reduced(fe[l])
-    for l in range(L):
-        u0 = fa[l]
-        if hertz:
-            xa = (u0 - y[l]) * sc[P_INVDA * L + l]
-            if xa < -1.0:
-                xa = -1.0
-            xe = y[nc * L + l] * sc[P_INVDE * L + l]
-            if xe < -1.0:
-                xe = -1.0
-            fa[l] = sc[P_F0M * L + l] * xa
-            fe[l] = sc[P_F0M * L + l] * xe
-        else:
-            fa[l] = sc[P_KAM * L + l] * (u0 - y[l])
-            fe[l] = sc[P_KEM * L + l] * y[nc * L + l]
-    if hertz:
-        # series form unless some contact is far from the static state (then the exact form
-        # for the whole group), in one pass: the count of far contacts vectorises, a max does not
-        n_far = 0
-        for j in range(nc):
-            for l in range(L):
-                q = j * L + l
-                x = (y[q] - y[q + L]) * inv_delta[q]
-                n_far += abs(x) >= X_SERIES
-                f[q] = sc[P_F0M * L + l] * g_series(x)
-        if n_far > 0:
-            for j in range(nc):
-                for l in range(L):
-                    q = j * L + l
-                    f[q] = sc[P_F0M * L + l] * g_exact((y[q] - y[q + L]) * inv_delta[q])
-    else:
-        for q in range(nc * L):
-            f[q] = klin_m[q] * (y[q] - y[q + L])
-    off = n * L  # dy = [v, (f_{j-1} - f_j)/m - v/tau], first and last particle with fa, fe
-    for l in range(L):
-        dy[l] = y[off + l]
-        dy[off + l] = fa[l] - f[l] - sc[P_DAMP * L + l] * y[off + l]
-    for j in range(1, nc):
-        for l in range(L):
-            q = j * L + l
-            dy[q] = y[off + q]
-            dy[off + q] = f[q - L] - f[q] - sc[P_DAMP * L + l] * y[off + q]
-    for l in range(L):
-        q = nc * L + l
-        dy[q] = y[off + q]
-        dy[off + q] = f[q - L] - fe[l] - sc[P_DAMP * L + l] * y[off + q]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
-    """Right-hand side of one chain (L = 1, ``rhs``) or of L chains in lane-major layout."""
-    if L == 1:
-        rhs(t, y, dy, f, inv_delta, klin_m, sc, ex[0])
-    else:
-        rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L)
-
-
 
 # ----------------------------------------------------------------------------------------------
 # Python side: packing parameters, kernel output -> Simulation
@@ -370,7 +419,11 @@ def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArr
     sc[P_KAM] = chain.k_actuator / m
     sc[P_KEM] = chain.k_wall / m
     sc[P_DAMP] = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
-    sc[P_HERTZ] = 1.0 if model.contact == "hertz" else 0.0
+    hertz = model.contact == "hertz"
+    sc[P_HERTZ] = 1.0 if hertz else 0.0
+    sc[P_MASS] = m
+    sc[P_EA] = chain.precompression_N * chain.delta_actuator if hertz else chain.k_actuator
+    sc[P_EE] = chain.precompression_N * chain.delta_wall if hertz else chain.k_wall
     return 1.0 / chain.delta, chain.k / m, sc
 
 

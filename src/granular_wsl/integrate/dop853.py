@@ -1,12 +1,17 @@
 """DOP853 for Eq. (4) with the boundary equations (6a)/(6b), compiled with numba:
-``dop853-numba``, one chain (:func:`run`) or many in one call (:func:`simulate_batch`: groups of
+``dop853-numba``, one chain (:func:`run`) or many in one call (:func:`run_batch`: groups of
 L chains in lock step, ``numba.prange`` over the groups).
 
-Layout. One kernel, :func:`_dop853`, integrates L chains at once on flat lane-major arrays
-(index i*L + l: state component i of chain l); L = 1 is the single-chain path. The stage sums,
-the solution, the error estimates and the dense-output coefficients are the fused loops of the
-generated module ``_dop853_stages`` (``dop853_codegen``: SciPy's tableau as literals); the
-right-hand side and the drives are those of ``compiled``.
+Layout. One kernel integrates L chains at once on lane-major vectors (index i*L + l: state
+component i of chain l); L = 1 is the single-chain path. The kernel is compiled for its chain
+length N and lane count L (:func:`kernels`: a closure over the two numbers, compiled and cached
+by numba once per pair), so that every loop runs over a known number of components. Everything
+the loops touch lives in the rows of one workspace matrix (the stages, the state, the
+parameters, the drive values), so LLVM vectorises them without run-time alias checks or
+remainder loops. The stage sums, the solution, the error estimates and the dense-output
+coefficients are the generated loops of ``_dop853_stages`` (``dop853_codegen``: SciPy's tableau
+as literals). The drive is evaluated once per step for all its stage times and lanes at once
+(``compiled.drive_points``), the right-hand side reads it from the workspace.
 
 Algorithm. Dormand-Prince 8(5,3) with Hairer's 7th-order dense output, a transcription
 of SciPy's ``DOP853`` (same Butcher tableau, imported from SciPy; same error norm
@@ -17,13 +22,27 @@ paths therefore take the same steps; the tests check step counts and states agai
 drive amplitude A on displacements and to A*omega_max on velocities. Compiled with
 ``fastmath={"contract"}`` (FMA fusion only): the results differ from SciPy's by that rounding,
 the steps taken are still SciPy's (tested).
+
+Output. On every grid point the kernel interpolates the state components the output needs
+into a contiguous buffer, checks them finite (a non-finite sample stops the run with status
+NON_FINITE) and copies them into the caller's rows: the saved particles' u and v
+(``integrate.Save``: particles, variables, every k-th sample), the last particle's u (the wall
+force) and, on request, the energy of every particle (:func:`particle_energy`). With a Hertz
+contact law it also counts the (sample, contact) pairs with an open contact on the full grid
+(``extra["contacts_open_fraction"]``). A single-chain run writes into output arrays it reuses
+across calls of the same shape unless a returned ``Simulation`` still holds them
+(:class:`_OutputPool`).
 """
 from __future__ import annotations
 
 import math
+import sys
+import threading
 import time
-from dataclasses import dataclass
-from typing import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Callable, Sequence
 
 import numba as nb
 import numpy as np
@@ -31,105 +50,336 @@ from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
-from ..physics.motion import Model, velocity_scale
-from . import tableau
+from ..physics.motion import Model, wall_force
 from ._dop853_stages import (
+    LANE_WIDTH_MIN,
+    N_ROWS,
+    ROW_DY,
+    ROW_E3,
+    ROW_E5,
+    ROW_F,
+    ROW_TMP,
+    ROW_Y,
+    ROW_YNEW,
+    STAGE_C,
     dense_coefficients,
     error_estimates,
+    row_width,
     stage_state,
     step_solution,
+    store_stage,
 )
-from .base import Simulation, SimulationError, Solver, atol_vector, sample_grid
+from .base import Save, Simulation, SimulationError, Solver, atol_vector, sample_grid
 from .compiled import (
+    BAD_EXCITATION,
+    KIND_CHIRP,
+    KIND_GMSP,
     MAX_STEPS,
     N_EXC,
     N_SCALARS,
     NON_FINITE,
     OK,
+    P_DAMP,
+    P_EA,
+    P_EE,
     P_F0M,
     P_HERTZ,
     P_INVDA,
     P_INVDE,
+    P_KAM,
+    P_KEM,
+    P_MASS,
     STATUS_TEXT,
     TOO_SMALL_STEP,
+    X_SERIES,
     chain_params,
+    drive_points,
     excitation_params,
-    finish_run,
-    rhs_any,
+    g_exact,
+    g_series,
+    hertz_potential,
+    spring_potential,
+    u0_compiled,
 )
+from .stiffness import cached_velocity_scale
 from .tableau import N_STAGES, N_STAGES_EXTENDED
 
-
 # ----------------------------------------------------------------------------------------------
-# DOP853 core (compiled): one chain (L = 1) or L chains in lock step
+# Workspace rows beyond those of the generated stage sums (0 .. N_ROWS - 1); row r of the flat
+# workspace is w[r * width:(r + 1) * width], width = row_width(N, L). The parameter rows
+# R_ATOL .. R_LANE are copied from the packed parameters (:func:`pack_parameters`), in order.
 # ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def _interpolant(F, y, q, x, x1):
-    """Hairer's 7th-order dense output of component q at x = (t - t_n)/h: Horner form of
-    SciPy's Dop853DenseOutput with its alternating factors x and 1 - x."""
-    return ((((((F[6, q] * x + F[5, q]) * x1 + F[4, q]) * x + F[3, q]) * x1
-              + F[2, q]) * x + F[1, q]) * x1 + F[0, q]) * x + y[q]
+R_ATOL = N_ROWS  # absolute tolerance per state component (index i*L + l)
+R_INVD = N_ROWS + 1  # 1/delta_j per contact slot (j*L + l)
+R_KLIN = N_ROWS + 2  # k_j/m per contact slot (linear contact law)
+R_F0C = N_ROWS + 3  # F0/m per contact slot
+R_DELTA = N_ROWS + 4  # delta_j per contact slot (an open contact: (u_j - u_{j+1}) / delta_j <= -1)
+R_ECON = N_ROWS + 5  # F0 delta_j (k_j if linear) per contact slot: the contact's energy scale
+R_DAMP = N_ROWS + 6  # 1/tau per particle slot (i*L + l)
+R_LANE = N_ROWS + 7  # per-lane scalars, p*L + l for p of compiled.P_*
+N_PAR = R_LANE + 1 - R_ATOL  # rows of the packed parameters
+R_EXC = R_LANE + 1  # N_EXC rows: component k of the excitation vector of drive point s*L + l
+R_FORCE = R_EXC + N_EXC  # dynamic contact forces / m per contact slot
+R_TS = R_FORCE + 1  # time of drive point s*L + l (s: stage 0..15)
+R_AMP = R_FORCE + 2  # drive amplitude at that time
+R_SIN = R_FORCE + 3  # sine of the drive's phase at that time: u0 = amplitude * sine
+R_Q5 = R_FORCE + 4  # error estimates over their scale, per state component
+R_Q3 = R_FORCE + 5
+R_ACC = R_FORCE + 6  # per-lane sums of the error norm: e5 (l), e3 (L + l), y_new (2L + l); the
+#                      right-hand side's drive u0 (3L + l) and end-spring forces (4L + l, 5L + l)
+R_BUF = R_FORCE + 7  # the interpolated state on a grid point
+R_SCR = R_FORCE + 8  # the drive's scratch
+W_ROWS = R_FORCE + 9
+N_POINTS = N_STAGES_EXTENDED  # drive points per lane: the 16 stage times
+assert 2 * N_POINTS <= LANE_WIDTH_MIN and N_SCALARS <= LANE_WIDTH_MIN and 6 <= LANE_WIDTH_MIN
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-            max_steps, C, rec, out_u, out_v, dest, L):
-    """Integrate L chains from y = 0 at t = 0 to t_end; write u, v of particles ``rec`` on the grid.
+def _rhs(w, hertz, N, L):
+    """Row ROW_DY = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b), the drive u0
+    of lane l at w[R_ACC row + 3L + l]. The arithmetic of ``compiled.rhs`` component by component,
+    in its order (the end-spring forces rounded before they enter the velocity equations, as
+    there; the series / exact switch of the Hertz force is taken per group of lanes; tested bit
+    for bit)."""
+    width = row_width(N, L)
+    NL = N * L
+    NC = (N - 1) * L
+    y = ROW_TMP * width
+    dy = ROW_DY * width
+    INVD = R_INVD * width
+    KLIN = R_KLIN * width
+    F0C = R_F0C * width
+    DAMP = R_DAMP * width
+    LANE = R_LANE * width
+    FORCE = R_FORCE * width
+    U0 = R_ACC * width + 3 * L
+    FA = U0 + L  # the end-spring forces of each lane
+    FE = U0 + 2 * L
+    if hertz:
+        # series form unless some contact is far from the static state (then the exact form for
+        # the whole group), in one pass: the count of far contacts vectorises, a max does not
+        n_far = 0
+        for q in range(NC):
+            x = (w[y + q] - w[y + q + L]) * w[INVD + q]
+            n_far += abs(x) >= X_SERIES
+            w[FORCE + q] = w[F0C + q] * g_series(x)
+        if n_far > 0:
+            for q in range(NC):
+                w[FORCE + q] = w[F0C + q] * g_exact((w[y + q] - w[y + q + L]) * w[INVD + q])
+        for l in range(L):  # actuator (6a) and wall (6b) springs, one-sided
+            xa = (w[U0 + l] - w[y + l]) * w[LANE + P_INVDA * L + l]
+            if xa < -1.0:
+                xa = -1.0
+            xe = w[y + NC + l] * w[LANE + P_INVDE * L + l]
+            if xe < -1.0:
+                xe = -1.0
+            w[FA + l] = w[LANE + P_F0M * L + l] * xa
+            w[FE + l] = w[LANE + P_F0M * L + l] * xe
+    else:
+        for q in range(NC):
+            w[FORCE + q] = w[KLIN + q] * (w[y + q] - w[y + q + L])
+        for l in range(L):
+            w[FA + l] = w[LANE + P_KAM * L + l] * (w[U0 + l] - w[y + l])
+            w[FE + l] = w[LANE + P_KEM * L + l] * w[y + NC + l]
+    for q in range(NL):
+        w[dy + q] = w[y + NL + q]
+    for l in range(L):
+        w[dy + NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
+    for q in range(L, NC):
+        w[dy + NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
+    for l in range(L):
+        q = NC + l
+        w[dy + NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
 
-    State and parameter vectors are flat and lane-major (index i*L + l: component i, chain l);
-    with L = 1 that is the plain layout of one chain. ``ex`` has shape (L, N_EXC); out_u and
-    out_v have shape (rows, n_t, rec.size), chain l writes row dest[l] (out_u may have 0
-    columns: velocities only).
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _set_drive(w, s, N, L):
+    """u0 of drive point s (stage s) as the right-hand side's drive: amplitude times
+    sine rounded on its own, as ``compiled.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
+    the product out of the FMA that u0 - u_1 would otherwise fuse it into)."""
+    width = row_width(N, L)
+    for l in range(L):
+        w[R_ACC * width + 3 * L + l] = w[R_AMP * width + s * L + l] * w[R_SIN * width + s * L + l] + 0.0
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _rhs_at(w, s, hertz, N, L):
+    """K[s] = F(t + c_s h, row ROW_TMP): the right-hand side with the drive of stage s."""
+    _set_drive(w, s, N, L)
+    _rhs(w, hertz, N, L)
+    store_stage(s, w, N, L)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _drive(w, s0, s1, any_chirp, any_gmsp, N, L):
+    """The drive of every lane at the drive points s0 <= s < s1 (times in row R_TS): amplitudes into
+    row R_AMP, sines of the phase into row R_SIN."""
+    width = row_width(N, L)
+    drive_points(w, R_TS * width, R_AMP * width, R_SIN * width, R_EXC * width, width, s0 * L, s1 * L,
+                 any_chirp, any_gmsp, R_SCR * width)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _energy(w, l, hertz, u0, out, row, j, N, L):
+    """Energy of every particle of lane l in the interpolated state (row R_BUF; the actuator at
+    u0) into out[row, j, :], J: m v_i^2 / 2, half the potential of each of its contacts and the
+    whole of its end spring; the sum is ``physics.energy.energy``."""
+    width = row_width(N, L)
+    NL = N * L
+    BUF = R_BUF * width
+    ECON = R_ECON * width
+    DELTA = R_DELTA * width
+    LANE = R_LANE * width
+    m = w[LANE + P_MASS * L + l]
+    for i in range(N):
+        v = w[BUF + NL + i * L + l]
+        out[row, j, i] = 0.5 * m * v * v
+    for jc in range(N - 1):
+        q = jc * L + l
+        du = w[BUF + q] - w[BUF + q + L]
+        if hertz:
+            p = w[ECON + q] * hertz_potential(du / w[DELTA + q])
+        else:
+            p = 0.5 * w[ECON + q] * du * du
+        out[row, j, jc] += 0.5 * p
+        out[row, j, jc + 1] += 0.5 * p
+    ua = u0 - w[BUF + l]
+    ue = w[BUF + (N - 1) * L + l]
+    if hertz:
+        out[row, j, 0] += w[LANE + P_EA * L + l] * spring_potential(ua * w[LANE + P_INVDA * L + l])
+        out[row, j, N - 1] += w[LANE + P_EE * L + l] * spring_potential(ue * w[LANE + P_INVDE * L + l])
+    else:
+        out[row, j, 0] += 0.5 * w[LANE + P_EA * L + l] * ua * ua
+        out[row, j, N - 1] += 0.5 * w[LANE + P_EE * L + l] * ue * ue
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _open_contacts(w, N, L):
+    """How many contacts of the interpolated state (row R_BUF) are open, (u_j - u_{j+1}) / delta_j
+    <= -1 (as ``physics.motion.contacts_open_fraction``): the quotients only when a cheap
+    multiplication by 1/delta_j finds a contact near it (below -1/2)."""
+    width = row_width(N, L)
+    BUF = R_BUF * width
+    NC = (N - 1) * L
+    near = 0
+    for q in range(NC):
+        near += (w[BUF + q] - w[BUF + q + L]) * w[R_INVD * width + q] < -0.5
+    n_open = 0
+    if near > 0:
+        for q in range(NC):
+            n_open += (w[BUF + q] - w[BUF + q + L]) / w[R_DELTA * width + q] <= -1.0
+    return n_open
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def interpolant(w, q, x, x1, F, Y, width):
+    """Hairer's 7th-order dense output of component q at x = (t - t_n)/h (coefficients in the
+    rows from w[F], the state at t_n from w[Y]): Horner form of SciPy's Dop853DenseOutput with
+    its alternating factors x and 1 - x."""
+    return ((((((w[F + 6 * width + q] * x + w[F + 5 * width + q]) * x1 + w[F + 4 * width + q]) * x
+                + w[F + 3 * width + q]) * x1 + w[F + 2 * width + q]) * x + w[F + width + q]) * x1
+            + w[F + q]) * x + w[Y + q]
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
+            out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L):
+    """Integrate L chains of N particles from y = 0 at t = 0 to t_end (packed parameters ``par``,
+    excitation vectors ``ex`` (L, N_EXC)); write the grid points 0, every, 2 every, ... < n_t of
+    the output rows dest[l]: u of particles rec_u into out_u (rows, n_out, rec_u.size), v of
+    rec_v into out_v, u of the last particle into out_w (rows, n_out) unless it has no columns,
+    the energy of every particle into out_e (rows, n_out, N) unless it has none (with the drive
+    u0_out (rows, n_out) on those points, ``compiled.u0_compiled``).
+    ``count_open``: count the (sample, contact) pairs with an open Hertz contact on the full grid.
+    N and L arrive as literals (:func:`kernels`): this is compiled once per (N, L).
 
     L = 1 is SciPy's DOP853 step by step. For L > 1 the chains share one step size, accepted
     only when *every* chain's own SciPy error norm is below 1, so each meets its tolerance.
-    The stage sums, error estimates and dense-output coefficients are the generated fused loops
-    of ``_dop853_stages`` (SciPy's tableau as literals). Returns
-    (status, n_steps, n_rejected, n_rhs, t_reached).
+    Returns (status, n_steps, n_rejected, n_rhs, t_reached, n_open).
     """
-    nL = atol_vec.size
-    n = nL // L  # state components per chain
-    npart = n // 2
-    K = np.zeros((N_STAGES_EXTENDED, nL))  # K[0] = f(t, y) (first same as last: K[12] -> K[0])
-    y = np.zeros(nL)
-    y_new = np.empty(nL)
-    ytmp = np.empty(nL)
-    err5 = np.empty(nL)
-    err3 = np.empty(nL)
-    F = np.empty((7, nL))
-    f_sc = np.empty((npart - 1) * L)
-    fa = np.empty(L)
-    fe = np.empty(L)
-    e5l = np.empty(L)
-    e3l = np.empty(L)
-    ysl = np.empty(L)
-    nrec = rec.size
-    rec_u = out_u.shape[2] > 0
+    width = row_width(N, L)
+    NL = N * L  # displacement components; the velocities follow
+    S = 2 * NL  # state components of the group
+    NC = (N - 1) * L  # contact slots
+    Y = ROW_Y * width
+    YNEW = ROW_YNEW * width
+    TMP = ROW_TMP * width
+    DY = ROW_DY * width
+    E5 = ROW_E5 * width
+    E3 = ROW_E3 * width
+    F = ROW_F * width
+    ATOL = R_ATOL * width
+    DELTA = R_DELTA * width
+    EXC = R_EXC * width
+    TS = R_TS * width
+    Q5 = R_Q5 * width
+    Q3 = R_Q3 * width
+    ACC = R_ACC * width
+    BUF = R_BUF * width
+    w = np.zeros(W_ROWS * width)
+    for r in range(N_PAR):
+        for q in range(width):
+            w[ATOL + r * width + q] = par[r, q]
+    n_chirp = 0
+    n_gmsp = 0
     for l in range(L):
-        for k in range(nrec):
-            out_v[dest[l], 0, k] = 0.0
-            if rec_u:
-                out_u[dest[l], 0, k] = 0.0
+        kind = ex[l, 0]
+        n_chirp += kind == KIND_CHIRP
+        n_gmsp += kind == KIND_GMSP
+        if kind != KIND_CHIRP and kind != KIND_GMSP:
+            return BAD_EXCITATION, 0, 0, 0, 0.0, 0
+        for s in range(N_POINTS):
+            for k in range(N_EXC):
+                w[EXC + k * width + s * L + l] = ex[l, k]
+    any_chirp = n_chirp > 0  # (comparisons, so that no flag reaches a callee as a literal)
+    any_gmsp = n_gmsp > 0
+    hertz = w[(R_LANE * width) + P_HERTZ * L] != 0.0
+    n_ru = rec_u.size
+    n_rv = rec_v.size
+    wall = out_w.shape[1] > 0
+    with_energy = out_e.shape[2] > 0
+    count_open = count_open and hertz
+    for l in range(L):
+        r0 = dest[l]
+        for k in range(n_ru):
+            out_u[r0, 0, k] = 0.0
+        for k in range(n_rv):
+            out_v[r0, 0, k] = 0.0
+        if wall:
+            out_w[r0, 0] = 0.0
+    # stage 0 as a number (non-literal, so that the callees compile once per (N, L))
+    stage0 = np.int64(0)
+    if with_energy:  # y = 0 at t = 0, but the actuator may already be displaced
+        for l in range(L):
+            _energy(w, l, hertz, u0_out[dest[l], 0], out_e, dest[l], stage0, N, L)
+    n_open = 0
     t = 0.0
-    rhs_any(t, y, K[0], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+    for l in range(L):
+        w[TS + l] = t
+    _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
+    _rhs_at(w, stage0, hertz, N, L)  # f(0, y = 0): row ROW_TMP is 0
     n_rhs = 1
     # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7). From
     # y0 = 0 its d0 vanishes, so h0 = 1e-6 and the scale is atol; per chain, smallest of the group.
     h0 = min(1e-6, t_end)
-    for q in range(nL):
-        ytmp[q] = h0 * K[0, q]
-    rhs_any(t + h0, ytmp, err5, f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+    for q in range(S):
+        w[TMP + q] = h0 * w[q]
+    for l in range(L):
+        w[TS + l] = t + h0
+    _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
+    _set_drive(w, stage0, N, L)
+    _rhs(w, hertz, N, L)  # f(h0, h0 f(0, 0)) into row ROW_DY
     n_rhs += 1
     h_abs = min(100 * h0, t_end, max_step)
     for l in range(L):
         d1 = 0.0
         d2 = 0.0
-        for i in range(n):
+        for i in range(2 * N):
             q = i * L + l
-            d1 += (K[0, q] / atol_vec[q]) ** 2
-            d2 += ((err5[q] - K[0, q]) / atol_vec[q]) ** 2
-        d1 = np.sqrt(d1 / n)
-        d2 = np.sqrt(d2 / n) / h0
+            d1 += (w[q] / w[ATOL + q]) ** 2
+            d2 += ((w[DY + q] - w[q]) / w[ATOL + q]) ** 2
+        d1 = np.sqrt(d1 / (2 * N))
+        d2 = np.sqrt(d2 / (2 * N)) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
             h1 = max(1e-6, h0 * 1e-3)
         else:
@@ -142,7 +392,7 @@ def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, ma
     err_exp = -1.0 / 8.0
     while t < t_end:
         if n_steps >= max_steps:
-            return MAX_STEPS, n_steps, n_rej, n_rhs, t
+            return MAX_STEPS, n_steps, n_rej, n_rhs, t, n_open
         min_step = 10 * abs(np.nextafter(t, np.inf) - t)
         if h_abs > max_step:
             h_abs = max_step
@@ -151,47 +401,54 @@ def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, ma
         rejected = False
         while True:
             if h_abs < min_step:
-                return TOO_SMALL_STEP, n_steps, n_rej, n_rhs, t
+                return TOO_SMALL_STEP, n_steps, n_rej, n_rhs, t, n_open
             t_new = t + h_abs
             if t_new > t_end:
                 t_new = t_end
             h = t_new - t
             h_abs = abs(h)
+            # ---- the drive at the step's 15 stage times, every lane at once ----
+            for s in range(1, N_STAGES_EXTENDED):
+                ts = t + STAGE_C[s] * h
+                for l in range(L):
+                    w[TS + s * L + l] = ts
+            _drive(w, stage0 + 1, stage0 + N_STAGES_EXTENDED, any_chirp, any_gmsp, N, L)
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
-                stage_state(s, y, K, h, ytmp)
-                rhs_any(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
-            step_solution(y, K, h, y_new)
-            rhs_any(t + h, y_new, K[N_STAGES], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+                stage_state(s, w, h, N, L)
+                _rhs_at(w, s, hertz, N, L)
+            step_solution(w, h, N, L)
+            _rhs_at(w, stage0 + N_STAGES, hertz, N, L)  # c_12 = 1: at t + h
             n_rhs += N_STAGES
             # ---- error norm of each chain (SciPy DOP853._estimate_error_norm) ----
-            error_estimates(K, err5, err3)
-            for l in range(L):
-                e5l[l] = 0.0
-                e3l[l] = 0.0
-                ysl[l] = 0.0
-            for i in range(n):  # per-lane sums (a scalar sum here would stop the vectorisation)
+            error_estimates(w, N, L)
+            for q in range(S):
+                sc_q = w[ATOL + q] + max(abs(w[Y + q]), abs(w[YNEW + q])) * rtol
+                w[Q5 + q] = w[E5 + q] / sc_q
+                w[Q3 + q] = w[E3 + q] / sc_q
+            for l in range(3 * L):
+                w[ACC + l] = 0.0
+            for i in range(2 * N):  # per-lane sums in SciPy's order (they vectorise over the lanes)
                 for l in range(L):
                     q = i * L + l
-                    sc_q = atol_vec[q] + max(abs(y[q]), abs(y_new[q])) * rtol
-                    q5 = err5[q] / sc_q
-                    q3 = err3[q] / sc_q
-                    e5l[l] += q5 * q5
-                    e3l[l] += q3 * q3
-                    ysl[l] += y_new[q]
+                    w[ACC + l] += w[Q5 + q] * w[Q5 + q]
+                    w[ACC + L + l] += w[Q3 + q] * w[Q3 + q]
+                    w[ACC + 2 * L + l] += w[YNEW + q]
             ysum = 0.0
             for l in range(L):
-                ysum += ysl[l]
+                ysum += w[ACC + 2 * L + l]
             if not math.isfinite(ysum):
-                return NON_FINITE, n_steps, n_rej, n_rhs, t
+                return NON_FINITE, n_steps, n_rej, n_rhs, t, n_open
             err_norm = 0.0
             for l in range(L):
-                if e5l[l] != 0.0 or e3l[l] != 0.0:
-                    e = h_abs * e5l[l] / np.sqrt((e5l[l] + 0.01 * e3l[l]) * n)
+                e5 = w[ACC + l]
+                e3 = w[ACC + L + l]
+                if e5 != 0.0 or e3 != 0.0:
+                    e = h_abs * e5 / np.sqrt((e5 + 0.01 * e3) * (2 * N))
                     if e > err_norm:
                         err_norm = e
             if not math.isfinite(err_norm):
-                return NON_FINITE, n_steps, n_rej, n_rhs, t
+                return NON_FINITE, n_steps, n_rej, n_rhs, t, n_open
             if err_norm < 1.0:
                 if err_norm == 0.0:
                     factor = 10.0
@@ -209,78 +466,166 @@ def _dop853(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, ma
         j_end = i_grid
         while j_end < n_t and j_end * dt_sample <= t_new:
             j_end += 1
-        if j_end > i_grid:
+        saved = False  # a kept grid point (every k-th) in (t, t_new]
+        for jg in range(i_grid, j_end):
+            if every == 1 or jg % every == 0:
+                saved = True
+                break
+        if saved or (count_open and j_end > i_grid):
             for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
-                stage_state(s, y, K, h, ytmp)
-                rhs_any(t + C[s] * h, ytmp, K[s], f_sc, fa, fe, inv_delta, klin_m, sc, ex, L)
+                stage_state(s, w, h, N, L)
+                _rhs_at(w, s, hertz, N, L)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
-            q0 = 0 if rec_u else npart * L  # interpolate velocities only unless u is recorded
-            dense_coefficients(y, y_new, K, h, F, q0, nL)
+            dense_coefficients(w, h, N, L)
             for jg in range(i_grid, j_end):
+                keep = every == 1 or jg % every == 0
                 x = (jg * dt_sample - t) / h
                 x1 = 1.0 - x
-                if L == 1:
-                    r0 = dest[0]
-                    for kk in range(nrec):
-                        out_v[r0, jg, kk] = _interpolant(F, y, npart + rec[kk], x, x1)
-                    if rec_u:
-                        for kk in range(nrec):
-                            out_u[r0, jg, kk] = _interpolant(F, y, rec[kk], x, x1)
-                else:  # loops over the lanes vectorise
-                    for kk in range(nrec):
-                        base = (npart + rec[kk]) * L
-                        for l in range(L):
-                            out_v[dest[l], jg, kk] = _interpolant(F, y, base + l, x, x1)
-                        if rec_u:
-                            base = rec[kk] * L
-                            for l in range(L):
-                                out_u[dest[l], jg, kk] = _interpolant(F, y, base + l, x, x1)
-            i_grid = j_end
+                if keep:  # the whole state (vectorises), checked finite, then the components asked for
+                    n_bad = 0
+                    for q in range(S):
+                        b = interpolant(w, q, x, x1, F, Y, width)
+                        w[BUF + q] = b
+                        n_bad += not math.isfinite(b)
+                    if n_bad > 0:
+                        return NON_FINITE, n_steps, n_rej, n_rhs, t, n_open
+                else:  # a point only the count of open contacts needs: u alone
+                    for q in range(NL):
+                        w[BUF + q] = interpolant(w, q, x, x1, F, Y, width)
+                if count_open:
+                    n_open += _open_contacts(w, N, L)
+                if not keep:
+                    continue
+                j = jg if every == 1 else jg // every
+                for l in range(L):  # row copies, one chain's output row at a time
+                    r0 = dest[l]
+                    for k in range(n_ru):
+                        out_u[r0, j, k] = w[BUF + rec_u[k] * L + l]
+                    for k in range(n_rv):
+                        out_v[r0, j, k] = w[BUF + NL + rec_v[k] * L + l]
+                    if wall:
+                        out_w[r0, j] = w[BUF + NC + l]
+                    if with_energy:
+                        _energy(w, l, hertz, u0_out[r0, j], out_e, r0, j, N, L)
+        i_grid = j_end
         t = t_new
-        for q in range(nL):
-            y[q] = y_new[q]
-            K[0, q] = K[N_STAGES, q]
-    return OK, n_steps, n_rej, n_rhs, t
+        for q in range(S):
+            w[Y + q] = w[YNEW + q]
+            w[q] = w[N_STAGES * width + q]
+    return OK, n_steps, n_rej, n_rhs, t, n_open
 
 
-@nb.njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
-def _dop853_groups(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol_vec, max_step,
-                   max_steps, C, rec, out_v, dest, stats, L):
-    """G groups of L chains (rows: flat lane-major parameter blocks), ``prange`` over groups;
-    chain l of group g writes row dest[g, l] of out_v."""
-    G = inv_delta.shape[0]
-    no_u = np.empty((1, 1, 0))
-    for g in nb.prange(G):
-        status, n_steps, n_rej, n_rhs, t_reached = _dop853(
-            inv_delta[g], klin_m[g], sc[g], ex[g], t_end, dt_sample, n_t, rtol, atol_vec[g],
-            max_step, max_steps, C, rec, no_u, out_v, dest[g], L)
-        stats[g, 0] = status
-        stats[g, 1] = n_steps
-        stats[g, 2] = n_rej
-        stats[g, 3] = n_rhs
-        stats[g, 4] = t_reached
+@cache
+def kernel(n_particles: int, lanes: int) -> Callable:
+    """The DOP853 kernel for one group of ``lanes`` chains of ``n_particles`` each: a wrapper whose
+    closure holds the two numbers only, so that they reach :func:`_dop853` as literals (numba
+    literal dispatch). numba compiles the kernel and its pieces once per (N, L), every loop with a
+    known length and every workspace row at a known offset, and caches them on disk
+    (``cache=True``; the cache key of a closure is its code and the integers it holds, the same in
+    every process). It releases the GIL (``nogil``): :func:`run_batch` runs groups in threads."""
+    N = int(n_particles)
+    L = int(lanes)
 
+    @nb.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+    def dop853_group(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
+                     out_u, out_v, out_w, out_e, u0_out, dest, count_open):
+        """:func:`_dop853` of one group of L chains of N particles."""
+        return _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
+                       out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L)
+
+    return dop853_group
 
 
 # ----------------------------------------------------------------------------------------------
 # Python side
 # ----------------------------------------------------------------------------------------------
-_WARM = False
 _DEST1 = np.zeros(1, dtype=np.int64)  # one chain writes row 0
+_WARM: set[tuple[int, int, bool]] = set()
 
 
-def _ensure_compiled() -> None:
-    """Compile (or load from the cache) the single-chain kernel on a 2-particle toy problem, so
-    that ``Simulation.wall_time_s`` measures integration only (loading takes ~0.8 s warm)."""
-    global _WARM
-    if _WARM:
-        return
-    sc = np.zeros(N_SCALARS)
-    sc[P_F0M] = sc[P_INVDA] = sc[P_INVDE] = sc[P_HERTZ] = 1.0
-    out = np.empty((1, 3, 2))
-    _dop853(np.ones(1), np.ones(1), sc, np.array([[1.0, 0.0, 1.0, 1.0, 1.0, 0.0]]), 2e-6, 1e-6, 3, 1e-3,
-            np.ones(4), math.inf, 1000, tableau.TABLEAU_C, np.arange(2, dtype=np.int64), out, out.copy(), _DEST1, 1)
-    _WARM = True
+def pack_parameters(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
+                    solver: Solver, lanes: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(par, ex, omega_max) of M = G * lanes chains: par (G, N_PAR, width) the rows R_ATOL ..
+    R_LANE of each group's workspace (lane-major: index i*L + l), ex (G, L, N_EXC), and each
+    chain's top linear eigenfrequency (rad/s, cached per chain: ``stiffness.cached_velocity_scale``)."""
+    M = len(chains)
+    L = lanes
+    G = M // L
+    n = chains[0].n_particles
+    nc = n - 1
+    inv_delta = np.empty((M, nc))
+    klin = np.empty((M, nc))
+    delta = np.empty((M, nc))
+    econ = np.empty((M, nc))
+    sc = np.empty((M, N_SCALARS))
+    ex = np.empty((M, N_EXC))
+    atol = np.empty((M, 2 * n))
+    omega_max = np.empty(M)
+    for m, (c, e) in enumerate(zip(chains, excitations)):
+        inv_delta[m], klin[m], sc[m] = chain_params(c, model)
+        delta[m] = c.delta
+        econ[m] = c.precompression_N * delta[m] if model.contact == "hertz" else c.k
+        ex[m] = excitation_params(e)
+        scale = cached_velocity_scale(c, e)
+        omega_max[m] = scale[1]
+        atol[m] = atol_vector(c, e, solver, scale)
+    width = row_width.py_func(n, L)
+    par = np.zeros((G, N_PAR, width))
+
+    def put(row: int, a: NDArray[np.float64]) -> None:  # (M, k) -> lane-major rows of the groups
+        k = a.shape[1]
+        par[:, row - R_ATOL, :k * L] = a.reshape(G, L, k).transpose(0, 2, 1).reshape(G, k * L)
+
+    put(R_ATOL, atol)
+    put(R_INVD, inv_delta)
+    put(R_KLIN, klin)
+    put(R_F0C, np.repeat(sc[:, P_F0M:P_F0M + 1], nc, axis=1))
+    put(R_DELTA, delta)
+    put(R_ECON, econ)
+    put(R_DAMP, np.repeat(sc[:, P_DAMP:P_DAMP + 1], n, axis=1))
+    put(R_LANE, sc)
+    return par, ex.reshape(G, L, N_EXC), omega_max
+
+
+class _OutputPool:
+    """Output arrays of single-chain runs, reused across calls of the same shape: an array is
+    handed out again only when nothing but the pool references it (``sys.getrefcount``), so a
+    ``Simulation`` a caller still holds, or any view of its arrays, is never written again; the
+    memory of one it dropped is reused without new page faults. Keeps at most ``max_bytes``
+    (the least recently used shapes go first)."""
+
+    def __init__(self, max_bytes: int = 64 * 2**20) -> None:
+        self.max_bytes = max_bytes
+        self._arrays: dict[tuple[int, ...], list[NDArray[np.float64]]] = {}
+        self._lock = threading.Lock()
+
+    def get(self, shape: tuple[int, ...]) -> NDArray[np.float64]:
+        """A float64 array of ``shape`` that nothing else references (contents undefined)."""
+        with self._lock:
+            arrays = self._arrays.pop(shape, [])
+            self._arrays[shape] = arrays  # now the most recently used
+            for a in arrays:
+                if sys.getrefcount(a) <= _FREE_REFS:
+                    return a
+            a = np.empty(shape)
+            if a.nbytes <= self.max_bytes:
+                arrays.append(a)
+                self._evict()
+            return a
+
+    def _evict(self) -> None:
+        total = sum(a.nbytes for arrays in self._arrays.values() for a in arrays)
+        for shape in list(self._arrays):
+            arrays = self._arrays[shape]
+            while arrays and total > self.max_bytes:
+                total -= arrays.pop(0).nbytes
+            if not arrays:
+                del self._arrays[shape]
+
+
+#: references to a pooled array nobody else holds: the pool's list, the loop variable, getrefcount's argument
+_FREE_REFS = 3
+_POOL = _OutputPool()
 
 
 def _check_out(a: NDArray[np.float64], shape: tuple[int, int], name: str) -> NDArray[np.float64]:
@@ -292,40 +637,88 @@ def _check_out(a: NDArray[np.float64], shape: tuple[int, int], name: str) -> NDA
     return a
 
 
+def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int, every: int, max_steps: int,
+                rec_u, rec_v, outs, dest, count_open: bool) -> tuple[NDArray[np.float64], float]:
+    """The kernel on each group g (par[g], ex[g], dest[g]), in ``numba.get_num_threads()`` threads
+    (the kernel releases the GIL). Returns each group's (status, n_steps, n_rejected, n_rhs,
+    t_reached, n_open) and the wall time. The first call of a kernel in a process is preceded by
+    a run to t = 0 with arguments of the same types: numba compiles or loads it then, so that the
+    timed call is integration only."""
+    k = kernel(n, L)
+    args = (solver.dt_sample_s, n_t, every, solver.rtol, float(solver.max_step_s), int(max_steps), rec_u, rec_v,
+            *outs)
+    if (n, L) not in _WARM:
+        k(par[0], ex[0], 0.0, *args, dest[0], count_open)
+        _WARM.add((n, L))
+    G = par.shape[0]
+    stats = np.empty((G, 6))
+
+    def one(g: int) -> None:
+        stats[g] = k(par[g], ex[g], t_end, *args, dest[g], count_open)
+
+    n_threads = min(int(nb.get_num_threads()), G)
+    start = time.perf_counter()
+    if n_threads <= 1:
+        for g in range(G):
+            one(g)
+    else:
+        with ThreadPoolExecutor(n_threads) as pool:
+            list(pool.map(one, range(G)))
+    return stats, time.perf_counter() - start
+
+
 def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
         max_steps: int = 20_000_000,
-        out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Simulation:
+        out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+        save: Save | None = None) -> Simulation:
     """``dop853-numba``: compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every
     ``dt_sample_s`` (called by ``integrate.simulate``, which checks the method and the stiffness).
-    Raises SimulationError if the step size collapses, a state is non-finite or ``max_steps``
-    is exceeded (a stiff problem: ``radau-numba``, or ``auto`` to route by the stiffness test).
+    Raises SimulationError if the step size collapses, a state or a sample is non-finite or
+    ``max_steps`` is exceeded (a stiff problem: ``radau-numba``, or ``auto`` to route by the
+    stiffness test).
 
-    ``out``: optional (u, v) arrays of shape (n_samples, N), float64, C-contiguous, that the
-    kernel writes into and the result holds (no new output memory: repeated calls then cost
-    the same every time, instead of depending on whether the allocator hands out fresh pages,
-    which must first be faulted in). The caller must not reuse them while it keeps the result.
+    ``save`` (``integrate.Save``): which particles, which of u and v, every k-th sample, and the
+    energy of every particle (``Simulation.energy``), computed as the run goes; default u and v
+    of every particle on every sample. ``out``: optional (u, v) arrays of the saved shape
+    (samples, particles), float64, C-contiguous, that the kernel writes into and the result
+    holds. Without it, the output memory of an earlier call of the same shape is reused once no
+    result holds it any more (never while one does). With a Hertz contact law
+    ``extra["contacts_open_fraction"]`` is the fraction of (sample, contact) pairs of the full
+    grid with an open contact, x_j <= -1 (``physics.motion.contacts_open_fraction`` of u).
     """
     n = chain.n_particles
+    save = Save() if save is None else save
+    rec_u, rec_v = save.arrays(n)
+    every = save.every
     n_t, t_grid = sample_grid(duration_s, solver.dt_sample_s)
-    inv_delta, klin_m, sc = chain_params(chain, model)
-    atol = atol_vector(chain, exc, solver)
-    ex = excitation_params(exc)
-    rec = np.arange(n, dtype=np.int64)
+    t_out = t_grid[::every]
+    n_out = t_out.size
+    par, ex, _ = pack_parameters([chain], [exc], model, solver, 1)
     if out is None:
-        out_u = np.empty((n_t, n))  # every row is written by the kernel when it returns OK
-        out_v = np.empty((n_t, n))
+        out_u = _POOL.get((n_out, rec_u.size))  # every row is written by the kernel when it returns OK
+        out_v = _POOL.get((n_out, rec_v.size))
     else:
-        out_u, out_v = (_check_out(a, (n_t, n), name) for a, name in zip(out, ("u", "v")))
-    t_end = float(t_grid[-1])
-    _ensure_compiled()
-    start = time.perf_counter()
-    status, n_steps, n_rej, n_rhs, t_reached = _dop853(
-        inv_delta, klin_m, sc, ex[None, :], t_end, solver.dt_sample_s, n_t, solver.rtol, atol,
-        float(solver.max_step_s), int(max_steps), tableau.TABLEAU_C, rec, out_u[None], out_v[None], _DEST1, 1)
-    wall = time.perf_counter() - start
-    return finish_run(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
-                      {"n_rejected": int(n_rej)}, hint="; for stiff cases use method 'radau-numba' or 'Radau' "
-                      "(method 'auto' routes automatically)")
+        out_u, out_v = (_check_out(a, (n_out, r.size), name) for a, r, name in zip(out, (rec_u, rec_v), ("u", "v")))
+    out_w = _POOL.get((n_out,))  # u of the last particle: the wall force
+    u0 = u0_compiled(t_out, ex[0, 0])
+    out_e = np.empty((n_out, n if save.energy else 0))
+    hertz = model.contact == "hertz"
+    stats, wall = _run_groups(n, 1, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
+                              (out_u[None], out_v[None], out_w[None], out_e[None], u0[None]), _DEST1[None], hertz)
+    status, n_steps, n_rej, n_rhs = (int(x) for x in stats[0, :4])
+    t_reached, n_open = float(stats[0, 4]), int(stats[0, 5])
+    if status != OK:
+        raise SimulationError(f"{solver.method}: {STATUS_TEXT[status]} at t = {t_reached:.6g} s after {n_steps} "
+                              f"steps (chain {chain.name!r}); for stiff cases use method 'radau-numba' or 'Radau' "
+                              "(method 'auto' routes automatically)")
+    extra: dict = {"n_rejected": int(n_rej)}
+    if hertz:
+        extra["contacts_open_fraction"] = n_open / (n_t * (n - 1))
+    return Simulation(t=t_out, u=out_u, v=out_v, u0=u0, f_wall=wall_force(chain, out_w, model),
+                      solver=solver.method, rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps),
+                      n_rhs=int(n_rhs), wall_time_s=wall, extra=extra,
+                      particles=None if save.particles is None else save.particle_indices(n),
+                      energy=out_e if save.energy else None)
 
 
 @dataclass
@@ -342,10 +735,21 @@ class BatchResult:
     n_threads: int
 
 
+@dataclass
+class SavedBatch(BatchResult):
+    """A ``BatchResult`` with what ``Save`` asked for beyond the velocities: u[m, i, k] of particle
+    ``record[k]`` (m; no columns unless "u" was asked for) and the energy of every particle
+    energy[m, i, j] (J; None unless ``Save(energy=True)``). ``v`` has no columns unless "v" was
+    asked for."""
+
+    u: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 0, 0)))
+    energy: NDArray[np.float64] | None = None
+
+
 def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
               solver: Solver, duration_s: float, record: Sequence[int] | None = None,
               max_steps: int = 20_000_000, lanes: int = 16,
-              out: NDArray[np.float64] | None = None) -> BatchResult:
+              out: NDArray[np.float64] | None = None, *, save: Save | None = None) -> BatchResult:
     """Advance M chains (same N; any angles, F0, drive amplitudes or frequencies) in one call.
 
     ``lanes = 1``: every chain keeps its own adaptive step (results equal the single-chain
@@ -357,7 +761,9 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
     ``out``: optional C-contiguous float64 array of shape (M, n_t, len(record)) to write the
     velocities into (a sweep running many batches reuses one buffer instead of faulting in
     fresh memory for every batch); ``BatchResult.v`` is then ``out``.
-    Raises SimulationError naming the first chain (or group) that failed.
+    ``save`` (``integrate.Save``, instead of ``record``): the particles, which of u and v, every
+    k-th sample, the energy of every particle; with u or the energy asked for the result is a
+    :class:`SavedBatch`. Raises SimulationError naming the first chain (or group) that failed.
     """
     if solver.method != "dop853-numba":
         raise ValueError(f"simulate_batch runs the compiled DOP853 only: solver.method must be 'dop853-numba', "
@@ -371,39 +777,28 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
         if c.n_particles != n:
             raise ValueError(f"simulate_batch: chain {c.name!r} has {c.n_particles} particles, the first "
                              f"has {n}; batch chains of equal length")
-    n_t, t_grid = sample_grid(duration_s, solver.dt_sample_s)
-    rec = np.arange(n, dtype=np.int64) if record is None else np.asarray(record, dtype=np.int64)
-    if rec.size == 0 or rec.min() < 0 or rec.max() >= n:
-        raise ValueError(f"record must list particle indices in [0, {n - 1}], got {record!r}")
-    inv_delta = np.empty((M, n - 1))
-    klin_m = np.empty((M, n - 1))
-    sc = np.empty((M, N_SCALARS))
-    ex = np.empty((M, N_EXC))
-    atol = np.empty((M, 2 * n))
-    omega_max = np.empty(M)
-    for m, (c, e) in enumerate(zip(chains, excitations)):
-        inv_delta[m], klin_m[m], sc[m] = chain_params(c, model)
-        ex[m] = excitation_params(e)
-        amp, omega_max[m] = velocity_scale(c, e)
-        atol[m] = atol_vector(c, e, solver, (amp, omega_max[m]))
     if not (isinstance(lanes, int) and lanes >= 1):
         raise ValueError(f"simulate_batch: lanes must be a positive integer, got {lanes!r}")
+    save = batch_save(save, record, n)
+    rec_u, rec_v = save.arrays(n)
+    rec = save.particle_indices(n)
+    every = save.every
+    n_t, t_grid = sample_grid(duration_s, solver.dt_sample_s)
+    t_out = t_grid[::every]
+    n_out = t_out.size
     L = lanes
     G = -(-M // L)
     # Lock-step groups take the smallest step of their chains, so group chains that need
     # similar steps: sorted by the drive's top frequency, then by the chain's top eigenfrequency
     # (10-30 % fewer steps than arbitrary groups in a frequency sweep; no effect when L = 1).
+    omega_max = np.array([cached_velocity_scale(c, e)[1] for c, e in zip(chains, excitations)])
     order = np.lexsort((omega_max, [drive_max_frequency_hz(e) for e in excitations])) if L > 1 else np.arange(M)
     # pad the last group with copies of its last chain; a copy computes the same numbers bit
     # for bit in the same thread, so it may write the same output row
     slots = np.r_[order, np.full(G * L - M, order[-1])]
     dest = slots.reshape(G, L)
-
-    def lane_major(a: NDArray[np.float64]) -> NDArray[np.float64]:  # (M, k) -> (G, k*L), i*L + l
-        b = a[slots].reshape(G, L, -1)
-        return np.ascontiguousarray(b.transpose(0, 2, 1).reshape(G, -1))
-
-    shape = (M, n_t, rec.size)
+    par, ex, _ = pack_parameters([chains[m] for m in slots], [excitations[m] for m in slots], model, solver, L)
+    shape = (M, n_out, rec_v.size)
     if out is None:
         out = np.empty(shape)
     elif not (isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64
@@ -411,14 +806,11 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
         raise ValueError(f"simulate_batch: out must be a writeable C-contiguous float64 array of shape {shape} "
                          f"(chains, grid points, recorded particles), got "
                          f"{getattr(out, 'shape', type(out))} {getattr(out, 'dtype', '')}")
-    gstats = np.zeros((G, 5))
-    start = time.perf_counter()
-    _dop853_groups(lane_major(inv_delta), lane_major(klin_m), lane_major(sc),
-                   np.ascontiguousarray(ex[slots].reshape(G, L, N_EXC)), float(t_grid[-1]),
-                   solver.dt_sample_s, n_t, solver.rtol, lane_major(atol), float(solver.max_step_s),
-                   int(max_steps), tableau.TABLEAU_C, rec, out, dest, gstats, L)
-    wall = time.perf_counter() - start
-    out_v = out
+    out_u = np.empty((M, n_out, rec_u.size))
+    out_e = np.empty((M, n_out, n if save.energy else 0))
+    u0 = np.array([u0_compiled(t_out, excitation_params(e)) for e in excitations]) if save.energy else np.empty((1, 0))
+    gstats, wall = _run_groups(n, L, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
+                               (out_u, out, np.empty((1, 0)), out_e, u0), dest, False)
     group_of = np.empty(M, dtype=np.int64)
     group_of[order] = np.arange(M) // L
     stats = gstats[group_of]  # a chain reports its group's steps (its own when L = 1)
@@ -427,7 +819,27 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
         m = int(bad[0])
         raise SimulationError(f"batch chain {m} ({chains[m].name!r}): {STATUS_TEXT[int(stats[m, 0])]} at "
                               f"t = {stats[m, 4]:.6g} s")
-    return BatchResult(t=t_grid, v=out_v, record=rec, n_steps=stats[:, 1].astype(np.int64),
-                       n_rejected=stats[:, 2].astype(np.int64), n_rhs=stats[:, 3].astype(np.int64),
-                       wall_time_s=wall, n_threads=int(nb.get_num_threads()))
+    fields = dict(t=t_out, v=out, record=rec, n_steps=stats[:, 1].astype(np.int64),
+                  n_rejected=stats[:, 2].astype(np.int64), n_rhs=stats[:, 3].astype(np.int64),
+                  wall_time_s=wall, n_threads=int(nb.get_num_threads()))
+    if rec_u.size or save.energy:
+        return SavedBatch(**fields, u=out_u, energy=out_e if save.energy else None)
+    return BatchResult(**fields)
 
+
+def batch_save(save: Save | None, record: Sequence[int] | None, n_particles: int) -> Save:
+    """The ``Save`` of a batch: ``save``, or the velocities of ``record`` (all particles if None);
+    ValueError if both are given or ``record`` is not a list of particles."""
+    if save is not None:
+        if record is not None:
+            raise ValueError("simulate_batch: give either record= or save=, not both (save=Save(particles=...) "
+                             "names the particles)")
+        save.particle_indices(n_particles)
+        return save
+    if record is None:
+        return Save(variables=("v",))
+    rec = np.asarray(record)
+    if rec.ndim != 1 or rec.size == 0 or not np.issubdtype(rec.dtype, np.integer) or rec.min() < 0 \
+            or rec.max() >= n_particles:
+        raise ValueError(f"record must list particle indices in [0, {n_particles - 1}], got {record!r}")
+    return Save(particles=tuple(int(i) for i in rec), variables=("v",))

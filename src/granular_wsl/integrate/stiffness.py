@@ -4,14 +4,17 @@ problems, the L-stable Radau IIA for stiff ones. An explicit method asked for on
 problem is refused with the fix (``integrate.simulate``)."""
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Callable, Hashable, TypeVar
 
 import numpy as np
+import scipy
+from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
-from ..physics.linear import eigenmodes
-from ..physics.motion import Model
+from ..physics.motion import Model, velocity_scale
 from . import tableau
 from .base import SimulationError, Solver
 from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, STIFF_METHOD
@@ -54,6 +57,57 @@ class StiffnessInfo:
         return self.stiffness_ratio > STIFFNESS_RATIO_LIMIT
 
 
+T = TypeVar("T")
+_MEMO: OrderedDict[Hashable, object] = OrderedDict()
+MEMO_SIZE = 4096  # entries (a few hundred bytes each)
+
+
+def _memo(key: Hashable, compute: Callable[[], T]) -> T:
+    """``compute()`` once per ``key`` (least recently used entries dropped beyond MEMO_SIZE)."""
+    if key in _MEMO:
+        _MEMO.move_to_end(key)
+        return _MEMO[key]  # type: ignore[return-value]
+    value = _MEMO[key] = compute()
+    if len(_MEMO) > MEMO_SIZE:
+        _MEMO.popitem(last=False)
+    return value
+
+
+def chain_key(chain: Chain) -> tuple:
+    """What the linearised spectrum of a chain depends on (its Hertz coefficients, mass, F0 and end
+    springs), hashable: equal keys, equal spectra."""
+    return (np.asarray(chain.beta, dtype=np.float64).tobytes(), chain.mass, chain.precompression_N,
+            chain.k_actuator, chain.k_wall)
+
+
+def linear_omegas(chain: Chain) -> NDArray[np.float64]:
+    """The undamped linear eigenfrequencies of Eq. (5) (rad/s, ascending): the eigenvalues alone of
+    the tridiagonal K/m of ``physics.linear`` (LAPACK dsterf, no mode shapes), once per chain.
+    ValueError if one is not positive, as ``physics.linear.eigenmodes``."""
+    def compute() -> NDArray[np.float64]:
+        k = chain.k
+        diag = np.zeros(chain.n_particles)
+        diag[:-1] += k
+        diag[1:] += k
+        diag[0] += chain.k_actuator
+        diag[-1] += chain.k_wall
+        lam, info = scipy.linalg.lapack.dsterf(diag, -k)
+        if info != 0 or np.any(lam <= 0):
+            raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam.min():g}; "
+                             "the linearised chain is not stable (check k_a, k_e and the angles)")
+        om = np.sqrt(lam / chain.mass)
+        om.flags.writeable = False
+        return om
+    return _memo(("omegas", chain_key(chain)), compute)
+
+
+def cached_velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
+    """``physics.motion.velocity_scale`` (A, omega_max), omega_max computed once per chain (the same
+    bisection, so the same number bit for bit)."""
+    omega_max = _memo(("omega_max", chain_key(chain)), lambda: velocity_scale(chain, exc)[1])
+    return abs(exc.amplitude_m), omega_max
+
+
 def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
     """Stiffness of the problem for an explicit method, from the linearised spectrum (Eq. 5).
 
@@ -66,7 +120,11 @@ def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> 
     modes up to 3x the top drive frequency (modes far above the drive band respond only
     quasi-statically, with tiny amplitude) or the drive itself.
     """
-    om = 2 * np.pi * eigenmodes(chain).freq_hz
+    key = ("info", chain_key(chain), model.damping_tau_s, drive_max_frequency_hz(exc), rtol)
+    return _memo(key, lambda: _stiffness_info(linear_omegas(chain), model, exc, rtol))
+
+
+def _stiffness_info(om: NDArray[np.float64], model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
     gamma = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
     disc = gamma**2 / 4 - om**2
     under = disc < 0
