@@ -13,17 +13,15 @@ Baselines, both with the Python right-hand side ``motion.make_rhs``:
   to it is what compilation alone buys, the rest of the RK45 ratio is the better algorithm.
 
 Timing (CPU time of the calling thread, which a busy shared machine distorts less than wall
-time): the compiled path is warmed first (the first calls fault in fresh output memory and
-settle the allocator; the page faults per call are printed), then ROUNDS interleaved rounds,
-each timing the compiled whole call CALLS times (median) and each baseline once, so a change
-of load hits all of them alike. The whole call is timed twice per round with glibc's malloc
-put in a known state (``allocator``): output memory reused from the heap (no page faults) and
-fresh pages every call (820 page faults per call, the first-call case); left alone, glibc
-switches between the two with the allocation history and the whole-call time is bimodal.
-A third timing writes into the caller's arrays (``simulate(..., out=(u, v))``): no output
-allocation in the call, whatever the allocator does.
-Printed per round and as median [min-max] over the rounds; the speed-up on the last line is
-the median of the per-round ratios, with fresh output memory (the conservative case).
+time): the compiled path is warmed first (its first call compiles or loads the kernel and
+allocates the output arrays, which later calls reuse; the page faults per call are printed),
+then ROUNDS interleaved rounds, each timing the compiled whole call CALLS times (median) and each
+baseline once, so a change of load hits all of them alike. The whole call is timed as a user
+makes it (``simulate()``, its output memory reused from the previous call, which was dropped)
+and into the caller's arrays (``simulate(..., out=(u, v))``); the compiled kernel alone is its
+CPU time inside the call (``Simulation.extra["kernel_cpu_s"]``). Printed per round and as
+median [min-max] over the rounds; the speed-up on the last line is the median of the
+per-round ratios of the whole call.
 
 Also printed: a flop-count lower bound for DOP853 at the step count it takes (op counts times
 the best throughput of each kind of operation measured on this machine), see README
@@ -33,8 +31,7 @@ the best throughput of each kind of operation measured on this machine), see REA
 """
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
+import os
 import resource
 import statistics
 import sys
@@ -90,31 +87,6 @@ def fast_run(chain, exc, model, rtol, with_cpu=False, out=None):
     return (sim, cpu) if with_cpu else sim
 
 
-_LIBC = ctypes.CDLL(ctypes.util.find_library("c") or None)
-M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc malloc.h
-
-
-def allocator(fresh: bool) -> bool:
-    """Put glibc's malloc in a known state for the 3.4 MB of output a whole call allocates:
-    ``fresh`` = every block over 128 KiB is a new mapping (each call faults in its output pages,
-    as the first call of a process does); else freed memory stays in the heap and is reused (no
-    page faults). By default glibc moves between the two with its allocation history (dynamic
-    mmap threshold, heap trimming), which makes whole-call timings bimodal. False if not glibc.
-    With ``fresh`` call ``release()`` before each timed call (outside the timing)."""
-    try:
-        if fresh:
-            return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 128 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 128 * 1024))
-        return bool(_LIBC.mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) and _LIBC.mallopt(M_TRIM_THRESHOLD, 1 << 30))
-    except AttributeError:
-        return False
-
-
-def release() -> None:
-    """Return the heap's free memory to the system (glibc malloc_trim), so that the next
-    allocation gets fresh pages."""
-    _LIBC.malloc_trim(0)
-
-
 def minor_faults() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 
@@ -155,81 +127,69 @@ def main() -> None:
         f"DIFFERENT steps from dop853-numba ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)"
     print(f"  scipy DOP853  rtol={r_fast:.1e}: error {e_dp:.2e}, {st_dp} steps, {nfev_dp} rhs, {w:.2f} s ({same})")
 
-    # warm the compiled whole call: its first calls fault in fresh output memory
+    # warm the compiled whole call: its first call allocates the output, later ones reuse it
     faults = []
     for _ in range(WARM):
         f0 = minor_faults()
         fast_run(chain, exc, model, r_fast)
         faults.append(minor_faults() - f0)
     print(f"page faults of the first {WARM} whole calls: {faults} (3.4 MB of output = 820 pages of 4 KiB)")
-    glibc = allocator(False)
-    modes = ("reused", "fresh") if glibc else ("default",)
-    # the caller's own output arrays (simulate(..., out=(u, v))): no allocation in the call at all
+    # the caller's own output arrays (simulate(..., out=(u, v))): no output allocation in the call at all
     out = (np.empty_like(sim_fast.u), np.empty_like(sim_fast.v))
     rounds = []
     for k in range(ROUNDS):
         rnd = {}
-        for mode in modes:
-            if glibc:
-                allocator(mode == "fresh")
-            whole, kernel, flt = [], [], 0
-            for _ in range(CALLS):
-                if glibc and mode == "fresh":
-                    release()
-                f0 = minor_faults()
-                sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
-                flt += minor_faults() - f0
-                whole.append(cpu)
-                kernel.append(sim.wall_time_s)
-                del sim
-            rnd[mode] = statistics.median(whole)
-            rnd["kernel_" + mode] = statistics.median(kernel)
-            rnd["faults_" + mode] = flt / CALLS
-        if glibc:
-            allocator(False)
+        whole, kernel, kernel_wall, flt = [], [], [], 0
+        for _ in range(CALLS):
+            f0 = minor_faults()
+            sim, cpu = fast_run(chain, exc, model, r_fast, with_cpu=True)
+            flt += minor_faults() - f0
+            whole.append(cpu)
+            kernel.append(sim.extra["kernel_cpu_s"])
+            kernel_wall.append(sim.wall_time_s)
+            del sim  # dropped: the next call may reuse its output memory
+        rnd["fast"] = statistics.median(whole)
+        rnd["kernel"] = statistics.median(kernel)
+        rnd["kernel_wall"] = statistics.median(kernel_wall)
+        rnd["faults"] = flt / CALLS
         whole = []
         for _ in range(CALLS):
             whole.append(fast_run(chain, exc, model, r_fast, with_cpu=True, out=out)[1])
         rnd["out"] = statistics.median(whole)
         rnd["rk"] = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
         rnd["dp"] = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
-        rnd["fast"] = rnd[modes[-1]]
-        rnd["kernel"] = rnd["kernel_" + modes[-1]]
+        cost_model.machine_throughput(refresh=True)  # the bound is a timing too: measured in every round
+        rnd["bound"] = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, 2 * chain.n_particles)["total_s"]
         rounds.append(rnd)
-        mem = ", ".join(f"{m} memory {rnd[m] * 1e3:.2f} ms ({rnd['faults_' + m]:.0f} faults/call)" for m in modes)
-        print(f"  round {k + 1}: dop853-numba {mem}; RK45 {rnd['rk']:.3f} s, DOP853-python {rnd['dp']:.3f} s "
-              f"-> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
-    t_fast = statistics.median(r["fast"] for r in rounds)
-    t_kernel = statistics.median(r["kernel"] for r in rounds)
+        print(f"  round {k + 1}: dop853-numba whole call {rnd['fast'] * 1e3:.2f} ms ({rnd['faults']:.0f} faults/call), "
+              f"kernel {rnd['kernel'] * 1e3:.2f} ms, into out= {rnd['out'] * 1e3:.2f} ms; RK45 {rnd['rk']:.3f} s, "
+              f"DOP853-python {rnd['dp']:.3f} s -> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
     lb = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
     print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
-          f"median [min-max] over {ROUNDS} interleaved rounds")
-    for mode in modes:
-        print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call, {mode} output memory "
-              f"{span([r[mode] for r in rounds], 1e3)} ms, compiled kernel alone "
-              f"{span([r['kernel_' + mode] for r in rounds], 1e3)} ms (wall clock) "
-              f"({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+          f"median [min-max] over {ROUNDS} interleaved rounds; load average {os.getloadavg()[0]:.1f}")
+    print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call "
+          f"{span([r['fast'] for r in rounds], 1e3)} ms, compiled kernel alone {span([r['kernel'] for r in rounds], 1e3)} ms "
+          f"(wall clock {span([r['kernel_wall'] for r in rounds], 1e3)} ms) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
     print(f"dop853-numba : whole simulate() call into the caller's out=(u, v) arrays "
           f"{span([r['out'] for r in rounds], 1e3)} ms")
     print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
           f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
     print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
           f"{span([r['rk'] for r in rounds], 1, '.3f')} s ({st_rk} steps, {nfev_rk} rhs)")
-    print(f"flop-count lower bound at {sim_fast.n_steps} steps: {lb['total_s'] * 1e3:.2f} ms "
-          f"(rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
-          f"kernel (wall clock)/bound = {t_kernel / lb['total_s']:.2f}, whole call (CPU)/bound = {t_fast / lb['total_s']:.2f}")
+    kb = [r["kernel"] / r["bound"] for r in rounds]
+    wb = [r["fast"] / r["bound"] for r in rounds]
+    print(f"flop-count lower bound at {sim_fast.n_steps} steps: {span([r['bound'] for r in rounds], 1e3)} ms "
+          f"(last round: rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
+          f"kernel (CPU)/bound = {span(kb)}, whole call (CPU)/bound = {span(wb)} (per-round ratios)")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
     dp_ratio = [r["dp"] / r["fast"] for r in rounds]
     print(f"speed-up vs scipy DOP853 (same steps, Python rhs): {span(dp_ratio, 1, '.0f')} (compilation alone)")
-    rk_ratio = [r["rk"] / r["fast"] for r in rounds]
-    if glibc:
-        reused = [r["rk"] / r["reused"] for r in rounds]
-        print(f"speed-up vs scipy RK45 with reused output memory: {span(reused, 1, '.0f')}")
     out_ratio = [r["rk"] / r["out"] for r in rounds]
     print(f"speed-up vs scipy RK45 with out= arrays: {span(out_ratio, 1, '.0f')}")
+    rk_ratio = [r["rk"] / r["fast"] for r in rounds]
     print(f"speed-up vs scipy RK45 at {TARGET:.0e} relative velocity error: {statistics.median(rk_ratio):.0f} "
-          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f}; whole call with {modes[-1]} output memory)")
+          f"(rounds {min(rk_ratio):.0f}-{max(rk_ratio):.0f}; whole simulate() call)")
     sys.stdout.flush()
 
 

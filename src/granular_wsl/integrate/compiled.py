@@ -247,17 +247,33 @@ def drive_points(w, ts, amp, sine, par, stride, p0, p1, any_chirp, any_gmsp, scr
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _u0_points(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    """u0 of one excitation on the times t: ``drive_points``' loops with the vector's entries as
+    scalars (the same operations, so the same values bit for bit)."""
     n = t.size
-    w = np.empty((N_EXC + 5) * n)  # times, amplitudes, sines, the vector per point, scratch
-    for p in range(n):
-        w[p] = t[p]
-    for k in range(N_EXC):
-        for p in range(n):
-            w[(3 + k) * n + p] = ex[k]
-    drive_points(w, 0, n, 2 * n, 3 * n, n, 0, n, ex[0] == KIND_CHIRP, ex[0] == KIND_GMSP, (3 + N_EXC) * n)
     out = np.empty(n)
-    for p in range(n):
-        out[p] = w[n + p] * w[2 * n + p]
+    A = ex[1]
+    if ex[0] == KIND_CHIRP:
+        f1, f2, T, r = ex[2], ex[3], ex[4], ex[5]
+        taper = False
+        for p in range(n):
+            inside = (t[p] >= 0.0) & (t[p] <= T)
+            s = sin_reduced(chirp_phase(t[p], f1, f2, T))
+            out[p] = A * s if inside else 0.0 * 0.0
+            taper |= inside & ((t[p] < r) | (t[p] > T - r))
+        if taper:
+            for p in range(n):
+                if r > 0.0 and t[p] >= 0.0 and t[p] <= T and (t[p] < r or t[p] > T - r):
+                    out[p] = (A * chirp_window(t[p], T, r)) * sin_reduced(chirp_phase(t[p], f1, f2, T))
+    else:
+        fc, fwhm, t0 = ex[2], ex[3], ex[4]
+        phase = np.empty(n)
+        for p in range(n):
+            out[p] = gmsp_exponent(t[p] - t0, fwhm)
+            phase[p] = gmsp_phase(t[p] - t0, fc)
+        for p in range(n):
+            out[p] = np.exp(out[p])
+        for p in range(n):
+            out[p] = (A * out[p]) * sin_reduced(phase[p])
     return out
 
 

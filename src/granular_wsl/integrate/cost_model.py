@@ -58,12 +58,14 @@ def _tp_u0(ex, reps):
 _THROUGHPUT: dict[str, float] = {}
 
 
-def machine_throughput() -> dict[str, float]:
+def machine_throughput(refresh: bool = False) -> dict[str, float]:
     """Best measured seconds per operation on this machine (vectorised, L1-resident data, the
     compiler flags of the kernels: FMA contraction allowed):
     ``g`` one dynamic Hertz force by the 11-term series (``g_exact``: by sqrt + div), ``fma`` one multiply-add of an
-    8-term axpy kernel (register accumulation, one store per 8 FMAs), ``u0`` one chirp value."""
-    if _THROUGHPUT:
+    8-term axpy kernel (register accumulation, one store per 8 FMAs), ``u0`` one chirp value.
+    Measured once per process unless ``refresh`` (on a shared machine the bound, a timing
+    itself, is best measured beside the run it bounds)."""
+    if _THROUGHPUT and not refresh:
         return dict(_THROUGHPUT)
     n = 2048
     x = np.linspace(-0.01, 0.01, n)

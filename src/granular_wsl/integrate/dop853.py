@@ -54,7 +54,6 @@ from ..physics.motion import Model, wall_force
 from ._dop853_stages import (
     LANE_WIDTH_MIN,
     N_ROWS,
-    ROW_DY,
     ROW_E3,
     ROW_E5,
     ROW_F,
@@ -67,7 +66,6 @@ from ._dop853_stages import (
     row_width,
     stage_state,
     step_solution,
-    store_stage,
 )
 from .base import Save, Simulation, SimulationError, Solver, atol_vector, sample_grid
 from .compiled import (
@@ -101,12 +99,12 @@ from .compiled import (
     spring_potential,
     u0_compiled,
 )
-from .stiffness import cached_velocity_scale
+from .stiffness import cached_velocity_scale, chain_key, memo
 from .tableau import N_STAGES, N_STAGES_EXTENDED
 
 # ----------------------------------------------------------------------------------------------
 # Workspace rows beyond those of the generated stage sums (0 .. N_ROWS - 1); row r of the flat
-# workspace is w[r * width:(r + 1) * width], width = row_width(N, L). The parameter rows
+# workspace is w[r * width:(r + 1) * width], width = row_width(N, L). The stages are rows of K. The parameter rows
 # R_ATOL .. R_LANE are copied from the packed parameters (:func:`pack_parameters`), in order.
 # ----------------------------------------------------------------------------------------------
 R_ATOL = N_ROWS  # absolute tolerance per state component (index i*L + l)
@@ -135,9 +133,9 @@ assert 2 * N_POINTS <= LANE_WIDTH_MIN and N_SCALARS <= LANE_WIDTH_MIN and 6 <= L
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _rhs(w, hertz, N, L):
-    """Row ROW_DY = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b), the drive u0
-    of lane l at w[R_ACC row + 3L + l]. The arithmetic of ``compiled.rhs`` component by component,
+def _rhs(K, s, w, hertz, N, L):
+    """K[s] = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b), the drive u0 of
+    lane l at w[R_ACC row + 3L + l]. The arithmetic of ``compiled.rhs`` component by component,
     in its order (the end-spring forces rounded before they enter the velocity equations, as
     there; the series / exact switch of the Hertz force is taken per group of lanes; tested bit
     for bit)."""
@@ -145,7 +143,7 @@ def _rhs(w, hertz, N, L):
     NL = N * L
     NC = (N - 1) * L
     y = ROW_TMP * width
-    dy = ROW_DY * width
+    dy = s * width
     INVD = R_INVD * width
     KLIN = R_KLIN * width
     F0C = R_F0C * width
@@ -182,14 +180,14 @@ def _rhs(w, hertz, N, L):
             w[FA + l] = w[LANE + P_KAM * L + l] * (w[U0 + l] - w[y + l])
             w[FE + l] = w[LANE + P_KEM * L + l] * w[y + NC + l]
     for q in range(NL):
-        w[dy + q] = w[y + NL + q]
+        K[dy + q] = w[y + NL + q]
     for l in range(L):
-        w[dy + NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
+        K[dy + NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
     for q in range(L, NC):
-        w[dy + NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
+        K[dy + NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
     for l in range(L):
         q = NC + l
-        w[dy + NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
+        K[dy + NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -203,11 +201,10 @@ def _set_drive(w, s, N, L):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _rhs_at(w, s, hertz, N, L):
+def _rhs_at(K, s, w, hertz, N, L):
     """K[s] = F(t + c_s h, row ROW_TMP): the right-hand side with the drive of stage s."""
     _set_drive(w, s, N, L)
-    _rhs(w, hertz, N, L)
-    store_stage(s, w, N, L)
+    _rhs(K, s, w, hertz, N, L)
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -272,6 +269,15 @@ def _open_contacts(w, N, L):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _first_of_range(rec):
+    """rec[0] if the particles rec are consecutive (rec[0], rec[0] + 1, ...), else -1."""
+    for k in range(rec.size):
+        if rec[k] != rec[0] + k:
+            return -1
+    return rec[0] if rec.size else -1
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def interpolant(w, q, x, x1, F, Y, width):
     """Hairer's 7th-order dense output of component q at x = (t - t_n)/h (coefficients in the
     rows from w[F], the state at t_n from w[Y]): Horner form of SciPy's Dop853DenseOutput with
@@ -304,7 +310,6 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     Y = ROW_Y * width
     YNEW = ROW_YNEW * width
     TMP = ROW_TMP * width
-    DY = ROW_DY * width
     E5 = ROW_E5 * width
     E3 = ROW_E3 * width
     F = ROW_F * width
@@ -317,6 +322,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     ACC = R_ACC * width
     BUF = R_BUF * width
     w = np.zeros(W_ROWS * width)
+    K = np.zeros(N_STAGES_EXTENDED * width)
     for r in range(N_PAR):
         for q in range(width):
             w[ATOL + r * width + q] = par[r, q]
@@ -339,6 +345,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     wall = out_w.shape[1] > 0
     with_energy = out_e.shape[2] > 0
     count_open = count_open and hertz
+    u_first = _first_of_range(rec_u)
+    v_first = _first_of_range(rec_v)
     for l in range(L):
         r0 = dest[l]
         for k in range(n_ru):
@@ -357,18 +365,19 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     for l in range(L):
         w[TS + l] = t
     _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
-    _rhs_at(w, stage0, hertz, N, L)  # f(0, y = 0): row ROW_TMP is 0
+    _rhs_at(K, stage0, w, hertz, N, L)  # f(0, y = 0): row ROW_TMP is 0
     n_rhs = 1
     # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7). From
     # y0 = 0 its d0 vanishes, so h0 = 1e-6 and the scale is atol; per chain, smallest of the group.
     h0 = min(1e-6, t_end)
     for q in range(S):
-        w[TMP + q] = h0 * w[q]
+        w[TMP + q] = h0 * K[q]
     for l in range(L):
         w[TS + l] = t + h0
     _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
     _set_drive(w, stage0, N, L)
-    _rhs(w, hertz, N, L)  # f(h0, h0 f(0, 0)) into row ROW_DY
+    stage1 = stage0 + 1  # K[1] as scratch (the first step writes it again)
+    _rhs(K, stage1, w, hertz, N, L)  # f(h0, h0 f(0, 0))
     n_rhs += 1
     h_abs = min(100 * h0, t_end, max_step)
     for l in range(L):
@@ -376,8 +385,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         d2 = 0.0
         for i in range(2 * N):
             q = i * L + l
-            d1 += (w[q] / w[ATOL + q]) ** 2
-            d2 += ((w[DY + q] - w[q]) / w[ATOL + q]) ** 2
+            d1 += (K[q] / w[ATOL + q]) ** 2
+            d2 += ((K[width + q] - K[q]) / w[ATOL + q]) ** 2
         d1 = np.sqrt(d1 / (2 * N))
         d2 = np.sqrt(d2 / (2 * N)) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
@@ -415,13 +424,13 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
             _drive(w, stage0 + 1, stage0 + N_STAGES_EXTENDED, any_chirp, any_gmsp, N, L)
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
-                stage_state(s, w, h, N, L)
-                _rhs_at(w, s, hertz, N, L)
-            step_solution(w, h, N, L)
-            _rhs_at(w, stage0 + N_STAGES, hertz, N, L)  # c_12 = 1: at t + h
+                stage_state(s, K, w, h, N, L)
+                _rhs_at(K, s, w, hertz, N, L)
+            step_solution(K, w, h, N, L)
+            _rhs_at(K, stage0 + N_STAGES, w, hertz, N, L)  # c_12 = 1: at t + h
             n_rhs += N_STAGES
             # ---- error norm of each chain (SciPy DOP853._estimate_error_norm) ----
-            error_estimates(w, N, L)
+            error_estimates(K, w, N, L)
             for q in range(S):
                 sc_q = w[ATOL + q] + max(abs(w[Y + q]), abs(w[YNEW + q])) * rtol
                 w[Q5 + q] = w[E5 + q] / sc_q
@@ -473,10 +482,10 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 break
         if saved or (count_open and j_end > i_grid):
             for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
-                stage_state(s, w, h, N, L)
-                _rhs_at(w, s, hertz, N, L)
+                stage_state(s, K, w, h, N, L)
+                _rhs_at(K, s, w, hertz, N, L)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
-            dense_coefficients(w, h, N, L)
+            dense_coefficients(K, w, h, N, L)
             for jg in range(i_grid, j_end):
                 keep = every == 1 or jg % every == 0
                 x = (jg * dt_sample - t) / h
@@ -499,10 +508,18 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 j = jg if every == 1 else jg // every
                 for l in range(L):  # row copies, one chain's output row at a time
                     r0 = dest[l]
-                    for k in range(n_ru):
-                        out_u[r0, j, k] = w[BUF + rec_u[k] * L + l]
-                    for k in range(n_rv):
-                        out_v[r0, j, k] = w[BUF + NL + rec_v[k] * L + l]
+                    if u_first >= 0:  # consecutive particles: a plain copy
+                        for k in range(n_ru):
+                            out_u[r0, j, k] = w[BUF + (u_first + k) * L + l]
+                    else:
+                        for k in range(n_ru):
+                            out_u[r0, j, k] = w[BUF + rec_u[k] * L + l]
+                    if v_first >= 0:
+                        for k in range(n_rv):
+                            out_v[r0, j, k] = w[BUF + NL + (v_first + k) * L + l]
+                    else:
+                        for k in range(n_rv):
+                            out_v[r0, j, k] = w[BUF + NL + rec_v[k] * L + l]
                     if wall:
                         out_w[r0, j] = w[BUF + NC + l]
                     if with_energy:
@@ -511,7 +528,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         t = t_new
         for q in range(S):
             w[Y + q] = w[YNEW + q]
-            w[q] = w[N_STAGES * width + q]
+            K[q] = K[N_STAGES * width + q]
     return OK, n_steps, n_rej, n_rhs, t, n_open
 
 
@@ -543,48 +560,44 @@ _DEST1 = np.zeros(1, dtype=np.int64)  # one chain writes row 0
 _WARM: set[tuple[int, int, bool]] = set()
 
 
+def _chain_rows(chain: Chain, exc: Excitation, model: Model, solver: Solver) -> tuple[tuple[NDArray[np.float64], ...],
+                                                                                   NDArray[np.float64], float]:
+    """One chain's parameter rows R_ATOL .. R_LANE (for one lane), its excitation vector and its
+    top linear eigenfrequency (rad/s), computed once per (chain, excitation, model, solver.atol)."""
+    key = ("dop853 rows", chain_key(chain), exc, model, solver.atol)
+
+    def compute():
+        n = chain.n_particles
+        inv_delta, klin, sc = chain_params(chain, model)
+        delta = chain.delta
+        scale = cached_velocity_scale(chain, exc)
+        rows = (atol_vector(chain, exc, solver, scale), inv_delta, klin,
+                np.full(n - 1, sc[P_F0M]), delta,
+                chain.precompression_N * delta if model.contact == "hertz" else chain.k,
+                np.full(n, sc[P_DAMP]), sc)
+        for r in rows:
+            r.flags.writeable = False
+        return rows, excitation_params(exc), scale[1]
+    return memo(key, compute)
+
+
 def pack_parameters(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
                     solver: Solver, lanes: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """(par, ex, omega_max) of M = G * lanes chains: par (G, N_PAR, width) the rows R_ATOL ..
     R_LANE of each group's workspace (lane-major: index i*L + l), ex (G, L, N_EXC), and each
-    chain's top linear eigenfrequency (rad/s, cached per chain: ``stiffness.cached_velocity_scale``)."""
+    chain's top linear eigenfrequency (rad/s, ``stiffness.cached_velocity_scale``)."""
     M = len(chains)
     L = lanes
     G = M // L
     n = chains[0].n_particles
-    nc = n - 1
-    inv_delta = np.empty((M, nc))
-    klin = np.empty((M, nc))
-    delta = np.empty((M, nc))
-    econ = np.empty((M, nc))
-    sc = np.empty((M, N_SCALARS))
-    ex = np.empty((M, N_EXC))
-    atol = np.empty((M, 2 * n))
-    omega_max = np.empty(M)
-    for m, (c, e) in enumerate(zip(chains, excitations)):
-        inv_delta[m], klin[m], sc[m] = chain_params(c, model)
-        delta[m] = c.delta
-        econ[m] = c.precompression_N * delta[m] if model.contact == "hertz" else c.k
-        ex[m] = excitation_params(e)
-        scale = cached_velocity_scale(c, e)
-        omega_max[m] = scale[1]
-        atol[m] = atol_vector(c, e, solver, scale)
-    width = row_width.py_func(n, L)
-    par = np.zeros((G, N_PAR, width))
-
-    def put(row: int, a: NDArray[np.float64]) -> None:  # (M, k) -> lane-major rows of the groups
+    blocks = [_chain_rows(c, e, model, solver) for c, e in zip(chains, excitations)]
+    par = np.zeros((G, N_PAR, row_width.py_func(n, L)))
+    for r in range(N_PAR):
+        a = np.array([b[0][r] for b in blocks])  # (M, k)
         k = a.shape[1]
-        par[:, row - R_ATOL, :k * L] = a.reshape(G, L, k).transpose(0, 2, 1).reshape(G, k * L)
-
-    put(R_ATOL, atol)
-    put(R_INVD, inv_delta)
-    put(R_KLIN, klin)
-    put(R_F0C, np.repeat(sc[:, P_F0M:P_F0M + 1], nc, axis=1))
-    put(R_DELTA, delta)
-    put(R_ECON, econ)
-    put(R_DAMP, np.repeat(sc[:, P_DAMP:P_DAMP + 1], n, axis=1))
-    put(R_LANE, sc)
-    return par, ex.reshape(G, L, N_EXC), omega_max
+        par[:, r, :k * L] = a.reshape(G, L, k).transpose(0, 2, 1).reshape(G, k * L) if L > 1 else a
+    ex = np.array([b[1] for b in blocks]).reshape(G, L, N_EXC)
+    return par, ex, np.array([b[2] for b in blocks])
 
 
 class _OutputPool:
@@ -638,12 +651,12 @@ def _check_out(a: NDArray[np.float64], shape: tuple[int, int], name: str) -> NDA
 
 
 def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int, every: int, max_steps: int,
-                rec_u, rec_v, outs, dest, count_open: bool) -> tuple[NDArray[np.float64], float]:
+                rec_u, rec_v, outs, dest, count_open: bool) -> tuple[NDArray[np.float64], float, float]:
     """The kernel on each group g (par[g], ex[g], dest[g]), in ``numba.get_num_threads()`` threads
     (the kernel releases the GIL). Returns each group's (status, n_steps, n_rejected, n_rhs,
-    t_reached, n_open) and the wall time. The first call of a kernel in a process is preceded by
-    a run to t = 0 with arguments of the same types: numba compiles or loads it then, so that the
-    timed call is integration only."""
+    t_reached, n_open), the wall time and, on one thread, its CPU time (else NaN). The first call
+    of a kernel in a process is preceded by a run to t = 0 with arguments of the same types:
+    numba compiles or loads it then, so that the timed call is integration only."""
     k = kernel(n, L)
     args = (solver.dt_sample_s, n_t, every, solver.rtol, float(solver.max_step_s), int(max_steps), rec_u, rec_v,
             *outs)
@@ -658,13 +671,16 @@ def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int,
 
     n_threads = min(int(nb.get_num_threads()), G)
     start = time.perf_counter()
+    cpu = time.thread_time()
     if n_threads <= 1:
         for g in range(G):
             one(g)
+        cpu = time.thread_time() - cpu
     else:
         with ThreadPoolExecutor(n_threads) as pool:
             list(pool.map(one, range(G)))
-    return stats, time.perf_counter() - start
+        cpu = math.nan
+    return stats, time.perf_counter() - start, cpu
 
 
 def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
@@ -703,7 +719,7 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
     u0 = u0_compiled(t_out, ex[0, 0])
     out_e = np.empty((n_out, n if save.energy else 0))
     hertz = model.contact == "hertz"
-    stats, wall = _run_groups(n, 1, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
+    stats, wall, cpu = _run_groups(n, 1, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
                               (out_u[None], out_v[None], out_w[None], out_e[None], u0[None]), _DEST1[None], hertz)
     status, n_steps, n_rej, n_rhs = (int(x) for x in stats[0, :4])
     t_reached, n_open = float(stats[0, 4]), int(stats[0, 5])
@@ -711,7 +727,7 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
         raise SimulationError(f"{solver.method}: {STATUS_TEXT[status]} at t = {t_reached:.6g} s after {n_steps} "
                               f"steps (chain {chain.name!r}); for stiff cases use method 'radau-numba' or 'Radau' "
                               "(method 'auto' routes automatically)")
-    extra: dict = {"n_rejected": int(n_rej)}
+    extra: dict = {"n_rejected": int(n_rej), "kernel_cpu_s": cpu}
     if hertz:
         extra["contacts_open_fraction"] = n_open / (n_t * (n - 1))
     return Simulation(t=t_out, u=out_u, v=out_v, u0=u0, f_wall=wall_force(chain, out_w, model),
@@ -809,7 +825,7 @@ def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model:
     out_u = np.empty((M, n_out, rec_u.size))
     out_e = np.empty((M, n_out, n if save.energy else 0))
     u0 = np.array([u0_compiled(t_out, excitation_params(e)) for e in excitations]) if save.energy else np.empty((1, 0))
-    gstats, wall = _run_groups(n, L, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
+    gstats, wall, _ = _run_groups(n, L, par, ex, float(t_grid[-1]), solver, n_t, every, max_steps, rec_u, rec_v,
                                (out_u, out, np.empty((1, 0)), out_e, u0), dest, False)
     group_of = np.empty(M, dtype=np.int64)
     group_of[order] = np.arange(M) // L

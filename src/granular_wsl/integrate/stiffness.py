@@ -62,7 +62,7 @@ _MEMO: OrderedDict[Hashable, object] = OrderedDict()
 MEMO_SIZE = 4096  # entries (a few hundred bytes each)
 
 
-def _memo(key: Hashable, compute: Callable[[], T]) -> T:
+def memo(key: Hashable, compute: Callable[[], T]) -> T:
     """``compute()`` once per ``key`` (least recently used entries dropped beyond MEMO_SIZE)."""
     if key in _MEMO:
         _MEMO.move_to_end(key)
@@ -98,13 +98,13 @@ def linear_omegas(chain: Chain) -> NDArray[np.float64]:
         om = np.sqrt(lam / chain.mass)
         om.flags.writeable = False
         return om
-    return _memo(("omegas", chain_key(chain)), compute)
+    return memo(("omegas", chain_key(chain)), compute)
 
 
 def cached_velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
     """``physics.motion.velocity_scale`` (A, omega_max), omega_max computed once per chain (the same
     bisection, so the same number bit for bit)."""
-    omega_max = _memo(("omega_max", chain_key(chain)), lambda: velocity_scale(chain, exc)[1])
+    omega_max = memo(("omega_max", chain_key(chain)), lambda: velocity_scale(chain, exc)[1])
     return abs(exc.amplitude_m), omega_max
 
 
@@ -121,7 +121,7 @@ def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> 
     quasi-statically, with tiny amplitude) or the drive itself.
     """
     key = ("info", chain_key(chain), model.damping_tau_s, drive_max_frequency_hz(exc), rtol)
-    return _memo(key, lambda: _stiffness_info(linear_omegas(chain), model, exc, rtol))
+    return memo(key, lambda: _stiffness_info(linear_omegas(chain), model, exc, rtol))
 
 
 def _stiffness_info(om: NDArray[np.float64], model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:

@@ -216,7 +216,7 @@ def test_generated_stage_code_is_current():
 
 def test_generated_stage_sums_equal_the_tableau():
     # the fused loops against a plain evaluation of the Butcher tableau (independent of codegen),
-    # on the rows of a workspace of L = 3 lanes of N = 7 particles (the stage sums do not care)
+    # on the rows of the arrays of L = 3 lanes of N = 7 particles (the stage sums do not care)
     from granular_wsl.integrate import _dop853_stages as st
 
     N, L = 7, 3
@@ -228,19 +228,21 @@ def test_generated_stage_sums_equal_the_tableau():
     h = 3e-7
     w = np.zeros(st.N_ROWS * width)
     rows = w.reshape(st.N_ROWS, width)
-    rows[:16, :n] = K
+    k = np.zeros((16, width))
+    k[:, :n] = K
+    k = k.reshape(-1)
     rows[st.ROW_Y, :n] = y
     for s in list(range(1, 12)) + [13, 14, 15]:
-        st.stage_state(s, w, h, N, L)
+        st.stage_state(s, k, w, h, N, L)
         assert np.allclose(rows[st.ROW_TMP, :n], y + h * (tableau.TABLEAU_A[s, :s] @ K[:s]), rtol=1e-15, atol=1e-22)
-    st.step_solution(w, h, N, L)
+    st.step_solution(k, w, h, N, L)
     assert np.allclose(rows[st.ROW_YNEW, :n], y + h * (tableau.TABLEAU_B @ K[:12]), rtol=1e-15, atol=1e-22)
     assert np.array_equal(rows[st.ROW_TMP, :n], rows[st.ROW_YNEW, :n])  # the argument of the FSAL rhs
-    st.error_estimates(w, N, L)
+    st.error_estimates(k, w, N, L)
     assert np.allclose(rows[st.ROW_E5, :n], tableau.TABLEAU_E5 @ K[:13], rtol=1e-13, atol=1e-13)
     assert np.allclose(rows[st.ROW_E3, :n], tableau.TABLEAU_E3 @ K[:13], rtol=1e-13, atol=1e-13)
     rows[st.ROW_YNEW, :n] = y_new  # the interpolant's coefficients (SciPy's DOP853._dense_output_impl)
-    st.dense_coefficients(w, h, N, L)
+    st.dense_coefficients(k, w, h, N, L)
     dy = y_new - y
     F = rows[st.ROW_F:st.ROW_F + 7, :n]
     np.testing.assert_array_equal(F[0], dy)
@@ -248,12 +250,8 @@ def test_generated_stage_sums_equal_the_tableau():
     assert np.allclose(F[2], 2 * dy - h * (K[12] + K[0]), rtol=1e-15, atol=1e-15)
     # rtol: 12-term sums with coefficients up to 527, against a matrix product's rounding
     assert np.allclose(F[3:], h * (tableau.TABLEAU_D @ K), rtol=1e-12, atol=1e-18)
-    rows[st.ROW_DY, :n] = rng.standard_normal(n)
-    for s in range(16):
-        st.store_stage(s, w, N, L)
-        np.testing.assert_array_equal(rows[s, :n], rows[st.ROW_DY, :n])
     with pytest.raises(ValueError, match="stage index"):
-        st.stage_state(12, w, h, N, L)
+        st.stage_state(12, k, w, h, N, L)
     assert st.STAGE_C == tuple(tableau.TABLEAU_C)
 
 
