@@ -109,7 +109,7 @@ drop_stale_cache()  # before any kernel of integrate/ loads its cache (kernels c
 SIN_TAYLOR = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 11))
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def sin_reduced(x: float) -> float:
     """sin(x) for |x| <= pi, branch-free so that loops over chains vectorise (libm's sine does
     not): folded to |x| <= pi/2 by sin(pi - x) = sin(x), then the Taylor polynomial to x^21.
@@ -132,14 +132,14 @@ def sin_reduced(x: float) -> float:
     return x + x * (x2 * p)
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def chirp_phase(t: float, f1: float, f2: float, T: float) -> float:
     """Phase of the chirp at t with whole cycles removed, in [-pi, pi]."""
     cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
     return 2 * np.pi * (cycles - np.floor(cycles + 0.5))
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def chirp_window(t: float, T: float, r: float) -> float:
     """Cosine-squared taper over the chirp's first and last r seconds (1 in between)."""
     w = 1.0
@@ -151,13 +151,13 @@ def chirp_window(t: float, T: float, r: float) -> float:
     return w
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def gmsp_exponent(s: float, fwhm: float) -> float:
     """Exponent of the pulse's Gaussian envelope at s = t - t0."""
     return -4 * math.log(2.0) * s**2 / fwhm**2
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def gmsp_phase(s: float, fc: float) -> float:
     """Phase of the pulse's carrier at s = t - t0 with whole cycles removed, in [-pi, pi]."""
     cycles = fc * s
@@ -202,47 +202,45 @@ def excitation_kinds_known(ex: NDArray[np.float64]) -> bool:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def drive_points(w, ts, amp, sine, par, stride, p0, p1, any_chirp, any_gmsp, scratch):
-    """The drive at points p0 <= p < p1 of the flat array w, u0(w[ts + p]) = w[amp + p] * w[sine + p]
-    for the excitation vector (w[par + k stride + p], k < N_EXC: ``excitation_params``, one column
-    per point): ``drive_parts``' amplitude and the sine of its phase bit for bit, in loops that
-    vectorise (a kernel multiplies the two where it uses u0, as ``drive_u0`` inlined does).
-    Chirps: every point's phase and sine at once, then the points inside a taper again with their
-    window (libm's sine, as ``drive_parts``). Pulses: the exponents and phases at once, libm's exp
-    point by point, then the sines at once. ``any_chirp`` / ``any_gmsp``: whether some point has
-    that kind; w[scratch:] holds 2 (p1 - p0) values."""
+def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, any_chirp, any_gmsp, scratch):
+    """The drive at the points ts (one excitation vector per point, its entries in kind, A,
+    p2 .. p5: ``excitation_params``): u0(ts[p]) = amp[p] * sine[p], ``drive_parts``' amplitude
+    and the sine of its phase bit for bit, in loops that vectorise (a kernel multiplies the two
+    where it uses u0, as ``drive_u0`` does). Chirps: every point's phase and sine at once, then
+    the points inside a taper again with their window (libm's sine, as ``drive_parts``). Pulses:
+    the exponents and phases at once, libm's exp point by point, then the sines at once.
+    ``any_chirp`` / ``any_gmsp``: whether some point has that kind; ``scratch`` holds 2 ts.size
+    values."""
+    m = ts.size
     if any_chirp:
         taper = False
-        for p in range(p0, p1):
-            t = w[ts + p]
-            T = w[par + 4 * stride + p]
-            r = w[par + 5 * stride + p]
-            inside = (t >= 0.0) & (t <= T)
-            s = sin_reduced(chirp_phase(t, w[par + 2 * stride + p], w[par + 3 * stride + p], T))
-            w[amp + p] = w[par + stride + p] if inside else 0.0
-            w[sine + p] = s if inside else 0.0
-            taper |= inside & ((t < r) | (t > T - r))
+        for p in range(m):
+            t = ts[p]
+            inside = (t >= 0.0) & (t <= p4[p])
+            s = sin_reduced(chirp_phase(t, p2[p], p3[p], p4[p]))
+            amp[p] = A[p] if inside else 0.0
+            sine[p] = s if inside else 0.0
+            taper |= inside & ((t < p5[p]) | (t > p4[p] - p5[p]))
         if taper:
-            for p in range(p0, p1):
-                t = w[ts + p]
-                T = w[par + 4 * stride + p]
-                r = w[par + 5 * stride + p]
-                if w[par + p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
-                    w[amp + p] = w[par + stride + p] * chirp_window(t, T, r)
+            for p in range(m):
+                t = ts[p]
+                T = p4[p]
+                r = p5[p]
+                if kind[p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
+                    amp[p] = A[p] * chirp_window(t, T, r)
     if any_gmsp:
-        m = p1 - p0
-        for p in range(p0, p1):
-            s = w[ts + p] - w[par + 4 * stride + p]
-            w[scratch + p - p0] = gmsp_exponent(s, w[par + 3 * stride + p])
-            w[scratch + m + p - p0] = gmsp_phase(s, w[par + 2 * stride + p])
-        for k in range(m):
-            w[scratch + k] = np.exp(w[scratch + k])
-        for p in range(p0, p1):
-            gmsp = w[par + p] == KIND_GMSP
-            a = w[par + stride + p] * w[scratch + p - p0]
-            s = sin_reduced(w[scratch + m + p - p0])
-            w[amp + p] = a if gmsp else w[amp + p]
-            w[sine + p] = s if gmsp else w[sine + p]
+        for p in range(m):
+            s = ts[p] - p4[p]
+            scratch[p] = gmsp_exponent(s, p3[p])
+            scratch[m + p] = gmsp_phase(s, p2[p])
+        for p in range(m):
+            scratch[p] = np.exp(scratch[p])
+        for p in range(m):
+            gmsp = kind[p] == KIND_GMSP
+            a = A[p] * scratch[p]
+            s = sin_reduced(scratch[m + p])
+            amp[p] = a if gmsp else amp[p]
+            sine[p] = s if gmsp else sine[p]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -288,7 +286,7 @@ def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.f
     return _u0_points(np.ascontiguousarray(t, dtype=np.float64), ex)
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def g_exact(x: float) -> float:
     """(1 + x)_+^{3/2} - 1, cancellation-free; NaN stays NaN (a NaN is never an open contact)."""
     if x < -1.0:
@@ -301,7 +299,7 @@ def g_exact(x: float) -> float:
 X_SERIES = 0.05
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def g_series(x: float) -> float:
     """g(x) = sum_{k=1}^{11} C(3/2, k) x^k for |x| < X_SERIES (Horner, 11 multiply-adds, no sqrt/div).
 
@@ -330,7 +328,7 @@ def g_series(x: float) -> float:
 G_SERIES = tuple(math.prod(1.5 - i for i in range(k)) / math.factorial(k) / (k + 1) for k in range(1, 12))
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def hertz_potential(x: float) -> float:
     """G(x) = 2/5 ((1 + x)_+^{5/2} - 1) - x of ``physics.energy`` (dimensionless): its series for
     |x| < X_SERIES, else expm1/log1p as there (beyond the gap g = -1 and G grows like -x)."""
@@ -344,7 +342,7 @@ def hertz_potential(x: float) -> float:
     return G - (x - xc) if x < -1.0 else G
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def spring_potential(x: float) -> float:
     """int_0^x max(s, -1) ds of the one-sided end springs (dimensionless), as ``physics.energy``."""
     return 0.5 * x * x if x >= -1.0 else -0.5 - x

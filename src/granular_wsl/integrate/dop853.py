@@ -143,7 +143,8 @@ def _rhs(K, s, w, hertz, N, L):
     NL = N * L
     NC = (N - 1) * L
     y = ROW_TMP * width
-    dy = s * width
+    dy = K[s * width:(s + 1) * width]  # a view: offsets a loop can prove >= 0 (numba's negative-index
+    #                                    wrap-around code would otherwise stop the vectorisation)
     INVD = R_INVD * width
     KLIN = R_KLIN * width
     F0C = R_F0C * width
@@ -180,14 +181,14 @@ def _rhs(K, s, w, hertz, N, L):
             w[FA + l] = w[LANE + P_KAM * L + l] * (w[U0 + l] - w[y + l])
             w[FE + l] = w[LANE + P_KEM * L + l] * w[y + NC + l]
     for q in range(NL):
-        K[dy + q] = w[y + NL + q]
+        dy[q] = w[y + NL + q]
     for l in range(L):
-        K[dy + NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
+        dy[NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
     for q in range(L, NC):
-        K[dy + NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
+        dy[NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
     for l in range(L):
         q = NC + l
-        K[dy + NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
+        dy[NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -196,8 +197,10 @@ def _set_drive(w, s, N, L):
     sine rounded on its own, as ``compiled.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
     the product out of the FMA that u0 - u_1 would otherwise fuse it into)."""
     width = row_width(N, L)
+    amp = w[R_AMP * width + s * L:R_AMP * width + (s + 1) * L]
+    sine = w[R_SIN * width + s * L:R_SIN * width + (s + 1) * L]
     for l in range(L):
-        w[R_ACC * width + 3 * L + l] = w[R_AMP * width + s * L + l] * w[R_SIN * width + s * L + l] + 0.0
+        w[R_ACC * width + 3 * L + l] = amp[l] * sine[l] + 0.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -212,8 +215,11 @@ def _drive(w, s0, s1, any_chirp, any_gmsp, N, L):
     """The drive of every lane at the drive points s0 <= s < s1 (times in row R_TS): amplitudes into
     row R_AMP, sines of the phase into row R_SIN."""
     width = row_width(N, L)
-    drive_points(w, R_TS * width, R_AMP * width, R_SIN * width, R_EXC * width, width, s0 * L, s1 * L,
-                 any_chirp, any_gmsp, R_SCR * width)
+
+    def row(r, k=0):  # the points' entries of row r (+ k rows) as a view (see _rhs)
+        return w[(r + k) * width + s0 * L:(r + k) * width + s1 * L]
+    drive_points(row(R_TS), row(R_AMP), row(R_SIN), row(R_EXC), row(R_EXC, 1), row(R_EXC, 2), row(R_EXC, 3),
+                 row(R_EXC, 4), row(R_EXC, 5), any_chirp, any_gmsp, w[R_SCR * width:(R_SCR + 1) * width])
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -268,6 +274,20 @@ def _open_contacts(w, N, L):
     return n_open
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _copy_row(out, lanes, rec, first, L):
+    """out[k] = lanes[rec[k] * L]: one lane's particles of the interpolated u or v (``lanes``
+    starts at the lane's particle 0) into its output row; a plain (strided) copy when rec is a
+    range starting at ``first`` >= 0."""
+    if first >= 0:
+        src = lanes[first * L:]
+        for k in range(rec.size):
+            out[k] = src[k * L]
+    else:
+        for k in range(rec.size):
+            out[k] = lanes[rec[k] * L]
+
+
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _first_of_range(rec):
     """rec[0] if the particles rec are consecutive (rec[0], rec[0] + 1, ...), else -1."""
@@ -277,7 +297,7 @@ def _first_of_range(rec):
     return rec[0] if rec.size else -1
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def interpolant(w, q, x, x1, F, Y, width):
     """Hairer's 7th-order dense output of component q at x = (t - t_n)/h (coefficients in the
     rows from w[F], the state at t_n from w[Y]): Horner form of SciPy's Dop853DenseOutput with
@@ -508,18 +528,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 j = jg if every == 1 else jg // every
                 for l in range(L):  # row copies, one chain's output row at a time
                     r0 = dest[l]
-                    if u_first >= 0:  # consecutive particles: a plain copy
-                        for k in range(n_ru):
-                            out_u[r0, j, k] = w[BUF + (u_first + k) * L + l]
-                    else:
-                        for k in range(n_ru):
-                            out_u[r0, j, k] = w[BUF + rec_u[k] * L + l]
-                    if v_first >= 0:
-                        for k in range(n_rv):
-                            out_v[r0, j, k] = w[BUF + NL + (v_first + k) * L + l]
-                    else:
-                        for k in range(n_rv):
-                            out_v[r0, j, k] = w[BUF + NL + rec_v[k] * L + l]
+                    _copy_row(out_u[r0, j], w[BUF + l:BUF + NL], rec_u, u_first, L)
+                    _copy_row(out_v[r0, j], w[BUF + NL + l:BUF + S], rec_v, v_first, L)
                     if wall:
                         out_w[r0, j] = w[BUF + NC + l]
                     if with_energy:
