@@ -414,9 +414,9 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
 def excitation_params(exc: Excitation) -> NDArray[np.float64]:
     """The compiled code's parameter vector of an excitation (layout in the module source)."""
     if isinstance(exc, Chirp):
-        return np.array([0.0, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
+        return np.array([KIND_CHIRP, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
     if isinstance(exc, GaussianPulse):
-        return np.array([1.0, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
+        return np.array([KIND_GMSP, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
     raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
 
 

@@ -37,6 +37,9 @@ from ..physics.excitation import Excitation
 from ..physics.motion import Model
 from .base import Simulation, Solver, atol_vector, sample_grid
 from .compiled import (
+    BAD_EXCITATION,
+    KIND_CHIRP,
+    KIND_GMSP,
     MAX_STEPS,
     NON_FINITE,
     OK,
@@ -171,6 +174,8 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
     """Radau IIA from y = 0 at t = 0 to t_end; u, v of every particle on the grid.
 
     Returns (status, n_steps, n_rejected, n_rhs, n_jac, n_lu, t_reached)."""
+    if ex[0] != KIND_CHIRP and ex[0] != KIND_GMSP:
+        return BAD_EXCITATION, 0, 0, 0, 0, 0, 0.0
     n2 = atol.size
     n = n2 // 2
     damp = sc[P_DAMP]

@@ -13,7 +13,7 @@ from ..physics.chain import Chain
 from ..physics.excitation import Excitation, actuator_displacement
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver, sample_grid
-from .compiled import chain_params, excitation_params, rhs
+from .compiled import BAD_EXCITATION, KIND_CHIRP, KIND_GMSP, STATUS_TEXT, chain_params, excitation_params, rhs
 
 _YOSHIDA_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))
 
@@ -34,7 +34,10 @@ def _accel(t, u, a, y, dy, f, inv_delta, klin_m, sc, ex):
 
 @nb.njit(cache=True, error_model="numpy")
 def _symplectic_core(inv_delta, klin_m, sc, ex, h, substeps, n_t, coeffs, out_u, out_v):
-    """Kick-drift-kick Verlet composed with ``coeffs`` (Yoshida) on a fixed step h."""
+    """Kick-drift-kick Verlet composed with ``coeffs`` (Yoshida) on a fixed step h. Returns
+    (status, n_rhs): 0 done, 1 a non-finite state, 2 an unknown excitation kind code."""
+    if ex[0] != KIND_CHIRP and ex[0] != KIND_GMSP:
+        return 2, 0
     n = inv_delta.size + 1
     u = np.zeros(n)
     v = np.zeros(n)
@@ -93,6 +96,8 @@ def simulate_symplectic(chain: Chain, exc: Excitation, model: Model, dt_s: float
     status, n_rhs = _symplectic_core(inv_delta, klin_m, sc, excitation_params(exc), h, substeps, n_t,
                                      coeffs, out_u, out_v)
     wall = time.perf_counter() - start
+    if status == 2:
+        raise SimulationError(f"symplectic order {order}: {STATUS_TEXT[BAD_EXCITATION]}")
     if status != 0:
         raise SimulationError(f"symplectic order {order}: non-finite state with h = {h:.3g} s; reduce dt_s")
     name = "verlet" if order == 2 else "yoshida4"

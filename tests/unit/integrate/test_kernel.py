@@ -1,0 +1,285 @@
+"""The DOP853 kernel compiled per (chain length, lane count): the same numbers as the kernel it
+replaced, what ``Save`` stores, output memory reused safely, the drive's kind codes, the
+finiteness check folded into the kernel's status, and the cached stiffness test."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from helpers.paper import paper_problem
+from kernel_cases import REFERENCE, SUBSAMPLE, batch_problem, digest, runs
+
+from granular_wsl import integrate
+from granular_wsl.integrate import base, compiled, dop853, stiffness
+from granular_wsl.physics import energy, motion
+from granular_wsl.physics.excitation import Chirp, GaussianPulse, with_amplitude
+from granular_wsl.physics.linear import eigenmodes
+
+SOLVER = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+
+
+@pytest.fixture(scope="module")
+def current_runs():
+    return runs()
+
+
+@pytest.fixture(scope="module")
+def reference():
+    with np.load(REFERENCE) as f:
+        return {k: f[k] for k in f.files}
+
+
+@pytest.mark.parametrize("name", ["paper", "paper_rtol1e-5", "linear", "undamped", "gmsp", "strong", "weak_F0",
+                                  "batch_lanes1", "batch_lanes4"])
+def test_kernel_gives_the_numbers_of_the_kernel_it_replaced(current_runs, reference, name):
+    # bit for bit: the same steps, and every sample of u and v (sha256 of the arrays) as the
+    # kernel of commit 265c707 (tests/unit/integrate/kernel_cases.py wrote the file with it)
+    run = current_runs[name]
+    np.testing.assert_array_equal(run["steps"], reference[f"{name}/steps"])
+    for var in ("u", "v"):
+        if f"{name}/{var}_sha" not in reference:
+            continue
+        ref = reference[f"{name}/{var}"]
+        diff = np.max(np.abs(run[var] - ref)) / np.max(np.abs(ref))  # the size of a difference, if any
+        assert run[f"{var}_sha"] == str(reference[f"{name}/{var}_sha"]), f"{name}: {var} differs by {diff:.2e} relative"
+
+
+def test_the_reference_samples_are_the_runs_outputs(current_runs, reference):
+    # the stored samples are every SUBSAMPLE-th row of the hashed arrays (so a failure above
+    # reports the right size)
+    chain, exc, model = paper_problem(2e-3)
+    sim = integrate.simulate(chain, exc, model, SOLVER, 2e-3)
+    assert digest(sim.v) == str(reference["paper/v_sha"])
+    np.testing.assert_array_equal(sim.v[::SUBSAMPLE], reference["paper/v"])
+
+
+# ----------------------------------------------------------------------------------------------
+# Save
+# ----------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def full_run():
+    chain, exc, model = paper_problem(2e-3)
+    return chain, exc, model, integrate.simulate(chain, exc, model, SOLVER, 2e-3)
+
+
+def test_every_kth_sample_is_the_full_run_decimated(full_run):
+    # the steps do not depend on which samples are kept: the kept ones equal the full grid's
+    # bit for bit, and so do the drive record and the wall force
+    chain, exc, model, full = full_run
+    sim = integrate.simulate(chain, exc, model, SOLVER, 2e-3, save=integrate.Save(every=7))
+    for name in ("t", "u", "v", "u0", "f_wall"):
+        np.testing.assert_array_equal(getattr(sim, name), getattr(full, name)[::7], err_msg=name)
+    assert (sim.n_steps, sim.extra["n_rejected"]) == (full.n_steps, full.extra["n_rejected"])
+    assert sim.extra["contacts_open_fraction"] == full.extra["contacts_open_fraction"]
+
+
+def test_particles_and_variables_are_the_full_runs_columns(full_run):
+    chain, exc, model, full = full_run
+    save = integrate.Save(particles=(3, 0, 20), variables=("v",))
+    sim = integrate.simulate(chain, exc, model, SOLVER, 2e-3, save=save)
+    np.testing.assert_array_equal(sim.v, full.v[:, [3, 0, 20]])
+    assert sim.u.shape == (full.t.size, 0)
+    np.testing.assert_array_equal(sim.particles, [3, 0, 20])
+    np.testing.assert_array_equal(sim.f_wall, full.f_wall)  # the last particle's u is kept for it
+    u_only = integrate.simulate(chain, exc, model, SOLVER, 2e-3, save=integrate.Save(particles=range(4, 9), variables="u"))
+    np.testing.assert_array_equal(u_only.u, full.u[:, 4:9])
+    assert u_only.v.shape == (full.t.size, 0)
+
+
+@pytest.mark.parametrize("case", ["paper", "linear undamped", "other material and drive"])
+def test_energy_per_particle_sums_to_the_energy_of_the_run(case):
+    # on the fly (no u, v stored) against physics.energy.energy of the full run: the split
+    # over the particles adds up to H(t); the series of the contact potential and
+    # expm1/log1p agree to rounding, and H is a sum of 21 + 22 positive terms (1e-12 relative)
+    chain, exc, model = paper_problem(2e-3)
+    if case == "linear undamped":
+        model = motion.Model("linear", None)
+    elif case == "other material and drive":
+        chain = chain.with_(mass=2.5 * chain.mass, precompression_N=40.0, k_wall=3e7)
+        exc = GaussianPulse(8e-9, 15e3, 0.4e-3)
+    full = integrate.simulate(chain, exc, model, SOLVER, 2e-3)
+    sim = integrate.simulate(chain, exc, model, SOLVER, 2e-3, save=integrate.Save(variables=(), every=4, energy=True))
+    assert sim.u.shape[1] == sim.v.shape[1] == 0 and sim.energy.shape == (sim.t.size, chain.n_particles)
+    H = energy(chain, model, full.u[::4], full.v[::4], full.u0[::4])
+    assert np.max(np.abs(sim.energy.sum(axis=1) - H)) <= 1e-12 * np.max(H)
+    # the same split computed afterwards from u and v (what other methods' runs get)
+    post = base.particle_energy(chain, model, full.u[::4], full.v[::4], full.u0[::4])
+    assert np.max(np.abs(post - sim.energy)) <= 1e-12 * np.max(H)
+
+
+def test_other_methods_runs_are_cut_down_to_the_save():
+    chain, exc, model = paper_problem(1e-3)
+    solver = integrate.Solver("RK45", 1e-6, 1e-6)
+    full = integrate.simulate(chain, exc, model, solver, 0.3e-3)
+    save = integrate.Save(particles=(1, 19), every=3, energy=True)
+    sim = integrate.simulate(chain, exc, model, solver, 0.3e-3, save=save)
+    np.testing.assert_array_equal(sim.v, full.v[::3][:, [1, 19]])
+    np.testing.assert_array_equal(sim.u, full.u[::3][:, [1, 19]])
+    np.testing.assert_array_equal(sim.t, full.t[::3])
+    H = energy(chain, model, full.u[::3], full.v[::3], full.u0[::3])
+    assert np.max(np.abs(sim.energy.sum(axis=1) - H)) <= 1e-12 * np.max(H)
+
+
+@pytest.mark.parametrize("lanes", [1, 4])
+def test_batch_save_equals_the_batch_columns_and_the_single_runs(lanes):
+    chains, excs, model = batch_problem()
+    full = integrate.simulate_batch(chains, excs, model, SOLVER, 2e-3, lanes=lanes)
+    save = integrate.Save(particles=(2, 5, 20), variables=("u", "v"), every=5, energy=True)
+    res = integrate.simulate_batch(chains, excs, model, SOLVER, 2e-3, lanes=lanes, save=save)
+    assert isinstance(res, integrate.SavedBatch)
+    np.testing.assert_array_equal(res.v, full.v[:, ::5][:, :, [2, 5, 20]])
+    np.testing.assert_array_equal(res.t, full.t[::5])
+    np.testing.assert_array_equal(res.n_steps, full.n_steps)
+    for m in range(len(chains)):
+        single = integrate.simulate(chains[m], excs[m], model, SOLVER, 2e-3, save=save)
+        if lanes == 1:  # independent steps: the single-chain run bit for bit
+            np.testing.assert_array_equal(res.u[m], single.u)
+            np.testing.assert_array_equal(res.energy[m], single.energy)
+        else:  # lock-step groups take other steps: the two agree within the tolerance (rtol 1e-8: ~3e-7)
+            assert np.max(np.abs(res.u[m] - single.u)) <= 1e-6 * np.max(np.abs(single.u))
+    only_v = integrate.simulate_batch(chains, excs, model, SOLVER, 2e-3, lanes=lanes, record=[4])
+    assert type(only_v) is integrate.BatchResult
+    np.testing.assert_array_equal(only_v.v, full.v[:, :, [4]])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"particles": (0, 21)}, "particle 21 does not exist"),
+    ({"particles": (1, 1)}, "twice"),
+    ({"particles": ()}, "non-empty"),
+    ({"variables": ("v", "a")}, "subset"),
+    ({"every": 0}, "positive integer"),
+    ({"every": 2.5}, "positive integer"),
+    ({"energy": "yes"}, "True or False"),
+])
+def test_a_bad_save_is_refused_naming_the_key(kwargs, match):
+    chain, exc, model = paper_problem(1e-3)
+    with pytest.raises(ValueError, match=match):
+        integrate.simulate(chain, exc, model, SOLVER, 1e-3, save=integrate.Save(**kwargs))
+
+
+def test_batch_refuses_record_and_save_together():
+    chains, excs, model = batch_problem()
+    with pytest.raises(ValueError, match="either record= or save="):
+        integrate.simulate_batch(chains, excs, model, SOLVER, 1e-3, record=[0], save=integrate.Save())
+
+
+# ----------------------------------------------------------------------------------------------
+# Output memory, kinds, status
+# ----------------------------------------------------------------------------------------------
+def test_a_returned_simulation_is_never_overwritten_by_a_later_call():
+    chain, exc, model = paper_problem(1e-3)
+    first = integrate.simulate(chain, exc, model, SOLVER, 1e-3)
+    kept_u, kept_v = first.u.copy(), first.v.copy()
+    view = first.v[:, 5]  # a view keeps the memory as much as the Simulation does
+    kept_view = view.copy()
+    second = integrate.simulate(chain, with_amplitude(exc, 2 * exc.amplitude_m), model, SOLVER, 1e-3)
+    assert not np.shares_memory(first.v, second.v) and not np.shares_memory(first.u, second.u)
+    np.testing.assert_array_equal(first.u, kept_u)
+    np.testing.assert_array_equal(first.v, kept_v)
+    del first
+    third = integrate.simulate(chain, exc, model, SOLVER, 1e-3)
+    np.testing.assert_array_equal(view, kept_view)
+    assert not np.shares_memory(view, third.v) and not np.shares_memory(second.v, third.v)
+    np.testing.assert_array_equal(third.v, kept_v)
+    # memory nobody holds any more is reused (no fresh pages for every call)
+    data = second.v.__array_interface__["data"][0]
+    del second
+    fourth = integrate.simulate(chain, exc, model, SOLVER, 1e-3)
+    assert fourth.v.__array_interface__["data"][0] == data
+
+
+def test_the_pool_keeps_a_bounded_amount_of_memory():
+    pool = dop853._OutputPool(max_bytes=3 * 8000)
+    held = [pool.get((1000,)) for _ in range(5)]  # all in use: five arrays, at most three kept
+    assert len({id(a) for a in held}) == 5
+    assert sum(a.nbytes for arrays in pool._arrays.values() for a in arrays) <= 3 * 8000
+    del held
+    a = pool.get((1000,))
+    assert a.shape == (1000,) and any(a is b for arrays in pool._arrays.values() for b in arrays)
+
+
+def test_the_drive_refuses_an_unknown_kind_code():
+    chain, exc, model = paper_problem(1e-3)
+    ex = compiled.excitation_params(exc)
+    bad = ex.copy()
+    bad[0] = 2.0  # neither chirp (0) nor gmsp (1)
+    with pytest.raises(ValueError, match="not an excitation vector of a known kind"):
+        compiled.u0_compiled(np.linspace(0, 1e-3, 11), bad)
+    amp, _ = compiled.drive_parts(1e-4, bad)
+    assert math.isnan(amp)  # the scalar drive of the other kernels: NaN, never a pulse
+    par, exn, _ = dop853.pack_parameters([chain] * 2, [exc] * 2, model, SOLVER, 2)
+    exn[0, 1, 0] = 2.0
+    k = dop853.kernel(chain.n_particles, 2)
+    status = k(par[0], exn[0], 1e-3, 1e-6, 1001, 1, 1e-8, math.inf, 10**6, np.empty(0, np.int64),
+               np.arange(21), np.empty((2, 1001, 0)), np.empty((2, 1001, 21)), np.empty((1, 0)),
+               np.empty((1, 1, 0)), np.empty((1, 0)), np.arange(2), False)[0]
+    assert status == compiled.BAD_EXCITATION
+    assert "unknown excitation kind" in compiled.STATUS_TEXT[status]
+
+
+def test_a_non_finite_state_stops_the_kernel_with_its_status():
+    # the finiteness of states and samples is checked inside the kernel (no pass over the output)
+    chain, exc, model = paper_problem(1e-3)
+    par, exn, _ = dop853.pack_parameters([chain], [exc], model, SOLVER, 1)
+    par = par.copy()
+    par[0, dop853.R_F0C - dop853.R_ATOL, 3] = np.nan  # a NaN force (Chain refuses a NaN beta)
+    out = np.full((1, 1001, 21), 7.0)
+    res = dop853.kernel(21, 1)(par[0], exn[0], 1e-3, 1e-6, 1001, 1, 1e-8, math.inf, 10**6, np.arange(21),
+                               np.arange(21), out, out.copy(), np.empty((1, 1001)), np.empty((1, 1001, 0)),
+                               np.empty((1, 0)), np.zeros(1, np.int64), True)
+    assert res[0] == compiled.NON_FINITE and res[1] == 0
+
+
+def test_open_contacts_are_counted_on_the_full_grid():
+    # the kernel's count is physics.motion.contacts_open_fraction of the full u, whatever is saved
+    chain, exc, model = paper_problem(2e-3)
+    weak = chain.with_(precompression_N=1e-3)
+    full = integrate.simulate(weak, exc, model, SOLVER, 2e-3)
+    frac = motion.contacts_open_fraction(weak, full.u)
+    assert frac > 0.01 and full.extra["contacts_open_fraction"] == frac
+    thin = integrate.simulate(weak, exc, model, SOLVER, 2e-3, save=integrate.Save(particles=(0,), variables="v", every=10))
+    assert thin.extra["contacts_open_fraction"] == frac
+    auto = integrate.simulate(weak, exc, model, integrate.Solver("auto", 1e-8, 1e-8), 2e-3,
+                              save=integrate.Save(particles=(0,), variables="v", every=10))
+    assert "contacts open" in auto.routing and auto.rtol == pytest.approx(1e-10)
+
+
+def test_a_kernels_cache_key_holds_numbers_only():
+    # numba keys a cached closure by its code and what its cells hold: integers are the same in
+    # every process (a dispatcher in a cell would not be, and every process would recompile)
+    k = dop853.kernel(21, 1)
+    assert all(isinstance(c.cell_contents, int) for c in k.py_func.__closure__)
+    assert dop853.kernel(21, 1) is k and dop853.kernel(21, 2) is not k
+
+
+# ----------------------------------------------------------------------------------------------
+# The stiffness test on cached eigenvalues
+# ----------------------------------------------------------------------------------------------
+def test_the_cached_spectrum_is_the_chains():
+    chain, exc, model = paper_problem(1e-3)
+    other = chain.with_(k_wall=3e8, precompression_N=55.0)
+    for c in (chain, other):
+        np.testing.assert_allclose(stiffness.linear_omegas(c), 2 * np.pi * eigenmodes(c).freq_hz, rtol=1e-12)
+        assert stiffness.cached_velocity_scale(c, exc) == motion.velocity_scale(c, exc)  # the same bisection
+    assert stiffness.linear_omegas(other)[-1] != stiffness.linear_omegas(chain)[-1]
+    info = stiffness.stiffness_info(chain, model, exc, 1e-8)
+    assert stiffness.stiffness_info(chain, model, exc, 1e-8) is info  # once per (chain, model, drive, rtol)
+    assert stiffness.stiffness_info(chain, model, Chirp(exc.amplitude_m, 5e3, 60e3, 1e-3, 0.1e-3), 1e-8) is not info
+
+
+def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
+    from granular_wsl.integrate import radau, symplectic
+
+    chain, exc, model = paper_problem(1e-3)
+    inv_delta, klin_m, sc = compiled.chain_params(chain, model)
+    bad = compiled.excitation_params(exc)
+    bad[0] = 5.0
+    n = chain.n_particles
+    res = radau._radau(inv_delta, klin_m, sc, bad, 1e-4, 1e-6, 101, 1e-6, np.ones(2 * n), math.inf, 1000,
+                       radau.C, radau.E, radau.T, radau.TI, radau.P, radau.MU_REAL, radau.MU_COMPLEX,
+                       np.empty((101, n)), np.empty((101, n)))
+    assert res[0] == compiled.BAD_EXCITATION
+    status, _ = symplectic._symplectic_core(inv_delta, klin_m, sc, bad, 1e-7, 10, 11, np.ones(1),
+                                            np.empty((11, n)), np.empty((11, n)))
+    assert status == 2
