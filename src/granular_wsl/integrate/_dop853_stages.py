@@ -224,15 +224,16 @@ def error_estimates(K, w, N, L):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def dense_coefficients(K, w, h, N, L):
-    """Coefficients rows ROW_F + 0..6 of Hairer's 7th-order interpolant (SciPy _dense_output_impl);
-    K[12] = f(t + h, y_new), K[13..15] the extra stages."""
+def dense_coefficients(K, w, h, velocities_only, N, L):
+    """Coefficients rows ROW_F + 0..6 of Hairer's 7th-order interpolant (SciPy _dense_output_impl),
+    of the whole state or of the velocities only; K[12] = f(t + h, y_new), K[13..15] the extra stages."""
     n = 2 * N * L
     width = row_width(N, L)
+    q0 = N * L if velocities_only else 0
     Y = ROW_Y * width
     YNEW = ROW_YNEW * width
     F = ROW_F * width
-    for q in range(n):
+    for q in range(q0, n):
         k0 = K[q]
         k5 = K[5 * width + q]
         k6 = K[6 * width + q]

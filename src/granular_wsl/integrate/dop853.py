@@ -365,6 +365,9 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     wall = out_w.shape[1] > 0
     with_energy = out_e.shape[2] > 0
     count_open = count_open and hertz
+    # the output needs the velocities; the displacements too for u, the wall, the energy, the gaps
+    velocities_only = not (n_ru > 0 or wall or with_energy or count_open)
+    q0 = NL if velocities_only else 0
     u_first = _first_of_range(rec_u)
     v_first = _first_of_range(rec_v)
     for l in range(L):
@@ -505,14 +508,14 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 stage_state(s, K, w, h, N, L)
                 _rhs_at(K, s, w, hertz, N, L)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
-            dense_coefficients(K, w, h, N, L)
+            dense_coefficients(K, w, h, velocities_only, N, L)
             for jg in range(i_grid, j_end):
                 keep = every == 1 or jg % every == 0
                 x = (jg * dt_sample - t) / h
                 x1 = 1.0 - x
-                if keep:  # the whole state (vectorises), checked finite, then the components asked for
+                if keep:  # the state (or its velocities), checked finite, then the components asked for
                     n_bad = 0
-                    for q in range(S):
+                    for q in range(q0, S):
                         b = interpolant(w, q, x, x1, F, Y, width)
                         w[BUF + q] = b
                         n_bad += not math.isfinite(b)

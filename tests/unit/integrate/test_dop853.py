@@ -242,7 +242,7 @@ def test_generated_stage_sums_equal_the_tableau():
     assert np.allclose(rows[st.ROW_E5, :n], tableau.TABLEAU_E5 @ K[:13], rtol=1e-13, atol=1e-13)
     assert np.allclose(rows[st.ROW_E3, :n], tableau.TABLEAU_E3 @ K[:13], rtol=1e-13, atol=1e-13)
     rows[st.ROW_YNEW, :n] = y_new  # the interpolant's coefficients (SciPy's DOP853._dense_output_impl)
-    st.dense_coefficients(k, w, h, N, L)
+    st.dense_coefficients(k, w, h, False, N, L)
     dy = y_new - y
     F = rows[st.ROW_F:st.ROW_F + 7, :n]
     np.testing.assert_array_equal(F[0], dy)
