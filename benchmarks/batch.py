@@ -131,7 +131,8 @@ def main() -> None:
         print(f"  lanes={lanes:2d} threads={nth}: CPU {statistics.median(ratios):.2f}x "
               f"[{min(ratios):.2f}-{max(ratios):.2f}], wall {statistics.median(walls):.2f}x "
               f"[{min(walls):.2f}-{max(walls):.2f}]")
-    print(f"threading layer: {numba.threading_layer()}; load average {os.getloadavg()[0]:.1f}")
+    print(f"threads: Python threads over the lock-step groups (the kernel releases the GIL); "
+          f"load average {os.getloadavg()[0]:.1f}")
     head = runs[configs[0]]
     print(f"per-chain wall time at M={M}, all {chains[0].n_particles} velocities stored (lanes=16, default, "
           f"{configs[0][1]} threads, whole call), median of {REPEATS}: {statistics.median(x[0] for x in head) * 1e3:.2f} ms "
