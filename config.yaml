@@ -144,6 +144,9 @@ scenes:
       kind: chirp
       sweep_s: 0.02
       amplitude: {max_force_N: 0.55}
+      # so damped a chain needs 0.12 mm of drive (56x the smallest static overlap) for 0.55 N in the
+      # linear estimate: contacts open and the wall sees ~124 N. That is what the printed tau gives.
+      strongly_nonlinear: true
     duration_s: 0.04
     products: [psd, wsl_peaks]
   chirp_linearised:
@@ -255,7 +258,7 @@ sweeps:                    # studies beyond the paper as Snakemake Paramspaces (
   chain: paper
   gmsp_fwhm_s: 8.2e-4
   ringdown_s: 4.0e-3       # ring-down record after the pulse: 250 Hz bins, refined by a parabola
-  solver: {method: DOP853, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # full size: dop853-numba (batch integrator)
+  solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the amplitude sweep; SciPy DOP853 gives the same rows to 8e-8, 10x below their solver error (docs/performance.md)
   angle_tolerance:         # Monte Carlo, errors uniform in +-1.25 deg (the experiment's 2.5 deg resolution); ceil(n_samples / batch_size) jobs per half-width
     nonlinear_amplitude_m: 3.8e-9
     solver: {method: dop853-numba, rtol: 1.0e-8, atol: 1.0e-8, dt_sample_s: 1.0e-6}  # the nonlinear chains, one simulate_batch call per job

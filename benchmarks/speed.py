@@ -45,6 +45,7 @@ from scipy.integrate import solve_ivp
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
 from granular_wsl.integrate import cost_model
+from granular_wsl.integrate.base import DEFAULT_MAX_REL_ERROR
 from granular_wsl.physics import motion
 
 TARGET = 1e-6
@@ -79,10 +80,13 @@ def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
     return sol.y[n:].T, cpu, n_steps, int(sol.nfev)
 
 
-def fast_run(chain, exc, model, rtol, with_cpu=False, out=None):
+def fast_run(chain, exc, model, rtol, with_cpu=False, out=None, max_rel_error=None):
+    """One whole simulate() call; ``max_rel_error=None``: the run alone (no error estimate), else
+    the accuracy policy with its companion run(s) (``integrate.accuracy``)."""
     kw = {} if out is None else {"out": out}
     c0 = time.thread_time()
-    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION, **kw)
+    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol, max_rel_error=max_rel_error),
+                             DURATION, **kw)
     cpu = time.thread_time() - c0
     return (sim, cpu) if with_cpu else sim
 
@@ -156,13 +160,19 @@ def main() -> None:
         for _ in range(CALLS):
             whole.append(fast_run(chain, exc, model, r_fast, with_cpu=True, out=out)[1])
         rnd["out"] = statistics.median(whole)
+        policy = [fast_run(chain, exc, model, r_fast, with_cpu=True, max_rel_error=DEFAULT_MAX_REL_ERROR)
+                  for _ in range(CALLS)]
+        rnd["policy"] = statistics.median(cpu for _, cpu in policy)
+        estimate = policy[-1][0].error_estimate
+        del policy
         rnd["rk"] = scipy_python_rhs("RK45", chain, exc, model, ref.t, r_rk)[1]
         rnd["dp"] = scipy_python_rhs("DOP853", chain, exc, model, ref.t, r_fast)[1]
         cost_model.machine_throughput(refresh=True)  # the bound is a timing too: measured in every round
         rnd["bound"] = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, 2 * chain.n_particles)["total_s"]
         rounds.append(rnd)
         print(f"  round {k + 1}: dop853-numba whole call {rnd['fast'] * 1e3:.2f} ms ({rnd['faults']:.0f} faults/call), "
-              f"kernel {rnd['kernel'] * 1e3:.2f} ms, into out= {rnd['out'] * 1e3:.2f} ms; RK45 {rnd['rk']:.3f} s, "
+              f"kernel {rnd['kernel'] * 1e3:.2f} ms, into out= {rnd['out'] * 1e3:.2f} ms, with the error estimate "
+              f"{rnd['policy'] * 1e3:.2f} ms; RK45 {rnd['rk']:.3f} s, "
               f"DOP853-python {rnd['dp']:.3f} s -> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
     lb = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
     print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
@@ -172,6 +182,9 @@ def main() -> None:
           f"(wall clock {span([r['kernel_wall'] for r in rounds], 1e3)} ms) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
     print(f"dop853-numba : whole simulate() call into the caller's out=(u, v) arrays "
           f"{span([r['out'] for r in rounds], 1e3)} ms")
+    print(f"dop853-numba : whole simulate() call with the default accuracy policy (max_rel_error = "
+          f"{DEFAULT_MAX_REL_ERROR:g}: the run and its companion at rtol/10; estimate {estimate:.2e}) "
+          f"{span([r['policy'] for r in rounds], 1e3)} ms")
     print(f"scipy DOP853 : rtol={r_fast:.1e} error {e_dp:.2e}  Python rhs, solve_ivp call "
           f"{span([r['dp'] for r in rounds], 1, '.3f')} s ({st_dp} steps, {nfev_dp} rhs)")
     print(f"scipy RK45   : rtol={r_rk:.1e} error {e_rk:.2e}  Python rhs, solve_ivp call "
@@ -180,7 +193,9 @@ def main() -> None:
     wb = [r["fast"] / r["bound"] for r in rounds]
     print(f"flop-count lower bound at {sim_fast.n_steps} steps: {span([r['bound'] for r in rounds], 1e3)} ms "
           f"(last round: rhs {lb['rhs_s'] * 1e3:.2f}, stages {lb['stages_s'] * 1e3:.2f}, dense {lb['dense_s'] * 1e3:.2f}); "
-          f"kernel (CPU)/bound = {span(kb)}, whole call (CPU)/bound = {span(wb)} (per-round ratios)")
+          f"kernel (CPU)/bound = {span(kb)}, whole call (CPU)/bound = {span(wb)} (max_rel_error = None: no "
+          f"estimate), {span([r['policy'] / r['bound'] for r in rounds])} (default max_rel_error: with the "
+          "companion run) (per-round ratios)")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
     dp_ratio = [r["dp"] / r["fast"] for r in rounds]

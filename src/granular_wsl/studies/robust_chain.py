@@ -10,13 +10,21 @@ few eigen-sized matrix products.
 The BO period and its pair are those of ``bloch.bo_from_modes`` with the pulse spectrum
 tabulated once (``PulseTransform``); the angle gradients those of ``analysis.sensitivity``
 for one contact at a time (``pair_gradients``).
+
+Many chains at once. ``chain_metrics_stack`` and ``pair_gradients_stack`` are ``chain_metrics``
+and ``pair_gradients`` of M chains of one length (angles (M, N-1)): Eq. (2) over the whole array
+(``contact.hertz_beta_array``), the eigenmodes in one LAPACK call (``linear.stacked_eigenmodes``,
+the bits of ``eigenmodes``), the closed-form energies and the pair as stacked array operations.
+The Monte Carlo and the objective table run through them; the objective table's rounded angles
+come from ``rounded_design_angles`` (all designs' roots of Eq. (2) at once, checked against the
+rounding boundaries).
 """
 from __future__ import annotations
 
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -24,93 +32,118 @@ from numpy.typing import NDArray
 
 from ..analysis import bloch
 from ..analysis.sensitivity import dbeta_dalpha
-from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity
+from ..physics.chain import Chain
+from ..physics.contact import Eccentricity, hertz_beta, hertz_beta_array
 from ..physics.excitation import GaussianPulse, actuator_displacement
-from ..physics.linear import Eigenmodes, eigenmodes
-from ..physics.params import Boundary, Material
+from ..physics.linear import ChainStack, Eigenmodes, StackedModes, eigenmodes, stacked_eigenmodes
+from ..physics.params import Material
+from .design import (
+    ALPHA_MIN_DEG,
+    DesignSpec,
+    angle_for_stiffness,
+    design_angles,
+    round_angles,
+    stiffness_for_band_edge,
+    stiffness_of_angle,
+)
+from .linear_response import ChainSetup, PulseTransform
 from .sweeps import fold_angle
 
 __all__ = ["PulseTransform", "ChainSetup", "mean_particle_energy", "bo_pair", "chain_metrics", "pair_gradients",
-           "setting_variance", "uniform_errors", "monte_carlo"]
+           "setting_variance", "uniform_errors", "monte_carlo", "StackMetrics", "chain_metrics_stack",
+           "pair_gradients_stack", "rounded_design_angles"]
 
 
-class PulseTransform:
-    """The two transforms of the actuator pulse u0 the linear response needs, tabulated once on a
-    grid of ``step_hz`` and interpolated (cubic, real and imaginary parts):
-
-    * |U0(f)| = |int u0(s) e^{-2 pi i f s} ds| (``bloch.drive_spectrum``), which picks the
-      dominant BO pair (``bloch.bo_from_modes``);
-    * G(w) = int u0(s) e^{(gamma - i w) s} ds, the modal forcing Z_i = k_a phi_i(1) G(w_i) of
-      ``bloch.modal_response`` (w_i the damped angular frequency).
-
-    Both vary on the scale 1/T of the pulse length T (300 Hz for the paper's GMSP), so a 20 Hz
-    grid leaves a relative error ~(20/300)^4 ~ 2e-5 (the choice of ``studies.tolerance``'s
-    tabulated drive spectrum; tests compare with the quadratures)."""
-
-    def __init__(self, exc: GaussianPulse, damping_tau_s: float | None, f_max_hz: float,
-                 step_hz: float = 20.0, dt_quad_s: float = 1e-6) -> None:
-        from scipy.interpolate import CubicSpline
-
-        self.gamma = 0.0 if damping_tau_s is None else 0.5 / float(damping_tau_s)
-        s = np.arange(0.0, exc.end_s + dt_quad_s / 2, dt_quad_s)
-        u0 = actuator_displacement(exc, s)
-        n_fft = max(int(math.ceil(1.0 / (step_hz * dt_quad_s))), s.size)
-        f = np.fft.rfftfreq(n_fft, dt_quad_s)
-        keep = f <= f_max_hz + 2 * step_hz
-        f = f[keep]
-        # rectangle rule on the quadrature grid, by FFT; u0 is ~1e-7 of its peak at both ends of
-        # the pulse, so it equals the trapezoid rule of bloch.drive_spectrum to that order
-        u_hat = np.fft.rfft(u0, n_fft)[keep] * dt_quad_s
-        g = np.fft.rfft(u0 * np.exp(self.gamma * s), n_fft)[keep] * dt_quad_s
-        w = 2 * np.pi * f
-        self._u = CubicSpline(f, np.abs(u_hat))
-        self._g_re, self._g_im = CubicSpline(w, g.real), CubicSpline(w, g.imag)
-        self.f_max_hz = float(f[-1])
-
-    def _check(self, f_hz: NDArray[np.float64]) -> None:
-        if np.max(f_hz) > self.f_max_hz:
-            raise ValueError(f"mode at {np.max(f_hz):.6g} Hz beyond the tabulated pulse transform "
-                             f"({self.f_max_hz:.6g} Hz). Fix: tabulate to a higher f_max_hz.")
-
-    def drive(self, f_hz: NDArray[np.float64]) -> NDArray[np.float64]:
-        self._check(f_hz)
-        return np.abs(self._u(f_hz))
-
-    def forcing(self, w_rad_s: NDArray[np.float64]) -> NDArray[np.complex128]:
-        self._check(w_rad_s / (2 * np.pi))
-        return self._g_re(w_rad_s) + 1j * self._g_im(w_rad_s)
+#: a rounded angle is taken from the fast roots only this far (deg) from a rounding boundary
+ROUNDING_MARGIN_DEG = 1e-9
 
 
-@dataclass(frozen=True)
-class ChainSetup:
-    """What turns angles into a linear chain and its pulse response (the design search's settings)."""
+def rounded_design_angles(specs: Sequence[DesignSpec], material: Material, precompression_N: float,
+                          model: Eccentricity, resolutions_deg: Sequence[float]
+                          ) -> list[dict[float, NDArray[np.float64]] | ValueError]:
+    """``design.round_angles(design.design_angles(spec, rounded=False), r)`` of each design at each resolution r,
+    its ValueError in its place if the contact law cannot realise it; many designs at once.
 
-    material: Material
-    precompression_N: float
-    boundary: Boundary
-    excitation: GaussianPulse
-    damping_tau_s: float | None
-    duration_s: float
-    fraction: float = 0.9
-    model: Eccentricity = "approx"
-    f_max_hz: float = 6.0e4  # highest mode frequency the tabulated pulse transform covers
+    Rounding needs the exact angle only to the side of a rounding boundary: the graded angles
+    come from ``_roots_of_beta`` (all at once, to < 1e-12 deg of the root), and where one lies
+    within ROUNDING_MARGIN_DEG of a boundary (a multiple of r plus r/2) ``design_angles``' own
+    root (``design.angle_for_stiffness``) replaces it. That root is itself within 1e-12 deg of the root, so every
+    rounded angle equals that of ``design_angles`` (tested)."""
+    out: list[dict[float, NDArray[np.float64]] | ValueError] = [ValueError("not evaluated")] * len(specs)
+    k90 = stiffness_of_angle(90.0, material, precompression_N, model)
+    kmax = stiffness_of_angle(ALPHA_MIN_DEG, material, precompression_N, model)
+    rows, targets = [], []
+    for i, spec in enumerate(specs):
+        k_h = stiffness_for_band_edge(spec.target_f_b_hz(), material.mass)
+        k_s = stiffness_of_angle(spec.soft_angle_deg, material, precompression_N, model)
+        if np.any(k_h < k_s) or np.any(~np.isfinite(k_h)) or np.any(k_h < k90 * (1 - 1e-12)) or np.any(k_h >= kmax):
+            try:  # the message naming the design, cell and contact
+                design_angles(spec, material, precompression_N, model, rounded=False)
+            except ValueError as err:
+                out[i] = err
+                continue
+        rows.append(i)
+        targets.append(k_h)
+    if not rows:
+        return out
+    k = np.concatenate(targets)
+    angle = np.full(k.size, 90.0)
+    solve = k > k90
+    log_beta = np.log((k[solve] / (1.5 * precompression_N ** (1.0 / 3.0))) ** 1.5)
+    angle[solve] = _roots_of_beta(log_beta, material, model)
+    start = 0
+    for i, k_h in zip(rows, targets):
+        spec = specs[i]
+        exact = np.full(spec.n_contacts, float(spec.soft_angle_deg))
+        exact[spec.graded_index] = angle[start:start + k_h.size]
+        start += k_h.size
+        per: dict[float, NDArray[np.float64]] = {}
+        for r in resolutions_deg:
+            x = exact[spec.graded_index] / float(r)
+            near = np.abs(x - np.floor(x) - 0.5) * float(r) < ROUNDING_MARGIN_DEG
+            a = exact.copy()
+            if near.any():
+                a[spec.graded_index[near]] = [angle_for_stiffness(float(kk), material, float(precompression_N), model)
+                                              for kk in k_h[near]]
+            per[float(r)] = round_angles(a, float(r))
+        out[i] = per
+    return out
 
-    @classmethod
-    def from_search(cls, search: Mapping[str, Any], material: Material, precompression_N: float,
-                    boundary: Boundary, damping_tau_s: float | None, model: Eccentricity = "approx") -> "ChainSetup":
-        """The settings of a ``designs.<name>.search`` block (as ``design.design_search_table``
-        reads them: f_center_hz, fwhm_s, duration_s, fraction)."""
-        exc = GaussianPulse(amplitude_m=1.0, f_center_hz=float(search["f_center_hz"]), fwhm_s=float(search["fwhm_s"]))
-        return cls(material, float(precompression_N), boundary, exc, None if damping_tau_s is None else float(damping_tau_s),
-                   float(search["duration_s"]), float(search["fraction"]), model)
 
-    def chain(self, angles_deg: NDArray[np.float64], name: str = "robust") -> Chain:
-        return build_chain(name, angles_deg, self.material, self.precompression_N, self.boundary, self.model)
+def _roots_of_beta(log_beta: NDArray[np.float64], material: Material, model: Eccentricity) -> NDArray[np.float64]:
+    """The angles (deg) with log beta(alpha) = log_beta (each strictly between beta(90 deg) and
+    beta(ALPHA_MIN_DEG): bracketed, and beta decreases strictly), all at once: the Illinois
+    variant of regula falsi in log alpha (nearly linear: beta ~ alpha^(-1/2) at small angles) on
+    ``contact.hertz_beta_array``, until the bracket is 1e-12 deg wide."""
+    def f(log_a: NDArray[np.float64]) -> NDArray[np.float64]:
+        a = np.clip(np.exp(log_a), ALPHA_MIN_DEG, 90.0)  # exp(log 90) may round above 90
+        return np.log(hertz_beta_array(a, material, model)) - log_beta[todo]
 
-    @functools.cached_property
-    def pulse(self) -> PulseTransform:
-        return PulseTransform(self.excitation, self.damping_tau_s, self.f_max_hz)
+    n = log_beta.size
+    lo, hi = np.full(n, math.log(ALPHA_MIN_DEG)), np.full(n, math.log(90.0))
+    f_lo = np.log(hertz_beta(ALPHA_MIN_DEG, material, model)) - log_beta  # > 0
+    f_hi = np.log(hertz_beta(90.0, material, model)) - log_beta  # < 0
+    side = np.zeros(n, dtype=np.int8)
+    x = np.exp(0.5 * (lo + hi))
+    for _ in range(200):
+        todo = np.flatnonzero(np.exp(hi) - np.exp(lo) > 1e-12)
+        if not todo.size:
+            break
+        c = hi[todo] - f_hi[todo] * (hi[todo] - lo[todo]) / (f_hi[todo] - f_lo[todo])
+        c = np.clip(c, lo[todo], hi[todo])
+        fc = f(c)
+        x[todo] = np.exp(c)
+        done = fc == 0
+        up = fc < 0  # c replaces hi (beta below the target: the root is at a smaller angle)
+        for mask, (end, f_end, other_f, tag) in ((up, (hi, f_hi, f_lo, 1)), (~up, (lo, f_lo, f_hi, -1))):
+            idx = todo[mask]
+            end[idx], f_end[idx] = c[mask], fc[mask]
+            other_f[idx[side[idx] == tag]] /= 2.0  # the other end kept twice: halve it (Illinois)
+            side[idx] = tag
+        lo[todo[done]] = hi[todo[done]] = c[done]
+    else:  # pragma: no cover - the bracket halves at least every other step
+        raise RuntimeError("_roots_of_beta did not converge")
+    return x
 
 
 def _window_mean(s: NDArray[np.complex128], t0: float, t1: float) -> NDArray[np.complex128]:
@@ -248,10 +281,147 @@ def monte_carlo(angles_deg: NDArray[np.float64], errors_deg: NDArray[np.float64]
     """``chain_metrics`` of every mis-set chain (angles + errors, folded into (0, 90]), with
     ``bo_pair_changed`` = 1 where the dominant pair is not the unperturbed chain's modes."""
     base = np.asarray(angles_deg, float)
-    nominal = chain_metrics(setup.chain(base, "nominal"), setup)
-    pair0 = (nominal["mode_low"], nominal["mode_high"])
-    rows = []
-    for s, err in enumerate(np.atleast_2d(errors_deg)):
-        m = chain_metrics(setup.chain(fold_angle(base + err), f"sample{s}"), setup)
-        rows.append({"sample": s, **m, "bo_pair_changed": float((m["mode_low"], m["mode_high"]) != pair0)})
-    return pd.DataFrame(rows)
+    err = np.atleast_2d(errors_deg)
+    got = chain_metrics_stack(np.vstack([base[None, :], fold_angle(base[None, :] + err)]), setup)
+    m = got.table()
+    pair0 = (m.at[0, "mode_low"], m.at[0, "mode_high"])
+    m = m.iloc[1:].reset_index(drop=True)
+    m.insert(0, "sample", np.arange(len(m)))
+    m["bo_pair_changed"] = ((m["mode_low"] != pair0[0]) | (m["mode_high"] != pair0[1])).astype(float)
+    return m
+
+
+@dataclass(frozen=True)
+class StackMetrics:
+    """``chain_metrics`` of M chains (each array (M,)), with their stack and eigenmodes."""
+
+    loc_first_particle: NDArray[np.int64]
+    loc_last_particle: NDArray[np.int64]
+    bo_period_s: NDArray[np.float64]
+    bo_low_centre_particle: NDArray[np.float64]
+    bo_high_centre_particle: NDArray[np.float64]
+    mode_low: NDArray[np.int64]
+    mode_high: NDArray[np.int64]
+    stack: ChainStack
+    modes: StackedModes
+
+    def table(self) -> pd.DataFrame:
+        """One row per chain, the columns (and float values) of ``chain_metrics``."""
+        return pd.DataFrame({k: getattr(self, k).astype(float) for k in METRICS})
+
+    def row(self, i: int) -> dict[str, float]:
+        """``chain_metrics`` of chain i."""
+        return {k: float(getattr(self, k)[i]) for k in METRICS}
+
+
+#: the keys of ``chain_metrics``, in its order
+METRICS = ("loc_first_particle", "loc_last_particle", "bo_period_s", "bo_low_centre_particle",
+           "bo_high_centre_particle", "mode_low", "mode_high")
+#: chains evaluated together by ``chain_metrics_stack`` (its (M, N, N) arrays stay small)
+CHUNK = 512
+
+
+def chain_metrics_stack(angles_deg: NDArray[np.float64], setup: ChainSetup) -> StackMetrics:
+    """``chain_metrics`` of the chains of the rows of ``angles_deg`` (M, N-1), in chunks of
+    ``CHUNK``: the same formulas as array operations over the stack (module docstring)."""
+    angles = np.atleast_2d(np.asarray(angles_deg, float))
+    parts = [_metrics_stack(angles[i:i + CHUNK], setup) for i in range(0, angles.shape[0], CHUNK)]
+    if len(parts) == 1:
+        return parts[0]
+    cat = {k: np.concatenate([getattr(p, k) for p in parts]) for k in METRICS}
+    stack = ChainStack(np.vstack([p.stack.k for p in parts]), setup.material.mass, setup.boundary.k_actuator,
+                       setup.boundary.k_wall)
+    modes = StackedModes(*(np.concatenate([getattr(p.modes, f) for p in parts])
+                           for f in ("freq_hz", "shapes", "freq_uncertainty_hz")))
+    return StackMetrics(**cat, stack=stack, modes=modes)
+
+
+def _metrics_stack(angles: NDArray[np.float64], setup: ChainSetup) -> StackMetrics:
+    stack = setup.stack(angles)
+    modes = stacked_eigenmodes(stack)
+    exc = setup.excitation
+    e = _mean_particle_energy_stack(stack, modes, setup.damping_tau_s, exc.end_s, setup.duration_s, setup.pulse)
+    first, last = bloch.localisation_ranges(e, setup.fraction)
+    lo, hi = bloch.bo_pairs(stack, modes, setup.pulse.drive(modes.freq_hz))
+    rows = np.arange(stack.n_chains)
+    period = 1.0 / (modes.freq_hz[rows, hi] - modes.freq_hz[rows, lo])
+    n = np.arange(1, stack.n_particles + 1)
+    centre = (n[None, :, None] * modes.shapes**2).sum(axis=1)  # (M, modes)
+    return StackMetrics(first, last, period, centre[rows, lo], centre[rows, hi], lo, hi, stack, modes)
+
+
+def _window_means(lam: NDArray[np.complex128], t0: float, t1: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``_window_mean`` of lam_i + conj(lam_j) and of lam_i + lam_j for every chain, (M, N, N) each:
+    (e^{s t1} - e^{s t0}) / (s T) with e^{s t} = e^{lam_i t} e^{lam_j t} (or its conjugate), N
+    exponentials per chain instead of 2 N^2. Where |s T| < 1/2 (only without damping: a mode with
+    itself, near-degenerate modes) the difference would cancel digits, and ``_window_mean`` is used."""
+    T = t1 - t0
+    e0, e1 = np.exp(lam * t0), np.exp(lam * t1)
+
+    def mean(s: NDArray[np.complex128], a0: NDArray[np.complex128], a1: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        near = np.abs(s * T) < 0.5
+        out = (a1 - a0) / np.where(near, 1.0, s * T)
+        if near.any():
+            out[near] = _window_mean(s[near], t0, t1)
+        return out
+
+    conj = (lam[:, :, None] + np.conj(lam)[:, None, :], e0[:, :, None] * np.conj(e0)[:, None, :],
+            e1[:, :, None] * np.conj(e1)[:, None, :])
+    same = (lam[:, :, None] + lam[:, None, :], e0[:, :, None] * e0[:, None, :], e1[:, :, None] * e1[:, None, :])
+    return mean(*conj), mean(*same)
+
+
+def _mean_particle_energy_stack(stack: ChainStack, modes: StackedModes, damping_tau_s: float | None, t0_s: float,
+                                t1_s: float, pulse: PulseTransform) -> NDArray[np.float64]:
+    """``mean_particle_energy`` (tabulated pulse) of every chain of the stack: (M, N), J."""
+    gamma = 0.0 if damping_tau_s is None else 0.5 / damping_tau_s
+    w = np.sqrt((2 * np.pi * modes.freq_hz) ** 2 - gamma**2)
+    g = pulse.forcing(w)
+    lam = -gamma + 1j * w
+    A = stack.k_actuator * modes.shapes[:, 0, :] * g / (stack.mass * w)
+    B = lam * A
+    m_conj, m_same = _window_means(lam, t0_s, t1_s)
+
+    def cov(x: NDArray[np.complex128]) -> NDArray[np.float64]:
+        return 0.5 * (np.real(x[:, :, None] * np.conj(x)[:, None, :] * m_conj) - np.real(x[:, :, None] * x[:, None, :] * m_same))
+
+    def quad(V: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:  # V_r C V_r^T for each row r
+        return np.sum((V @ C) * V, axis=-1)
+
+    P = modes.shapes
+    kin = 0.5 * stack.mass * quad(P, cov(B))
+    Q = cov(A)
+    pot = 0.5 * stack.k * quad(P[:, :-1] - P[:, 1:], Q)
+    e = kin.copy()
+    e[:, :-1] += 0.5 * pot
+    e[:, 1:] += 0.5 * pot
+    ends = quad(P[:, [0, -1]], Q)
+    e[:, 0] += 0.5 * stack.k_actuator * ends[:, 0]
+    e[:, -1] += 0.5 * stack.k_wall * ends[:, 1]
+    return e
+
+
+def pair_gradients_stack(metrics: StackMetrics, angles_deg: NDArray[np.float64], setup: ChainSetup
+                         ) -> NDArray[np.float64]:
+    """``pair_gradients`` of every chain of ``metrics`` (its own pair), (M, 3, N-1)."""
+    stack, modes = metrics.stack, metrics.modes
+    P = modes.shapes
+    D = P[:, :-1] - P[:, 1:]  # (M, contacts, modes)
+    angles = np.asarray(angles_deg, float)
+    beta = hertz_beta_array(angles, setup.material, setup.model)
+    dbeta = np.array([_dbeta_dalpha(a, setup.material, setup.model) for a in angles.ravel().tolist()]).reshape(angles.shape)
+    dk = (2.0 / 3.0) * stack.k / beta * dbeta
+    lam = stack.mass * (2 * np.pi * modes.freq_hz) ** 2
+    n = np.arange(1, stack.n_particles + 1)
+    X = np.swapaxes(P, 1, 2) @ (n[None, :, None] * P)
+    rows = np.arange(stack.n_chains)
+    out = []
+    for r in (metrics.mode_low, metrics.mode_high):
+        Dr = D[rows, :, r]  # (M, contacts)
+        df = modes.freq_hz[rows, r][:, None] / 2.0 * dk * Dr**2 / lam[rows, r][:, None]
+        gap = lam[rows, r][:, None] - lam
+        gap[rows, r] = np.inf
+        dc = 2.0 * dk * Dr * (D @ (X[rows, r] / gap)[:, :, None])[:, :, 0]
+        out.append((df, dc))
+    T = 1.0 / (modes.freq_hz[rows, metrics.mode_high] - modes.freq_hz[rows, metrics.mode_low])
+    return np.stack([-T[:, None] ** 2 * (out[1][0] - out[0][0]), out[0][1], out[1][1]], axis=1)

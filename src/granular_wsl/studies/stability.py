@@ -4,6 +4,7 @@ judged against a reference."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
@@ -49,17 +50,20 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     warm_up(problem)
 
     def reference(chain: Chain, exc: Excitation, mdl: Model, T: float, r: float = reference_rtol) -> Simulation:
-        return simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r), T)
+        return simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, max_rel_error=None), T)  # as asked: the yardstick
 
     def case(name: str, description: str, chain: Chain, exc: Excitation, mdl: Model, T: float = duration_s,
              gaps: bool = False, energy_from: float | None = None, ref_rtol: float = reference_rtol,
              extra_check: Callable[[Simulation], tuple[bool, str]] | None = None, stiff: bool = False) -> None:
         log(f"case {name}")
-        sim = simulate(chain, exc, mdl, auto, T)
+        # where contacts open point-wise accuracy is not the criterion (the PSD is): no error target there,
+        # the run's estimate is recorded (integrate.accuracy; the re-run at rtol/100 still happens)
+        sim = simulate(chain, exc, mdl, replace(auto, max_rel_error=math.inf) if gaps else auto, T)
         reason = sim.routing.removeprefix("auto: ")
         info = stiffness_info(chain, mdl, exc, auto.rtol)
         if stiff:  # stiff: the reference is SciPy's Radau (Python rhs) at a tight tolerance
-            ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol), T)
+            ref = simulate(chain, exc, mdl, Solver(STIFF_REFERENCE_METHOD, stiff_reference_rtol, stiff_reference_rtol,
+                                                   max_rel_error=None), T)
             ref_name = f"scipy.{STIFF_REFERENCE_METHOD} rtol={stiff_reference_rtol:g}"
             limit = stiff_error_limit
         else:
@@ -71,7 +75,7 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
                                "stiffness_ratio": info.stiffness_ratio, "rtol": sim.rtol, "n_steps": sim.n_steps,
                                "wall_s": sim.wall_time_s, "reference": ref_name,
                                "energy_drift": math.nan, "contacts_open_fraction": contacts_open_fraction(chain, ref.u),
-                               "note": ""}
+                               "note": f"error estimate {sim.error_estimate:.2g}"}
         ok = True
         if gaps:
             perr = psd_relative_difference(sim.t, sim.v, ref.v)
@@ -92,7 +96,7 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
             ok = ok and drift <= drift_limit
         if extra_check is not None:
             ok2, note = extra_check(sim)
-            row["note"] = note
+            row["note"] = f"{note}; {row['note']}"
             row["criterion"] += "; " + note.split(":")[0]
             ok = ok and ok2
         row["passed"] = bool(ok)
@@ -101,12 +105,13 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     tau = "off" if model.damping_tau_s is None else f"{model.damping_tau_s * 1e3:g} ms"
     drive = (f"{problem.max_force_N:g} N" if problem.max_force_N is not None else f"{problem.displacement_m:g} m") + \
         f" {base_exc.kind}"
-    case("paper", f"control: chain {problem.name}, F0 = {problem.precompression_N:g} N, tau = {tau}, {drive}",
-         base_chain, base_exc, model)
+    case("paper", f"control: chain {problem.name}, F0 = {problem.precompression_N:g} N, tau = {tau}, {drive}"
+         + _drive_note(problem, duration_s), base_chain, base_exc, model)
     short_chain, short_exc, _ = problem.at(stiff_duration_s)
-    case("tau_1e-8", "stiff damping tau = 1e-8 s (overdamped, |lambda| ~ 1e8/s)", short_chain, short_exc,
+    short = _drive_note(problem, stiff_duration_s)
+    case("tau_1e-8", "stiff damping tau = 1e-8 s (overdamped, |lambda| ~ 1e8/s)" + short, short_chain, short_exc,
          Model("hertz", 1e-8), T=stiff_duration_s, stiff=True)
-    case("k_wall_1e12", "stiff wall spring k_e = 1e12 N/m (wall mode ~1.6 MHz)", short_chain.with_(k_wall=1e12),
+    case("k_wall_1e12", "stiff wall spring k_e = 1e12 N/m (wall mode ~1.6 MHz)" + short, short_chain.with_(k_wall=1e12),
          short_exc, model, T=stiff_duration_s, stiff=True)
     ang = list(problem.angles_deg)
     ang[1] = 0.5
@@ -136,7 +141,8 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     # undamped, 50 ms: chirp over the first part, then free ringing (energy must stay constant)
     und_chain, und_exc, _ = problem.at(undamped_sweep_s)
     case("undamped_50ms", f"no damping, chirp {undamped_sweep_s * 1e3:g} ms then free to "
-         f"{undamped_duration_s * 1e3:g} ms: energy drift", und_chain, und_exc, Model("hertz", None),
+         f"{undamped_duration_s * 1e3:g} ms: energy drift" + _drive_note(problem, undamped_sweep_s), und_chain,
+         und_exc, Model("hertz", None),
          T=undamped_duration_s, energy_from=undamped_sweep_s)
     # the symplectic method on the same undamped run
     log("case undamped_50ms_yoshida4")
@@ -169,3 +175,24 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
                  "passed": passed, "note": note})
     return rows
 
+
+
+def _drive_note(problem: Problem, duration_s: float) -> str:
+    """How a case's drive was set, when not by the problem's own rule (``Problem.at``: the scene's
+    amplitude in a window too short for its force target); else nothing."""
+    rule = problem.amplitude_rule(duration_s)
+    return f"; drive: {rule}" if rule.startswith("the scene's own") else ""
+
+
+def failed_cases(rows: list[dict[str, Any]]) -> list[str]:
+    """One sentence per case that failed its criterion: the case, its error and what it had to meet,
+    with the settings that move it (the suite fails on any, never passes silently)."""
+    out = []
+    for r in rows:
+        if not r["passed"]:
+            out.append(f"stability case {r['case']!r} ({r['description']}) failed: {r['error_metric']} = {r['error']:.3g}, "
+                       f"energy drift {r['energy_drift']:.3g}, {r['contacts_open_fraction']:.3g} of contact-samples open; "
+                       f"criterion: {r['criterion']}. {r['note']} Fix: tighten numerics.stability.rtol, or the "
+                       "limit (numerics.stability.error_limit, stiff_error_limit, psd_limit, drift_limit) if the "
+                       "criterion does not apply to this chain.".replace("  ", " "))
+    return out

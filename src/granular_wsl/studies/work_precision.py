@@ -24,7 +24,10 @@ from ..physics.motion import Model
 from .problem import Problem
 
 WP_COLUMNS = ("method", "problem", "rtol", "dt_s", "error_rel_max", "wsl_freq_error_hz", "wall_s", "cpu_s",
-              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default")
+              "n_steps", "n_rhs", "reference", "reference_error_bound", "chosen_default", "scene_setting")
+
+#: scene methods that take the compiled DOP853 path's steps (the path on which the default is chosen)
+JUDGED_METHODS = (DEFAULT_METHOD, "auto", "DOP853")
 
 
 def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, float, float]:
@@ -42,8 +45,9 @@ def _timed(fn: Callable[[], Simulation], repeats: int) -> tuple[Simulation, floa
 def warm_up(problem: Problem) -> None:
     """Compile (or load from the numba cache) every compiled kernel, so that timings exclude it."""
     chain, exc, model = problem.at(1e-3)
-    simulate(chain, exc, model, Solver(DEFAULT_METHOD, 1e-6, 1e-6), 1e-4)
-    simulate(chain, exc, model, Solver(STIFF_METHOD, 1e-6, 1e-6), 2e-6)
+    short = Chirp(amplitude_m=exc.amplitude_m, sweep_s=1e-4, taper_s=0.0)  # the problem's pulse outlasts 0.1 ms
+    simulate(chain, short, model, Solver(DEFAULT_METHOD, 1e-6, 1e-6, max_rel_error=None), 1e-4)
+    simulate(chain, short, model, Solver(STIFF_METHOD, 1e-6, 1e-6, max_rel_error=None), 2e-6)
     simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
 
 
@@ -52,6 +56,7 @@ def work_precision(problem: Problem, duration_s: float,
                    symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
                    repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
                    long_duration_s: float | None = None, stiff_rtols: Sequence[float] = (),
+                   scene_solver: tuple[str, float] | None = None,
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
     """Error against run time for every method, one row per (method, setting), on ``problem``
     run for ``duration_s`` (its chirp sweeping over the whole run).
@@ -62,14 +67,16 @@ def work_precision(problem: Problem, duration_s: float,
     damping off): the compiled path and the symplectic methods of ``symplectic_dts``
     ({"verlet"|"yoshida4": [dt_s, ...]}). Each problem's reference is the compiled path at
     ``reference_rtol``; its error bound is its difference to the run at 10x that tolerance.
-    ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
+    Every run is as asked (``max_rel_error=None``: no error estimate, no refinement; the study
+    measures the error itself). ``error_rel_max`` is :func:`rel_velocity_error`; ``wsl_freq_error_hz`` is
     :func:`peak_frequency_error_hz` (shift of the 8 strongest PSD peaks); ``wall_s`` the median
     of ``repeats`` runs of the integrator's own wall time, ``cpu_s`` the median thread CPU time
     of the whole call (robust on a shared machine). ``chosen_default`` marks the loosest compiled tolerance with error
     <= ``target_error`` (the pipeline default). The error grows with simulated time, so with
     ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
     that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
-    default is chosen there.
+    default is chosen there. ``scene_solver`` = (method, rtol) of the scene the problem comes from:
+    ``scene_setting`` marks the rows that run what the scene runs (:func:`scene_rows`).
     """
     rows: list[dict[str, Any]] = []
     warm_up(problem)
@@ -80,8 +87,10 @@ def work_precision(problem: Problem, duration_s: float,
     if long_duration_s is not None and isinstance(exc, Chirp):
         problems.append(("damped_long", model, replace(exc, sweep_s=long_duration_s), long_duration_s))
     for problem, mdl, exc, duration_s in problems:
-        ref = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, reference_rtol, reference_rtol, dt_sample_s), duration_s)
-        ref10 = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s),
+        ref = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, reference_rtol, reference_rtol, dt_sample_s,
+                                               max_rel_error=None), duration_s)
+        ref10 = simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, 10 * reference_rtol, 10 * reference_rtol, dt_sample_s,
+                                           max_rel_error=None),
                          duration_s)
         bound = rel_velocity_error(ref10.v, ref.v)
         log(f"{problem}: reference {DEFAULT_METHOD} rtol={reference_rtol:g}, error bound {bound:.2e}")
@@ -92,12 +101,14 @@ def work_precision(problem: Problem, duration_s: float,
                          "wsl_freq_error_hz": peak_frequency_error_hz(sim.t, sim.v, ref.v),
                          "wall_s": wall, "cpu_s": cpu, "n_steps": int(sim.n_steps), "n_rhs": int(sim.n_rhs),
                          "reference": f"{DEFAULT_METHOD} rtol={reference_rtol:g}",
-                         "reference_error_bound": bound, "chosen_default": False})
+                         "reference_error_bound": bound, "chosen_default": False,
+                         "scene_setting": _runs_scene(method, rtol, scene_solver)})
             log(f"  {problem:8s} {method:12s} rtol={rtol:<8.2g} dt={dt:<8.2g} err={rows[-1]['error_rel_max']:.2e} "
                 f"wall={wall:.4f}s steps={sim.n_steps}")
 
         for r in fast_rtols:
-            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, dt_sample_s),
+            sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(DEFAULT_METHOD, r, r, dt_sample_s,
+                                                                             max_rel_error=None),
                                                      duration_s), max(repeats, 5))
             add(DEFAULT_METHOD, r, math.nan, sim, wall, cpu)
         if problem == "damped_long":
@@ -107,11 +118,13 @@ def work_precision(problem: Problem, duration_s: float,
                 if method not in SCIPY_METHODS:
                     raise ValueError(f"numerics.work_precision.scipy_methods: {method!r} is not one of {SCIPY_METHODS}")
                 for r in rtols:
-                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s),
+                    sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(method, r, r, dt_sample_s,
+                                                                                     max_rel_error=None),
                                                              duration_s), repeats)
                     add(f"scipy.{method}", r, math.nan, sim, wall, cpu)
             for r in stiff_rtols:
-                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s),
+                sim, wall, cpu = _timed(lambda: simulate(chain, exc, mdl, Solver(STIFF_METHOD, r, r, dt_sample_s,
+                                                                                 max_rel_error=None),
                                                          duration_s), repeats)
                 add(STIFF_METHOD, r, math.nan, sim, wall, cpu)
         else:
@@ -129,6 +142,39 @@ def work_precision(problem: Problem, duration_s: float,
     if fast_damped:
         max(fast_damped, key=lambda row: row["rtol"])["chosen_default"] = True
     return rows
+
+
+def _runs_scene(method: str, rtol: float, scene_solver: tuple[str, float] | None) -> bool:
+    if scene_solver is None or not math.isfinite(rtol):
+        return False
+    name, scene_rtol = scene_solver
+    same = method == name or (name in JUDGED_METHODS and method == DEFAULT_METHOD) or method == f"scipy.{name}"
+    return bool(same and math.isclose(rtol, scene_rtol, rel_tol=1e-12))
+
+
+def scene_tolerance_problem(rows: Sequence[dict[str, Any]], scene: str, method: str, rtol: float,
+                            target_error: float) -> str | None:
+    """Why the scene's own tolerance misses the work-precision target, or None: a scene that takes
+    the compiled DOP853 path's steps (:data:`JUDGED_METHODS`) at an rtol looser than the loosest one
+    meeting ``target_error`` (``chosen_default``), or when no listed tolerance meets it. Other
+    methods are not judged here (the long problem runs the compiled DOP853 only)."""
+    if method not in JUDGED_METHODS:
+        return None
+    where = f"scenes.{scene}.solver.rtol (or solver.rtol)"
+    try:
+        chosen = default_tolerance(rows)
+    except ValueError as err:
+        return f"scene {scene!r}: {err}"
+    if rtol <= chosen * (1 + 1e-12):
+        return None
+    judge = [r for r in rows if str(r["chosen_default"]).lower() in ("true", "1")][0]["problem"]
+    own = [r for r in rows if r["problem"] == judge and r["method"] == DEFAULT_METHOD
+           and math.isclose(float(r["rtol"]), rtol, rel_tol=1e-12)]
+    err = f" (error {float(own[0]['error_rel_max']):.3g} on the problem '{judge}')" if own else ""
+    return (f"scene {scene!r} runs {method} at rtol = {rtol:g}{err}, looser than {chosen:g}, the loosest tolerance "
+            f"whose error on the work-precision problem '{judge}' meets numerics.work_precision.target_error = "
+            f"{target_error:g}: the scene's numbers would carry more error than the target. Fix: set {where} to "
+            f"{chosen:g} or tighter, or raise numerics.work_precision.target_error.")
 
 
 def default_tolerance(rows: Sequence[dict[str, Any]]) -> float:

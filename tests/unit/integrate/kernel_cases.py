@@ -28,6 +28,9 @@ from granular_wsl.physics.excitation import Chirp, GaussianPulse, with_amplitude
 from granular_wsl.physics.motion import Model  # noqa: E402
 
 REFERENCE = HERE / "data" / "dop853_reference.npz"
+#: the kernel alone: the run as asked, no error estimate or refinement (``Solver.max_rel_error = None``;
+#: 265c707's Solver, which wrote the reference, has no such field and ran no policy)
+KERNEL_ONLY = {"max_rel_error": None} if "max_rel_error" in integrate.Solver.__dataclass_fields__ else {}
 DURATION = 2e-3
 SUBSAMPLE = 100
 
@@ -72,13 +75,14 @@ def runs():
     """name -> dict of the arrays stored for it (a batch stores v only)."""
     out = {}
     for name, (chain, exc, model, rtol) in single_cases().items():
-        sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol), DURATION)
+        sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol, **KERNEL_ONLY),
+                                 DURATION)
         out[name] = {"u_sha": digest(sim.u), "v_sha": digest(sim.v), "u": sim.u[::SUBSAMPLE], "v": sim.v[::SUBSAMPLE],
                      "steps": np.array([sim.n_steps, sim.n_rhs, sim.extra["n_rejected"]])}
     chains, excs, model = batch_problem()
     for lanes in (1, 4):
-        res = integrate.simulate_batch(chains, excs, model, integrate.Solver("dop853-numba", 1e-8, 1e-8), DURATION,
-                                       lanes=lanes)
+        res = integrate.simulate_batch(chains, excs, model, integrate.Solver("dop853-numba", 1e-8, 1e-8, **KERNEL_ONLY),
+                                       DURATION, lanes=lanes)
         out[f"batch_lanes{lanes}"] = {"v_sha": digest(res.v), "v": res.v[:, ::SUBSAMPLE],
                                       "steps": np.stack([res.n_steps, res.n_rhs, res.n_rejected])}
     return out

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from helpers.paper import paper_problem
-from kernel_cases import REFERENCE, SUBSAMPLE, batch_problem, digest, runs
+from kernel_cases import KERNEL_ONLY, REFERENCE, SUBSAMPLE, batch_problem, digest, runs
 
 from granular_wsl import integrate
 from granular_wsl.integrate import base, compiled, dop853, stiffness
@@ -16,7 +16,8 @@ from granular_wsl.physics import energy, motion
 from granular_wsl.physics.excitation import Chirp, GaussianPulse, with_amplitude
 from granular_wsl.physics.linear import eigenmodes
 
-SOLVER = integrate.Solver("dop853-numba", 1e-8, 1e-8)
+SOLVER = integrate.Solver("dop853-numba", 1e-8, 1e-8, **KERNEL_ONLY)  # the kernel alone: no estimate, no refinement
+POLICY = integrate.Solver("dop853-numba", 1e-8, 1e-8)  # the default accuracy policy (max_rel_error 1e-6)
 
 
 @pytest.fixture(scope="module")
@@ -143,6 +144,61 @@ def test_batch_save_equals_the_batch_columns_and_the_single_runs(lanes):
     np.testing.assert_array_equal(only_v.v, full.v[:, :, [4]])
 
 
+# ----------------------------------------------------------------------------------------------
+# Save under the accuracy policy: the estimate is the whole run's, the values the accepted run's
+# ----------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", ["paper", "refined", "linear", "contacts open"])
+def test_a_saved_run_carries_the_estimate_and_values_of_the_whole_run(case):
+    # the policy's runs store every particle's v on every sample whatever save keeps, so the
+    # estimate, the refinements and the kept values equal those of the call without save= bit
+    # for bit; the energy is the accepted (refined) run's: its sum is physics.energy.energy of
+    # that run's full u, v (1e-12 relative, as above)
+    chain, exc, model = paper_problem(2e-3)
+    solver = POLICY
+    if case == "refined":
+        solver = integrate.Solver("dop853-numba", 1e-5, 1e-5)  # its estimate ~1e-5 > 1e-6: re-run tighter
+    elif case == "linear":
+        model = motion.Model("linear", 12.5e-3)
+    elif case == "contacts open":
+        chain = chain.with_(precompression_N=1e-3)
+        solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=math.inf)  # the gap re-run, recorded
+    full = integrate.simulate(chain, exc, model, solver, 2e-3)
+    save = integrate.Save(particles=(0, 7), variables="v", every=10, energy=True)
+    thin = integrate.simulate(chain, exc, model, solver, 2e-3, save=save)
+    for name in ("error_estimate", "error_method", "refinement", "n_refinements", "rtol", "atol",
+                 "open_contact_fraction", "n_steps", "routing"):
+        assert getattr(thin, name) == getattr(full, name), name
+    assert math.isfinite(thin.error_estimate) and thin.error_estimate <= (solver.max_rel_error or math.inf)
+    if case == "refined":
+        assert thin.n_refinements >= 1 and thin.rtol < 1e-5
+    if case == "contacts open":
+        assert full.open_contact_fraction > 0 and "contacts open" in thin.refinement
+    np.testing.assert_array_equal(thin.v, full.v[::10][:, [0, 7]])
+    np.testing.assert_array_equal(thin.t, full.t[::10])
+    assert thin.u.shape == (thin.t.size, 0)
+    H = energy(chain, model, full.u[::10], full.v[::10], full.u0[::10])
+    assert np.max(np.abs(thin.energy.sum(axis=1) - H)) <= 1e-12 * np.max(H)
+
+
+def test_a_saved_batch_carries_the_estimates_of_the_whole_batch():
+    chains, excs, model = batch_problem()
+    full = integrate.simulate_batch(chains, excs, model, POLICY, 2e-3, lanes=4)
+    save = integrate.Save(particles=(2, 20), variables=("u", "v"), every=5, energy=True)
+    res = integrate.simulate_batch(chains, excs, model, POLICY, 2e-3, lanes=4, save=save)
+    np.testing.assert_array_equal(res.error_estimate, full.error_estimate)
+    np.testing.assert_array_equal(res.rtol, full.rtol)
+    assert res.routing == full.routing and np.all(res.error_estimate <= 1e-6)
+    np.testing.assert_array_equal(res.v, full.v[:, ::5][:, :, [2, 20]])
+    rec = integrate.simulate_batch(chains, excs, model, POLICY, 2e-3, lanes=4, record=[20])
+    np.testing.assert_array_equal(rec.error_estimate, full.error_estimate)
+    np.testing.assert_array_equal(rec.v, full.v[:, :, [20]])
+    for m in (0, 3):  # u and the energy of each chain's accepted run (the single-chain policy's, to the tolerance)
+        single = integrate.simulate(chains[m], excs[m], model, POLICY, 2e-3)
+        assert np.max(np.abs(res.u[m] - single.u[::5][:, [2, 20]])) <= 1e-6 * np.max(np.abs(single.u))
+        H = energy(chains[m], model, single.u[::5], single.v[::5], single.u0[::5])
+        assert np.max(np.abs(res.energy[m].sum(axis=1) - H)) <= 1e-5 * np.max(H)
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"particles": (0, 21)}, "particle 21 does not exist"),
     ({"particles": (1, 1)}, "twice"),
@@ -240,7 +296,7 @@ def test_open_contacts_are_counted_on_the_full_grid():
     assert frac > 0.01 and full.extra["contacts_open_fraction"] == frac
     thin = integrate.simulate(weak, exc, model, SOLVER, 2e-3, save=integrate.Save(particles=(0,), variables="v", every=10))
     assert thin.extra["contacts_open_fraction"] == frac
-    auto = integrate.simulate(weak, exc, model, integrate.Solver("auto", 1e-8, 1e-8), 2e-3,
+    auto = integrate.simulate(weak, exc, model, integrate.Solver("auto", 1e-8, 1e-8, max_rel_error=math.inf), 2e-3,
                               save=integrate.Save(particles=(0,), variables="v", every=10))
     assert "contacts open" in auto.routing and auto.rtol == pytest.approx(1e-10)
 
