@@ -224,18 +224,22 @@ def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], m
     if out is not None and not (isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64):
         raise ValueError(f"simulate_batch: out must be a float64 array of shape {shape} (chains, grid points, "
                          f"recorded particles), got {getattr(out, 'shape', type(out))}")
-    v = np.empty(shape) if out is None else out
-    u = np.empty((len(chains), t.size, rec_u.size))
-    energy = np.empty((len(chains), t.size, n)) if asked.energy else None
+    first = runs[0] if runs else None
+    # every chain accepted its run of the first batch, which holds what was asked in the chains' order: its arrays
+    whole = (out is None and not cut and len(outcomes) == len(chains)
+             and all(o.run.result[0] is first for o in outcomes.values()))
+    v = first.v if whole else np.empty(shape) if out is None else out
+    u = first.u if whole and rec_u.size else np.empty((len(chains), t.size, rec_u.size))
+    energy = (first.energy if whole else np.empty((len(chains), t.size, n))) if asked.energy else None
     steps = np.zeros((3, len(chains)), dtype=np.int64)
     rows = {}
     for m, o in outcomes.items():
         res, j = o.run.result
         if not (res.v is v and j == m):
             v[m] = res.v[j][::every][:, rec_v] if cut else res.v[j]
-        if rec_u.size:
+        if rec_u.size and not (res.u is u and j == m):
             u[m] = res.u[j][::every][:, rec_u] if cut else res.u[j]
-        if energy is not None:
+        if energy is not None and not (res.energy is energy and j == m):
             energy[m] = res.energy[j][::every] if cut else res.energy[j]
         steps[:, m] = res.n_steps[j], res.n_rejected[j], res.n_rhs[j]
         rows[m] = (DEFAULT_METHOD, o.solver.rtol, o.solver.atol, "; ".join((routes[m][1], *o.steps)), o.estimate,
