@@ -50,18 +50,22 @@ from ..physics.excitation import Chirp, Excitation, GaussianPulse
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver
 
-# Layout of the scalar parameter vector of one chain.
-P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ = range(7)
-N_SCALARS = 7
-# Layout of the excitation vector: kind (0 chirp, 1 gmsp), A, then per kind
+# Layout of the scalar parameter vector of one chain. P_MASS, P_EA, P_EE serve the energy per
+# particle of ``dop853``'s on-the-fly reduction: m, and F0 delta_a, F0 delta_e (k_a, k_e if linear).
+P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ, P_MASS, P_EA, P_EE = range(10)
+N_SCALARS = 10
+# Layout of the excitation vector: kind (KIND_CHIRP, KIND_GMSP), A, then per kind
 #   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)
 N_EXC = 6
+KIND_CHIRP, KIND_GMSP = 0.0, 1.0
 
 # Status codes of the compiled integrators.
-OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS = 0, 1, 2, 3
+OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS, BAD_EXCITATION = 0, 1, 2, 3, 4
 STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or singular problem)",
                NON_FINITE: "non-finite state (NaN/inf): check the chain's stiffnesses and the drive",
-               MAX_STEPS: "exceeded max_steps"}
+               MAX_STEPS: "exceeded max_steps",
+               BAD_EXCITATION: "unknown excitation kind code (known: 0 chirp, 1 gmsp; build the vector "
+                               "with compiled.excitation_params)"}
 
 
 def kernel_fingerprint(folder: Path | None = None) -> str:
@@ -128,37 +132,57 @@ def sin_reduced(x: float) -> float:
     return x + x * (x2 * p)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def chirp_phase(t: float, f1: float, f2: float, T: float) -> float:
+    """Phase of the chirp at t with whole cycles removed, in [-pi, pi]."""
+    cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
+    return 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def chirp_window(t: float, T: float, r: float) -> float:
+    """Cosine-squared taper over the chirp's first and last r seconds (1 in between)."""
+    w = 1.0
+    if r > 0.0:
+        if t < r:
+            w = np.sin(np.pi * t / (2 * r)) ** 2
+        if t > T - r:
+            w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
+    return w
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def gmsp_exponent(s: float, fwhm: float) -> float:
+    """Exponent of the pulse's Gaussian envelope at s = t - t0."""
+    return -4 * math.log(2.0) * s**2 / fwhm**2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def gmsp_phase(s: float, fc: float) -> float:
+    """Phase of the pulse's carrier at s = t - t0 with whole cycles removed, in [-pi, pi]."""
+    cycles = fc * s
+    return 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+
+
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})  # not inlined: inlining its branches slows rhs 2x
 def drive_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
     """(amplitude, phase) with u0(t) = amplitude * sin(phase), phase in [-pi, pi].
 
     Same formulas as ``excitation.actuator_displacement``, except that whole cycles are removed
     from the phase before the sine; u0 then differs from NumPy's by the rounding of the phase
-    itself, a few ulp of 2 pi f t (tested).
+    itself, a few ulp of 2 pi f t (tested). An unknown kind code gives a NaN amplitude; the
+    kernels refuse such a vector before they start (status BAD_EXCITATION).
     """
     A = ex[1]
-    if ex[0] == 0.0:  # chirp
-        f1 = ex[2]
-        f2 = ex[3]
+    if ex[0] == KIND_CHIRP:
         T = ex[4]
-        r = ex[5]
         if t < 0.0 or t > T:
             return 0.0, 0.0
-        cycles = f1 * t + (f2 - f1) * t**2 / (2 * T)
-        w = 1.0
-        if r > 0.0:
-            if t < r:
-                w = np.sin(np.pi * t / (2 * r)) ** 2
-            if t > T - r:
-                w = np.sin(np.pi * (T - t) / (2 * r)) ** 2
-        return A * w, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
-    # Gaussian-modulated sine
-    fc = ex[2]
-    fwhm = ex[3]
-    s = t - ex[4]
-    env = np.exp(-4 * math.log(2.0) * s**2 / fwhm**2)
-    cycles = fc * s
-    return A * env, 2 * np.pi * (cycles - np.floor(cycles + 0.5))
+        return A * chirp_window(t, T, ex[5]), chirp_phase(t, ex[2], ex[3], T)
+    if ex[0] == KIND_GMSP:
+        s = t - ex[4]
+        return A * np.exp(gmsp_exponent(s, ex[3])), gmsp_phase(s, ex[2])
+    return math.nan, 0.0
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -169,16 +193,97 @@ def drive_u0(t: float, ex: NDArray[np.float64]) -> float:
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Compiled u0(t) on an array of times: the drive as the kernel sees it (``Simulation.u0`` of
-    the compiled path; tested against ``excitation.actuator_displacement``)."""
-    out = np.empty(t.size)
-    phase = np.empty(t.size)
-    for i in range(t.size):
-        out[i], phase[i] = drive_parts(t[i], ex)
-    for i in range(t.size):  # the sines at once (vectorises)
-        out[i] = out[i] * sin_reduced(phase[i])
+def excitation_kinds_known(ex: NDArray[np.float64]) -> bool:
+    """Whether every row of ``ex`` (L, N_EXC) carries a kind code the compiled drives know."""
+    for l in range(ex.shape[0]):
+        if ex[l, 0] != KIND_CHIRP and ex[l, 0] != KIND_GMSP:
+            return False
+    return True
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, any_chirp, any_gmsp, scratch):
+    """The drive at the points ts (one excitation vector per point, its entries in kind, A,
+    p2 .. p5: ``excitation_params``): u0(ts[p]) = amp[p] * sine[p], ``drive_parts``' amplitude
+    and the sine of its phase bit for bit, in loops that vectorise (a kernel multiplies the two
+    where it uses u0, as ``drive_u0`` does). Chirps: every point's phase and sine at once, then
+    the points inside a taper again with their window (libm's sine, as ``drive_parts``). Pulses:
+    the exponents and phases at once, libm's exp point by point, then the sines at once.
+    ``any_chirp`` / ``any_gmsp``: whether some point has that kind; ``scratch`` holds 2 ts.size
+    values."""
+    m = ts.size
+    if any_chirp:
+        taper = False
+        for p in range(m):
+            t = ts[p]
+            inside = (t >= 0.0) & (t <= p4[p])
+            s = sin_reduced(chirp_phase(t, p2[p], p3[p], p4[p]))
+            amp[p] = A[p] if inside else 0.0
+            sine[p] = s if inside else 0.0
+            taper |= inside & ((t < p5[p]) | (t > p4[p] - p5[p]))
+        if taper:
+            for p in range(m):
+                t = ts[p]
+                T = p4[p]
+                r = p5[p]
+                if kind[p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
+                    amp[p] = A[p] * chirp_window(t, T, r)
+    if any_gmsp:
+        for p in range(m):
+            s = ts[p] - p4[p]
+            scratch[p] = gmsp_exponent(s, p3[p])
+            scratch[m + p] = gmsp_phase(s, p2[p])
+        for p in range(m):
+            scratch[p] = np.exp(scratch[p])
+        for p in range(m):
+            gmsp = kind[p] == KIND_GMSP
+            a = A[p] * scratch[p]
+            s = sin_reduced(scratch[m + p])
+            amp[p] = a if gmsp else amp[p]
+            sine[p] = s if gmsp else sine[p]
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _u0_points(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    """u0 of one excitation on the times t: ``drive_points``' loops with the vector's entries as
+    scalars (the same operations, so the same values bit for bit)."""
+    n = t.size
+    out = np.empty(n)
+    A = ex[1]
+    if ex[0] == KIND_CHIRP:
+        f1, f2, T, r = ex[2], ex[3], ex[4], ex[5]
+        taper = False
+        for p in range(n):
+            inside = (t[p] >= 0.0) & (t[p] <= T)
+            s = sin_reduced(chirp_phase(t[p], f1, f2, T))
+            out[p] = A * s if inside else 0.0 * 0.0
+            taper |= inside & ((t[p] < r) | (t[p] > T - r))
+        if taper:
+            for p in range(n):
+                if r > 0.0 and t[p] >= 0.0 and t[p] <= T and (t[p] < r or t[p] > T - r):
+                    out[p] = (A * chirp_window(t[p], T, r)) * sin_reduced(chirp_phase(t[p], f1, f2, T))
+    else:
+        fc, fwhm, t0 = ex[2], ex[3], ex[4]
+        phase = np.empty(n)
+        for p in range(n):
+            out[p] = gmsp_exponent(t[p] - t0, fwhm)
+            phase[p] = gmsp_phase(t[p] - t0, fc)
+        for p in range(n):
+            out[p] = np.exp(out[p])
+        for p in range(n):
+            out[p] = (A * out[p]) * sin_reduced(phase[p])
     return out
+
+
+def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Compiled u0(t) on an array of times: the drive as the kernels see it (``Simulation.u0`` of
+    the compiled path; tested against ``excitation.actuator_displacement``). ValueError for a
+    vector whose kind code the compiled drives do not know."""
+    ex = np.ascontiguousarray(ex, dtype=np.float64)
+    if ex.shape != (N_EXC,) or ex[0] not in (KIND_CHIRP, KIND_GMSP):
+        raise ValueError(f"u0_compiled: {ex!r} is not an excitation vector of a known kind (0 chirp, "
+                         "1 gmsp); build it with compiled.excitation_params from a Chirp or a GaussianPulse")
+    return _u0_points(np.ascontiguousarray(t, dtype=np.float64), ex)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -217,6 +322,32 @@ def g_series(x: float) -> float:
     return x * p
 
 
+#: Taylor coefficients C(3/2, k) / (k + 1), k = 1..11, of the contact potential
+#: G(x) = int_0^x g = sum_k C(3/2, k) x^(k+1) / (k+1): ``g_series`` integrated term by term (its
+#: remainder bound holds a fortiori)
+G_SERIES = tuple(math.prod(1.5 - i for i in range(k)) / math.factorial(k) / (k + 1) for k in range(1, 12))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def hertz_potential(x: float) -> float:
+    """G(x) = 2/5 ((1 + x)_+^{5/2} - 1) - x of ``physics.energy`` (dimensionless): its series for
+    |x| < X_SERIES, else expm1/log1p as there (beyond the gap g = -1 and G grows like -x)."""
+    if abs(x) < X_SERIES:
+        p = G_SERIES[10]
+        for k in range(9, -1, -1):
+            p = G_SERIES[k] + x * p
+        return x * x * p
+    xc = max(x, -1.0)
+    G = 0.4 * math.expm1(2.5 * math.log1p(xc)) - xc
+    return G - (x - xc) if x < -1.0 else G
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def spring_potential(x: float) -> float:
+    """int_0^x max(s, -1) ds of the one-sided end springs (dimensionless), as ``physics.energy``."""
+    return 0.5 * x * x if x >= -1.0 else -0.5 - x
+
+
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def hertz_g_series_compiled(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Vectorised compiled series form of g (tests; valid for |x| < X_SERIES)."""
@@ -246,7 +377,7 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
     damp = sc[P_DAMP]
     u0 = drive_u0(t, ex)
     if sc[P_HERTZ] != 0.0:
-        # series form unless some contact is far from the static state (see rhs_lanes)
+        # series form unless some contact is far from the static state (see dop853._rhs)
         n_far = 0
         for j in range(nc):
             x = (y[j] - y[j + 1]) * inv_delta[j]
@@ -276,74 +407,6 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
     dy[n + nc] = f[nc - 1] - fe - damp * y[n + nc]
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
-    """Right-hand side of L chains at once; arrays are flat, index i*L + l (component i, lane l).
-
-    Same arithmetic as ``rhs`` lane by lane (the series/exact switch is taken per group)."""
-    n = y.size // L // 2
-    nc = n - 1
-    hertz = sc[P_HERTZ * L] != 0.0
-    for l in range(L):  # drive amplitude and phase per chain (branches), into fa/fe as scratch
-        fa[l], fe[l] = drive_parts(t, ex[l])
-    for l in range(L):  # the sines of all chains at once (vectorises)
-        fa[l] = fa[l] * sin_reduced(fe[l])
-    for l in range(L):
-        u0 = fa[l]
-        if hertz:
-            xa = (u0 - y[l]) * sc[P_INVDA * L + l]
-            if xa < -1.0:
-                xa = -1.0
-            xe = y[nc * L + l] * sc[P_INVDE * L + l]
-            if xe < -1.0:
-                xe = -1.0
-            fa[l] = sc[P_F0M * L + l] * xa
-            fe[l] = sc[P_F0M * L + l] * xe
-        else:
-            fa[l] = sc[P_KAM * L + l] * (u0 - y[l])
-            fe[l] = sc[P_KEM * L + l] * y[nc * L + l]
-    if hertz:
-        # series form unless some contact is far from the static state (then the exact form
-        # for the whole group), in one pass: the count of far contacts vectorises, a max does not
-        n_far = 0
-        for j in range(nc):
-            for l in range(L):
-                q = j * L + l
-                x = (y[q] - y[q + L]) * inv_delta[q]
-                n_far += abs(x) >= X_SERIES
-                f[q] = sc[P_F0M * L + l] * g_series(x)
-        if n_far > 0:
-            for j in range(nc):
-                for l in range(L):
-                    q = j * L + l
-                    f[q] = sc[P_F0M * L + l] * g_exact((y[q] - y[q + L]) * inv_delta[q])
-    else:
-        for q in range(nc * L):
-            f[q] = klin_m[q] * (y[q] - y[q + L])
-    off = n * L  # dy = [v, (f_{j-1} - f_j)/m - v/tau], first and last particle with fa, fe
-    for l in range(L):
-        dy[l] = y[off + l]
-        dy[off + l] = fa[l] - f[l] - sc[P_DAMP * L + l] * y[off + l]
-    for j in range(1, nc):
-        for l in range(L):
-            q = j * L + l
-            dy[q] = y[off + q]
-            dy[off + q] = f[q - L] - f[q] - sc[P_DAMP * L + l] * y[off + q]
-    for l in range(L):
-        q = nc * L + l
-        dy[q] = y[off + q]
-        dy[off + q] = f[q - L] - fe[l] - sc[P_DAMP * L + l] * y[off + q]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
-    """Right-hand side of one chain (L = 1, ``rhs``) or of L chains in lane-major layout."""
-    if L == 1:
-        rhs(t, y, dy, f, inv_delta, klin_m, sc, ex[0])
-    else:
-        rhs_lanes(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L)
-
-
 
 # ----------------------------------------------------------------------------------------------
 # Python side: packing parameters, kernel output -> Simulation
@@ -351,9 +414,9 @@ def rhs_any(t, y, dy, f, fa, fe, inv_delta, klin_m, sc, ex, L):
 def excitation_params(exc: Excitation) -> NDArray[np.float64]:
     """The compiled code's parameter vector of an excitation (layout in the module source)."""
     if isinstance(exc, Chirp):
-        return np.array([0.0, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
+        return np.array([KIND_CHIRP, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
     if isinstance(exc, GaussianPulse):
-        return np.array([1.0, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
+        return np.array([KIND_GMSP, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
     raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
 
 
@@ -370,7 +433,11 @@ def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArr
     sc[P_KAM] = chain.k_actuator / m
     sc[P_KEM] = chain.k_wall / m
     sc[P_DAMP] = 0.0 if model.damping_tau_s is None else 1.0 / model.damping_tau_s
-    sc[P_HERTZ] = 1.0 if model.contact == "hertz" else 0.0
+    hertz = model.contact == "hertz"
+    sc[P_HERTZ] = 1.0 if hertz else 0.0
+    sc[P_MASS] = m
+    sc[P_EA] = chain.precompression_N * chain.delta_actuator if hertz else chain.k_actuator
+    sc[P_EE] = chain.precompression_N * chain.delta_wall if hertz else chain.k_wall
     return 1.0 / chain.delta, chain.k / m, sc
 
 
