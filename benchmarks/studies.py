@@ -140,7 +140,8 @@ def _sweep_amplitude(cfg, case, tree, results, claims):
     from granular_wsl.physics.chain import build_chain
     from granular_wsl.physics.motion import Model
     from granular_wsl.physics.params import Boundary, Material
-    from granular_wsl.studies.sweeps import amplitude_point, opening_scale, wsl_reference
+    from granular_wsl.analysis.wsl_tracking import wsl_reference
+    from granular_wsl.studies.sweeps import amplitude_point, opening_scale
 
     sw = cfg["sweeps"]
     chain = build_chain(sw["chain"], cfg["chains"][sw["chain"]]["angles_deg"], Material.from_config(cfg["material"]),

@@ -7,7 +7,8 @@ from granular_wsl.physics.motion import Model
 from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.pipeline.io import write_csv
 from granular_wsl.pipeline.logs import script_logger
-from granular_wsl.studies.sweeps import amplitude_point, opening_scale, wsl_reference
+from granular_wsl.analysis.wsl_tracking import wsl_reference
+from granular_wsl.studies.sweeps import amplitude_point, opening_scale
 
 log = script_logger(snakemake)
 ph, sw, pt = snakemake.params.physics, snakemake.params.sweep, snakemake.params.point

@@ -2,10 +2,10 @@
 F0, E, nu, rho, k_a and k_e.
 
 The quantities are those the pipeline reports from the linearised chain of Eq. (5): the WSL
-frequencies and energy centres (labels WSL1, WSL2, ... as ``sweeps.wsl_reference`` /
-``wsl.pick_wsl_from_modes`` pick them), the local band edges f_a, f_b, f_c of each disjoint
-dimer cell (Eq. 6) and the BO period from the eigenmode spacing, T_B = 1/(f_hi - f_lo) of the
-dominant pair of excited modes (``bloch.bo_from_modes``).
+frequencies and energy centres (labels WSL1, WSL2, ... as ``wsl_tracking.wsl_reference`` picks
+them), the local band edges f_a, f_b, f_c of each disjoint dimer cell (Eq. 6) and the BO
+period from the eigenmode spacing, T_B = 1/(f_hi - f_lo) of the dominant pair of excited
+modes (``bloch.bo_from_modes``).
 
 Method. Every parameter p enters through the tridiagonal stiffness matrix K of Eq. (5) and the
 mass m (M = m I). With the unit eigenvectors phi_r of K, K phi_r = lambda_r phi_r:
@@ -53,13 +53,14 @@ import pandas as pd
 import scipy
 from numpy.typing import NDArray
 
-from ..physics.chain import Chain, local_band_edges
+from ..physics.chain import Chain
 from ..physics.contact import Eccentricity, check_angle, eccentricity_parameter
 from ..physics.excitation import Excitation
 from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.params import Material
 from .bloch import bo_from_modes
-from .wsl import WSLCriteria, pick_wsl_from_modes
+from .wsl import WSLCriteria
+from .wsl_tracking import WSLReference
 
 __all__ = ["PARAMETERS", "COLUMNS", "Direction", "beta_complex", "dbeta_dalpha", "directions",
            "eigen_derivatives", "band_edge_derivatives", "wsl_modes", "bo_pair", "sensitivity_table",
@@ -203,10 +204,10 @@ def band_edge_derivatives(chain: Chain, d: Direction) -> dict[str, tuple[NDArray
 
 
 def wsl_modes(chain: Chain, modes: Eigenmodes, criteria: WSLCriteria = WSLCriteria()) -> dict[str, int]:
-    """{label: mode index} of the chain's WSLs, picked and labelled as ``sweeps.wsl_reference``
-    does (``wsl.pick_wsl_from_modes``); empty when no mode meets the criteria."""
-    peaks = pick_wsl_from_modes(modes, local_band_edges(chain), criteria)
-    return {p.label: int(np.argmin(np.abs(modes.freq_hz - p.freq_hz))) for p in peaks}
+    """{label: mode index} of the chain's WSLs (``wsl_tracking.WSLReference.from_modes``);
+    empty when no mode meets the criteria."""
+    ref = WSLReference.from_modes(chain, modes, criteria)
+    return {label: int(i) for label, i in zip(ref.labels, ref.mode_index)}
 
 
 def bo_pair(chain: Chain, exc: Excitation, modes: Eigenmodes | None = None) -> tuple[int, int]:

@@ -24,7 +24,7 @@ Fit: ``scipy.optimize.least_squares`` on r_i = (f_model,i - f_measured,i) / sigm
 positive parameters fitted as log(p / p_nominal). Covariance from the Jacobian at the
 solution, C = (J^T J)^-1, inflated by the reduced chi^2 when it exceeds 1 and dof > 0
 (the residuals then say the sigmas were too small); p-value of chi^2 with dof = m - p.
-WSLs are followed by mode-shape overlap (``sweeps.track_wsl``) against the nominal chain.
+WSLs are followed by mode-shape overlap (``analysis.wsl_tracking.track_wsl``) against the nominal chain.
 """
 from __future__ import annotations
 
@@ -37,12 +37,12 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
+from ..analysis.wsl_tracking import WSLReference, track_wsl, wsl_reference
 from ..physics.chain import Chain, chain_from_table
 from ..physics.contact import Eccentricity, hertz_beta_array
 from ..physics.gravity import stiffness_equivalent_chain
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
-from .sweeps import WSLReference, track_wsl, wsl_reference
 
 PARAMETERS: tuple[str, ...] = ("youngs_modulus", "exponent", "stiffening", "k_actuator", "k_wall")
 LOG_PARAMETERS = frozenset({"youngs_modulus", "stiffening", "k_actuator", "k_wall"})

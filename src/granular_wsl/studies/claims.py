@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 
 from ..analysis.wsl import WSLCriteria
+from ..analysis.wsl_tracking import wsl_reference
 from ..physics import gravity
 from ..physics.chain import Chain
-from .sweeps import wsl_reference
 
 CLAIM_COLUMNS = ("claim", "paper_value", "recomputed_value", "verdict", "units", "notes")
 

@@ -38,6 +38,7 @@ from ..analysis.mc_stats import (
     std_ci_kurtosis,
 )
 from ..analysis.wsl import WSLCriteria
+from ..analysis.wsl_tracking import wsl_reference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate_batch
 from ..physics.chain import build_chain
@@ -46,13 +47,8 @@ from ..physics.excitation import GaussianPulse
 from ..physics.linear import eigenmodes
 from ..physics.motion import Model
 from ..physics.params import Boundary, Material
-from .sweeps import (
-    _wsl_rows,
-    fold_angle,
-    ringdown_frequency,
-    summarise_angle_tolerance,
-    wsl_reference,
-)
+from .angle_errors import fold_angle
+from .sweeps import _wsl_rows, ringdown_frequency, summarise_angle_tolerance
 
 __all__ = ["n_batches", "batch_indices", "standard_errors", "nonlinear_indices", "mc_batch",
            "summarise_monte_carlo", "CI_LEVEL"]

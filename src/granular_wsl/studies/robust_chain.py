@@ -46,8 +46,8 @@ from .design import (
     stiffness_for_band_edge,
     stiffness_of_angle,
 )
+from .angle_errors import fold_angle
 from .linear_response import ChainSetup, PulseTransform
-from .sweeps import fold_angle
 
 __all__ = ["PulseTransform", "ChainSetup", "mean_particle_energy", "bo_pair", "chain_metrics", "pair_gradients",
            "setting_variance", "uniform_errors", "monte_carlo", "StackMetrics", "chain_metrics_stack",

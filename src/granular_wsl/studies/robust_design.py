@@ -4,7 +4,7 @@ paper's claim once its angles are rounded to a resolution r and set with errors 
 Error model. A design's exact angles (``design.design_angles``) are rounded to multiples of r
 (``design.round_angles``: a deterministic error), then each contact is set with an independent
 error uniform in +-r/2 (the machinist's reading error at resolution r; variance r^2/12), folded
-into (0, 90] as in ``sweeps.fold_angle``.
+into (0, 90] as in ``angle_errors.fold_angle``.
 
 Objective. The expected squared mismatch to the claim, in the units of ``design.claim_mismatch``
 (one particle of range costs as much as ``period_weight`` = 5 % of T_B):

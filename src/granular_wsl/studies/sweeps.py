@@ -10,15 +10,8 @@ runs some realisations through the nonlinear model (Eq. 4) with a weak Gaussian-
 pulse (GMSP) at their WSL frequency, to check that the linear modes carry the answer at the
 paper's drive; ``angle_tolerance_linear`` here draws one seeded block of realisations.
 
-Angles are axes crossing angles in (0, 90] (``contact.check_angle``). An error pushing a
-90 deg contact past 90 deg gives the crossing angle 180 - alpha: two lines crossing at 91 deg
-also cross at 89 deg, so beta(90 + e) = beta(90 - e) (``fold_angle``). Errors larger than the
-smallest angle would make it cross 0 (line contact) and are refused.
-
-Tracking. A WSL of a perturbed chain is the mode whose shape best overlaps the nominal
-WSL's shape: the modal assurance criterion MAC = (phi_ref . phi)^2 (unit shapes), matched
-one-to-one by ``scipy.optimize.linear_sum_assignment``. The nominal WSLs come from
-``wsl.pick_wsl_from_modes`` (the pipeline's own criteria).
+Angles are folded into (0, 90] by ``angle_errors.fold_angle``. A WSL of a perturbed chain is
+tracked by mode shape against the nominal chain's (``analysis.wsl_tracking``).
 
 Drive amplitude. A GMSP centred on one WSL's linear frequency, of growing amplitude A. After
 the pulse has passed, the chain rings at the WSL frequency; the ring-down spectrum on the
@@ -33,7 +26,6 @@ softening, quadratic in the amplitude; ``landau_shift`` gives it for comparison.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -41,68 +33,21 @@ import pandas as pd
 import scipy
 from numpy.typing import NDArray
 
-from ..analysis.wsl import WSLCriteria, localisation, pick_wsl_from_modes
+from ..analysis.wsl import WSLCriteria, localisation
+from ..analysis.wsl_tracking import WSLReference, track_wsl, wsl_reference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate, simulate_batch
-from ..physics.chain import Chain, build_chain, local_band_edges
+from ..physics.chain import Chain, build_chain
 from ..physics.contact import Eccentricity
 from ..physics.excitation import GaussianPulse
 from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model, wall_force
 from ..physics.params import Boundary, Material
+from .angle_errors import fold_angle
 
-__all__ = ["WSLReference", "wsl_reference", "track_wsl", "fold_angle", "perturbed_angles",
+__all__ = ["perturbed_angles",
            "angle_tolerance_linear", "ringdown_frequency", "gmsp_runs",
            "amplitude_point", "opening_amplitude", "landau_shift"]
-
-
-@dataclass(frozen=True)
-class WSLReference:
-    """The nominal chain's WSL modes, the targets that perturbed chains are tracked against."""
-
-    labels: tuple[str, ...]
-    mode_index: NDArray[np.int64]  # index into eigenmodes(chain).freq_hz
-    freq_hz: NDArray[np.float64]
-    shapes: NDArray[np.float64]  # (N particles, W) unit columns
-    peak_particles: tuple[tuple[int, ...], ...]  # 1-based
-
-    def index(self, label: str) -> int:
-        if label not in self.labels:
-            raise ValueError(f"unknown WSL label {label!r}; this chain has {list(self.labels)}")
-        return self.labels.index(label)
-
-
-def wsl_reference(chain: Chain, criteria: WSLCriteria = WSLCriteria()) -> WSLReference:
-    """WSLs of the nominal chain from ``wsl.pick_wsl_from_modes`` with their mode shapes."""
-    modes = eigenmodes(chain)
-    peaks = pick_wsl_from_modes(modes, local_band_edges(chain), criteria)
-    if not peaks:
-        raise ValueError(f"chain {chain.name!r} has no WSL mode under the wsl criteria {criteria}")
-    idx = np.array([int(np.argmin(np.abs(modes.freq_hz - p.freq_hz))) for p in peaks], dtype=np.int64)
-    return WSLReference(labels=tuple(p.label for p in peaks), mode_index=idx, freq_hz=modes.freq_hz[idx],
-                        shapes=modes.shapes[:, idx], peak_particles=tuple(p.peak_particles for p in peaks))
-
-
-def track_wsl(modes: Eigenmodes, ref: WSLReference) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """(mode index, MAC) of each reference WSL among ``modes``, one-to-one (Hungarian matching)."""
-    if modes.shapes.shape[0] != ref.shapes.shape[0]:
-        raise ValueError(f"track_wsl: modes of {modes.shapes.shape[0]} particles, reference of "
-                         f"{ref.shapes.shape[0]}; compare chains of equal length")
-    mac = (ref.shapes.T @ modes.shapes) ** 2  # (W, N)
-    rows, cols = scipy.optimize.linear_sum_assignment(-mac)
-    order = np.argsort(rows)
-    cols = cols[order]
-    return cols.astype(np.int64), mac[np.arange(len(cols)), cols]
-
-
-def fold_angle(alpha_deg: NDArray[np.float64] | float) -> NDArray[np.float64]:
-    """Crossing angle in (0, 90]: alpha > 90 maps to 180 - alpha (axes are lines, not vectors)."""
-    a = np.asarray(alpha_deg, dtype=float)
-    a = np.where(a > 90.0, 180.0 - a, a)
-    if np.any(~np.isfinite(a)) or np.any(a <= 0.0):
-        raise ValueError(f"perturbed contact angle {a.min()!r} deg is not in (0, 90]: the angle error "
-                         "exceeds the smallest contact angle; lower sweeps.angle_tolerance.half_widths_deg")
-    return a
 
 
 def perturbed_angles(angles_deg: Sequence[float], half_width_deg: float, n_samples: int,

@@ -55,12 +55,13 @@ from numpy.typing import NDArray
 from ..analysis.bloch import bo_from_modes, bo_pairs, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
 from ..analysis.wsl import WSLCriteria
+from ..analysis.wsl_tracking import track_wsl, wsl_reference
 from ..physics.chain import build_chain
 from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
 from ..physics.linear import ChainStack, eigenmodes, stacked_eigenmodes
 from ..physics.params import Boundary, Material
-from .sweeps import fold_angle, track_wsl, wsl_reference
+from .angle_errors import fold_angle
 
 __all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities",
            "first_order_vs_mc", "linear_range_deg", "allocate", "tolerance_budget", "budget_check",
@@ -145,7 +146,7 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
                       model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
                       bo_excitation: Excitation | None = None) -> pd.DataFrame:
     """Quantities of the mis-set chains (one row per sample): each chain rebuilt through
-    Eq. (2) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``sweeps.track_wsl``), the BO
+    Eq. (2) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``analysis.wsl_tracking.track_wsl``), the BO
     period re-picked by ``bloch.bo_from_modes`` as the pipeline would.
 
     All chains at once: Eq. (2) over the array of angles (``contact.hertz_beta_array``) and the

@@ -6,11 +6,11 @@ import pandas as pd
 import pytest
 
 from granular_wsl.analysis import mc_stats
+from granular_wsl.analysis.wsl_tracking import wsl_reference
 from granular_wsl.integrate import Solver
 from granular_wsl.physics.motion import Model
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import monte_carlo as mc
-from granular_wsl.studies import sweeps
 
 SORT = ["half_width_deg", "seed", "method", "sample", "wsl"]
 
@@ -71,7 +71,7 @@ def test_half_widths_share_the_standard_errors(kw):
 
 def test_zero_half_width_gives_the_nominal_modes(kw, paper_chain):
     t = _study(kw, 2, 1, 0, 0.0)
-    ref = sweeps.wsl_reference(paper_chain)
+    ref = wsl_reference(paper_chain)
     for label, f in zip(t.wsl, t.freq_hz):
         assert f == pytest.approx(ref.freq_hz[ref.index(label)], rel=1e-13)
     assert np.allclose(t.mac, 1.0, atol=1e-12)

@@ -43,7 +43,7 @@ from granular_wsl.studies.robust_design import (
     setting_variance,
     uniform_errors,
 )
-from granular_wsl.studies.sweeps import fold_angle
+from granular_wsl.studies.angle_errors import fold_angle
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,9 @@ import pytest
 from granular_wsl.integrate import Solver
 from granular_wsl.physics.motion import Model
 from granular_wsl.physics.params import Boundary
+from granular_wsl.analysis.wsl_tracking import wsl_reference
 from granular_wsl.studies import sweeps
+from granular_wsl.studies.angle_errors import fold_angle
 
 
 @pytest.fixture(scope="module")
@@ -17,9 +19,9 @@ def setup(config, material):
 
 
 def test_fold_angle_maps_past_ninety_back():
-    np.testing.assert_allclose(sweeps.fold_angle([91.0, 90.0, 5.0, 135.0]), [89.0, 90.0, 5.0, 45.0])
+    np.testing.assert_allclose(fold_angle([91.0, 90.0, 5.0, 135.0]), [89.0, 90.0, 5.0, 45.0])
     with pytest.raises(ValueError, match="half_widths_deg"):
-        sweeps.fold_angle([-0.5])
+        fold_angle([-0.5])
 
 
 def test_perturbed_angles_are_seeded_and_bounded(setup):
@@ -34,7 +36,7 @@ def test_perturbed_angles_are_seeded_and_bounded(setup):
 
 
 def test_wsl_reference_matches_paper_particles(paper_chain, paper_wsl):
-    ref = sweeps.wsl_reference(paper_chain)
+    ref = wsl_reference(paper_chain)
     num = paper_wsl[paper_wsl["source"] == "numerical"].set_index("label")
     for label in ("WSL1", "WSL2"):
         expected = tuple(int(p) for p in str(num.loc[label, "peak_particles"]).split(";"))
@@ -45,7 +47,7 @@ def test_wsl_reference_matches_paper_particles(paper_chain, paper_wsl):
 
 def test_zero_tolerance_reproduces_the_nominal_modes(setup, paper_chain):
     df = sweeps.angle_tolerance_linear(*setup, half_width_deg=0.0, n_samples=2, seed=0)
-    ref = sweeps.wsl_reference(paper_chain)
+    ref = wsl_reference(paper_chain)
     assert np.allclose(df["mac"], 1.0, atol=1e-12)
     np.testing.assert_allclose(df["freq_hz"].to_numpy()[:3], ref.freq_hz, rtol=1e-13)
 
@@ -73,7 +75,7 @@ def test_ringdown_frequency_recovers_a_damped_sine():
 
 @pytest.fixture(scope="module")
 def weak_and_strong(paper_chain):
-    ref = sweeps.wsl_reference(paper_chain)
+    ref = wsl_reference(paper_chain)
     model = Model("hertz", 12.5e-3)
     solver = Solver("DOP853", 1e-8, 1e-8, 1e-6)
     return [sweeps.amplitude_point(paper_chain, ref, "WSL1", a, model, solver, 0.82e-3, 4e-3)
@@ -102,7 +104,7 @@ def test_the_compiled_integrator_gives_the_sweeps_rows_within_solver_error(paper
     # the right-hand side of Eq. 4 is not smooth there) its row equals SciPy DOP853's to well
     # inside either's own error at rtol 1e-8, which against rtol 1e-12 is below 1e-6 for these
     # columns (measured 1.5e-7 to 7.8e-7; the two agree to 7.6e-8), and to rounding (1e-12) where contacts stay closed
-    ref = sweeps.wsl_reference(paper_chain)
+    ref = wsl_reference(paper_chain)
     model, compiled = Model("hertz", 12.5e-3), Solver("dop853-numba", 1e-8, 1e-8, 1e-6)
     weak = sweeps.amplitude_point(paper_chain, ref, "WSL1", 4e-9, model, compiled, 0.82e-3, 4e-3)
     for k in ("freq_hz", "pair_energy_fraction", "max_tensile_strain"):

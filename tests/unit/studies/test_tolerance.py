@@ -15,7 +15,8 @@ from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
-from granular_wsl.studies.sweeps import fold_angle, track_wsl, wsl_reference
+from granular_wsl.analysis.wsl_tracking import track_wsl, wsl_reference
+from granular_wsl.studies.angle_errors import fold_angle
 from granular_wsl.studies.tolerance import (
     Target,
     _DriveSpectrum,
