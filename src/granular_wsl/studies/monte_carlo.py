@@ -1,12 +1,12 @@
 """The angle-tolerance Monte Carlo in batches: one batch of chains per job, any batch size.
 
-Error model as in ``sweeps`` (errors uniform in +-half_width, independent per contact, folded
-into (0, 90]). A study is (seed, half-width, n_samples); its chains are numbered 0 .. n_samples-1
+Error model of ``angle_errors`` (errors uniform in +-half_width, independent per contact,
+folded into (0, 90]). A study is (seed, half-width, n_samples); its chains are numbered 0 .. n_samples-1
 and cut into ``n_batches(n_samples, batch_size)`` batches of consecutive indices.
 
 Seeding. Chain i draws its standard errors u_i (uniform in [-1, 1), one per contact) from its
-own generator, ``numpy.random.default_rng(SeedSequence([seed, i]))``, and its angle errors are
-half_width * u_i. So a chain's errors depend on (seed, half-width, i) only, never on the batch
+own generator, ``numpy.random.default_rng(SeedSequence([seed, i]))`` (``angle_errors.chain_seeds``),
+and its angle errors are half_width * u_i. So a chain's errors depend on (seed, half-width, i) only, never on the batch
 size or on which job draws it, and a merged table does not depend on how the study was cut.
 The same u_i serve every half-width (common random numbers): the half-widths are compared on
 the same realisations, which removes the sampling noise from their differences.
@@ -28,7 +28,6 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 
 from ..analysis.mc_stats import (
     excess_kurtosis,
@@ -37,20 +36,20 @@ from ..analysis.mc_stats import (
     std_ci_chi2,
     std_ci_kurtosis,
 )
-from ..analysis.wsl import WSLCriteria
-from ..analysis.wsl_tracking import wsl_reference
+from ..analysis.wsl import WSLCriteria, localisation
+from ..analysis.wsl_tracking import WSLReference, track_wsl, wsl_reference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate_batch
-from ..physics.chain import build_chain
+from ..physics.chain import Chain, build_chain
 from ..physics.contact import Eccentricity
 from ..physics.excitation import GaussianPulse
-from ..physics.linear import eigenmodes
+from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model
 from ..physics.params import Boundary, Material
-from .angle_errors import fold_angle
-from .sweeps import _wsl_rows, ringdown_frequency, summarise_angle_tolerance
+from .angle_errors import chain_seeds, misset_angles, uniform_errors
+from .sweeps import ringdown_frequency, summarise_angle_tolerance
 
-__all__ = ["n_batches", "batch_indices", "standard_errors", "nonlinear_indices", "mc_batch",
+__all__ = ["n_batches", "batch_indices", "nonlinear_indices", "angle_tolerance_linear", "mc_batch",
            "summarise_monte_carlo", "CI_LEVEL"]
 
 #: confidence level of every interval in the summary table
@@ -73,20 +72,56 @@ def batch_indices(n_samples: int, batch_size: int, batch: int) -> range:
     return range(batch * batch_size, min((batch + 1) * batch_size, n_samples))
 
 
-def standard_errors(seed: int, indices: Sequence[int], n_contacts: int) -> NDArray[np.float64]:
-    """(len(indices), n_contacts) standard errors, uniform in [-1, 1): row k from
-    default_rng(SeedSequence([seed, indices[k]])) alone (module docstring)."""
-    out = np.empty((len(indices), n_contacts))
-    for k, i in enumerate(indices):
-        out[k] = np.random.default_rng(np.random.SeedSequence([int(seed), int(i)])).uniform(-1.0, 1.0, n_contacts)
-    return out
-
-
 def nonlinear_indices(indices: Sequence[int], nonlinear_every: int) -> list[int]:
     """The indices (of ``indices``) with i % nonlinear_every == 0; none for nonlinear_every = 0."""
     if nonlinear_every < 0:
         raise ValueError(f"nonlinear_every must be >= 0, got {nonlinear_every!r}")
     return [] if nonlinear_every == 0 else [i for i in indices if i % nonlinear_every == 0]
+
+
+def _wsl_rows(modes: Eigenmodes, ref: WSLReference) -> list[dict[str, float]]:
+    idx, mac = track_wsl(modes, ref)
+    rows = []
+    for w, (i, q) in enumerate(zip(idx, mac)):
+        p = modes.shapes[:, i] ** 2
+        _, pn, centre = localisation(p, 0.5)
+        on = [j - 1 for j in ref.peak_particles[w]]
+        rows.append({"wsl": ref.labels[w], "freq_hz": float(modes.freq_hz[i]), "mode_index": int(i),
+                     "mac": float(q), "pair_energy_fraction": float(p[on].sum() / p.sum()),
+                     "participation": pn, "centre_particle": centre})
+    return rows
+
+
+def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, precompression_N: float,
+                           boundary: Boundary, half_width_deg: float, seed: int, indices: Sequence[int],
+                           eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria()
+                           ) -> tuple[pd.DataFrame, dict[int, Chain], WSLReference]:
+    """(table, {i: chain}, nominal WSLs) of the linear WSLs of mis-set chains ``indices``.
+
+    Table: one row per (chain, WSL), columns half_width_deg, seed, sample (the global index i),
+    wsl, method ('linear'), freq_hz, freq_nominal_hz, rel_shift (f/f_nominal - 1), mode_index,
+    mac, pair_energy_fraction (energy on the nominal peak particles), participation,
+    centre_particle, key_contact (the contact between the first two peak particles: 2 for
+    WSL1 = {2, 3}) and key_angle_error_deg (its error).
+    """
+    if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
+        raise ValueError(f"sweeps.angle_tolerance.*.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
+    base = np.asarray(angles_deg, dtype=float)
+    nominal = build_chain("nominal", base, material, precompression_N, boundary, eccentricity)
+    ref = wsl_reference(nominal, criteria)
+    err = uniform_errors(half_width_deg, base.size, chain_seeds(seed, indices))
+    angles = misset_angles(base, err)
+    rows, chains = [], {}
+    for k, i in enumerate(indices):
+        chain = build_chain(f"sample{i}", angles[k], material, precompression_N, boundary, eccentricity)
+        chains[int(i)] = chain
+        for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
+            key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
+            rows.append({"half_width_deg": float(half_width_deg), "seed": int(seed), "sample": int(i),
+                         "method": "linear", **r, "freq_nominal_hz": float(ref.freq_hz[w]),
+                         "rel_shift": r["freq_hz"] / float(ref.freq_hz[w]) - 1.0,
+                         "key_contact": key, "key_angle_error_deg": float(err[k, key - 1])})
+    return pd.DataFrame(rows), chains, ref
 
 
 def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: float, boundary: Boundary,
@@ -96,30 +131,12 @@ def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: 
              lanes: int = 1) -> pd.DataFrame:
     """Tidy table of one batch, one row per (chain, WSL, method).
 
-    Linear rows have the columns of ``sweeps.angle_tolerance_linear`` (``sample`` = the global
-    index i). Nonlinear rows add freq_linear_hz (the chain's linear WSL frequency),
+    Linear rows are those of ``angle_tolerance_linear``. Nonlinear rows add freq_linear_hz (the chain's linear WSL frequency),
     nl_minus_linear_hz, amplitude_m, integrator and resolution_hz (1 / ringdown_s).
     """
-    if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
-        raise ValueError(f"sweeps.angle_tolerance.*.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
-    base = np.asarray(angles_deg, dtype=float)
-    nominal = build_chain("nominal", base, material, precompression_N, boundary, eccentricity)
-    ref = wsl_reference(nominal, criteria)
-    err = half_width_deg * standard_errors(seed, indices, base.size)
-    angles = fold_angle(base[None, :] + err)
-    rows, chains = [], {}
+    lin, chains, ref = angle_tolerance_linear(angles_deg, material, precompression_N, boundary, half_width_deg,
+                                              seed, indices, eccentricity, criteria)
     nl = set(nonlinear_indices(indices, nonlinear_every))
-    for k, i in enumerate(indices):
-        chain = build_chain(f"sample{i}", angles[k], material, precompression_N, boundary, eccentricity)
-        if i in nl:
-            chains[i] = chain
-        for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
-            key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
-            rows.append({"half_width_deg": float(half_width_deg), "seed": int(seed), "sample": int(i),
-                         "method": "linear", **r, "freq_nominal_hz": float(ref.freq_hz[w]),
-                         "rel_shift": r["freq_hz"] / float(ref.freq_hz[w]) - 1.0,
-                         "key_contact": key, "key_angle_error_deg": float(err[k, key - 1])})
-    lin = pd.DataFrame(rows)
     runs = lin[lin["sample"].isin(sorted(nl))]
     if runs.empty:
         return lin

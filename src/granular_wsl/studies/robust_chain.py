@@ -46,11 +46,11 @@ from .design import (
     stiffness_for_band_edge,
     stiffness_of_angle,
 )
-from .angle_errors import fold_angle
+from .angle_errors import misset_angles
 from .linear_response import ChainSetup, PulseTransform
 
 __all__ = ["PulseTransform", "ChainSetup", "mean_particle_energy", "bo_pair", "chain_metrics", "pair_gradients",
-           "setting_variance", "uniform_errors", "monte_carlo", "StackMetrics", "chain_metrics_stack",
+           "setting_variance", "monte_carlo", "StackMetrics", "chain_metrics_stack",
            "pair_gradients_stack", "rounded_design_angles"]
 
 
@@ -270,19 +270,11 @@ def setting_variance(chain: Chain, setup: ChainSetup, resolution_deg: float, met
             "var_bo_high_centre": float(var[2])}
 
 
-def uniform_errors(n_contacts: int, resolution_deg: float, n_samples: int, seed: int) -> NDArray[np.float64]:
-    """(n_samples, n_contacts) setting errors uniform in +-r/2 from default_rng(seed): the same
-    unit draws for every design and resolution (common random numbers)."""
-    u = np.random.default_rng(int(seed)).uniform(-1.0, 1.0, size=(int(n_samples), int(n_contacts)))
-    return u * (0.5 * float(resolution_deg))
-
-
 def monte_carlo(angles_deg: NDArray[np.float64], errors_deg: NDArray[np.float64], setup: ChainSetup) -> pd.DataFrame:
     """``chain_metrics`` of every mis-set chain (angles + errors, folded into (0, 90]), with
     ``bo_pair_changed`` = 1 where the dominant pair is not the unperturbed chain's modes."""
     base = np.asarray(angles_deg, float)
-    err = np.atleast_2d(errors_deg)
-    got = chain_metrics_stack(np.vstack([base[None, :], fold_angle(base[None, :] + err)]), setup)
+    got = chain_metrics_stack(np.vstack([base[None, :], misset_angles(base, errors_deg)]), setup)
     m = got.table()
     pair0 = (m.at[0, "mode_low"], m.at[0, "mode_high"])
     m = m.iloc[1:].reset_index(drop=True)

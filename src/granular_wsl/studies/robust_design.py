@@ -4,7 +4,8 @@ paper's claim once its angles are rounded to a resolution r and set with errors 
 Error model. A design's exact angles (``design.design_angles``) are rounded to multiples of r
 (``design.round_angles``: a deterministic error), then each contact is set with an independent
 error uniform in +-r/2 (the machinist's reading error at resolution r; variance r^2/12), folded
-into (0, 90] as in ``angle_errors.fold_angle``.
+into (0, 90] (``angle_errors``; one block of draws from ``SeedSequence(seed)``, the same unit
+draws for every design and resolution: common random numbers).
 
 Objective. The expected squared mismatch to the claim, in the units of ``design.claim_mismatch``
 (one particle of range costs as much as ``period_weight`` = 5 % of T_B):
@@ -63,16 +64,15 @@ from .robust_chain import (
     pair_gradients_stack,
     rounded_design_angles,
     setting_variance,
-    uniform_errors,
 )
+from .angle_errors import uniform_errors
 
 __all__ = ["Claim", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_objective", "meets_claim", "sample_mismatch",
            "objective_table", "refine_rows", "fit_row", "summarise", "paired_gain", "select_robust",
            "robust_design_study",
            # re-exported from studies.robust_chain
            "ChainSetup", "PulseTransform", "StackMetrics", "bo_pair", "chain_metrics", "chain_metrics_stack",
-           "mean_particle_energy", "monte_carlo", "pair_gradients", "pair_gradients_stack", "setting_variance",
-           "uniform_errors"]
+           "mean_particle_energy", "monte_carlo", "pair_gradients", "pair_gradients_stack", "setting_variance"]
 
 DESIGN_KEYS = ("graded_contacts", "soft_angle_deg", "f_b_start_hz", "f_b_mid_hz", "f_b_end_hz")
 
@@ -307,7 +307,8 @@ def select_robust(obj: pd.DataFrame, search: pd.DataFrame, base: DesignSpec, set
             picked.append((r, ang))
         if len(picked) >= int(top_k):
             break
-    err = uniform_errors(base.n_contacts, resolution_deg, screen_samples, screen_seed)
+    err = uniform_errors(0.5 * float(resolution_deg), base.n_contacts, np.random.SeedSequence(int(screen_seed)),
+                         screen_samples)
     rows = []
     for r, ang in picked:
         j = sample_mismatch(monte_carlo(ang, err, setup), claim)
@@ -350,7 +351,7 @@ def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, set
         best, screen = select_robust(obj, search, base, setup, claim, float(res), top_k, screen_samples, screen_seed)
         screens.append(screen)
         fit_o = obj[(obj["resolution_deg"] == float(res)) & (obj["search_row"] == int(fit.name))].iloc[0]
-        err = uniform_errors(base.n_contacts, float(res), n_samples, seed)
+        err = uniform_errors(0.5 * float(res), base.n_contacts, np.random.SeedSequence(int(seed)), n_samples)
         mc: dict[str, pd.DataFrame] = {}
         for role, row_idx, rounded in (("fit_exact", int(fit.name), False), ("fit_rounded", int(fit.name), True),
                                        ("robust", int(best["search_row"]), True)):

@@ -2,16 +2,9 @@
 
 Angle tolerance. The experiment sets contact angles "with a resolution as small as 2.5 deg"
 (paper Sec. II). We read that as each angle being off by an error uniform in +-1.25 deg
-(half the resolution), independent from contact to contact and seeded. For every random
-realisation the chain is rebuilt through Eq. (2) (``chain.build_chain``) and its linear
-eigenmodes (Eq. 5) give the WSL frequencies and localisation. The pipeline's study is the
-batched Monte Carlo of ``studies.monte_carlo`` (per-chain seeds, any batch size), which also
-runs some realisations through the nonlinear model (Eq. 4) with a weak Gaussian-modulated sine
-pulse (GMSP) at their WSL frequency, to check that the linear modes carry the answer at the
-paper's drive; ``angle_tolerance_linear`` here draws one seeded block of realisations.
-
-Angles are folded into (0, 90] by ``angle_errors.fold_angle``. A WSL of a perturbed chain is
-tracked by mode shape against the nominal chain's (``analysis.wsl_tracking``).
+(half the resolution), independent from contact to contact and seeded (``angle_errors``). The
+Monte Carlo itself is ``studies.monte_carlo``; here are its summaries (``summarise_angle_tolerance``,
+``wsl_covariance``).
 
 Drive amplitude. A GMSP centred on one WSL's linear frequency, of growing amplitude A. After
 the pulse has passed, the chain rings at the WSL frequency; the ring-down spectrum on the
@@ -33,77 +26,16 @@ import pandas as pd
 import scipy
 from numpy.typing import NDArray
 
-from ..analysis.wsl import WSLCriteria, localisation
-from ..analysis.wsl_tracking import WSLReference, track_wsl, wsl_reference
+from ..analysis.wsl import localisation
+from ..analysis.wsl_tracking import WSLReference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate, simulate_batch
-from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity
+from ..physics.chain import Chain
 from ..physics.excitation import GaussianPulse
-from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model, wall_force
-from ..physics.params import Boundary, Material
-from .angle_errors import fold_angle
 
-__all__ = ["perturbed_angles",
-           "angle_tolerance_linear", "ringdown_frequency", "gmsp_runs",
+__all__ = ["ringdown_frequency", "gmsp_runs",
            "amplitude_point", "opening_amplitude", "landau_shift"]
-
-
-def perturbed_angles(angles_deg: Sequence[float], half_width_deg: float, n_samples: int,
-                     seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(angles, errors), each (n_samples, n_contacts): errors uniform in [-hw, hw], folded angles.
-
-    ``numpy.random.default_rng(seed)`` draws the whole (n_samples, n_contacts) block at once, so
-    a given (seed, n_samples) always gives the same realisations, row by row.
-    """
-    if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
-        raise ValueError(f"sweeps.angle_tolerance.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
-    if n_samples < 1:
-        raise ValueError(f"perturbed_angles: n_samples must be >= 1, got {n_samples!r}")
-    base = np.asarray(angles_deg, dtype=float)
-    rng = np.random.default_rng(int(seed))
-    err = rng.uniform(-half_width_deg, half_width_deg, size=(int(n_samples), base.size))
-    return fold_angle(base[None, :] + err), err
-
-
-def _wsl_rows(modes: Eigenmodes, ref: WSLReference) -> list[dict[str, float]]:
-    idx, mac = track_wsl(modes, ref)
-    rows = []
-    for w, (i, q) in enumerate(zip(idx, mac)):
-        p = modes.shapes[:, i] ** 2
-        _, pn, centre = localisation(p, 0.5)
-        on = [j - 1 for j in ref.peak_particles[w]]
-        rows.append({"wsl": ref.labels[w], "freq_hz": float(modes.freq_hz[i]), "mode_index": int(i),
-                     "mac": float(q), "pair_energy_fraction": float(p[on].sum() / p.sum()),
-                     "participation": pn, "centre_particle": centre})
-    return rows
-
-
-def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, precompression_N: float,
-                           boundary: Boundary, half_width_deg: float, n_samples: int, seed: int,
-                           eccentricity: Eccentricity = "approx",
-                           criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
-    """Tidy table, one row per (sample, WSL), of the linear WSLs of randomly mis-set chains.
-
-    Columns: half_width_deg, seed, sample, wsl, method ('linear'), freq_hz, freq_nominal_hz,
-    rel_shift (f/f_nominal - 1), mode_index, mac, pair_energy_fraction (energy on the nominal
-    peak particles), participation, centre_particle, key_contact (the contact between the
-    first two peak particles: 2 for WSL1 = {2, 3}) and key_angle_error_deg (its error).
-    """
-    nominal = build_chain("nominal", angles_deg, material, precompression_N, boundary, eccentricity)
-    ref = wsl_reference(nominal, criteria)
-    angles, err = perturbed_angles(angles_deg, half_width_deg, n_samples, seed)
-    rows = []
-    for s in range(angles.shape[0]):
-        chain = build_chain(f"sample{s}", angles[s], material, precompression_N, boundary, eccentricity)
-        for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
-            key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
-            rows.append({"half_width_deg": float(half_width_deg), "seed": int(seed), "sample": s,
-                         "method": "linear", **r, "freq_nominal_hz": float(ref.freq_hz[w]),
-                         "rel_shift": r["freq_hz"] / float(ref.freq_hz[w]) - 1.0,
-                         "key_contact": key, "key_angle_error_deg": float(err[s, key - 1])})
-    return pd.DataFrame(rows)
 
 
 def ringdown_frequency(t: NDArray[np.float64], v: NDArray[np.float64], t_start_s: float,

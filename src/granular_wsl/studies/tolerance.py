@@ -1,10 +1,10 @@
 """Angle tolerances from the analytic sensitivities: first-order uncertainty against a Monte
 Carlo, and a per-contact tolerance budget for target accuracies of the WSLs and the BO period.
 
-Error model. As in the angle-tolerance sweep (``sweeps.perturbed_angles``), each contact angle
-is off by an independent error uniform in +-t_j (t_j the contact's *tolerance*, the half-width
-of the error; the experiment's 2.5 deg resolution is t = 1.25 deg), folded into (0, 90]. Its
-standard deviation is sigma_j = t_j / sqrt(3).
+Error model. That of ``angle_errors``: each contact angle is off by an independent error uniform
+in +-t_j (t_j the contact's *tolerance*, the half-width of the error; the experiment's 2.5 deg
+resolution is t = 1.25 deg), folded into (0, 90]. Its standard deviation is sigma_j = t_j / sqrt(3).
+Each Monte Carlo draws one block of unit errors from ``SeedSequence(seed)``.
 
 First order. For a quantity Q with angle gradient g_j = dQ/d alpha_j (``analysis.sensitivity``),
 sigma_Q = sqrt(sum_j g_j^2 sigma_j^2). This is the linear (delta-method) propagation; it holds
@@ -61,7 +61,7 @@ from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
 from ..physics.linear import ChainStack, eigenmodes, stacked_eigenmodes
 from ..physics.params import Boundary, Material
-from .angle_errors import fold_angle
+from .angle_errors import misset_angles, uniform_errors
 
 __all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities",
            "first_order_vs_mc", "linear_range_deg", "allocate", "tolerance_budget", "budget_check",
@@ -106,14 +106,6 @@ def first_order_sigma(gradient: NDArray[np.float64], sigma_deg: float | NDArray[
     g = np.atleast_2d(np.asarray(gradient, float))
     s = np.broadcast_to(np.asarray(sigma_deg, float), g.shape[1:])
     return np.sqrt((g**2 * s**2).sum(axis=1))
-
-
-def _uniform_errors(half_width_deg: NDArray[np.float64], n_samples: int, seed: int) -> NDArray[np.float64]:
-    """(n_samples, N-1) errors uniform in +-half_width_j: u in [-1, 1) from default_rng(seed),
-    scaled per contact, so every sigma of a study reuses the same draws (common random numbers)."""
-    rng = np.random.default_rng(int(seed))
-    u = rng.uniform(-1.0, 1.0, size=(int(n_samples), half_width_deg.size))
-    return u * half_width_deg[None, :]
 
 
 class _DriveSpectrum:
@@ -166,8 +158,7 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
     want_bo = any(q.startswith("bo_") for q in quantities)
     if want_bo and bo_excitation is None:
         raise ValueError("BO quantities need the excitation that defines the dominant pair (bo_excitation)")
-    err = np.atleast_2d(errors_deg)
-    angles = fold_angle(base[None, :] + err)
+    angles = misset_angles(base, errors_deg)
     beta = hertz_beta_array(angles, material, model)
     stack = ChainStack(linear_stiffness(beta, precompression_N), material.mass, boundary.k_actuator, boundary.k_wall)
     modes = stacked_eigenmodes(stack)
@@ -250,11 +241,12 @@ def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material
             raise ValueError(f"sensitivity.monte_carlo.sigmas_deg: sigma {sigma!r} deg gives errors up to "
                              f"{hw:.4g} deg, beyond the smallest angle {base.min():g} deg (a line contact). "
                              "Fix: lower it.")
-        err = _uniform_errors(np.full(base.size, hw), n_samples, seed)
+        # one block of draws from SeedSequence(seed): every sigma reuses them (common random numbers)
+        err = uniform_errors(hw, base.size, np.random.SeedSequence(int(seed)), n_samples)
         smp = sample_quantities(base, material, precompression_N, boundary, err, qs, model, criteria,
                                 bo_excitation)
         fo = first_order_sigma(grad, float(sigma))
-        eff = fold_angle(base[None, :] + err) - base[None, :]  # the errors the chains carry
+        eff = misset_angles(base, err) - base[None, :]  # the errors the chains carry
         for q, q0, s1, g in zip(qs, nominal, fo, grad):
             x = smp[q].to_numpy(float)
             lin = q0 + eff @ g  # the first-order prediction of each sampled chain
@@ -381,8 +373,8 @@ def budget_check(budget: pd.DataFrame, targets: Sequence[Target], angles_deg: Se
     rows = []
     for name, col in (("allocated", "tolerance_deg"), ("equal", "tolerance_equal_deg")):
         tol = comb[col].to_numpy(float)
-        smp = sample_quantities(angles, material, precompression_N, boundary,
-                                _uniform_errors(tol, n_samples, seed), qs, model, criteria, bo_excitation)
+        err = uniform_errors(tol, tol.size, np.random.SeedSequence(int(seed)), n_samples)  # one block, both allocations
+        smp = sample_quantities(angles, material, precompression_N, boundary, err, qs, model, criteria, bo_excitation)
         for t in targets:
             q0 = float(budget.loc[budget["quantity"] == t.quantity, "nominal"].iloc[0])
             g = budget.loc[budget["quantity"] == t.quantity].sort_values("contact")["derivative"].to_numpy(float)

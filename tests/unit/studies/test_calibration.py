@@ -7,6 +7,7 @@ import pytest
 from granular_wsl.physics.contact import hertz_beta
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
+from granular_wsl.studies import monte_carlo as mc
 from granular_wsl.studies import sweeps
 
 
@@ -107,9 +108,9 @@ def test_noisy_synthetic_recovery_within_uncertainty(model, ref):
 
 def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref, paper_wsl, config, material):
     exp = paper_wsl[paper_wsl["source"] == "experimental"].set_index("label").loc[list(ref.labels), "freq_hz"]
-    df = sweeps.angle_tolerance_linear(config["chains"]["paper"]["angles_deg"], material,
-                                       config["precompression_N"], Boundary.from_config(config["boundary"]),
-                                       1.25, 200, seed=0)
+    df, _, _ = mc.angle_tolerance_linear(config["chains"]["paper"]["angles_deg"], material,
+                                         config["precompression_N"], Boundary.from_config(config["boundary"]),
+                                         1.25, 0, range(200))
     sig_angle = df.groupby("wsl")["freq_hz"].std().loc[list(ref.labels)].to_numpy()
     cov = sweeps.wsl_covariance(df, 1.25, ref.labels)
     np.testing.assert_allclose(np.sqrt(np.diag(cov)), sig_angle, rtol=1e-12)
@@ -120,10 +121,11 @@ def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref,
     assert loose.p_value > 0.05  # but they are within the +-1.25 deg angle spread
     assert corr.p_value > 0.05  # also with the WSL1-WSL2 correlation of shared contacts
     assert 1.1 < loose.values[0] < 1.3
-    # regression pins of our own output (200 angle draws, seed 0; the pipeline's table uses
-    # 2 x 250 draws and quotes s = 1.190 +- 0.017): a change here is a change of the result
-    assert loose.values[0] == pytest.approx(1.18797, abs=5e-5) and loose.std[0] == pytest.approx(0.01545, abs=5e-5)
-    assert corr.values[0] == pytest.approx(1.18520, abs=5e-5) and corr.std[0] == pytest.approx(0.01666, abs=5e-5)
+    # regression pins of our own output (chains 0-199 of seed 0, one SeedSequence([0, i]) per
+    # chain as the pipeline's Monte Carlo draws them; its table uses 2 x 250 chains and quotes
+    # s = 1.190 +- 0.017): a change here is a change of the result
+    assert loose.values[0] == pytest.approx(1.18715, abs=5e-5) and loose.std[0] == pytest.approx(0.01621, abs=5e-5)
+    assert corr.values[0] == pytest.approx(1.19207, abs=5e-5) and corr.std[0] == pytest.approx(0.01791, abs=5e-5)
 
 
 def test_covariance_fit_equals_weighted_fit_when_diagonal(model, ref):

@@ -40,11 +40,32 @@ def test_batches_cover_the_samples_once():
         mc.n_batches(10, 0)
 
 
-def test_a_chains_errors_depend_on_seed_and_index_only():
-    a = mc.standard_errors(3, range(0, 6), 20)
-    np.testing.assert_array_equal(mc.standard_errors(3, [4, 5], 20), a[4:6])
-    assert not np.array_equal(mc.standard_errors(4, [4], 20)[0], a[4])
-    assert np.all((a >= -1) & (a < 1)) and np.abs(a).max() > 0.9
+def _linear(kw, half_width_deg, n, seed):
+    return mc.angle_tolerance_linear(kw["angles_deg"], kw["material"], kw["precompression_N"], kw["boundary"],
+                                     half_width_deg, seed, range(n))[0]
+
+
+def test_zero_tolerance_reproduces_the_nominal_modes(kw, paper_chain):
+    df = _linear(kw, 0.0, 2, 0)
+    ref = wsl_reference(paper_chain)
+    assert np.allclose(df["mac"], 1.0, atol=1e-12)
+    np.testing.assert_allclose(df["freq_hz"].to_numpy()[:3], ref.freq_hz, rtol=1e-13)
+
+
+def test_angle_errors_spread_wsl1_most(kw):
+    # WSL1 sits on the 5 deg contact, where beta(alpha) is steepest: +-1.25 deg spreads it most
+    df = _linear(kw, 1.25, 150, 1)
+    std = df.groupby("wsl")["rel_shift"].std()
+    assert std["WSL1"] > std["WSL2"] > std["WSL3"] > 0.002
+    # and its shift follows the error of its key contact (contact 2): smaller angle, stiffer
+    w1 = df[df["wsl"] == "WSL1"]
+    assert np.corrcoef(w1["key_angle_error_deg"], w1["rel_shift"])[0, 1] < -0.8
+
+
+def test_the_linear_rows_of_a_batch_are_the_linear_study(kw):
+    lin = _linear(kw, 1.25, 4, kw["seed"])
+    got = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(4), nonlinear_every=0)
+    pd.testing.assert_frame_equal(got, lin, check_exact=True)
 
 
 def test_nonlinear_chains_are_picked_by_global_index():

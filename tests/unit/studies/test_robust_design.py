@@ -41,9 +41,13 @@ from granular_wsl.studies.robust_design import (
     sample_mismatch,
     select_robust,
     setting_variance,
-    uniform_errors,
 )
-from granular_wsl.studies.angle_errors import fold_angle
+from granular_wsl.studies.angle_errors import fold_angle, uniform_errors
+
+
+def _setting_errors(n_contacts, resolution_deg, n_samples, seed):
+    """The robust design's setting errors: uniform in +-r/2, one block from SeedSequence(seed)."""
+    return uniform_errors(0.5 * resolution_deg, n_contacts, np.random.SeedSequence(seed), n_samples)
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +130,7 @@ def test_first_order_variance_matches_the_monte_carlo_in_the_linear_range(quadra
     r = 0.05
     met = chain_metrics(ch, setup)
     var = setting_variance(ch, setup, r, met)
-    mc = monte_carlo(ch.angles_deg, uniform_errors(ch.angles_deg.size, r, 400, 3), setup)
+    mc = monte_carlo(ch.angles_deg, _setting_errors(ch.angles_deg.size, r, 400, 3), setup)
     assert mc["bo_pair_changed"].sum() == 0
     for q, v in (("bo_period_s", "var_bo_period_s2"), ("bo_high_centre_particle", "var_bo_high_centre")):
         x = mc[q].to_numpy()
@@ -141,7 +145,7 @@ def test_stacked_metrics_gradients_and_monte_carlo_have_the_bits_of_one_chain_at
     # pair_gradients and the per-chain loop the study ran before: identical bits, on mis-set
     # chains of both resolutions whose pair sometimes changes
     _, setup, ch = quadratic
-    err = uniform_errors(ch.angles_deg.size, 2.5, 40, 21)
+    err = _setting_errors(ch.angles_deg.size, 2.5, 40, 21)
     ang = np.vstack([ch.angles_deg[None, :], fold_angle(ch.angles_deg[None, :] + err),
                      round_angles(ch.angles_deg, 0.3)[None, :]])
     got = chain_metrics_stack(ang, setup)
@@ -176,7 +180,7 @@ def test_objective_table_evaluates_each_rounded_chain_once_as_alone(config, mate
 
 
 def test_common_random_numbers():
-    a, b = uniform_errors(20, 0.3, 50, 15), uniform_errors(20, 2.5, 50, 15)
+    a, b = _setting_errors(20, 0.3, 50, 15), _setting_errors(20, 2.5, 50, 15)
     np.testing.assert_allclose(a / 0.3, b / 2.5, rtol=1e-12)
     assert np.abs(a).max() <= 0.15 and np.abs(a).max() > 0.14
 
@@ -233,7 +237,7 @@ def test_selection_is_the_brute_force_monte_carlo_optimum(config, material, smal
     assert best.meets_claim_nominal == 1 and len(screen) <= 4
     cand = obj[obj.meets_claim_nominal == 1]
     assert len(cand) >= 3  # a choice to make
-    err = uniform_errors(base.n_contacts, 0.3, 120, 99)
+    err = _setting_errors(base.n_contacts, 0.3, 120, 99)
     J = {}
     for _, r in cand.iterrows():
         row = search.loc[int(r.search_row)]

@@ -4,35 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granular_wsl.analysis.wsl_tracking import wsl_reference
 from granular_wsl.integrate import Solver
 from granular_wsl.physics.motion import Model
-from granular_wsl.physics.params import Boundary
-from granular_wsl.analysis.wsl_tracking import wsl_reference
 from granular_wsl.studies import sweeps
-from granular_wsl.studies.angle_errors import fold_angle
-
-
-@pytest.fixture(scope="module")
-def setup(config, material):
-    return (config["chains"]["paper"]["angles_deg"], material, config["precompression_N"],
-            Boundary.from_config(config["boundary"]))
-
-
-def test_fold_angle_maps_past_ninety_back():
-    np.testing.assert_allclose(fold_angle([91.0, 90.0, 5.0, 135.0]), [89.0, 90.0, 5.0, 45.0])
-    with pytest.raises(ValueError, match="half_widths_deg"):
-        fold_angle([-0.5])
-
-
-def test_perturbed_angles_are_seeded_and_bounded(setup):
-    angles = setup[0]
-    a1, e1 = sweeps.perturbed_angles(angles, 1.25, 50, seed=3)
-    a2, e2 = sweeps.perturbed_angles(angles, 1.25, 50, seed=3)
-    np.testing.assert_array_equal(a1, a2)
-    assert np.abs(e1).max() <= 1.25 and np.abs(e1).max() > 1.0
-    assert np.all((a1 > 0) & (a1 <= 90))
-    a0, _ = sweeps.perturbed_angles(angles, 0.0, 2, seed=0)
-    np.testing.assert_array_equal(a0[0], angles)
 
 
 def test_wsl_reference_matches_paper_particles(paper_chain, paper_wsl):
@@ -43,23 +18,6 @@ def test_wsl_reference_matches_paper_particles(paper_chain, paper_wsl):
         assert ref.peak_particles[ref.index(label)] == expected
         # our model vs the paper's numerics: 0.2 % (the paper's model details, e.g. rounding)
         assert ref.freq_hz[ref.index(label)] == pytest.approx(num.loc[label, "freq_hz"], rel=2e-3)
-
-
-def test_zero_tolerance_reproduces_the_nominal_modes(setup, paper_chain):
-    df = sweeps.angle_tolerance_linear(*setup, half_width_deg=0.0, n_samples=2, seed=0)
-    ref = wsl_reference(paper_chain)
-    assert np.allclose(df["mac"], 1.0, atol=1e-12)
-    np.testing.assert_allclose(df["freq_hz"].to_numpy()[:3], ref.freq_hz, rtol=1e-13)
-
-
-def test_angle_errors_spread_wsl1_most(setup):
-    # WSL1 sits on the 5 deg contact, where beta(alpha) is steepest: +-1.25 deg spreads it most
-    df = sweeps.angle_tolerance_linear(*setup, half_width_deg=1.25, n_samples=150, seed=1)
-    std = df.groupby("wsl")["rel_shift"].std()
-    assert std["WSL1"] > std["WSL2"] > std["WSL3"] > 0.002
-    # and its shift follows the error of its key contact (contact 2): smaller angle, stiffer
-    w1 = df[df["wsl"] == "WSL1"]
-    assert np.corrcoef(w1["key_angle_error_deg"], w1["rel_shift"])[0, 1] < -0.8
 
 
 def test_ringdown_frequency_recovers_a_damped_sine():

@@ -11,16 +11,15 @@ import pytest
 
 from granular_wsl.analysis.bloch import bo_from_modes
 from granular_wsl.analysis.sensitivity import sensitivity_table
+from granular_wsl.analysis.wsl_tracking import track_wsl, wsl_reference
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
-from granular_wsl.analysis.wsl_tracking import track_wsl, wsl_reference
-from granular_wsl.studies.angle_errors import fold_angle
+from granular_wsl.studies.angle_errors import fold_angle, uniform_errors
 from granular_wsl.studies.tolerance import (
     Target,
     _DriveSpectrum,
-    _uniform_errors,
     allocate,
     first_order_vs_mc,
     linear_range_deg,
@@ -88,7 +87,7 @@ def test_monte_carlo_bo_pair_is_bloch_bo_from_modes(paper, material):
     # The Monte Carlo (all chains at once) picks the same dominant pair and period as
     # bloch.bo_from_modes, including chains (sigma 0.5 deg) where the pair differs from the nominal one.
     ch, bnd, exc, _ = paper
-    err = _uniform_errors(np.full(ch.angles_deg.size, math.sqrt(3) * 0.5), 12, 5)
+    err = uniform_errors(math.sqrt(3) * 0.5, ch.angles_deg.size, np.random.SeedSequence(5), 12)
     smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, ["bo_period_s"], bo_excitation=exc)
     for e, (_, row) in zip(err, smp.iterrows()):
         c = build_chain("s", fold_angle(ch.angles_deg + e), material, ch.precompression_N, bnd)
@@ -104,7 +103,7 @@ def test_monte_carlo_equals_the_chain_by_chain_loop(paper, material):
     # track_wsl + tabulated-spectrum pick per chain (the loop the study ran before)
     ch, bnd, exc, _ = paper
     qs = ["WSL1_freq_hz", "WSL3_centre_particle", "bo_period_s", "bo_low_centre_particle"]
-    err = _uniform_errors(np.full(ch.angles_deg.size, math.sqrt(3) * 0.3), 25, 11)
+    err = uniform_errors(math.sqrt(3) * 0.3, ch.angles_deg.size, np.random.SeedSequence(11), 25)
     smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, qs, bo_excitation=exc)
     ref = wsl_reference(ch)
     spec = _DriveSpectrum(exc, 1.5 * float(eigenmodes(ch).freq_hz.max()))

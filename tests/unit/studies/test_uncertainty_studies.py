@@ -28,11 +28,11 @@ from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
 from granular_wsl.studies import robust_design as rd
+from granular_wsl.studies.angle_errors import uniform_errors
 from granular_wsl.studies.design import design_chain
 from granular_wsl.studies.tolerance import (
     Target,
     _misses,
-    _uniform_errors,
     budget_check,
     first_order_sigma,
     tolerance_budget,
@@ -62,7 +62,7 @@ def test_a_budget_of_equal_contributions_covers_what_its_coverage_factor_promise
         b = tolerance_budget(table, angles, [target], max_tolerance_deg=5.0, allocation=allocation)
         tol = b[b.quantity == "all"].sort_values("contact").tolerance_deg.to_numpy()
         assert np.all(tol < 5.0)  # no cap binds: the allocation alone sets the tolerances
-        err = _uniform_errors(tol, 100_000, seed=5)
+        err = uniform_errors(tol, tol.size, np.random.SeedSequence(5), 100_000)
         inside = np.abs(err @ np.full(20, 120.0)) <= 0.01 * 2.0e4
         assert np.mean(inside) == pytest.approx(promised, abs=0.01), (k, allocation)
 
@@ -120,7 +120,7 @@ def test_the_budget_check_of_real_chains_meets_the_first_order_coverage(linear_d
     b = tolerance_budget(table, chain.angles_deg, targets, 5.0, "equal")
     _, nominal, g = angle_gradients(table, ["bo_period_s"])
     tol = b[b.quantity == "all"].sort_values("contact").tolerance_deg.to_numpy()
-    lin = _uniform_errors(tol, 1_000_000, seed=1) @ g[0]
+    lin = uniform_errors(tol, tol.size, np.random.SeedSequence(1), 1_000_000) @ g[0]
     predicted = float(np.mean(np.abs(lin) <= 0.05 * nominal[0]))
     assert predicted == pytest.approx(GAUSS_2, abs=0.01)
     n = 300
