@@ -1,13 +1,14 @@
 """The angle-tolerance Monte Carlo in batches: one batch of chains per job, any batch size.
 
 Error model of ``angle_errors`` (errors uniform in +-half_width, independent per contact,
-folded into (0, 90]). A study is (seed, half-width, n_samples); its chains are numbered 0 .. n_samples-1
-and cut into ``n_batches(n_samples, batch_size)`` batches of consecutive indices.
+folded into (0, 90]). A study is (seed, half-width, n_samples); its chains are numbered
+0 .. n_samples-1 and cut into ``n_batches(n_samples, batch_size)`` batches of consecutive indices.
 
 Seeding. Chain i draws its standard errors u_i (uniform in [-1, 1), one per contact) from its
-own generator, ``numpy.random.default_rng(SeedSequence([seed, i]))`` (``angle_errors.chain_seeds``),
-and its angle errors are half_width * u_i. So a chain's errors depend on (seed, half-width, i) only, never on the batch
-size or on which job draws it, and a merged table does not depend on how the study was cut.
+own generator, ``numpy.random.default_rng(SeedSequence([seed, i]))``
+(``angle_errors.chain_seeds``), and its angle errors are half_width * u_i. So a chain's errors
+depend on (seed, half-width, i) only, never on the batch size or on which job draws it, and a
+merged table does not depend on how the study was cut.
 The same u_i serve every half-width (common random numbers): the half-widths are compared on
 the same realisations, which removes the sampling noise from their differences.
 
@@ -131,8 +132,9 @@ def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: 
              lanes: int = 1) -> pd.DataFrame:
     """Tidy table of one batch, one row per (chain, WSL, method).
 
-    Linear rows are those of ``angle_tolerance_linear``. Nonlinear rows add freq_linear_hz (the chain's linear WSL frequency),
-    nl_minus_linear_hz, amplitude_m, integrator and resolution_hz (1 / ringdown_s).
+    Linear rows are those of ``angle_tolerance_linear``. Nonlinear rows add freq_linear_hz (the
+    chain's linear WSL frequency), nl_minus_linear_hz, amplitude_m, integrator and resolution_hz
+    (1 / ringdown_s).
     """
     lin, chains, ref = angle_tolerance_linear(angles_deg, material, precompression_N, boundary, half_width_deg,
                                               seed, indices, eccentricity, criteria)

@@ -3,7 +3,8 @@ Carlo, and a per-contact tolerance budget for target accuracies of the WSLs and 
 
 Error model. That of ``angle_errors``: each contact angle is off by an independent error uniform
 in +-t_j (t_j the contact's *tolerance*, the half-width of the error; the experiment's 2.5 deg
-resolution is t = 1.25 deg), folded into (0, 90]. Its standard deviation is sigma_j = t_j / sqrt(3).
+resolution is t = 1.25 deg), folded into (0, 90]. Its standard deviation is
+sigma_j = t_j / sqrt(3).
 Each Monte Carlo draws one block of unit errors from ``SeedSequence(seed)``.
 
 First order. For a quantity Q with angle gradient g_j = dQ/d alpha_j (``analysis.sensitivity``),
