@@ -2,23 +2,9 @@
 
 Angle tolerance. The experiment sets contact angles "with a resolution as small as 2.5 deg"
 (paper Sec. II). We read that as each angle being off by an error uniform in +-1.25 deg
-(half the resolution), independent from contact to contact and seeded. For every random
-realisation the chain is rebuilt through Eq. (2) (``chain.build_chain``) and its linear
-eigenmodes (Eq. 5) give the WSL frequencies and localisation. The pipeline's study is the
-batched Monte Carlo of ``studies.monte_carlo`` (per-chain seeds, any batch size), which also
-runs some realisations through the nonlinear model (Eq. 4) with a weak Gaussian-modulated sine
-pulse (GMSP) at their WSL frequency, to check that the linear modes carry the answer at the
-paper's drive; ``angle_tolerance_linear`` here draws one seeded block of realisations.
-
-Angles are axes crossing angles in (0, 90] (``contact.check_angle``). An error pushing a
-90 deg contact past 90 deg gives the crossing angle 180 - alpha: two lines crossing at 91 deg
-also cross at 89 deg, so beta(90 + e) = beta(90 - e) (``fold_angle``). Errors larger than the
-smallest angle would make it cross 0 (line contact) and are refused.
-
-Tracking. A WSL of a perturbed chain is the mode whose shape best overlaps the nominal
-WSL's shape: the modal assurance criterion MAC = (phi_ref . phi)^2 (unit shapes), matched
-one-to-one by ``scipy.optimize.linear_sum_assignment``. The nominal WSLs come from
-``wsl.pick_wsl_from_modes`` (the pipeline's own criteria).
+(half the resolution), independent from contact to contact and seeded (``angle_errors``). The
+Monte Carlo itself is ``studies.monte_carlo``; here are its summaries (``summarise_angle_tolerance``,
+``wsl_covariance``).
 
 Drive amplitude. A GMSP centred on one WSL's linear frequency, of growing amplitude A. After
 the pulse has passed, the chain rings at the WSL frequency; the ring-down spectrum on the
@@ -33,7 +19,6 @@ softening, quadratic in the amplitude; ``landau_shift`` gives it for comparison.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -41,124 +26,16 @@ import pandas as pd
 import scipy
 from numpy.typing import NDArray
 
-from ..analysis.wsl import WSLCriteria, localisation, pick_wsl_from_modes
+from ..analysis.wsl import localisation
+from ..analysis.wsl_tracking import WSLReference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate, simulate_batch
-from ..physics.chain import Chain, build_chain, local_band_edges
-from ..physics.contact import Eccentricity
+from ..physics.chain import Chain
 from ..physics.excitation import GaussianPulse
-from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model, wall_force
-from ..physics.params import Boundary, Material
 
-__all__ = ["WSLReference", "wsl_reference", "track_wsl", "fold_angle", "perturbed_angles",
-           "angle_tolerance_linear", "ringdown_frequency", "gmsp_runs",
+__all__ = ["ringdown_frequency", "gmsp_runs",
            "amplitude_point", "opening_amplitude", "landau_shift"]
-
-
-@dataclass(frozen=True)
-class WSLReference:
-    """The nominal chain's WSL modes, the targets that perturbed chains are tracked against."""
-
-    labels: tuple[str, ...]
-    mode_index: NDArray[np.int64]  # index into eigenmodes(chain).freq_hz
-    freq_hz: NDArray[np.float64]
-    shapes: NDArray[np.float64]  # (N particles, W) unit columns
-    peak_particles: tuple[tuple[int, ...], ...]  # 1-based
-
-    def index(self, label: str) -> int:
-        if label not in self.labels:
-            raise ValueError(f"unknown WSL label {label!r}; this chain has {list(self.labels)}")
-        return self.labels.index(label)
-
-
-def wsl_reference(chain: Chain, criteria: WSLCriteria = WSLCriteria()) -> WSLReference:
-    """WSLs of the nominal chain from ``wsl.pick_wsl_from_modes`` with their mode shapes."""
-    modes = eigenmodes(chain)
-    peaks = pick_wsl_from_modes(modes, local_band_edges(chain), criteria)
-    if not peaks:
-        raise ValueError(f"chain {chain.name!r} has no WSL mode under the wsl criteria {criteria}")
-    idx = np.array([int(np.argmin(np.abs(modes.freq_hz - p.freq_hz))) for p in peaks], dtype=np.int64)
-    return WSLReference(labels=tuple(p.label for p in peaks), mode_index=idx, freq_hz=modes.freq_hz[idx],
-                        shapes=modes.shapes[:, idx], peak_particles=tuple(p.peak_particles for p in peaks))
-
-
-def track_wsl(modes: Eigenmodes, ref: WSLReference) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """(mode index, MAC) of each reference WSL among ``modes``, one-to-one (Hungarian matching)."""
-    if modes.shapes.shape[0] != ref.shapes.shape[0]:
-        raise ValueError(f"track_wsl: modes of {modes.shapes.shape[0]} particles, reference of "
-                         f"{ref.shapes.shape[0]}; compare chains of equal length")
-    mac = (ref.shapes.T @ modes.shapes) ** 2  # (W, N)
-    rows, cols = scipy.optimize.linear_sum_assignment(-mac)
-    order = np.argsort(rows)
-    cols = cols[order]
-    return cols.astype(np.int64), mac[np.arange(len(cols)), cols]
-
-
-def fold_angle(alpha_deg: NDArray[np.float64] | float) -> NDArray[np.float64]:
-    """Crossing angle in (0, 90]: alpha > 90 maps to 180 - alpha (axes are lines, not vectors)."""
-    a = np.asarray(alpha_deg, dtype=float)
-    a = np.where(a > 90.0, 180.0 - a, a)
-    if np.any(~np.isfinite(a)) or np.any(a <= 0.0):
-        raise ValueError(f"perturbed contact angle {a.min()!r} deg is not in (0, 90]: the angle error "
-                         "exceeds the smallest contact angle; lower sweeps.angle_tolerance.half_widths_deg")
-    return a
-
-
-def perturbed_angles(angles_deg: Sequence[float], half_width_deg: float, n_samples: int,
-                     seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(angles, errors), each (n_samples, n_contacts): errors uniform in [-hw, hw], folded angles.
-
-    ``numpy.random.default_rng(seed)`` draws the whole (n_samples, n_contacts) block at once, so
-    a given (seed, n_samples) always gives the same realisations, row by row.
-    """
-    if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
-        raise ValueError(f"sweeps.angle_tolerance.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
-    if n_samples < 1:
-        raise ValueError(f"perturbed_angles: n_samples must be >= 1, got {n_samples!r}")
-    base = np.asarray(angles_deg, dtype=float)
-    rng = np.random.default_rng(int(seed))
-    err = rng.uniform(-half_width_deg, half_width_deg, size=(int(n_samples), base.size))
-    return fold_angle(base[None, :] + err), err
-
-
-def _wsl_rows(modes: Eigenmodes, ref: WSLReference) -> list[dict[str, float]]:
-    idx, mac = track_wsl(modes, ref)
-    rows = []
-    for w, (i, q) in enumerate(zip(idx, mac)):
-        p = modes.shapes[:, i] ** 2
-        _, pn, centre = localisation(p, 0.5)
-        on = [j - 1 for j in ref.peak_particles[w]]
-        rows.append({"wsl": ref.labels[w], "freq_hz": float(modes.freq_hz[i]), "mode_index": int(i),
-                     "mac": float(q), "pair_energy_fraction": float(p[on].sum() / p.sum()),
-                     "participation": pn, "centre_particle": centre})
-    return rows
-
-
-def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, precompression_N: float,
-                           boundary: Boundary, half_width_deg: float, n_samples: int, seed: int,
-                           eccentricity: Eccentricity = "approx",
-                           criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
-    """Tidy table, one row per (sample, WSL), of the linear WSLs of randomly mis-set chains.
-
-    Columns: half_width_deg, seed, sample, wsl, method ('linear'), freq_hz, freq_nominal_hz,
-    rel_shift (f/f_nominal - 1), mode_index, mac, pair_energy_fraction (energy on the nominal
-    peak particles), participation, centre_particle, key_contact (the contact between the
-    first two peak particles: 2 for WSL1 = {2, 3}) and key_angle_error_deg (its error).
-    """
-    nominal = build_chain("nominal", angles_deg, material, precompression_N, boundary, eccentricity)
-    ref = wsl_reference(nominal, criteria)
-    angles, err = perturbed_angles(angles_deg, half_width_deg, n_samples, seed)
-    rows = []
-    for s in range(angles.shape[0]):
-        chain = build_chain(f"sample{s}", angles[s], material, precompression_N, boundary, eccentricity)
-        for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
-            key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
-            rows.append({"half_width_deg": float(half_width_deg), "seed": int(seed), "sample": s,
-                         "method": "linear", **r, "freq_nominal_hz": float(ref.freq_hz[w]),
-                         "rel_shift": r["freq_hz"] / float(ref.freq_hz[w]) - 1.0,
-                         "key_contact": key, "key_angle_error_deg": float(err[s, key - 1])})
-    return pd.DataFrame(rows)
 
 
 def ringdown_frequency(t: NDArray[np.float64], v: NDArray[np.float64], t_start_s: float,
