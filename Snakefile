@@ -40,13 +40,13 @@ rule all:
 # One scene's products and nothing else: `snakemake --cores 2 results/scenes/<scene>.done`
 # (the file lists them). Gathered tables and figures come with `all` or their own path.
 rule scene:
-    localrule: True
     input:
         lambda w: scene_products(w.scene),
     output:
         "results/scenes/{scene}.done",
     log:
         "logs/scene/{scene}.log",
+    localrule: True
     conda:
         "workflow/envs/granular-wsl.yaml"
     shell:
@@ -55,4 +55,3 @@ rule scene:
 
 # `snakemake --report` after a partial run: one message naming every missing file.
 check_report_inputs(ALL_TARGETS + scene_targets())
-

@@ -1,8 +1,12 @@
-"""`snakemake --lint` passes; every rule has log:, benchmark: and a conda: environment that
+"""`snakemake --lint` passes and `snakefmt --check` approves the Snakefile and every rule file (as the
+Snakemake workflow catalog asks); every rule has log:, benchmark: and a conda: environment that
 exists and matches the package's dependencies (so `--sdm conda` can run it)."""
 from __future__ import annotations
 
 import re
+import shutil
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -32,6 +36,17 @@ def test_snakemake_lint_passes(tmp_path):
     proc = snakemake(wd, "--lint", timeout=120)
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0 and "Lints for" not in out, out[-4000:]
+
+
+def test_snakefmt_check_passes():
+    """Formatted as `snakefmt` would (its settings: [tool.snakefmt] in pyproject.toml); the fix is
+    `snakefmt Snakefile workflow/rules/`."""
+    exe = shutil.which("snakefmt", path=str(Path(sys.executable).parent)) or shutil.which("snakefmt")
+    assert exe, "snakefmt is missing: pip install -e '.[test]'"
+    files = [ROOT / "Snakefile", *RULE_FILES]
+    proc = subprocess.run([exe, "--check", "--config", str(ROOT / "pyproject.toml"), *map(str, files)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (proc.stdout + proc.stderr)[-4000:]
 
 
 def test_every_rule_has_log_benchmark_conda():

@@ -10,15 +10,15 @@ rule psd:
     output:
         psd="results/psd/{scene}.h5",
         wsl="results/wsl/psd_{scene}.csv",
-    params:
-        code=CODE["psd"],
-        scene=scene_params,
     log:
         "logs/psd/{scene}.log",
     benchmark:
         "results/benchmarks/rules/psd/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["psd"],
+        scene=scene_params,
     script:
         "../scripts/psd.py"
 
@@ -33,17 +33,17 @@ rule wsl_table:
         work_precision="results/benchmarks/work_precision.csv",
     output:
         table="results/tables/wsl_peaks.csv",
-    params:
-        code=CODE["wsl_table"],
-        scenes=lambda w: scenes_with("wsl_peaks"),
-        paper_ref=lambda w: {s: scene(s)["paper_ref"] for s in scenes_with("wsl_peaks")},
-        physics=lambda w: [scene_physics(s) for s in scenes_with("wsl_peaks")],
     log:
         "logs/wsl_table.log",
     benchmark:
         "results/benchmarks/rules/wsl_table.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["wsl_table"],
+        scenes=lambda w: scenes_with("wsl_peaks"),
+        paper_ref=lambda w: {s: scene(s)["paper_ref"] for s in scenes_with("wsl_peaks")},
+        physics=lambda w: [scene_physics(s) for s in scenes_with("wsl_peaks")],
     script:
         "../scripts/wsl_table.py"
 
@@ -54,16 +54,16 @@ rule model_error:
         full="results/sims/full_model/{scene}.h5",
     output:
         table="results/model_error/{scene}.csv",
-    params:
-        code=CODE["model_error"],
-        psd=lambda w: scene(w.scene)["psd"],
-        physics=lambda w: scene_physics(w.scene),
     log:
         "logs/model_error/{scene}.log",
     benchmark:
         "results/benchmarks/rules/model_error/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["model_error"],
+        psd=lambda w: scene(w.scene)["psd"],
+        physics=lambda w: scene_physics(w.scene),
     script:
         "../scripts/model_error.py"
 
@@ -73,15 +73,15 @@ rule model_error_table:
         parts=lambda w: [f"results/model_error/{s}.csv" for s in scenes_with("model_error")],
     output:
         table="results/tables/model_error.csv",
-    params:
-        code=CODE["gather_table"],
-        physics=lambda w: [scene_physics(s) for s in scenes_with("model_error")],
     log:
         "logs/model_error_table.log",
     benchmark:
         "results/benchmarks/rules/model_error_table.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["gather_table"],
+        physics=lambda w: [scene_physics(s) for s in scenes_with("model_error")],
     script:
         "../scripts/gather_table.py"
 
@@ -98,15 +98,15 @@ rule spacetime:
         sim="results/sims/{scene}.h5",
     output:
         data="results/spacetime/{scene}.h5",
-    params:
-        code=CODE["spacetime"],
-        decimate=10,
     log:
         "logs/spacetime/{scene}.log",
     benchmark:
         "results/benchmarks/rules/spacetime/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["spacetime"],
+        decimate=10,
     script:
         "../scripts/spacetime.py"
 

@@ -3,8 +3,15 @@ import os
 import re
 import sys
 
-from granular_wsl.pipeline.config import (ConfigError, is_simplified, merge_files, resolve_scene, unknown_target_problems,
-                                          validate_config, verification_scene_name)
+from granular_wsl.pipeline.config import (
+    ConfigError,
+    is_simplified,
+    merge_files,
+    resolve_scene,
+    unknown_target_problems,
+    validate_config,
+    verification_scene_name,
+)
 from granular_wsl.pipeline.closure import modules_fingerprint, script_fingerprints
 from granular_wsl.pipeline.resolve import chain_settings
 
@@ -83,8 +90,10 @@ def scene_params(wildcards):
 def eigen_params(wildcards):
     """What a scene's eigenmodes and eigen WSLs depend on: its chain's settings and WSL criteria."""
     sc = scene(wildcards.scene)
-    return {k: sc[k] for k in ("scene", "chain", "material", "chain_material", "precompression_N", "boundary",
-                               "eccentricity", "wsl")}
+    return {
+        k: sc[k]
+        for k in ("scene", "chain", "material", "chain_material", "precompression_N", "boundary", "eccentricity", "wsl")
+    }
 
 
 def scene_physics(name):
@@ -158,7 +167,10 @@ def check_report_inputs(targets):
         return  # explicit targets: Snakemake checks their own inputs
     missing = [t for t in sorted(set(targets)) if not os.path.exists(t)]
     if missing:
-        sys.exit(f"granular-wsl: the report needs the outputs of a complete run; {len(missing)} file"
-                 f"{'s are' if len(missing) > 1 else ' is'} missing:\n" + "\n".join(f"  - {m}" for m in missing)
-                 + "\nFix: build them with `snakemake --cores 2` (with the same --configfile/--config "
-                 "options), then run `snakemake --report report.html` again.")
+        sys.exit(
+            f"granular-wsl: the report needs the outputs of a complete run; {len(missing)} file"
+            f"{'s are' if len(missing) > 1 else ' is'} missing:\n"
+            + "\n".join(f"  - {m}" for m in missing)
+            + "\nFix: build them with `snakemake --cores 2` (with the same --configfile/--config "
+            "options), then run `snakemake --report report.html` again."
+        )

@@ -35,8 +35,10 @@ def design_fit_inputs(wildcards):
 
 def design_fit_plan(wildcards):
     """design_fit params: the search it selects from and the keys it fits."""
-    return {"search_design": search_source(config["designs"], wildcards.chain),
-            "fitted_keys": list(fitted_keys(config["designs"], wildcards.chain))}
+    return {
+        "search_design": search_source(config["designs"], wildcards.chain),
+        "fitted_keys": list(fitted_keys(config["designs"], wildcards.chain)),
+    }
 
 
 def bloch_scenes():
@@ -70,8 +72,10 @@ def fig5_scenes(kind):
 def fig5_provenance(wildcards):
     """What Fig. 5 draws: its scenes and the designs they run on."""
     chains = {scene(s)["chain"] for s in scenes_with("fig5")}
-    return {"designs": {d: job_settings(resolve_design(config["designs"], d)) for d in sorted(chains) if d in DESIGNS},
-            "scenes": {s: job_scene(s) for s in scenes_with("fig5")}}
+    return {
+        "designs": {d: job_settings(resolve_design(config["designs"], d)) for d in sorted(chains) if d in DESIGNS},
+        "scenes": {s: job_scene(s) for s in scenes_with("fig5")},
+    }
 
 
 DESIGNS_SEARCHED = [d for d in DESIGNS if "search" in config["designs"][d]]

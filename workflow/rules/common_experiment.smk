@@ -17,8 +17,10 @@ def ldv_real_folder(scene_name):
 # Every file a configured recordings folder's manifest names, read once before any job runs (a
 # missing or malformed manifest is refused by the config check, pipeline.checks); each file is an
 # input of rule experiment, so editing any recording reruns it.
-_LDV_FILES = {s: [str(p) for p in recording_files(os.path.join(d, "manifest.csv"))]
-              for s, d in (config["experiment"].get("recordings") or {}).items()}
+_LDV_FILES = {
+    s: [str(p) for p in recording_files(os.path.join(d, "manifest.csv"))]
+    for s, d in (config["experiment"].get("recordings") or {}).items()
+}
 
 
 def ldv_manifest(wildcards):
@@ -38,10 +40,17 @@ def ldv_data_files(wildcards):
 def _experiment_scene(name):
     sc = scene(name)
     real = ldv_real_folder(name)
-    return {"scene": sc["scene"], "chain": sc["chain"], "psd": sc["psd"], "wsl": sc["wsl"],
-            "material": sc["material"], "precompression_N": sc["precompression_N"],
-            "boundary": sc["boundary"], "source": "real" if real else "synthetic",
-            "recordings": real or f"results/experiment/recordings/{name}"}
+    return {
+        "scene": sc["scene"],
+        "chain": sc["chain"],
+        "psd": sc["psd"],
+        "wsl": sc["wsl"],
+        "material": sc["material"],
+        "precompression_N": sc["precompression_N"],
+        "boundary": sc["boundary"],
+        "source": "real" if real else "synthetic",
+        "recordings": real or f"results/experiment/recordings/{name}",
+    }
 
 
 def experiment_scene_settings(wildcards):
@@ -58,13 +67,23 @@ def comparison_scenes():
 
 def comparison_paper(wildcards):
     """Per comparison scene: whether the paper's numbers apply beside it, and why (pipeline.scene.paper_comparison)."""
-    return {s: paper_comparison(scene(s), (config["chains"].get(scene(s)["chain"]) or {}).get("angles_deg"),
-                                os.path.join(workflow.basedir, "data_ref")) for s in comparison_scenes()}
+    return {
+        s: paper_comparison(
+            scene(s),
+            (config["chains"].get(scene(s)["chain"]) or {}).get("angles_deg"),
+            os.path.join(workflow.basedir, "data_ref"),
+        )
+        for s in comparison_scenes()
+    }
 
 
 def _experiment_products(s):
-    out = [f"results/experiment/{s}.h5", f"results/experiment/psd/{s}.h5",
-           f"results/experiment/wsl_{s}.csv", f"results/experiment/spacetime/{s}.h5"]
+    out = [
+        f"results/experiment/{s}.h5",
+        f"results/experiment/psd/{s}.h5",
+        f"results/experiment/wsl_{s}.csv",
+        f"results/experiment/spacetime/{s}.h5",
+    ]
     if not ldv_real_folder(s):
         out.append(f"results/experiment/recordings/{s}/manifest.csv")
     return out
@@ -80,16 +99,22 @@ def fig_cfg():
 
 def fig3_inputs(wildcards):
     s = fig_cfg()["psd_scene"]
-    return {"psd_sim": f"results/psd/{s}.h5", "psd_exp": f"results/experiment/psd/{s}.h5",
-            "wsl_sim": f"results/wsl/psd_{s}.csv", "wsl_exp": f"results/experiment/wsl_{s}.csv",
-            "chain": f"results/chains/{scene(s)['chain']}.csv"}
+    return {
+        "psd_sim": f"results/psd/{s}.h5",
+        "psd_exp": f"results/experiment/psd/{s}.h5",
+        "wsl_sim": f"results/wsl/psd_{s}.csv",
+        "wsl_exp": f"results/experiment/wsl_{s}.csv",
+        "chain": f"results/chains/{scene(s)['chain']}.csv",
+    }
 
 
 def fig4_inputs(wildcards):
     rows = fig_cfg()["spacetime"]
-    return {"sim": [f"results/spacetime/{r['scene']}.h5" for r in rows],
-            "exp": [f"results/experiment/spacetime/{r['scene']}.h5" for r in rows],
-            "wsl": f"results/wsl/psd_{fig_cfg()['psd_scene']}.csv"}
+    return {
+        "sim": [f"results/spacetime/{r['scene']}.h5" for r in rows],
+        "exp": [f"results/experiment/spacetime/{r['scene']}.h5" for r in rows],
+        "wsl": f"results/wsl/psd_{fig_cfg()['psd_scene']}.csv",
+    }
 
 
 def fig_params(wildcards):
@@ -97,8 +122,11 @@ def fig_params(wildcards):
 
 
 def fig3_params(wildcards):
-    return {**fig_cfg(), "scene": _experiment_scene(fig_cfg()["psd_scene"]),
-            "match_rel_distance": config["experiment"]["match_rel_distance"]}
+    return {
+        **fig_cfg(),
+        "scene": _experiment_scene(fig_cfg()["psd_scene"]),
+        "match_rel_distance": config["experiment"]["match_rel_distance"],
+    }
 
 
 def _figures_available():
@@ -112,7 +140,8 @@ def _figures_available():
     if f["psd_scene"] in scenes_with("experiment") and f["psd_scene"] in scenes_with("wsl_peaks"):
         out.append("fig3")
         rows = f["spacetime"]
-        if rows and all(r["scene"] in scenes_with("experiment") and r["scene"] in scenes_with("spacetime")
-                        for r in rows):
+        if rows and all(
+            r["scene"] in scenes_with("experiment") and r["scene"] in scenes_with("spacetime") for r in rows
+        ):
             out.append("fig4")
     return out

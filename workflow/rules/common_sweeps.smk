@@ -10,7 +10,9 @@ _ANGLE = SWEEPS["angle_tolerance"][_GRID]
 #: jobs per half-width of the angle-tolerance Monte Carlo: ceil(n_samples / batch_size)
 ANGLE_BATCHES = -(-_ANGLE["n_samples"] // _ANGLE["batch_size"]) if _ANGLE["batch_size"] >= 1 else 1
 ANGLE_SPACE = Paramspace(
-    pd.DataFrame([{"half_width_deg": float(h), "batch": b} for h in _ANGLE["half_widths_deg"] for b in range(ANGLE_BATCHES)]),
+    pd.DataFrame(
+        [{"half_width_deg": float(h), "batch": b} for h in _ANGLE["half_widths_deg"] for b in range(ANGLE_BATCHES)]
+    ),
     filename_params="*",
 )
 _AMP = SWEEPS["amplitude"][_GRID]
@@ -51,11 +53,16 @@ def angle_space_point(wildcards):
     check's spacing, drive and batch solver."""
     point = ANGLE_SPACE.instance(wildcards)
     first = int(point["batch"]) * _ANGLE["batch_size"]
-    return {**point, "seed": _ANGLE["seed"], "first_sample": first,
-            "stop_sample": min(first + _ANGLE["batch_size"], _ANGLE["n_samples"]),
-            "nonlinear_every": _ANGLE["nonlinear_every"],
-            "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
-            "solver": SWEEPS["angle_tolerance"]["solver"], "lanes": SWEEPS["angle_tolerance"]["lanes"]}
+    return {
+        **point,
+        "seed": _ANGLE["seed"],
+        "first_sample": first,
+        "stop_sample": min(first + _ANGLE["batch_size"], _ANGLE["n_samples"]),
+        "nonlinear_every": _ANGLE["nonlinear_every"],
+        "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
+        "solver": SWEEPS["angle_tolerance"]["solver"],
+        "lanes": SWEEPS["angle_tolerance"]["lanes"],
+    }
 
 
 def amplitude_space_point(wildcards):
@@ -63,5 +70,8 @@ def amplitude_space_point(wildcards):
 
 
 def sweep_settings_for_figure():
-    return {"sweeps": SWEEPS, "calibration_half_width_deg": config["calibration"]["angle_half_width_deg"],
-            "physics": studies_physics()}
+    return {
+        "sweeps": SWEEPS,
+        "calibration_half_width_deg": config["calibration"]["angle_half_width_deg"],
+        "physics": studies_physics(),
+    }

@@ -13,15 +13,15 @@ rule simulate:
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/{scene}.h5",
-    params:
-        code=CODE["simulate"],
-        scene=sim_params,
     log:
         "logs/simulate/{scene}.log",
     benchmark:
         "results/benchmarks/rules/simulate/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["simulate"],
+        scene=sim_params,
     script:
         "../scripts/simulate.py"
 
@@ -33,16 +33,16 @@ rule simulate_full_model:
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         sim="results/sims/full_model/{scene}.h5",
-    params:
-        code=CODE["simulate"],
-        scene=sim_params,
-        full_model_tau_s=scene_full_tau,
     log:
         "logs/simulate_full_model/{scene}.log",
     benchmark:
         "results/benchmarks/rules/simulate_full_model/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["simulate"],
+        scene=sim_params,
+        full_model_tau_s=scene_full_tau,
     script:
         "../scripts/simulate.py"
 
@@ -56,17 +56,17 @@ rule compile_kernels:
         angles="data_ref/contact_angles.csv",
     output:
         table="results/benchmarks/kernels/{group}.csv",
-    wildcard_constraints:
-        group="explicit|implicit",
-    params:
-        code=CODE["compile_kernels"],
-        duration_s=config["numerics"]["compile_kernels"]["sweep_s"],
-        run_s=config["numerics"]["compile_kernels"]["run_s"],
     log:
         "logs/compile_kernels/{group}.log",
     benchmark:
         "results/benchmarks/rules/compile_kernels/{group}.tsv"
+    wildcard_constraints:
+        group="explicit|implicit",
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["compile_kernels"],
+        duration_s=config["numerics"]["compile_kernels"]["sweep_s"],
+        run_s=config["numerics"]["compile_kernels"]["run_s"],
     script:
         "../scripts/compile_kernels.py"

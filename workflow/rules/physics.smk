@@ -5,18 +5,18 @@
 rule contact_law:
     output:
         table="results/tables/contact_law.csv",
-    params:
-        code=CODE["contact_law"],
-        material=config["material"],
-        precompression_N=config["precompression_N"],
-        eccentricity=config["contact_law"]["eccentricity"],
-        n_angles=config["contact_law"]["table_n_angles"],
     log:
         "logs/contact_law.log",
     benchmark:
         "results/benchmarks/rules/contact_law.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["contact_law"],
+        material=config["material"],
+        precompression_N=config["precompression_N"],
+        eccentricity=config["contact_law"]["eccentricity"],
+        n_angles=config["contact_law"]["table_n_angles"],
     script:
         "../scripts/contact_law.py"
 
@@ -31,8 +31,14 @@ rule chain:
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
         eigenmodes="results/tables/eigenmodes_{chain}.csv",
+    log:
+        "logs/chain/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/chain/{chain}.tsv"
     wildcard_constraints:
         chain=_one_of(CHAINS),
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["chain"],
         angles_deg=lambda w: config["chains"][w.chain]["angles_deg"],
@@ -40,12 +46,6 @@ rule chain:
         precompression_N=chain_setting("precompression_N"),
         boundary=chain_setting("boundary"),
         eccentricity=chain_setting("eccentricity"),
-    log:
-        "logs/chain/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/chain/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/chain.py"
 
@@ -60,15 +60,15 @@ rule wsl_eigen:
     output:
         table="results/wsl/eigen_{scene}.csv",
         eigenmodes="results/eigenmodes/{scene}.csv",
-    params:
-        code=CODE["wsl_eigen"],
-        scene=eigen_params,
     log:
         "logs/wsl_eigen/{scene}.log",
     benchmark:
         "results/benchmarks/rules/wsl_eigen/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["wsl_eigen"],
+        scene=eigen_params,
     script:
         "../scripts/wsl_eigen.py"
 

@@ -8,15 +8,15 @@ rule fig1e:
     output:
         png=report("results/figures/fig1e.png", caption="../report/fig1e.rst", category="Figures"),
         pdf="results/figures/fig1e.pdf",
-    params:
-        code=CODE["fig1"],
-        figures=fig_params,
     log:
         "logs/figures/fig1e.log",
     benchmark:
         "results/benchmarks/rules/fig1e.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["fig1"],
+        figures=fig_params,
     script:
         "../scripts/fig1.py"
 
@@ -28,16 +28,16 @@ rule fig2:
     output:
         png=report("results/figures/fig2.png", caption="../report/fig2.rst", category="Figures"),
         pdf="results/figures/fig2.pdf",
-    params:
-        code=CODE["fig2"],
-        figures=fig_params,
-        material=lambda w: chain_of(fig_cfg()["dimer_chain"])["material"],
     log:
         "logs/figures/fig2.log",
     benchmark:
         "results/benchmarks/rules/fig2.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["fig2"],
+        figures=fig_params,
+        material=lambda w: chain_of(fig_cfg()["dimer_chain"])["material"],
     script:
         "../scripts/fig2.py"
 
@@ -48,15 +48,15 @@ rule fig3:
     output:
         png=report("results/figures/fig3.png", caption="../report/fig3.rst", category="Figures"),
         pdf="results/figures/fig3.pdf",
-    params:
-        code=CODE["fig3"],
-        figures=fig3_params,
     log:
         "logs/figures/fig3.log",
     benchmark:
         "results/benchmarks/rules/fig3.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["fig3"],
+        figures=fig3_params,
     script:
         "../scripts/fig3.py"
 
@@ -67,16 +67,16 @@ rule fig4:
     output:
         png=report("results/figures/fig4.png", caption="../report/fig4.rst", category="Figures"),
         pdf="results/figures/fig4.pdf",
-    params:
-        code=CODE["fig4"],
-        figures=fig_params,
-        psd_scene=lambda w: fig_cfg()["psd_scene"],
     log:
         "logs/figures/fig4.log",
     benchmark:
         "results/benchmarks/rules/fig4.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["fig4"],
+        figures=fig_params,
+        psd_scene=lambda w: fig_cfg()["psd_scene"],
     script:
         "../scripts/fig4.py"
 
@@ -96,6 +96,12 @@ rule fig5:
         pdf="results/figures/fig5.pdf",
         png_raw="results/figures/fig5_raw.png",
         pdf_raw="results/figures/fig5_raw.pdf",
+    log:
+        "logs/fig5.log",
+    benchmark:
+        "results/benchmarks/rules/fig5.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["fig5"],
         psd_scenes=lambda w: fig5_scenes("chirp"),
@@ -104,16 +110,12 @@ rule fig5:
         psd_decades=config["figures"]["psd_decades"],
         t_max_s=config["figures"]["t_max_s"],
         provenance=fig5_provenance,
-    log:
-        "logs/fig5.log",
-    benchmark:
-        "results/benchmarks/rules/fig5.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/fig5.py"
 
 
 # A fig5 scene's own output is its panel's data: a chirp scene's PSD map, a pulse scene's BO row.
-PRODUCTS["fig5"] = lambda s: [f"results/psd/{s}.h5" if scene(s)["excitation"]["kind"] == "chirp" else f"results/bloch/{s}.csv"]
+PRODUCTS["fig5"] = lambda s: [
+    f"results/psd/{s}.h5" if scene(s)["excitation"]["kind"] == "chirp" else f"results/bloch/{s}.csv"
+]
 GATHERED["fig5"] = lambda: [f"results/figures/{f}.{e}" for f in ("fig5", "fig5_raw") for e in ("png", "pdf")]

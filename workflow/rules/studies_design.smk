@@ -16,8 +16,14 @@ rule design_chain:
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
         eigenmodes="results/tables/eigenmodes_{chain}.csv",
+    log:
+        "logs/design_chain/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/design_chain/{chain}.tsv"
     wildcard_constraints:
         chain=_one_of([d for d in DESIGNS if d not in DESIGNS_FITTED]),
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["design_chain"],
         design=design_settings,
@@ -25,12 +31,6 @@ rule design_chain:
         precompression_N=chain_setting("precompression_N"),
         boundary=chain_setting("boundary"),
         eccentricity=chain_setting("eccentricity"),
-    log:
-        "logs/design_chain/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/design_chain/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/design_chain.py"
 
@@ -39,10 +39,17 @@ rule design_search:
     input:
         claims="data_ref/fig5_claims.csv",
     output:
-        table=report("results/tables/design_search_{chain}.csv", caption="../report/design_search.rst",
-                     category="Tables"),
+        table=report(
+            "results/tables/design_search_{chain}.csv", caption="../report/design_search.rst", category="Tables"
+        ),
+    log:
+        "logs/design_search/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/design_search/{chain}.tsv"
     wildcard_constraints:
         chain=_one_of(DESIGNS_SEARCHED),
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["design_search"],
         design=design_settings,
@@ -51,12 +58,6 @@ rule design_search:
         boundary=chain_setting("boundary"),
         eccentricity=chain_setting("eccentricity"),
         damping_tau_s=config["damping_tau_s"],
-    log:
-        "logs/design_search/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/design_search/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/design_search.py"
 
@@ -68,13 +69,18 @@ rule design_fit:
         unpack(design_fit_inputs),
         claims="data_ref/fig5_claims.csv",
     output:
-        fit=report("results/tables/design_fit_{chain}.csv", caption="../report/design_fit.rst",
-                   category="Tables"),
+        fit=report("results/tables/design_fit_{chain}.csv", caption="../report/design_fit.rst", category="Tables"),
         chain="results/chains/{chain}.csv",
         band_edges="results/tables/band_edges_{chain}.csv",
         eigenmodes="results/tables/eigenmodes_{chain}.csv",
+    log:
+        "logs/design_fit/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/design_fit/{chain}.tsv"
     wildcard_constraints:
         chain=_one_of(DESIGNS_FITTED),
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["design_chain"],
         design=design_settings,
@@ -83,12 +89,6 @@ rule design_fit:
         precompression_N=chain_setting("precompression_N"),
         boundary=chain_setting("boundary"),
         eccentricity=chain_setting("eccentricity"),
-    log:
-        "logs/design_fit/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/design_fit/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/design_chain.py"
 
@@ -102,16 +102,16 @@ rule bloch:
         claims="data_ref/fig5_claims.csv",
     output:
         table="results/bloch/{scene}.csv",
-    params:
-        code=CODE["bloch"],
-        scene=bloch_scene_params,
-        design=bloch_design,
     log:
         "logs/bloch/{scene}.log",
     benchmark:
         "results/benchmarks/rules/bloch/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["bloch"],
+        scene=bloch_scene_params,
+        design=bloch_design,
     script:
         "../scripts/bloch.py"
 
@@ -120,17 +120,18 @@ rule bloch_table:
     input:
         parts=lambda w: [f"results/bloch/{s}.csv" for s in bloch_scenes()],
     output:
-        table=report("results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst",
-                     category="Tables"),
-    params:
-        code=CODE["gather_table"],
-        physics=lambda w: [scene_physics(s) for s in bloch_scenes()],
+        table=report(
+            "results/tables/bloch_oscillations.csv", caption="../report/bloch_oscillations.rst", category="Tables"
+        ),
     log:
         "logs/bloch_table.log",
     benchmark:
         "results/benchmarks/rules/bloch_table.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["gather_table"],
+        physics=lambda w: [scene_physics(s) for s in bloch_scenes()],
     script:
         "../scripts/gather_table.py"
 

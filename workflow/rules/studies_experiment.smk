@@ -12,15 +12,15 @@ rule ldv_record:
         sim="results/sims/{scene}.h5",
     output:
         manifest="results/experiment/recordings/{scene}/manifest.csv",
-    params:
-        code=CODE["experiment"],
-        ldv=ldv_settings,
     log:
         "logs/ldv_record/{scene}.log",
     benchmark:
         "results/benchmarks/rules/ldv_record/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["experiment"],
+        ldv=ldv_settings,
     script:
         "../scripts/experiment.py"
 
@@ -36,17 +36,17 @@ rule experiment:
         psd="results/experiment/psd/{scene}.h5",
         wsl="results/experiment/wsl_{scene}.csv",
         spacetime="results/experiment/spacetime/{scene}.h5",
-    params:
-        code=CODE["experiment"],
-        scene=experiment_scene_settings,
-        # |v| maxima over the same time blocks as rule spacetime (10 simulation samples)
-        block_s=lambda w: 10 * float(scene(w.scene)["solver"]["dt_sample_s"]),
     log:
         "logs/experiment/{scene}.log",
     benchmark:
         "results/benchmarks/rules/experiment/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["experiment"],
+        scene=experiment_scene_settings,
+        # |v| maxima over the same time blocks as rule spacetime (10 simulation samples)
+        block_s=lambda w: 10 * float(scene(w.scene)["solver"]["dt_sample_s"]),
     script:
         "../scripts/experiment.py"
 
@@ -57,8 +57,17 @@ rule experiment_vs_simulation:
         exp=lambda w: [f"results/experiment/wsl_{s}.csv" for s in comparison_scenes()],
         paper="data_ref/wsl_frequencies.csv",
     output:
-        table=report("results/tables/experiment_vs_simulation.csv",
-                     caption="../report/experiment_vs_simulation.rst", category="Tables"),
+        table=report(
+            "results/tables/experiment_vs_simulation.csv",
+            caption="../report/experiment_vs_simulation.rst",
+            category="Tables",
+        ),
+    log:
+        "logs/experiment_vs_simulation.log",
+    benchmark:
+        "results/benchmarks/rules/experiment_vs_simulation.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["experiment_vs_simulation"],
         scenes=lambda w: comparison_scenes(),
@@ -66,12 +75,6 @@ rule experiment_vs_simulation:
         paper_comparison=comparison_paper,
         match_rel_distance=config["experiment"]["match_rel_distance"],
         physics=lambda w: [scene_physics(s) for s in comparison_scenes()],
-    log:
-        "logs/experiment_vs_simulation.log",
-    benchmark:
-        "results/benchmarks/rules/experiment_vs_simulation.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/experiment_vs_simulation.py"
 
@@ -82,23 +85,23 @@ rule noise_sweep:
         chain=lambda w: f"results/chains/{scene(config['experiment']['noise_sweep']['scene'])['chain']}.csv",
         sim_wsl=lambda w: f"results/wsl/psd_{config['experiment']['noise_sweep']['scene']}.csv",
     output:
-        table=report("results/tables/noise_sweep.csv", caption="../report/noise_sweep_table.rst",
-                     category="Tables"),
-        summary=report("results/tables/noise_sweep_summary.csv", caption="../report/noise_sweep_summary.rst",
-                       category="Tables"),
+        table=report("results/tables/noise_sweep.csv", caption="../report/noise_sweep_table.rst", category="Tables"),
+        summary=report(
+            "results/tables/noise_sweep_summary.csv", caption="../report/noise_sweep_summary.rst", category="Tables"
+        ),
         png=report("results/figures/noise_sweep.png", caption="../report/noise_sweep.rst", category="Figures"),
         pdf="results/figures/noise_sweep.pdf",
-    params:
-        code=CODE["noise_sweep"],
-        ldv=ldv_settings,
-        sweep=config["experiment"]["noise_sweep"],
-        scene=sweep_scene_settings,
     log:
         "logs/noise_sweep.log",
     benchmark:
         "results/benchmarks/rules/noise_sweep.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["noise_sweep"],
+        ldv=ldv_settings,
+        sweep=config["experiment"]["noise_sweep"],
+        scene=sweep_scene_settings,
     script:
         "../scripts/noise_sweep.py"
 
@@ -106,5 +109,11 @@ rule noise_sweep:
 PRODUCTS["experiment"] = _experiment_products
 GATHERED["experiment"] = _experiment_gathered
 if config["experiment"]["noise_sweep"]["scene"] in scenes_with("wsl_peaks"):
-    ALL_TARGETS.extend(["results/tables/noise_sweep.csv", "results/tables/noise_sweep_summary.csv",
-                        "results/figures/noise_sweep.png", "results/figures/noise_sweep.pdf"])
+    ALL_TARGETS.extend(
+        [
+            "results/tables/noise_sweep.csv",
+            "results/tables/noise_sweep_summary.csv",
+            "results/figures/noise_sweep.png",
+            "results/figures/noise_sweep.pdf",
+        ]
+    )

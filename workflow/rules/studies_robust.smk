@@ -16,6 +16,12 @@ rule robust_design:
         objective="results/tables/robust_design_objective.csv",
         png=report("results/figures/robust_design.png", caption="../report/robust_design.rst", category="Studies"),
         pdf="results/figures/robust_design.pdf",
+    log:
+        "logs/robust_design.log",
+    benchmark:
+        "results/benchmarks/rules/robust_design.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["robust_design"],
         settings=ROBUST,
@@ -25,12 +31,6 @@ rule robust_design:
         boundary=config["boundary"],
         eccentricity=config["contact_law"]["eccentricity"],
         damping_tau_s=config["damping_tau_s"],
-    log:
-        "logs/robust_design.log",
-    benchmark:
-        "results/benchmarks/rules/robust_design.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/robust_design.py"
 

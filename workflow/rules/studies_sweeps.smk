@@ -11,20 +11,20 @@ rule sweep_angle_tolerance:
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         table=f"results/sweeps/angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.csv",
+    log:
+        f"logs/sweep_angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.log",
+    benchmark:
+        f"results/benchmarks/rules/sweep_angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    resources:
+        runtime=10 if not SWEEPS["full_size"] else 60,
+        mem_mb=1000,
     params:
         code=CODE["sweep_angle_tolerance"],
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
         point=angle_space_point,
-    log:
-        f"logs/sweep_angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.log",
-    benchmark:
-        f"results/benchmarks/rules/sweep_angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.tsv"
-    resources:
-        runtime=10 if not SWEEPS["full_size"] else 60,
-        mem_mb=1000,
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/sweep_angle_tolerance.py"
 
@@ -34,20 +34,20 @@ rule sweep_amplitude:
         kernels="results/benchmarks/kernels/explicit.csv",
     output:
         table=f"results/sweeps/amplitude/{AMP_SPACE.wildcard_pattern}.csv",
+    log:
+        f"logs/sweep_amplitude/{AMP_SPACE.wildcard_pattern}.log",
+    benchmark:
+        f"results/benchmarks/rules/sweep_amplitude/{AMP_SPACE.wildcard_pattern}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
+    resources:
+        runtime=10,
+        mem_mb=1000,
     params:
         code=CODE["sweep_amplitude"],
         physics=studies_physics(),
         sweep=studies_sweep_settings(),
         point=amplitude_space_point,
-    log:
-        f"logs/sweep_amplitude/{AMP_SPACE.wildcard_pattern}.log",
-    benchmark:
-        f"results/benchmarks/rules/sweep_amplitude/{AMP_SPACE.wildcard_pattern}.tsv"
-    resources:
-        runtime=10,
-        mem_mb=1000,
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/sweep_amplitude.py"
 
@@ -58,19 +58,23 @@ rule angle_tolerance_table:
     output:
         table="results/tables/angle_tolerance.csv",
         summary="results/tables/angle_tolerance_summary.csv",
-        png=report("results/figures/sweep_angle_tolerance.png", caption="../report/sweep_angle_tolerance.rst", category="Studies"),
+        png=report(
+            "results/figures/sweep_angle_tolerance.png",
+            caption="../report/sweep_angle_tolerance.rst",
+            category="Studies",
+        ),
         pdf="results/figures/sweep_angle_tolerance.pdf",
-    params:
-        code=CODE["sweep_table"],
-        study="angle_tolerance",
-        half_width_deg=config["calibration"]["angle_half_width_deg"],
-        settings=sweep_settings_for_figure(),
     log:
         "logs/angle_tolerance_table/angle_tolerance_table.log",
     benchmark:
         "results/benchmarks/rules/angle_tolerance_table/angle_tolerance_table.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["sweep_table"],
+        study="angle_tolerance",
+        half_width_deg=config["calibration"]["angle_half_width_deg"],
+        settings=sweep_settings_for_figure(),
     script:
         "../scripts/sweep_table.py"
 
@@ -83,17 +87,17 @@ rule amplitude_sweep_table:
         summary="results/tables/amplitude_sweep_summary.csv",
         png=report("results/figures/sweep_amplitude.png", caption="../report/sweep_amplitude.rst", category="Studies"),
         pdf="results/figures/sweep_amplitude.pdf",
-    params:
-        code=CODE["sweep_table"],
-        study="amplitude",
-        half_width_deg=config["calibration"]["angle_half_width_deg"],
-        settings=sweep_settings_for_figure(),
     log:
         "logs/amplitude_sweep_table/amplitude_sweep_table.log",
     benchmark:
         "results/benchmarks/rules/amplitude_sweep_table/amplitude_sweep_table.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["sweep_table"],
+        study="amplitude",
+        half_width_deg=config["calibration"]["angle_half_width_deg"],
+        settings=sweep_settings_for_figure(),
     script:
         "../scripts/sweep_table.py"
 
@@ -108,16 +112,16 @@ rule calibration:
         sensitivity="results/tables/calibration_sensitivity.csv",
         png=report("results/figures/calibration.png", caption="../report/calibration.rst", category="Studies"),
         pdf="results/figures/calibration.pdf",
-    params:
-        code=CODE["calibration"],
-        physics=studies_physics(),
-        calibration=config["calibration"],
     log:
         "logs/calibration/calibration.log",
     benchmark:
         "results/benchmarks/rules/calibration/calibration.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["calibration"],
+        physics=studies_physics(),
+        calibration=config["calibration"],
     script:
         "../scripts/calibration.py"
 
@@ -132,17 +136,17 @@ rule claims:
         amplitude="results/tables/amplitude_sweep_summary.csv",
     output:
         table=report("results/tables/claims.csv", caption="../report/claims.rst", category="Studies"),
-    params:
-        code=CODE["claims"],
-        physics=studies_physics(),
-        claims=config["claims"],
-        damping_tau_s=config["damping_tau_s"],
     log:
         "logs/claims/claims.log",
     benchmark:
         "results/benchmarks/rules/claims/claims.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["claims"],
+        physics=studies_physics(),
+        claims=config["claims"],
+        damping_tau_s=config["damping_tau_s"],
     script:
         "../scripts/claims.py"
 

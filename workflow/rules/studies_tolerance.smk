@@ -10,6 +10,12 @@ rule sensitivities:
         chain="results/chains/{chain}.csv",
     output:
         table="results/tables/sensitivities_{chain}.csv",
+    log:
+        "logs/sensitivities/{chain}.log",
+    benchmark:
+        "results/benchmarks/rules/sensitivities/{chain}.tsv"
+    conda:
+        "../envs/granular-wsl.yaml"
     params:
         code=CODE["sensitivities"],
         material=chain_setting("material"),
@@ -18,12 +24,6 @@ rule sensitivities:
         eccentricity=chain_setting("eccentricity"),
         wsl=config["wsl"],
         bo_scene=sensitivity_bo_scene,
-    log:
-        "logs/sensitivities/{chain}.log",
-    benchmark:
-        "results/benchmarks/rules/sensitivities/{chain}.tsv"
-    conda:
-        "../envs/granular-wsl.yaml"
     script:
         "../scripts/sensitivities.py"
 
@@ -35,20 +35,23 @@ rule tolerance_budget:
         budget="results/tables/tolerance_budget_{scene}.csv",
         mc="results/tables/tolerance_mc_{scene}.csv",
         check="results/tables/tolerance_budget_check_{scene}.csv",
-        png=report("results/figures/tolerance_budget_{scene}.png", caption="../report/tolerance_budget.rst",
-                   category="Studies"),
+        png=report(
+            "results/figures/tolerance_budget_{scene}.png",
+            caption="../report/tolerance_budget.rst",
+            category="Studies",
+        ),
         pdf="results/figures/tolerance_budget_{scene}.pdf",
-    params:
-        code=CODE["tolerance_budget"],
-        scene=scene_params,
-        eccentricity=config["contact_law"]["eccentricity"],
-        settings=budget_settings,
     log:
         "logs/tolerance_budget/{scene}.log",
     benchmark:
         "results/benchmarks/rules/tolerance_budget/{scene}.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["tolerance_budget"],
+        scene=scene_params,
+        eccentricity=config["contact_law"]["eccentricity"],
+        settings=budget_settings,
     script:
         "../scripts/tolerance_budget.py"
 

@@ -15,17 +15,17 @@ rule work_precision:
         table="results/benchmarks/work_precision.csv",
         png=report("results/figures/work_precision.png", caption="../report/work_precision.rst", category="Numerics"),
         pdf="results/figures/work_precision.pdf",
-    params:
-        code=CODE["work_precision"],
-        wp=numerics_wp_params,
-        scene=verification_scene("work_precision"),
-        eccentricity=config["contact_law"]["eccentricity"],
     log:
         "logs/numerics/work_precision.log",
     benchmark:
         "results/benchmarks/rules/work_precision.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["work_precision"],
+        wp=numerics_wp_params,
+        scene=verification_scene("work_precision"),
+        eccentricity=config["contact_law"]["eccentricity"],
     script:
         "../scripts/work_precision.py"
 
@@ -36,17 +36,17 @@ rule stability:
         kernels=["results/benchmarks/kernels/explicit.csv", "results/benchmarks/kernels/implicit.csv"],
     output:
         table="results/tables/stability.csv",
-    params:
-        code=CODE["stability"],
-        stability=numerics_stability_params,
-        scene=verification_scene("stability"),
-        eccentricity=config["contact_law"]["eccentricity"],
     log:
         "logs/numerics/stability.log",
     benchmark:
         "results/benchmarks/rules/stability.tsv"
     conda:
         "../envs/granular-wsl.yaml"
+    params:
+        code=CODE["stability"],
+        stability=numerics_stability_params,
+        scene=verification_scene("stability"),
+        eccentricity=config["contact_law"]["eccentricity"],
     script:
         "../scripts/stability.py"
 
