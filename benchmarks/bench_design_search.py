@@ -1,12 +1,16 @@
 """Why the design search uses the closed-form modal response: time per design evaluated with
 granular_wsl.bloch.modal_response vs integrating the same linearised chain with
-granular_wsl.integrate.simulate (DOP853), measured side by side; also their BO periods agree.
+granular_wsl.integrate.simulate (DOP853), in interleaved rounds (benchmarks/harness.py);
+also their BO periods agree.
 
-    .venv/bin/python benchmarks/bench_design_search.py
+    python benchmarks/bench_design_search.py [--rounds 3]
 """
-import time
+from __future__ import annotations
+
+import argparse
 
 import numpy as np
+from harness import host_line, interleaved
 
 from granular_wsl.analysis import bloch
 from granular_wsl.integrate import Solver, simulate
@@ -19,21 +23,27 @@ MAT = Material(2187.0, 7.2e10, 0.17, 9e-3, 18e-3)
 BND = Boundary(4.2e7, 1.5e8)
 EXC = GaussianPulse(amplitude_m=3.8e-9, f_center_hz=18e3, fwhm_s=0.82e-3)
 DURATION = 30e-3
-chain = design_chain(DesignSpec("linear", "linear", 20e3, 19e3, graded_contacts="odd"), MAT, 100.0, BND)
+TAU_S = 12.5e-3
 
-t0 = time.perf_counter()
-sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-8, 1e-8, 1e-6, max_rel_error=None), DURATION)
-t_ode = time.perf_counter() - t0
-r_ode = bloch.analyse(chain, EXC, sim.t, sim.u, sim.v, sim.u0)
 
-t0 = time.perf_counter()
-n_rep = 5
-for _ in range(n_rep):
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    a = ap.parse_args()
+    chain = design_chain(DesignSpec("linear", "linear", 20e3, 19e3, graded_contacts="odd"), MAT, 100.0, BND)
     t = np.arange(EXC.end_s, DURATION + 5e-7, 1e-6)
-    u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
-t_modal = (time.perf_counter() - t0) / n_rep
-r_modal = bloch.analyse(chain, EXC, t, u, v)
-print(f"DOP853 (linear contacts): {t_ode:.3f} s; modal closed form: {t_modal:.4f} s; "
-      f"ratio {t_ode / t_modal:.0f}x")
-print(f"BO period: DOP853 {r_ode.period.period_s * 1e3:.4f} ms, modal {r_modal.period.period_s * 1e3:.4f} ms; "
-      f"range DOP853 {r_ode.loc_first}-{r_ode.loc_last}, modal {r_modal.loc_first}-{r_modal.loc_last}")
+    solver = Solver("DOP853", 1e-8, 1e-8, 1e-6, max_rel_error=None)
+    print(host_line())
+    r = interleaved({"DOP853 (linear contacts)": lambda: simulate(chain, EXC, Model("linear", TAU_S), solver, DURATION),
+                     "modal closed form": lambda: bloch.modal_response(chain, EXC, TAU_S, t)}, a.rounds)
+    print(r.summary())
+    print(f"ratio (CPU, median of per-round ratios): {r.ratio('DOP853 (linear contacts)', 'modal closed form'):.0f}x")
+    sim = r.results["DOP853 (linear contacts)"]
+    r_ode = bloch.analyse(chain, EXC, sim.t, sim.u, sim.v, sim.u0)
+    r_modal = bloch.analyse(chain, EXC, t, *r.results["modal closed form"])
+    print(f"BO period: DOP853 {r_ode.period.period_s * 1e3:.4f} ms, modal {r_modal.period.period_s * 1e3:.4f} ms; "
+          f"range DOP853 {r_ode.loc_first}-{r_ode.loc_last}, modal {r_modal.loc_first}-{r_modal.loc_last}")
+
+
+if __name__ == "__main__":
+    main()

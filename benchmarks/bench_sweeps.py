@@ -1,47 +1,71 @@
-"""Angle-tolerance nonlinear checks: SciPy reference path (one integrate.simulate per chain)
-against the batch integrator (integrate.simulate_batch, all chains in one call), side by side.
+"""Angle-tolerance nonlinear checks: one ``integrate.simulate`` per chain with SciPy's DOP853
+against the batch integrator (``integrate.simulate_batch``, all chains in one call, as
+``studies.monte_carlo.mc_batch`` runs them), both through ``studies.sweeps.gmsp_runs``.
 
-Same study, same realisations (seed 0, +-1.25 deg), one GMSP per WSL: 3 * N_SAMPLES chains,
-7.3 ms each. Prints both wall times, their ratio, and the largest frequency difference between
-the two paths (they integrate the same equations; the ring-down peak should agree to << 1 Hz).
+The paper's chain (config.yaml) with ``--samples`` sets of contact-angle errors uniform in
++-1.25 deg (seed 0), one GMSP at each of the nominal chain's WSL frequencies per set: 3 x
+``--samples`` runs, each the pulse plus the configured ring-down. Interleaved rounds
+(benchmarks/harness.py), one untimed warm-up each; printed: CPU and wall per path, the median
+per-round ratio, and the largest ring-down frequency difference between the paths (they
+integrate the same equations: it should be << 1 Hz).
 
-    python benchmarks/bench_sweeps.py        # ~20 s (first call compiles numba if the cache is cold)
+    python benchmarks/bench_sweeps.py [--samples 8] [--rounds 3]   # ~20 s per round, plus the numba compile
 """
 from __future__ import annotations
 
-import time
+import argparse
 
 import numpy as np
+import yaml
+from harness import host_line, interleaved
+from paper import ROOT, paper
 
-from granular_wsl import (
-    fast,  # noqa: F401  (registers the compiled method)
-    )
 from granular_wsl.integrate import Solver
+from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.motion import Model
-from granular_wsl.physics.params import Boundary, Material
-from granular_wsl.studies.sweeps import angle_tolerance_nonlinear
+from granular_wsl.studies.sweeps import fold_angle, gmsp_runs, ringdown_frequency, wsl_reference
 
-N_SAMPLES = 8
-ANGLES = [90, 5, 90, 7.5, 90, 15] + [90, 40] * 7
-MAT = Material(2187.0, 7.2e10, 0.17, 9e-3, 1.8e-2)
-BND = Boundary(4.2e7, 1.5e8)
+HALF_WIDTH_DEG = 1.25
 
 
-def run(method: str):
-    t = time.perf_counter()
-    df = angle_tolerance_nonlinear(ANGLES, MAT, 100.0, BND, 1.25, N_SAMPLES, 0, N_SAMPLES, 3.8e-9,
-                                   Model("hertz", 12.5e-3), Solver(method, 1e-8, 1e-8, 1e-6, max_rel_error=None),
-                                   0.82e-3, 4e-3)
-    return time.perf_counter() - t, df
+def setup(n_samples: int):
+    """(chains, centre frequencies, peak particles, amplitude, model, fwhm, ring-down) of the runs."""
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    sw, pr = cfg["sweeps"], paper()
+    ref = wsl_reference(pr.chain_with())
+    err = np.random.default_rng(0).uniform(-HALF_WIDTH_DEG, HALF_WIDTH_DEG, (n_samples, len(pr.angles_deg)))
+    angles = fold_angle(np.asarray(pr.angles_deg)[None, :] + err)
+    chains = [pr.chain_with(a, f"sample{k}") for k, a in enumerate(angles) for _ in ref.labels]
+    freqs = [float(f) for _ in range(n_samples) for f in ref.freq_hz]
+    peaks = [p for _ in range(n_samples) for p in ref.peak_particles]
+    return (chains, freqs, peaks, float(sw["angle_tolerance"]["nonlinear_amplitude_m"]),
+            Model("hertz", float(cfg["damping_tau_s"])), float(sw["gmsp_fwhm_s"]), float(sw["ringdown_s"]))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--samples", type=int, default=8)
+    ap.add_argument("--rounds", type=int, default=3)
+    a = ap.parse_args()
+    chains, freqs, peaks, amp, model, fwhm, ringdown = setup(a.samples)
+
+    def path(method: str):
+        solver = Solver(method, 1e-8, 1e-8, 1e-6, max_rel_error=None)
+        return lambda: gmsp_runs(chains, freqs, amp, model, solver, fwhm, ringdown)
+
+    print(host_line())
+    r = interleaved({"scipy DOP853 loop": path("DOP853"), "simulate_batch": path("dop853-numba")}, a.rounds)
+    n = len(chains)
+    print(f"{n} runs ({a.samples} angle sets x {n // a.samples} WSLs), {a.rounds} interleaved rounds, per run:")
+    print(r.summary(unit=1e3 / n, label="ms"))
+    print(f"speed-up (CPU, median of per-round ratios): {r.ratio('scipy DOP853 loop', 'simulate_batch'):.1f}x; "
+          f"wall {r.ratio('scipy DOP853 loop', 'simulate_batch', 'wall_s'):.1f}x")
+    f = {name: np.array([ringdown_frequency(t, v, GaussianPulse(amp, f0, fwhm).end_s, f0, p)[0]
+                         for (t, v, _), f0, p in zip(runs, freqs, peaks)])
+         for name, (runs, _path) in r.results.items()}
+    print(f"max |f_batch - f_scipy| = {np.max(np.abs(f['simulate_batch'] - f['scipy DOP853 loop'])):.3g} Hz")
+    print(host_line())
 
 
 if __name__ == "__main__":
-    run("dop853-numba")  # warm the compile cache; not timed
-    t_ref, ref = run("DOP853")
-    t_fast, fst = run("dop853-numba")
-    n = len(ref)
-    print(f"{n} chains, 7.3 ms each")
-    print(f"scipy DOP853 loop      : {t_ref:8.3f} s  ({t_ref / n * 1e3:.1f} ms/chain)")
-    print(f"integrate.simulate_batch    : {t_fast:8.3f} s  ({t_fast / n * 1e3:.1f} ms/chain)")
-    print(f"speed-up               : {t_ref / t_fast:8.1f}x")
-    print(f"max |f_fast - f_scipy| : {np.max(np.abs(fst['freq_hz'].to_numpy() - ref['freq_hz'].to_numpy())):.3g} Hz")
+    main()

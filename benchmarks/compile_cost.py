@@ -3,7 +3,8 @@
 Two fresh Python processes share an empty NUMBA_CACHE_DIR: the first compiles every kernel
 (cold), the second loads the cache (warm). Each calls ``integrate.warm.warm_up`` (the pipeline's
 rule compile_kernels) on the paper's chain, one kernel after the other, and prints the first
-call of each: compile (or cache load) plus a 20 us run.
+call of each: compile (or cache load) plus a 20 us run; the host (benchmarks/harness.py) before
+and after.
 
     python benchmarks/compile_cost.py    # ~30 s cold on a quiet 2-core machine
 """
@@ -15,6 +16,8 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from harness import host_line
 
 HERE = Path(__file__).resolve().parent
 CHILD = r"""
@@ -30,6 +33,7 @@ print(json.dumps({"import_s": t_import, "rows": rows}))
 
 
 def main() -> None:
+    print(host_line())
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
         for label in ("cold", "warm"):
@@ -39,6 +43,7 @@ def main() -> None:
             kernels = ", ".join(f"{r['kernel']} {r['first_call_s']:.2f} s" for r in res["rows"])
             total = sum(r["first_call_s"] for r in res["rows"])
             print(f"{label}: import {res['import_s']:.2f} s; first calls: {kernels}; total {total:.1f} s")
+    print(host_line())
 
 
 if __name__ == "__main__":

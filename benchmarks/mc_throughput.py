@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-import time
 from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -31,6 +30,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numba  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
+
+import harness  # noqa: E402
 
 from granular_wsl.analysis.wsl import WSLCriteria  # noqa: E402
 from granular_wsl.integrate import Solver  # noqa: E402
@@ -58,9 +59,9 @@ def settings() -> dict:
 
 
 def timed(fn):
-    w0, c0 = time.perf_counter(), time.process_time()
-    out = fn()
-    return out, time.perf_counter() - w0, time.process_time() - c0
+    """(result, wall s, CPU s) of ``fn()`` (harness.timed)."""
+    out, t = harness.timed(fn)
+    return out, t.wall_s, t.cpu_s
 
 
 def csv_bytes(table) -> int:
@@ -91,8 +92,8 @@ def merge_cost(lin) -> tuple[float, float]:
 
 def main() -> None:
     kw = settings()
-    print(f"machine: {os.cpu_count()} cores, load {Path('/proc/loadavg').read_text().split()[0]}; "
-          f"numba threads {numba.get_num_threads()}; {N_LIN} linear chains, {N_NL} nonlinear chains x 3 WSL runs; "
+    print(harness.host_line())
+    print(f"numba threads {numba.get_num_threads()}; {N_LIN} linear chains, {N_NL} nonlinear chains x 3 WSL runs; "
           f"{REPEATS} rounds{' (first dropped: compile)' if REPEATS > 1 else ''}")
     rows = []
     for r in range(REPEATS):
@@ -106,6 +107,7 @@ def main() -> None:
         print(f"round {r}: linear {N_LIN / cl:7.1f} chains/CPU-s ({N_LIN / wl:7.1f} /wall-s); nonlinear part "
               f"{N_NL / nl_cpu:6.2f} chains/CPU-s ({N_NL / nl_wall:6.2f} /wall-s), lanes=16 {N_NL / c16:6.2f} "
               f"chains/CPU-s (lanes=1 / lanes=16 CPU time {nl_cpu / c16:.2f})")
+    print(harness.host_line())
     keep = rows[1:] if len(rows) > 1 else rows
     rng = lambda i: f"{min(k[i] for k in keep):.4g}-{max(k[i] for k in keep):.4g}"  # noqa: E731
     print(f"linear: {rng(0)} chains/s per core (CPU), {rng(1)} wall")

@@ -29,7 +29,7 @@ environment: ``snakemake --cores N`` from clean, the same again (nothing to do),
 angle of one chain changed by a config overlay: the jobs Snakemake plans (``-n``) and the time to
 run them. The numba cache is this environment's (warm after the first run on a machine). Printed
 beside: Snakemake's own no-op on a one-rule Snakefile, and a fixed workload timed before and
-after (``host_probe``), since this VM's speed follows its host from hour to hour. Last, the
+after (``harness.probe_workload_s``), since this VM's speed follows its host from hour to hour. Last, the
 goals of issue 22 beside what was measured.
 
 plans. ``snakemake -n`` in a fresh copy of the working tree of ``results/figures/fig3.png`` and
@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+from harness import host_line, probe_workload_s
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -176,7 +177,7 @@ def timed_python(code: str, runs: int) -> float:
 
 
 def imports(runs: int) -> None:
-    print(f"host probe: {host_probe():.3f} s (fixed workload; compare runs by it)")
+    print(host_line())
     base = timed_python("pass", runs)
     smk = timed_python("import snakemake.script", runs)
     print(f"fresh interpreter {base:.3f} s; + import snakemake.script {smk:.3f} s (min of {runs})\n")
@@ -219,28 +220,6 @@ def planned_jobs(text: str) -> dict[str, int]:
     return counts
 
 
-def host_probe() -> float:
-    """Seconds for a fixed workload (a Python loop and 2 000 eigenproblems of 21 x 21), best of 3.
-
-    The virtual machine's speed follows its host: the same workload took 3-4x longer in some
-    hours than in others. Printed before and after a measurement, it says whether two runs of
-    this command are comparable."""
-    import numpy as np
-
-    a = np.random.default_rng(0).standard_normal((21, 21))
-    a = a + a.T
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        acc = 0.0
-        for k in range(200_000):
-            acc += k * 1e-9
-        for _ in range(2_000):
-            np.linalg.eigvalsh(a)
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def snakemake_floor(cores: int) -> float:
     """Wall time of ``snakemake --cores N`` with nothing to do on a one-rule Snakefile: what any
     no-op costs on this machine before the workflow's own parsing and DAG."""
@@ -253,7 +232,7 @@ def snakemake_floor(cores: int) -> float:
 
 def loop(chain: str, cores: int, keep: bool) -> None:
     work = Path(tempfile.mkdtemp(prefix="granular_wsl_loop_"))
-    probe0 = host_probe()
+    probe0 = probe_workload_s()
     try:
         _copy_tree(work)
         with open(work / "config.yaml") as f:
@@ -273,7 +252,7 @@ def loop(chain: str, cores: int, keep: bool) -> None:
         plan = planned_jobs(dry)
         changed, _ = _run(["--cores", str(cores), "--quiet", "--configfile", "config.yaml", str(overlay.name)], work)
         floor = snakemake_floor(cores)
-        probe1 = host_probe()
+        probe1 = probe_workload_s()
         print(f"host probe: {probe0:.3f} s before, {probe1:.3f} s after (fixed workload; compare runs by it)")
         print(f"clean run: {clean:.1f} s wall on {cores} cores")
         print(f"no-op rerun: {noop:.2f} s, again {noop2:.2f} s (Snakemake on a one-rule Snakefile: {floor:.2f} s)")
@@ -460,7 +439,7 @@ def main() -> None:
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
     a = ap.parse_args()
-    print(f"{os.uname().nodename}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}\n")
+    print(host_line(probe=False) + "\n")
     if a.mode == "report":
         report(a.dir.resolve(), a.cores)
     elif a.mode == "imports":

@@ -16,6 +16,7 @@ import time
 
 import numba
 import numpy as np
+from harness import host_line
 from paper import paper, paper_angles, paper_problem
 
 from granular_wsl import integrate
@@ -43,6 +44,7 @@ def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
 
 def main() -> None:
     numba.set_num_threads(1)
+    print(host_line())
     c0 = time.perf_counter()
     buf = np.ones((int(round(20e-3 / DT)) + 1) * N_MAX)  # the largest output, touched once
     print(f"first touch of the output buffer ({buf.nbytes / 1e6:.0f} MB): {time.perf_counter() - c0:.2f} s")

@@ -9,8 +9,7 @@ is the smallest speed-up.
 """
 from __future__ import annotations
 
-import time
-
+from harness import host_line, timed
 from paper import paper_problem
 
 from granular_wsl import integrate
@@ -22,15 +21,13 @@ T = 0.5e-3
 
 
 def run(chain, exc, model, solver, reps=3):
-    best, sim = float("inf"), None
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        sim = integrate.simulate(chain, exc, model, solver, T)
-        best = min(best, time.perf_counter() - t0)
-    return best, sim
+    """(best wall s of ``reps`` calls, the last simulation)."""
+    runs = [timed(integrate.simulate, chain, exc, model, solver, T) for _ in range(reps)]
+    return min(t.wall_s for _, t in runs), runs[-1][0]
 
 
 def main() -> None:
+    print(host_line())
     chain, exc, model = paper_problem(T)
     cases = {"k_wall = 1e12 N/m": (chain.with_(k_wall=1e12), model), "tau = 1e-8 s": (chain, Model("hertz", 1e-8))}
     integrate.simulate(chain, exc, model, Solver("radau-numba", 1e-6, 1e-6, max_rel_error=None), 2e-6)  # compile / load
@@ -57,6 +54,7 @@ def main() -> None:
             ratios.append(w_ref / w_fast)
             print(f"  -> speed-up {w_ref / w_fast:.1f}x, max|v - v_ref|/max|v_ref| = {diff:.1e}")
     print(f"smallest speed-up of radau-numba over SciPy Radau (Python rhs, FD Jacobian): {min(ratios):.1f}")
+    print(host_line())
 
 
 if __name__ == "__main__":

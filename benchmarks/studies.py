@@ -16,8 +16,8 @@ the interpreter times the call alone (process CPU and wall), not its imports. Ro
 the trees (base first in odd rounds, ours first in even ones). Printed per study: CPU seconds
 summed over its cases, median [min-max] over the rounds, and the median of the per-round ratios;
 then the tables both trees wrote in the last round compared (bytes, else the largest relative
-difference per column), the load average and a fixed workload (``pipeline.host_probe``) before
-and after. One warm-up round per tree, untimed, fills numba's cache.
+difference per column), the load average and a fixed workload (``harness.host_line``) before
+and after (benchmarks/harness.py). One warm-up round per tree, untimed, fills numba's cache.
 """
 from __future__ import annotations
 
@@ -303,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     studies = [s for s in CASES if not a.only or s in a.only.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from pipeline import host_probe
+    from harness import host_line, spread
 
     with tempfile.TemporaryDirectory(prefix="granular_wsl_studies_") as tmp:
         base = Path(tmp) / "base"
@@ -312,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
         trees = {"base": base, "ours": ROOT}
         print(f"base {a.base} (git archive) against this tree; inputs {a.results.resolve()}; {a.rounds} rounds")
-        print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}; host probe {host_probe():.3f} s")
+        print(host_line())
         for tag, tree in trees.items():  # warm-up: numba's cache, the files' page cache
             for s in studies:
                 _run_case(tree, s, CASES[s][0], a.results.resolve(), Path(tmp) / "warm" / tag)
@@ -329,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n{'study':18s} {'cases':>5s}  {'base CPU s':>22s}  {'ours CPU s':>22s}  {'base / ours':>11s}")
 
         def cell(x: list[float]) -> str:
-            return f"{statistics.median(x):7.2f} [{min(x):.2f}-{max(x):.2f}]"
+            return spread(x, ".2f")
 
         for s in studies:
             b, o = cpu[(s, "base")], cpu[(s, "ours")]
@@ -339,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         o_all = [sum(cpu[(s, 'ours')][r] for s in studies) for r in range(a.rounds)]
         print(f"{'all':18s} {sum(len(CASES[s]) for s in studies):5d}  {cell(b_all):>22s}  {cell(o_all):>22s}  "
               f"{statistics.median(x / y for x, y in zip(b_all, o_all)):10.1f}x")
-        print(f"\nload average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}; host probe {host_probe():.3f} s")
+        print("\n" + host_line())
         print("\ntables of the last round, base against ours:")
         print("\n".join(_compare_tables(Path(tmp) / "tables" / "base", Path(tmp) / "tables" / "ours")))
     return 0

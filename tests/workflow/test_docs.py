@@ -162,38 +162,7 @@ def test_no_reference_outside_the_repository():
     assert not bad, f"references to files outside the repository: {bad}"
 
 
-def _resolves(dotted: str) -> bool:
-    """``granular_wsl.a.b.name``: the longest module prefix exists and defines the rest (by its source)."""
-    parts = dotted.split(".")
-    for n in range(len(parts), 0, -1):
-        mod = ".".join(parts[:n])
-        try:
-            spec = importlib.util.find_spec(mod)
-        except ModuleNotFoundError:
-            spec = None
-        if spec is None:
-            continue
-        rest = parts[n:]
-        if not rest:
-            return True
-        if spec.origin is None or not spec.origin.endswith(".py") or len(rest) > 1:
-            return False
-        text = Path(spec.origin).read_text()
-        lazy = re.search(rf'^_LAZY = .*"{rest[0]}":', text, flags=re.M)  # a PEP 562 lazy attribute
-        return lazy is not None or re.search(
-            rf"^\s*(def|class)\s+{rest[0]}\b|^{rest[0]}\s*[:=]|\b{rest[0]}\b.*import|import.*\b{rest[0]}\b",
-            text, flags=re.M) is not None
-    return False
-
-
-def test_module_names_in_the_docs_exist():
-    # the API pages name the refactored layers; they are checked once those packages exist
-    names = {m for p in PAGES for m in re.findall(r"granular_wsl(?:\.[A-Za-z_]\w*)+", p.read_text())}
-    if importlib.util.find_spec("granular_wsl.physics") is None:
-        layers = tuple(f"granular_wsl.{layer}" for layer in ("physics", "integrate", "analysis", "studies", "pipeline"))
-        names = {n for n in names if not (n in layers or n.startswith(tuple(f"{x}." for x in layers)))}
-    bad = sorted(n for n in names if not _resolves(n))
-    assert not bad, f"the docs name modules or functions the package does not have: {bad}"
+# (every granular_wsl name the pages cite imports: tests/unit/test_references.py)
 
 
 # --- the blocks run ---------------------------------------------------------------------------

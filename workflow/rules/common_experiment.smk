@@ -1,5 +1,5 @@
 # Getters of the experiment and figures stages (kept apart from the rules, as snakemake --lint asks).
-# Included by experiment.smk.
+# Used by studies_experiment.smk and plotting.smk.
 from granular_wsl.pipeline.recordings import recording_files
 from granular_wsl.pipeline.scene import paper_comparison
 

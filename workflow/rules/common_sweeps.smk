@@ -1,5 +1,5 @@
 # Getters and parameter spaces of the studies stage (kept apart from the rules, as snakemake
-# --lint asks). Included by studies.smk.
+# --lint asks). Used by studies_sweeps.smk.
 import pandas as pd
 from snakemake.utils import Paramspace
 

@@ -1,4 +1,4 @@
-# Getters and checks of the sensitivity stage (sensitivity.smk), kept apart from the rules.
+# Getters and checks of the sensitivity stage (studies_tolerance.smk), kept apart from the rules.
 SENS = config.get("sensitivity") or {}
 SENS_CHAINS = sorted(SENS.get("chains") or {})
 SENS_BUDGETS = sorted(SENS.get("budgets") or {})

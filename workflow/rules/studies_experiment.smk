@@ -1,6 +1,6 @@
 # Stage: synthetic LDV experiment (paper Sec. II), real recordings in the same format, the
 # comparison with the simulation (paper Sec. IV A) and a sweep of the noise level.
-# Scenes opt in with `experiment` in their products. Getters: experiment_common.smk.
+# Scenes opt in with `experiment` in their products. Getters: common_experiment.smk.
 
 
 include: "common_experiment.smk"
