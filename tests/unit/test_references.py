@@ -2,8 +2,9 @@
 ``__main__``), every ``granular_wsl.*`` name of README.md and docs/*.md imports (a module, or a
 module and an attribute of it), and every repository path or rule file that README.md,
 docs/*.md and the comments of the Snakefile and workflow/rules/*.smk name is a file or folder
-of the repository (``<x>`` / ``{x}`` placeholders and ``*`` match anything, ``{a,b}`` expands;
-``results/`` paths are outputs of a run and are not checked here)."""
+of the repository (``<x>`` / ``{x}`` placeholders and ``*`` match anything, ``{a,b}`` expands),
+and every ``results/`` path of the pages is an output path the rule files spell (a run's outputs
+are not in the repository)."""
 from __future__ import annotations
 
 import ast
@@ -140,3 +141,37 @@ def test_every_script_and_bare_file_name_exists():
     bare = _where(r"(?<![\w/.\-])(\w+\.py)\b")
     bad += [f"{b} ({', '.join(w[:3])})" for b, w in sorted(bare.items()) if b not in known]
     assert not bad, "the docs name files that do not exist:\n" + "\n".join(bad)
+
+
+def _output_patterns() -> tuple[list[re.Pattern[str]], set[str]]:
+    """The ``results/...`` string literals of the Snakefile, the rule files and the benchmarks, as
+    regexes (a ``{wildcard}`` or f-string field matches anything), and as text."""
+    text = "\n".join(f.read_text() for f in [*RULE_FILES, *BENCHMARKS])
+    # not the generic ones (f"results/{f}", f"results/figures/{f}.{ext}" over a list of names), which
+    # would match any name: one or two levels deep, their last part all fields and dots
+    literals = {lit for lit in re.findall(r"""["'](results/[^"']*)["']""", text)
+                if lit.count("/") > 2 or re.search(r"\w", re.sub(r"\{[^{}]*\}", "", lit.rsplit("/", 1)[-1]))}
+    patterns = [re.compile("".join(".+" if part.startswith("{") else re.escape(part)
+                                   for part in re.split(r"(\{[^{}]*\})", lit)) + "(/.*)?$") for lit in literals]
+    return patterns, literals
+
+
+def test_every_results_path_the_docs_name_is_an_output():
+    """Written by a rule (or a benchmark): the path matches an output path they spell, or is a
+    folder of one; a ``*`` glob's fixed start is the start of one."""
+    patterns, literals = _output_patterns()
+    assert len(literals) >= 50
+    paths = {p: w for p, w in _where(r"(?<![\w/.\-])(results/[\w./<>{}*,~\-]*[\w*>}/])").items()
+             if ":" not in w[0] and p.count("{") == p.count("}")}  # the pages; not a brace cut by a line end
+    assert len(paths) >= 30
+    bad = []
+    for p, where in sorted(paths.items()):
+        for sample in _expand(p):
+            if "*" in sample:
+                ok = any(lit.startswith(sample.split("*")[0]) for lit in literals)
+            else:
+                ok = any(r.match(sample) for r in patterns) or any(lit.startswith(sample.rstrip("/")) for lit in literals)
+            if not ok:
+                bad.append(f"{p} ({', '.join(where[:3])})")
+                break
+    assert not bad, "the docs name results/ paths that neither a rule nor a benchmark writes:\n" + "\n".join(bad)
