@@ -23,6 +23,9 @@ SMALL["chains"]["short"] = {"angles_deg": [90, 5, 90, 15, 90, 40, 90, 40]}
 for _sc in SMALL["scenes"].values():
     _sc["products"] = []
     _sc.get("model", {}).pop("contact", None)
+# the figures and the noise sweep name paper scenes, which now produce nothing: left out
+SMALL["figures"].update({"psd_scene": None, "spacetime": []})
+SMALL["experiment"]["noise_sweep"]["scene"] = None
 SMALL["scenes"].update({
         "sweep": {"chain": "short", "duration_s": 0.012, "products": ["psd", "wsl_peaks"],
                   "excitation": {"kind": "chirp", "sweep_s": 0.006, "amplitude": {"max_force_N": 0.5}}},

@@ -1,7 +1,7 @@
 """Error measures of the verification studies: the velocity error of every report
-(``rel_velocity_error``, defined in ``integrate.accuracy`` beside the estimate every run makes of
-it), PSD differences for runs where contacts open, the shift of the strongest PSD peaks (a solver's
-contribution to a picked WSL frequency), the energy drift of undamped runs, and the lookup of
+(``rel_velocity_error``, defined in ``integrate.base``: the measure of the estimate every run
+makes, ``integrate.accuracy``), PSD differences for runs where contacts open, the shift of the
+strongest PSD peaks (a solver's contribution to a picked WSL frequency), the energy drift of undamped runs, and the lookup of
 a solver's WSL-frequency error in a work-precision table."""
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ import numpy as np
 import scipy
 from numpy.typing import NDArray
 
-from ..integrate.accuracy import rel_velocity_error  # the one definition: the error every run estimates
-from ..integrate.base import Simulation
+from ..integrate.base import Simulation, rel_velocity_error  # the one definition: the error every run estimates
 from ..physics.chain import Chain
 from ..physics.energy import energy
 from ..physics.motion import Model

@@ -4,7 +4,7 @@
 behind every choice.
 
 The measure is the velocity error of the work-precision report, max|v - v_exact| / max|v| over
-every sample and particle (:func:`rel_velocity_error`). It is estimated from a *companion* run of
+every sample and particle (``base.rel_velocity_error``). It is estimated from a *companion* run of
 the same problem, compared on every sample (the error varies within a step, where the dense
 output interpolates, and peaks at a chirp's kinks: a comparison on every 7th or 10th sample
 missed 30-80 % of it):
@@ -73,18 +73,6 @@ TOLERANCE_EXPONENT_MIN = 0.75
 RTOL_FLOOR = 1e-12
 #: order of the fixed-step methods (Richardson)
 FIXED_STEP_ORDER = {"verlet": 2, "yoshida4": 4}
-
-
-def rel_velocity_error(v: NDArray[np.float64], v_ref: NDArray[np.float64]) -> float:
-    """max |v - v_ref| / max |v_ref| over all samples and particles (the issue's error measure)."""
-    v = np.asarray(v)
-    v_ref = np.asarray(v_ref)
-    if v.shape != v_ref.shape:
-        raise ValueError(f"velocity arrays differ in shape: {v.shape} vs reference {v_ref.shape}")
-    scale = float(np.max(np.abs(v_ref)))
-    if not scale > 0:
-        raise ValueError("reference velocity is identically zero; relative error undefined")
-    return float(np.max(np.abs(v - v_ref)) / scale)
 
 
 def relative_compression(chain: Chain, u: NDArray[np.float64], u0: NDArray[np.float64]) -> NDArray[np.float64]:

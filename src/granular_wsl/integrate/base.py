@@ -299,3 +299,15 @@ def particle_energy(chain: Chain, model: Model, u: NDArray[np.float64], v: NDArr
     e[:, 0] += ea
     e[:, -1] += ee
     return e
+
+
+def rel_velocity_error(v: NDArray[np.float64], v_ref: NDArray[np.float64]) -> float:
+    """max |v - v_ref| / max |v_ref| over all samples and particles (the issue's error measure)."""
+    v = np.asarray(v)
+    v_ref = np.asarray(v_ref)
+    if v.shape != v_ref.shape:
+        raise ValueError(f"velocity arrays differ in shape: {v.shape} vs reference {v_ref.shape}")
+    scale = float(np.max(np.abs(v_ref)))
+    if not scale > 0:
+        raise ValueError("reference velocity is identically zero; relative error undefined")
+    return float(np.max(np.abs(v - v_ref)) / scale)
