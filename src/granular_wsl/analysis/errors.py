@@ -1,8 +1,8 @@
 """Error measures of the verification studies: the velocity error of every report
 (``rel_velocity_error``, defined in ``integrate.base``: the measure of the estimate every run
 makes, ``integrate.accuracy``), PSD differences for runs where contacts open, the shift of the
-strongest PSD peaks (a solver's contribution to a picked WSL frequency), the energy drift of undamped runs, and the lookup of
-a solver's WSL-frequency error in a work-precision table."""
+strongest PSD peaks (a solver's contribution to a picked WSL frequency), the energy drift of
+undamped runs, and the lookup of a solver's WSL-frequency error in a work-precision table."""
 from __future__ import annotations
 
 import math
