@@ -56,7 +56,7 @@ properties:
               type: [number, string]
               description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes (required)."
             fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (docs/paper_notes.md 9)."}
-            delay_s: {type: [number, "null"], minimum: 0, default: null, description: "Envelope centre t0, s; null = 2 FWHM. The pulse must have ended (envelope below 1e-3 of its peak, t0 + 1.58 FWHM) within duration_s."}
+            delay_s: {type: [number, "null"], minimum: 0, default: null, description: "Envelope centre t0, s; null = 2 FWHM. The pulse must have ended (t0 + 2 FWHM, envelope 1.5e-5 of its peak: `GaussianPulse.end_s`) within duration_s."}
   model:
     type: object
     additionalProperties: false
