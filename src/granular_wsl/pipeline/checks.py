@@ -26,10 +26,6 @@ WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_]+$")
 
 
-#: products that need a simulation of the scene
-SIM_PRODUCTS = {"psd", "wsl_peaks", "spacetime", "experiment", "model_error"}
-
-
 #: product -> excitation kinds it makes sense for
 PRODUCT_EXCITATIONS = {"wsl_peaks": {"chirp"}}
 
@@ -416,7 +412,7 @@ def unknown_target_problems(targets: list[str], config: Mapping[str, Any]) -> li
     return problems
 
 
-__all__ = ["SECTION_CHECKS", "SIM_PRODUCTS", "chain_names", "chain_problems", "claims_problems",
+__all__ = ["SECTION_CHECKS", "chain_names", "chain_problems", "claims_problems",
            "design_section_problems", "experiment_problems", "figures_problems", "name_problems", "numerics_problems",
            "robust_design_problems", "scene_problems", "semantic_problems", "sensitivity_problems",
            "sweeps_problems", "unknown_target_problems"]

@@ -44,10 +44,6 @@ from .scene import drive_amplitude, excitation_shape, model_for_scene
 MEMORY_FRACTION = 0.25
 
 
-#: products whose tables come from the PSD of the simulated velocities
-PSD_PRODUCTS = ("psd", "wsl_peaks", "experiment", "fig5")
-
-
 # -------------------------------------------------------------------------------------- cache
 def _cache_dir() -> Path:
     env = os.environ.get("GRANULAR_WSL_CACHE")
