@@ -317,7 +317,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     the energy of every particle into out_e (rows, n_out, N) unless it has none (with the drive
     u0_out (rows, n_out) on those points, ``compiled.u0_compiled``).
     ``count_open``: count the (sample, contact) pairs with an open Hertz contact on the full grid.
-    N and L arrive as literals (:func:`kernels`): this is compiled once per (N, L).
+    L arrives as a literal (:func:`kernel`): this is compiled once per L, for every N.
 
     L = 1 is SciPy's DOP853 step by step. For L > 1 the chains share one step size, accepted
     only when *every* chain's own SciPy error norm is below 1, so each meets its tolerance.
@@ -546,22 +546,35 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
 
 
 @cache
-def kernel(n_particles: int, lanes: int) -> Callable:
-    """The DOP853 kernel for one group of ``lanes`` chains of ``n_particles`` each: a wrapper whose
-    closure holds the two numbers only, so that they reach :func:`_dop853` as literals (numba
-    literal dispatch). numba compiles the kernel and its pieces once per (N, L), every loop with a
-    known length and every workspace row at a known offset, and caches them on disk
-    (``cache=True``; the cache key of a closure is its code and the integers it holds, the same in
+def _group_kernel(lanes: int) -> Callable:
+    """The compiled DOP853 of one group of ``lanes`` chains: a wrapper whose closure holds the lane
+    count only, so that it reaches :func:`_dop853` as a literal (numba literal dispatch) while the
+    chain length N is an argument. numba compiles it once per L (lanes 1 and 16 in practice) for
+    every chain length, every lane loop with a known length, and caches it on disk
+    (``cache=True``; the cache key of a closure is its code and the integer it holds, the same in
     every process). It releases the GIL (``nogil``): :func:`run_batch` runs groups in threads."""
-    N = int(n_particles)
     L = int(lanes)
 
     @nb.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
     def dop853_group(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
-                     out_u, out_v, out_w, out_e, u0_out, dest, count_open):
+                     out_u, out_v, out_w, out_e, u0_out, dest, count_open, N):
         """:func:`_dop853` of one group of L chains of N particles."""
         return _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
                        out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L)
+
+    return dop853_group
+
+
+@cache
+def kernel(n_particles: int, lanes: int) -> Callable:
+    """The DOP853 kernel for one group of ``lanes`` chains of ``n_particles`` each (the compiled
+    :func:`_group_kernel` of L with N bound). N is not a compile-time constant: a kernel per chain
+    length would cost every new length a compilation of 30-40 s (measured), for a few per cent of
+    run time."""
+    group, N = _group_kernel(lanes), int(n_particles)
+
+    def dop853_group(*args):
+        return group(*args, N)
 
     return dop853_group
 

@@ -304,9 +304,33 @@ def test_open_contacts_are_counted_on_the_full_grid():
 def test_a_kernels_cache_key_holds_numbers_only():
     # numba keys a cached closure by its code and what its cells hold: integers are the same in
     # every process (a dispatcher in a cell would not be, and every process would recompile)
-    k = dop853.kernel(21, 1)
+    k = dop853._group_kernel(1)
     assert all(isinstance(c.cell_contents, int) for c in k.py_func.__closure__)
-    assert dop853.kernel(21, 1) is k and dop853.kernel(21, 2) is not k
+    assert dop853._group_kernel(1) is k and dop853._group_kernel(2) is not k
+
+
+def test_one_compilation_serves_every_chain_length():
+    # the chain length is an argument of the compiled kernel, not a constant: a chain of another
+    # length runs the kernel already compiled (a new length would otherwise cost 30-40 s of
+    # compilation); its numbers are those of its own length (the bit-for-bit cases above)
+    chain, exc, model = paper_problem(1e-3)
+    solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
+    integrate.simulate(chain, exc, model, solver, 1e-3)
+    group = dop853._group_kernel(1)
+    compiled_before = len(group.signatures)
+    import yaml
+    from conftest import ROOT
+
+    from granular_wsl.physics.chain import build_chain
+    from granular_wsl.physics.params import Boundary, Material
+
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    other = build_chain("other", [90.0, 40.0] * 6 + [90.0], Material.from_config(cfg["material"]), 100.0,
+                        Boundary.from_config(cfg["boundary"]), "approx")
+    assert other.n_particles != chain.n_particles
+    sim = integrate.simulate(other, exc, model, solver, 1e-3)
+    assert sim.v.shape[1] == other.n_particles and np.isfinite(sim.v).all()
+    assert len(group.signatures) == compiled_before
 
 
 # ----------------------------------------------------------------------------------------------
