@@ -4,11 +4,9 @@ sampling grid, the absolute tolerances relative to the drive scale and the check
 drive against its record (:func:`check_record`)."""
 from __future__ import annotations
 
-import functools
-import inspect
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,7 +14,7 @@ from numpy.typing import NDArray
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, GaussianPulse, drive_max_frequency_hz
 from ..physics.motion import Model, velocity_scale
-from .methods import FIXED_STEP_METHODS, METHODS
+from .methods import FIXED_STEP_METHODS
 
 
 class SimulationError(RuntimeError):
@@ -226,27 +224,6 @@ def check_record(exc: Excitation, dt_sample_s: float, duration_s: float) -> None
         raise ValueError(f"the Gaussian pulse (delay_s = centre t0 = {exc.t0_s:.6g} s, fwhm_s = {exc.fwhm_s:.6g} s) "
                          f"lasts until t0 + 2 FWHM = {exc.end_s:.6g} s, after the record ends (duration_s = "
                          f"{duration_s:.6g} s). Fix: duration_s >= {exc.end_s:.6g} s, or a shorter fwhm_s or delay_s")
-
-
-@functools.cache
-def takes_save(name: str) -> bool:
-    """Whether the ``run`` of method ``name`` stores only what ``save=`` asks for (the compiled DOP853)."""
-    return "save" in inspect.signature(METHODS[name].runner()).parameters
-
-
-def saving_runner(name: str, save: Save | None, chain: Chain, model: Model) -> Callable[..., Simulation]:
-    """The ``run`` of method ``name`` (``integrate.METHODS``) keeping what ``save`` asks for: the
-    method itself when it takes ``save=`` (the compiled DOP853 stores only that), else its full
-    run cut down by :func:`apply_save`."""
-    run = METHODS[name].runner()
-    if save is None:
-        return run
-    if takes_save(name):
-        return functools.partial(run, save=save)
-
-    def run_and_cut(*args: Any, **kwargs: Any) -> Simulation:
-        return apply_save(run(*args, **kwargs), save, chain, model)
-    return run_and_cut
 
 
 def apply_save(sim: Simulation, save: Save, chain: Chain, model: Model) -> Simulation:

@@ -6,9 +6,11 @@ run and meet ``Solver.max_rel_error`` by the policy of ``integrate.accuracy``; `
 (``integrate.Save``) keeps only some particles, variables or samples of the run accepted."""
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 from dataclasses import replace
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,11 +19,32 @@ from ..physics.chain import Chain
 from ..physics.excitation import Chirp, Excitation
 from ..physics.motion import Model
 from .accuracy import Outcome, Run, Runner, meet_target, open_contact_fraction, screen_open_contacts
-from .base import (Save, Simulation, SimulationError, Solver, apply_save, check_record, sample_grid, saving_runner,
-                   takes_save)
+from .base import Save, Simulation, SimulationError, Solver, apply_save, check_record, sample_grid
 from .dop853 import BatchResult, SavedBatch, batch_save, run_batch
 from .methods import DEFAULT_METHOD, EXPLICIT_METHODS, METHODS, method
 from .stiffness import choose_method
+
+
+
+@functools.cache
+def takes_save(name: str) -> bool:
+    """Whether the ``run`` of method ``name`` stores only what ``save=`` asks for (the compiled DOP853)."""
+    return "save" in inspect.signature(METHODS[name].runner()).parameters
+
+
+def saving_runner(name: str, save: Save | None, chain: Chain, model: Model) -> Callable[..., Simulation]:
+    """The ``run`` of method ``name`` (``integrate.METHODS``) keeping what ``save`` asks for: the
+    method itself when it takes ``save=`` (the compiled DOP853 stores only that), else its full
+    run cut down by :func:`apply_save`."""
+    run = METHODS[name].runner()
+    if save is None:
+        return run
+    if takes_save(name):
+        return functools.partial(run, save=save)
+
+    def run_and_cut(*args: Any, **kwargs: Any) -> Simulation:
+        return apply_save(run(*args, **kwargs), save, chain, model)
+    return run_and_cut
 
 
 def route(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
