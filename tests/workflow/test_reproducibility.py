@@ -8,7 +8,8 @@
       - results/benchmarks/rules/**.tsv: measured wall-clock times and memory;
       - results/benchmarks/kernels/*.csv: the time of each kernel's first call (rule
         compile_kernels); its kernel column is compared;
-      - results/sims/*.h5: the attribute wall_time_s (integrator wall time), so the bytes
+      - results/sims/*.h5: the attributes wall_time_s and kernel_cpu_s (integrator wall and CPU
+        time), so the bytes
         differ; every dataset and every other attribute is equal;
       - logs/**: timestamps.
     HDF5 files here carry no object timestamps (h5py's default track_times=False), so PSD,
@@ -238,7 +239,7 @@ def test_two_clean_runs_identical(two_clean_runs):
                 if isinstance(ha[n], h5py.Dataset):
                     assert np.array_equal(ha[n][()], hb[n][()], equal_nan=ha[n].dtype.kind == "f"), f"{f}:{n}"
             differ = {k for k in ha.attrs if str(ha.attrs[k]) != str(hb.attrs.get(k))}
-            assert differ <= {"wall_time_s"}, f"{f}: attributes {differ} differ"
+            assert differ <= {"wall_time_s", "kernel_cpu_s"}, f"{f}: attributes {differ} differ"
 
 
 def test_code_fingerprint_follows_the_code(tmp_path):
