@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, drive_max_frequency_hz
+from ..physics.linear import tridiagonal_stiffness
 from ..physics.motion import Model, velocity_scale
 from . import tableau
 from .base import SimulationError, Solver
@@ -85,13 +86,8 @@ def linear_omegas(chain: Chain) -> NDArray[np.float64]:
     the tridiagonal K/m of ``physics.linear`` (LAPACK dsterf, no mode shapes), once per chain.
     ValueError if one is not positive, as ``physics.linear.eigenmodes``."""
     def compute() -> NDArray[np.float64]:
-        k = chain.k
-        diag = np.zeros(chain.n_particles)
-        diag[:-1] += k
-        diag[1:] += k
-        diag[0] += chain.k_actuator
-        diag[-1] += chain.k_wall
-        lam, info = scipy.linalg.lapack.dsterf(diag, -k)
+        diag, off = tridiagonal_stiffness(chain)
+        lam, info = scipy.linalg.lapack.dsterf(diag, off)
         if info != 0 or np.any(lam <= 0):
             raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam.min():g}; "
                              "the linearised chain is not stable (check k_a, k_e and the angles)")

@@ -20,11 +20,12 @@ from .chain import Chain
 
 def stiffness_matrix(chain: Chain) -> NDArray[np.float64]:
     """Dense stiffness matrix K (N x N, N/m) of Eq. (5) with k_a and k_e on the diagonal ends."""
-    diag, off = _tridiagonal(chain)
+    diag, off = tridiagonal_stiffness(chain)
     return np.diag(diag) + np.diag(off, 1) + np.diag(off, -1)
 
 
-def _tridiagonal(chain: Chain) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def tridiagonal_stiffness(chain: Chain) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(diagonal, off-diagonal) of the stiffness matrix K of Eq. (5), N/m (k_a, k_e at the ends)."""
     k = chain.k
     diag = np.zeros(chain.n_particles)
     diag[:-1] += k
@@ -56,7 +57,7 @@ def eigenmodes(chain: Chain) -> Eigenmodes:
     order one; we report eps ||K||_2 N / (8 pi^2 m f) (first-order d f = d lambda/(8 pi^2 m f))
     as the frequency uncertainty.
     """
-    diag, off = _tridiagonal(chain)
+    diag, off = tridiagonal_stiffness(chain)
     lam, vec = scipy.linalg.eigh_tridiagonal(diag, off)
     if np.any(lam <= 0):
         raise ValueError(f"chain {chain.name!r}: non-positive stiffness eigenvalue {lam.min():g}; "
@@ -161,7 +162,7 @@ def stacked_eigenmodes(stack: ChainStack) -> StackedModes:
 def max_frequency_hz(chain: Chain) -> float:
     """The highest eigenfrequency of Eq. (5) alone (Hz): one eigenvalue of the tridiagonal K by
     bisection, O(N), instead of all modes and shapes (the tolerance scale of every simulation)."""
-    diag, off = _tridiagonal(chain)
+    diag, off = tridiagonal_stiffness(chain)
     n = chain.n_particles
     lam = float(scipy.linalg.eigvalsh_tridiagonal(diag, off, select="i", select_range=(n - 1, n - 1))[0])
     if not lam > 0:
