@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from wfcopy import ROOT, SNAKEMAKE, tiny_config, workflow_copy
+from wfcopy import ROOT, SNAKEMAKE, planned_jobs, tiny_config, workflow_copy
 
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.linear import eigenmodes
@@ -38,16 +38,6 @@ from granular_wsl.pipeline.scene import chain_for_scene
 
 PACKAGE = ROOT / "src" / "granular_wsl"
 STEEL = {"density": 7850.0, "youngs_modulus": 2.0e11, "poisson_ratio": 0.3}
-
-
-def planned_jobs(output: str) -> set[tuple[str, str]]:
-    """(rule, wildcards) of each job a ``snakemake -n`` run lists (rule `all` left out)."""
-    jobs = set()
-    for m in re.finditer(r"^(?:local)?rule (\w+):\n((?:[ \t]+.*(?:\n|$))*)", output, flags=re.M):
-        if m.group(1) != "all":
-            w = re.search(r"^\s+wildcards: (.*)$", m.group(2), flags=re.M)
-            jobs.add((m.group(1), w.group(1).strip() if w else ""))
-    return jobs
 
 
 def run(wd: Path, *args: str, pythonpath: Path | None = None, timeout: float = 900) -> subprocess.CompletedProcess[str]:
