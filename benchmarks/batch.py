@@ -29,6 +29,7 @@ from paper import paper_angles, paper_problem
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
+from granular_wsl.integrate import dop853
 from granular_wsl.physics.excitation import Chirp
 
 M = 256
@@ -64,6 +65,7 @@ def first_touch_s(nbytes: int) -> float:
 
 def main() -> None:
     chains, excs, model = sweep(M)
+    dop853.specialise_kernels([chains[0].n_particles])  # as the pipeline's jobs (speed.py times the generic one)
     solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
     n_t = int(round(DURATION / solver.dt_sample_s)) + 1
     out_bytes = M * n_t * chains[0].n_particles * 8

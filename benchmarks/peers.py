@@ -60,7 +60,7 @@ from paper import paper_problem
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
-from granular_wsl.integrate import compiled
+from granular_wsl.integrate import compiled, dop853
 from granular_wsl.physics import motion
 
 TARGET = 1e-6
@@ -299,6 +299,7 @@ def main() -> None:
     ap.add_argument("--chains", type=int, default=256, help="M, chains in the batch comparison (default 256)")
     args = ap.parse_args()
     globals()["M"] = args.chains
+    dop853.specialise_kernels([21])  # the paper chain's kernels, as the pipeline's jobs run them
     n_threads = nb.get_num_threads()
     print(f"machine: {os.cpu_count()} CPUs; numba threads available {n_threads}; "
           f"load average {os.getloadavg()[0]:.1f} (shared machine: times vary with the load)")

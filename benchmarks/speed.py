@@ -27,6 +27,10 @@ Also printed: a flop-count lower bound for DOP853 at the step count it takes (op
 the best throughput of each kind of operation measured on this machine), see README
 "Numerics" section.
 
+The compiled path runs the kernel specialised for the chain's length, as the pipeline's jobs do
+(``integrate.dop853.specialise_kernels``); each round also times the generic kernel (the chain
+length a run-time argument, the library's default for lengths not named), same steps, same numbers.
+
     python benchmarks/speed.py            # ~1 min on a quiet machine, several under load
 """
 from __future__ import annotations
@@ -44,7 +48,7 @@ from scipy.integrate import solve_ivp
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
-from granular_wsl.integrate import cost_model
+from granular_wsl.integrate import cost_model, dop853
 from granular_wsl.integrate.base import DEFAULT_MAX_REL_ERROR
 from granular_wsl.physics import motion
 
@@ -101,6 +105,7 @@ def span(xs, scale=1.0, fmt=".2f") -> str:
 
 def main() -> None:
     chain, exc, model = paper_problem(DURATION)
+    dop853.specialise_kernels([chain.n_particles])
     fast_run(chain, exc, model, 1e-6)  # load/compile
     ref = fast_run(chain, exc, model, 1e-13)
     ref12 = fast_run(chain, exc, model, 1e-12)
@@ -160,6 +165,14 @@ def main() -> None:
         for _ in range(CALLS):
             whole.append(fast_run(chain, exc, model, r_fast, with_cpu=True, out=out)[1])
         rnd["out"] = statistics.median(whole)
+        dop853.specialise_kernels([])
+        generic = [fast_run(chain, exc, model, r_fast) for _ in range(CALLS)]
+        dop853.specialise_kernels([chain.n_particles])
+        if any((g.n_steps, g.n_rhs) != (sim_fast.n_steps, sim_fast.n_rhs) or not np.array_equal(g.v, sim_fast.v)
+               for g in generic):
+            raise RuntimeError("the generic kernel's numbers differ from the specialised kernel's")
+        rnd["generic"] = statistics.median(g.extra["kernel_cpu_s"] for g in generic)
+        del generic
         policy = [fast_run(chain, exc, model, r_fast, with_cpu=True, max_rel_error=DEFAULT_MAX_REL_ERROR)
                   for _ in range(CALLS)]
         rnd["policy"] = statistics.median(cpu for _, cpu in policy)
@@ -171,7 +184,7 @@ def main() -> None:
         rnd["bound"] = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, 2 * chain.n_particles)["total_s"]
         rounds.append(rnd)
         print(f"  round {k + 1}: dop853-numba whole call {rnd['fast'] * 1e3:.2f} ms ({rnd['faults']:.0f} faults/call), "
-              f"kernel {rnd['kernel'] * 1e3:.2f} ms, into out= {rnd['out'] * 1e3:.2f} ms, with the error estimate "
+              f"kernel {rnd['kernel'] * 1e3:.2f} ms (generic {rnd['generic'] * 1e3:.2f} ms), into out= {rnd['out'] * 1e3:.2f} ms, with the error estimate "
               f"{rnd['policy'] * 1e3:.2f} ms; RK45 {rnd['rk']:.3f} s, "
               f"DOP853-python {rnd['dp']:.3f} s -> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
     lb = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
@@ -180,6 +193,8 @@ def main() -> None:
     print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call "
           f"{span([r['fast'] for r in rounds], 1e3)} ms, compiled kernel alone {span([r['kernel'] for r in rounds], 1e3)} ms "
           f"(wall clock {span([r['kernel_wall'] for r in rounds], 1e3)} ms) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
+    print(f"dop853-numba : generic kernel (N an argument) {span([r['generic'] for r in rounds], 1e3)} ms, "
+          f"generic/specialised {span([r['generic'] / r['kernel'] for r in rounds])} (per-round ratios)")
     print(f"dop853-numba : whole simulate() call into the caller's out=(u, v) arrays "
           f"{span([r['out'] for r in rounds], 1e3)} ms")
     print(f"dop853-numba : whole simulate() call with the default accuracy policy (max_rel_error = "

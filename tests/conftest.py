@@ -1,9 +1,14 @@
 """Shared fixtures: the paper's chain built from config.yaml, reference tables from data_ref/."""
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
-import shutil
+# The tests run chains of many lengths, most once: the generic DOP853 kernel (one compilation per
+# lane count), also in the pipelines they run (their Snakefile keeps a value already set). The
+# kernels specialised per length are tested against it in tests/unit/integrate/test_kernel.py.
+os.environ.setdefault("GRANULAR_WSL_SPECIALISE_N", "none")
 
 import jsonschema
 import pytest

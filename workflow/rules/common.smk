@@ -14,6 +14,7 @@ from granular_wsl.pipeline.config import (
 )
 from granular_wsl.pipeline.closure import modules_fingerprint, script_fingerprints
 from granular_wsl.pipeline.resolve import chain_settings
+from granular_wsl.pipeline.validity import chain_lengths
 
 # --configfile overlays (Snakemake has merged them already): say which overlay redefines which
 # scene key, and refuse a merge that mixes two excitation kinds in one scene.
@@ -29,6 +30,11 @@ try:
     validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
 except ConfigError as err:  # stop before any job runs, with the message only
     sys.exit(f"granular-wsl: {err}")
+
+# Every job runs the DOP853 kernels specialised for the config's chain lengths (2-3x faster than the
+# generic kernel, the same numbers bit for bit; 30-40 s of compilation once per length and machine,
+# which rule compile_kernels pays before the jobs): the jobs inherit the variable, unless it is set.
+os.environ.setdefault("GRANULAR_WSL_SPECIALISE_N", ",".join(str(n) for n in chain_lengths(config)))
 
 # The code fingerprint of each workflow script: the script and every package module it imports,
 # directly or through others (its import closure, pipeline.provenance). Passed as the first param

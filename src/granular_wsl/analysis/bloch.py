@@ -122,17 +122,25 @@ def modal_amplitudes(chain: Chain, exc: Excitation, modes: Eigenmodes | None = N
     return chain.k_actuator * np.abs(modes.shapes[0]) * drive_spectrum(exc, modes.freq_hz) / chain.mass
 
 
+def dominant_pair(c: NDArray[np.float64], modes: Eigenmodes) -> tuple[int, int]:
+    """(low, high) 0-based indices of the dominant BO pair of one chain: argmax over i < j of
+    |c_i c_j X_ij|, X_ij = sum_n n phi_i(n) phi_j(n) (the slow energy-centre line of the pair),
+    c_i the modal amplitudes (:func:`modal_amplitudes`, or the same with a tabulated |U0|). The one
+    single-chain chooser (the stacked one, :func:`bo_pairs`, is tested equal to it)."""
+    n = np.arange(1, modes.shapes.shape[0] + 1)
+    X = modes.shapes.T @ (n[:, None] * modes.shapes)  # X_ij = sum_n n phi_i phi_j
+    A = np.abs(np.outer(c, c) * X)
+    np.fill_diagonal(A, 0.0)
+    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
+    return (int(i), int(j)) if modes.freq_hz[i] < modes.freq_hz[j] else (int(j), int(i))
+
+
 def bo_from_modes(chain: Chain, exc: Excitation, modes: Eigenmodes | None = None,
                   excited_fraction: float = 0.1) -> ModalBO:
     """Dominant line of the slow energy-centre spectrum predicted by the eigenmodes."""
     modes = eigenmodes(chain) if modes is None else modes
     c = modal_amplitudes(chain, exc, modes)
-    n = np.arange(1, chain.n_particles + 1)
-    X = modes.shapes.T @ (n[:, None] * modes.shapes)  # X_ij = sum_n n phi_i phi_j
-    A = np.abs(np.outer(c, c) * X)
-    np.fill_diagonal(A, 0.0)
-    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
-    lo, hi = (i, j) if modes.freq_hz[i] < modes.freq_hz[j] else (j, i)
+    lo, hi = dominant_pair(c, modes)
     df = float(modes.freq_hz[hi] - modes.freq_hz[lo])
     exc_idx = np.flatnonzero(c >= excited_fraction * c.max())
     spacing = float(np.mean(np.diff(modes.freq_hz[exc_idx]))) if exc_idx.size > 1 else float("nan")

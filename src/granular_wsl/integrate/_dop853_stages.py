@@ -12,8 +12,8 @@ state y at t, ROW_YNEW the solution at t + h, ROW_TMP a stage's input (the right
 argument), ROW_E5 / ROW_E3 the error estimates, ROW_F + 0..6 the dense-output coefficients
 (rows from N_ROWS on are the caller's). Two arrays, so that the right-hand side can write its
 stage's row of K (at an offset known at run time only) without an alias LLVM cannot rule out.
-Called with N and L as literals (numba literal dispatch), each function is compiled once per
-(N, L) with every offset known.
+Called with L as a literal and N as a literal or an argument (numba literal dispatch; see
+``dop853.kernel``), each function is compiled once per L, or per (N, L) with every offset known.
 """
 import numba as nb
 

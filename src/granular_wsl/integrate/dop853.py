@@ -4,8 +4,10 @@ L chains in lock step, ``numba.prange`` over the groups).
 
 Layout. One kernel integrates L chains at once on lane-major vectors (index i*L + l: state
 component i of chain l); L = 1 is the single-chain path. The kernel is compiled for its chain
-length N and lane count L (:func:`kernels`: a closure over the two numbers, compiled and cached
-by numba once per pair), so that every loop runs over a known number of components. Everything
+lane count L and, for the lengths :func:`specialise_kernels` names, for its chain length N (a
+closure over the numbers, compiled and cached by numba once per L or per (N, L); see
+:func:`kernel`), so that every lane loop, and in a specialised kernel every loop, runs over a
+known number of components. Everything
 the loops touch lives in the rows of one workspace matrix (the stages, the state, the
 parameters, the drive values), so LLVM vectorises them without run-time alias checks or
 remainder loops. The stage sums, the solution, the error estimates and the dense-output
@@ -36,13 +38,14 @@ across calls of the same shape unless a returned ``Simulation`` still holds them
 from __future__ import annotations
 
 import math
+import os
 import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Callable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numba as nb
 import numpy as np
@@ -566,15 +569,84 @@ def _group_kernel(lanes: int) -> Callable:
 
 
 @cache
+def _specialised_kernel(n_particles: int, lanes: int) -> Callable:
+    """The compiled DOP853 of one group of ``lanes`` chains of ``n_particles`` each, both numbers
+    literals (the closure holds the two integers: numba compiles it once per (N, L) and caches it on
+    disk): every loop runs over a known number of components at known offsets, which LLVM
+    vectorises without run-time alias checks or remainder loops. Same arguments as
+    :func:`_group_kernel`'s, the trailing N included (and ignored: it is the literal)."""
+    N, L = int(n_particles), int(lanes)
+
+    @nb.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+    def dop853_chain(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
+                     out_u, out_v, out_w, out_e, u0_out, dest, count_open, n):
+        """:func:`_dop853` of one group of L chains of N particles, N and L literals."""
+        return _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
+                       out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L)
+
+    return dop853_chain
+
+
+#: environment variable naming the chain lengths whose kernels are specialised (:func:`kernel`)
+SPECIALISE_ENV = "GRANULAR_WSL_SPECIALISE_N"
+
+
+def _lengths_from(value: str | None) -> frozenset[int] | str:
+    """The chain lengths of ``GRANULAR_WSL_SPECIALISE_N``: ``"all"``, or comma-separated integers
+    (empty or unset: none)."""
+    text = (value or "").strip().lower()
+    if text == "all":
+        return "all"
+    if text in ("", "none"):
+        return frozenset()
+    try:
+        lengths = frozenset(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        lengths = frozenset({-1})
+    if any(n < 2 for n in lengths):
+        raise ValueError(f"{SPECIALISE_ENV}={value!r}: expected 'all', 'none' or chain lengths >= 2 separated by "
+                         f"commas (e.g. '21,42'); fix the environment variable or unset it")
+    return lengths
+
+
+_specialised_lengths: frozenset[int] | str = _lengths_from(os.environ.get(SPECIALISE_ENV))
+
+
+def specialise_kernels(lengths: Iterable[int] | str) -> None:
+    """Compile the DOP853 kernels of chains of these lengths for their length (``"all"``: every
+    length; an empty list: none, the default unless ``GRANULAR_WSL_SPECIALISE_N`` says otherwise).
+
+    A specialised kernel runs 2-3x faster than the generic one (``benchmarks/speed.py`` prints
+    both) and gives the same numbers bit for bit (tested), but every new (length, lane count)
+    costs a compilation of 30-40 s, once per machine (numba caches it on disk). The pipeline
+    specialises the lengths of its config's chains (``workflow/rules/common.smk``); a study that
+    runs many lengths once each is faster with the generic kernel."""
+    global _specialised_lengths
+    _specialised_lengths = "all" if lengths == "all" else _lengths_from(",".join(str(int(n)) for n in lengths))
+
+
+def specialised_lengths() -> frozenset[int] | str:
+    """The chain lengths :func:`kernel` specialises (``"all"``: every one)."""
+    return _specialised_lengths
+
+
 def kernel(n_particles: int, lanes: int) -> Callable:
-    """The DOP853 kernel for one group of ``lanes`` chains of ``n_particles`` each (the compiled
-    :func:`_group_kernel` of L with N bound). N is not a compile-time constant: a kernel per chain
-    length would cost every new length a compilation of 30-40 s (measured), for a few per cent of
-    run time."""
-    group, N = _group_kernel(lanes), int(n_particles)
+    """The DOP853 kernel for one group of ``lanes`` chains of ``n_particles`` each: the kernel
+    specialised for the length (:func:`_specialised_kernel`) if :func:`specialise_kernels` (or
+    ``GRANULAR_WSL_SPECIALISE_N``) names it, else the generic one, which takes N as an argument
+    (:func:`_group_kernel`: one compilation per L serves every length). Called with the kernel's
+    arguments but N, which the returned wrapper supplies."""
+    n, L = int(n_particles), int(lanes)
+    specialised = _specialised_lengths == "all" or n in _specialised_lengths
+    return _bound_kernel(n, L, specialised)
+
+
+@cache
+def _bound_kernel(n: int, L: int, specialised: bool) -> Callable:
+    group = _specialised_kernel(n, L) if specialised else _group_kernel(L)
 
     def dop853_group(*args):
-        return group(*args, N)
+        return group(*args, n)
 
     return dop853_group
 
@@ -583,7 +655,7 @@ def kernel(n_particles: int, lanes: int) -> Callable:
 # Python side
 # ----------------------------------------------------------------------------------------------
 _DEST1 = np.zeros(1, dtype=np.int64)  # one chain writes row 0
-_WARM: set[tuple[int, int, bool]] = set()
+_WARM: set[Callable] = set()  # the kernels called once already (compiled or loaded)
 
 
 def _chain_rows(chain: Chain, exc: Excitation, model: Model, solver: Solver) -> tuple[tuple[NDArray[np.float64], ...],
@@ -686,9 +758,9 @@ def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int,
     k = kernel(n, L)
     args = (solver.dt_sample_s, n_t, every, solver.rtol, float(solver.max_step_s), int(max_steps), rec_u, rec_v,
             *outs)
-    if (n, L) not in _WARM:
+    if k not in _WARM:
         k(par[0], ex[0], 0.0, *args, dest[0], count_open)
-        _WARM.add((n, L))
+        _WARM.add(k)
     G = par.shape[0]
     stats = np.empty((G, 6))
 

@@ -14,9 +14,10 @@ Like the rest of the compiled integrators they are compiled with ``fastmath={"co
 The generated functions work on the rows of one flat workspace (the stage matrix K, the state,
 the right-hand side's argument and value, the error estimates and the dense-output
 coefficients, layout in ``ROW_*``) and take the chain length N and the lane count L, which the
-kernel passes as literals (``dop853``): numba compiles them once per (N, L), so the loops run
-over a known number of components at known offsets of one array, which LLVM vectorises without
-run-time alias checks or remainder loops. The same functions serve one chain (n = 2N) and L chains in lock step
+kernel passes as literals (``dop853.kernel``: L always, N in the kernels specialised for their
+length): numba compiles them once per L or per (N, L); with both literals the loops run over a
+known number of components at known offsets of one array, which LLVM vectorises without run-time
+alias checks or remainder loops. The same functions serve one chain (n = 2N) and L chains in lock step
 (n = 2NL, lane-major). ``STAGE_C`` are the stage times c_s, also as literals (so a run never
 reads SciPy's tableau, whose import costs about a second).
 
@@ -49,8 +50,8 @@ state y at t, ROW_YNEW the solution at t + h, ROW_TMP a stage's input (the right
 argument), ROW_E5 / ROW_E3 the error estimates, ROW_F + 0..6 the dense-output coefficients
 (rows from N_ROWS on are the caller's). Two arrays, so that the right-hand side can write its
 stage's row of K (at an offset known at run time only) without an alias LLVM cannot rule out.
-Called with N and L as literals (numba literal dispatch), each function is compiled once per
-(N, L) with every offset known.
+Called with L as a literal and N as a literal or an argument (numba literal dispatch; see
+``dop853.kernel``), each function is compiled once per L, or per (N, L) with every offset known.
 \"\"\"
 import numba as nb
 

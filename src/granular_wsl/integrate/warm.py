@@ -12,10 +12,13 @@ import time
 from dataclasses import replace
 from typing import Callable
 
+import numpy as np
+
 from ..physics.chain import Chain
 from ..physics.excitation import Chirp, Excitation, GaussianPulse
 from ..physics.motion import Model
 from .base import Solver
+from .dop853 import specialised_lengths
 from .ivp import simulate, simulate_batch
 from .methods import COMPILED_METHODS, FIXED_STEP_METHODS, METHODS
 
@@ -34,8 +37,10 @@ KERNEL_GROUPS: dict[str, tuple[str, ...]] = {
 def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Model, duration_s: float,
             log: Callable[[str], None] | None = None) -> list[dict[str, object]]:
     """Run each of ``kernels`` (names of compiled methods of ``integrate.METHODS``, or
-    :data:`BATCH_KERNEL`) once over ``duration_s`` (a few hundred steps suffice). Returns one row
-    per kernel: ``kernel`` and ``first_call_s`` (compile or cache load, plus the tiny run)."""
+    :data:`BATCH_KERNEL`) once over ``duration_s`` (a few hundred steps suffice); the DOP853 ones
+    also on a chain of every length whose kernel is specialised (``dop853.specialise_kernels``: the
+    chain's angles and stiffnesses repeated to that length). Returns one row per kernel:
+    ``kernel`` and ``first_call_s`` (compile or cache load, plus the tiny runs)."""
     unknown = [k for k in kernels if k not in (*COMPILED_METHODS, BATCH_KERNEL)]
     if unknown:
         raise ValueError(f"warm_up: {unknown} are not compiled kernels; choose from "
@@ -43,12 +48,20 @@ def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Mode
     dt = min(duration_s / 20.0, 1e-6)
     if isinstance(exc, GaussianPulse) and exc.end_s > duration_s:  # a pulse must fit the record: any drive compiles
         exc = Chirp(exc.amplitude_m, sweep_s=duration_s, taper_s=0.0)
+    lengths = specialised_lengths()
+    chains = [chain] + ([] if lengths == "all" else
+                        [chain.with_(angles_deg=np.resize(chain.angles_deg, n - 1), beta=np.resize(chain.beta, n - 1))
+                         for n in sorted(lengths) if n != chain.n_particles])
     rows: list[dict[str, object]] = []
     for kernel in kernels:
         t0 = time.perf_counter()
         if kernel == BATCH_KERNEL:
-            simulate_batch([chain, chain], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt, max_rel_error=None),
-                           duration_s)
+            for c in chains:
+                simulate_batch([c, c], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt, max_rel_error=None),
+                               duration_s)
+        elif kernel == "dop853-numba":
+            for c in chains:
+                simulate(c, exc, model, Solver(kernel, dt_sample_s=dt, max_rel_error=None), duration_s, allow_stiff=True)
         else:
             fixed = kernel in FIXED_STEP_METHODS  # the symplectic methods integrate the undamped chain only
             solver = Solver(kernel, fixed_step_s=dt / 4 if fixed else None, dt_sample_s=dt, max_rel_error=None)

@@ -238,7 +238,7 @@ def _sampling_problems(config: Mapping[str, Any], sc: Mapping[str, Any], chain: 
 
 def _memory_problems(config: Mapping[str, Any], sc: Mapping[str, Any]) -> list[str]:
     """The output's u and v (8 bytes each) against MEMORY_FRACTION of the machine's memory."""
-    n = _n_particles(config, sc["chain"])
+    n = n_particles(config, sc["chain"])
     if n is None:
         return []
     dt, dur = float(sc["solver"]["dt_sample_s"]), float(sc["duration_s"])
@@ -266,13 +266,22 @@ def machine_memory_bytes() -> float | None:
         return None
 
 
-def _n_particles(config: Mapping[str, Any], name: str) -> int | None:
+def n_particles(config: Mapping[str, Any], name: str) -> int | None:
+    """Particles of the config's chain or design ``name`` (None: no such chain)."""
     if name in (config.get("chains") or {}):
         return len(config["chains"][name]["angles_deg"]) + 1
     designs = config.get("designs") or {}
     if name in designs:
         return int(resolve_design(designs, name).get("n_contacts", 20)) + 1
     return None
+
+
+def chain_lengths(config: Mapping[str, Any]) -> list[int]:
+    """The particle counts of every chain and design of the config, sorted: the lengths for which
+    the pipeline's jobs run DOP853 kernels specialised for their length
+    (``integrate.dop853.specialise_kernels``, set by ``workflow/rules/common.smk``)."""
+    names = [*(config.get("chains") or {}), *(config.get("designs") or {})]
+    return sorted({n for n in (n_particles(config, name) for name in names) if n is not None})
 
 
 def _routing_problems(config: Mapping[str, Any], sc: Mapping[str, Any], chain: Chain, shape: Any,

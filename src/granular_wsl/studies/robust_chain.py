@@ -201,14 +201,10 @@ def mean_particle_energy(chain: Chain, exc: GaussianPulse, damping_tau_s: float 
 
 
 def bo_pair(chain: Chain, modes: Eigenmodes, pulse: PulseTransform) -> tuple[int, int, float]:
-    """(low, high, T_B) of the dominant pair: the selection of ``bloch.bo_from_modes``
-    (argmax |c_i c_j X_ij|, c_i = k_a |phi_i(1)| |U0(f_i)| / m) with the tabulated |U0|."""
+    """(low, high, T_B) of the dominant pair (``bloch.dominant_pair``) with the tabulated |U0|:
+    c_i = k_a |phi_i(1)| |U0(f_i)| / m."""
     c = chain.k_actuator * np.abs(modes.shapes[0]) * pulse.drive(modes.freq_hz) / chain.mass
-    n = np.arange(1, chain.n_particles + 1)
-    A = np.abs(np.outer(c, c) * (modes.shapes.T @ (n[:, None] * modes.shapes)))
-    np.fill_diagonal(A, 0.0)
-    i, j = np.unravel_index(int(np.argmax(np.triu(A))), A.shape)
-    lo, hi = (int(i), int(j)) if modes.freq_hz[i] < modes.freq_hz[j] else (int(j), int(i))
+    lo, hi = bloch.dominant_pair(c, modes)
     return lo, hi, 1.0 / float(modes.freq_hz[hi] - modes.freq_hz[lo])
 
 

@@ -232,6 +232,11 @@ def test_stacked_ranges_pairs_and_periods(chains) -> None:
     for m, ch in enumerate(chains):
         ref = bloch.bo_from_modes(ch, EXC)
         assert (lo[m], hi[m]) == (ref.mode_low, ref.mode_high)
+        # T_B = 1 / (f_high - f_low) of the pair, as the stacked design evaluation forms it
+        # (studies.linear_response's bo_period_eigen_s) from the stacked eigensolver's frequencies:
+        # those agree with the single chain's to ~1e-14 relative, which f / df ~ 50 amplifies in df
+        df = modes.freq_hz[m, hi[m]] - modes.freq_hz[m, lo[m]]
+        assert ref.period_s == pytest.approx(1.0 / df, rel=1e-10) and df > 0
     # the periodogram of each row: as scipy.signal.periodogram (the test above, and rows alike)
     t = np.arange(0, 30e-3, 5e-6)
     x = np.array([12 + 2 * np.cos(2 * np.pi * f * t + 0.3) * np.exp(-t / 25e-3) for f in (437.0, 812.0, 1503.0)])

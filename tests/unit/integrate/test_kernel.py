@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from helpers.paper import paper_problem
-from kernel_cases import KERNEL_ONLY, REFERENCE, SUBSAMPLE, batch_problem, digest, runs
+from kernel_cases import DURATION, KERNEL_ONLY, REFERENCE, SUBSAMPLE, batch_problem, digest, runs, single_cases
 
 from granular_wsl import integrate
 from granular_wsl.integrate import base, compiled, dop853, stiffness
@@ -31,19 +31,51 @@ def reference():
         return {k: f[k] for k in f.files}
 
 
+#: how far a sample may move between hosts: the reference was written on an AVX2 host; the same
+#: code compiled for another instruction set (numba compiles for the host CPU) and another libm's
+#: sin/exp round differently (measured: 3.3e-13-3.7e-13 relative on an AVX-512 AMD EPYC host, the
+#: same steps); bit for bit on a host like the reference's (``_same_host_class``)
+CROSS_HOST_RTOL = 1e-12
+
+
+def _same_host_class() -> bool:
+    """The host compiles as the reference's did: x86-64 with AVX2 and FMA, without AVX-512."""
+    import llvmlite.binding as llvm
+
+    f = llvm.get_host_cpu_features()
+    return bool(f.get("avx2") and f.get("fma") and not f.get("avx512f"))
+
+
 @pytest.mark.parametrize("name", ["paper", "paper_rtol1e-5", "linear", "undamped", "gmsp", "strong", "weak_F0",
                                   "batch_lanes1", "batch_lanes4"])
 def test_kernel_gives_the_numbers_of_the_kernel_it_replaced(current_runs, reference, name):
-    # bit for bit: the same steps, and every sample of u and v (sha256 of the arrays) as the
-    # kernel of commit 265c707 (tests/unit/integrate/kernel_cases.py wrote the file with it)
+    # the same steps, and every sample of u and v as the kernel of commit 265c707
+    # (tests/unit/integrate/kernel_cases.py wrote the file with it): bit for bit (sha256 of the
+    # arrays) on a host of the reference's class, within CROSS_HOST_RTOL of the stored samples elsewhere
     run = current_runs[name]
-    np.testing.assert_array_equal(run["steps"], reference[f"{name}/steps"])
+    same_steps = np.array_equal(run["steps"], reference[f"{name}/steps"])
+    if not same_steps and not _same_host_class() and name in ("strong", "weak_F0"):
+        # contacts open in these two: a rounding difference tips an accept/reject decision and the
+        # two hosts take other steps (measured: 337 against 336, 102 against 105 on AVX-512), so
+        # the runs differ by their integration errors: each within 3x the larger of the two
+        # errors, measured against the same case at rtol = 1e-12 on this host
+        chain, exc, model, _ = single_cases()[name]
+        tight = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-12, 1e-12, **KERNEL_ONLY),
+                                   DURATION).v[::SUBSAMPLE]
+        scale = np.max(np.abs(tight))
+        errs = [np.max(np.abs(x - tight)) / scale for x in (run["v"], reference[f"{name}/v"])]
+        diff = np.max(np.abs(run["v"] - reference[f"{name}/v"])) / scale
+        assert diff <= 3 * max(errs), f"{name}: v differs from the reference by {diff:.2e}, errors {errs}"
+        return
+    assert same_steps, f"{name}: steps {run['steps']} against the reference's {reference[f'{name}/steps']}"
     for var in ("u", "v"):
         if f"{name}/{var}_sha" not in reference:
             continue
         ref = reference[f"{name}/{var}"]
         diff = np.max(np.abs(run[var] - ref)) / np.max(np.abs(ref))  # the size of a difference, if any
-        assert run[f"{var}_sha"] == str(reference[f"{name}/{var}_sha"]), f"{name}: {var} differs by {diff:.2e} relative"
+        assert diff <= CROSS_HOST_RTOL, f"{name}: {var} differs by {diff:.2e} relative"
+        if _same_host_class():
+            assert run[f"{var}_sha"] == str(reference[f"{name}/{var}_sha"]), f"{name}: {var} differs by {diff:.2e} relative"
 
 
 def test_the_reference_samples_are_the_runs_outputs(current_runs, reference):
@@ -51,8 +83,12 @@ def test_the_reference_samples_are_the_runs_outputs(current_runs, reference):
     # reports the right size)
     chain, exc, model = paper_problem(2e-3)
     sim = integrate.simulate(chain, exc, model, SOLVER, 2e-3)
-    assert digest(sim.v) == str(reference["paper/v_sha"])
-    np.testing.assert_array_equal(sim.v[::SUBSAMPLE], reference["paper/v"])
+    if _same_host_class():
+        assert digest(sim.v) == str(reference["paper/v_sha"])
+        np.testing.assert_array_equal(sim.v[::SUBSAMPLE], reference["paper/v"])
+    else:
+        np.testing.assert_allclose(sim.v[::SUBSAMPLE], reference["paper/v"], rtol=0,
+                                   atol=CROSS_HOST_RTOL * np.max(np.abs(reference["paper/v"])))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -363,3 +399,45 @@ def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
     status, _ = symplectic._symplectic_core(inv_delta, klin_m, sc, bad, 1e-7, 10, 11, np.ones(1),
                                             np.empty((11, n)), np.empty((11, n)))
     assert status == 2
+
+
+@pytest.mark.parametrize("lanes", [1, pytest.param(2, marks=pytest.mark.slow)])  # each: a 30-40 s compilation
+def test_a_kernel_specialised_for_its_length_gives_the_generic_kernels_numbers(lanes):
+    # the same arithmetic with N a literal: bit for bit the generic kernel's steps and samples, on
+    # a chain that is not the paper's (13 particles, another F0, a Hertz chain pushed to open contacts)
+    chain, exc, model = paper_problem(1e-3)
+    other = chain.with_(angles_deg=chain.angles_deg[:12], beta=chain.beta[:12] * 1.7, precompression_N=35.0)
+    strong = with_amplitude(exc, exc.amplitude_m * 40)
+    generic = dop853.kernel(other.n_particles, lanes)
+    try:
+        dop853.specialise_kernels([other.n_particles])
+        special = dop853.kernel(other.n_particles, lanes)
+        assert special is not generic
+        if lanes == 1:
+            runs_ = [integrate.simulate(other, e, model, SOLVER, 1e-3) for e in (exc, strong)]
+        else:
+            runs_ = [integrate.simulate_batch([other] * lanes, [exc, strong], model, SOLVER, 1e-3,
+                                              lanes=lanes)]
+    finally:
+        dop853.specialise_kernels([])
+    assert dop853.kernel(other.n_particles, lanes) is generic
+    if lanes == 1:
+        ref = [integrate.simulate(other, e, model, SOLVER, 1e-3) for e in (exc, strong)]
+        assert ref[1].extra["contacts_open_fraction"] > 0  # the strong drive opens contacts
+        for a, b in zip(runs_, ref):
+            assert (a.n_steps, a.n_rhs) == (b.n_steps, b.n_rhs)
+            np.testing.assert_array_equal(a.u, b.u)
+            np.testing.assert_array_equal(a.v, b.v)
+    else:
+        ref = integrate.simulate_batch([other] * lanes, [exc, strong], model, SOLVER, 1e-3, lanes=lanes)
+        np.testing.assert_array_equal(runs_[0].v, ref.v)
+        np.testing.assert_array_equal(runs_[0].n_steps, ref.n_steps)
+
+
+def test_the_specialised_lengths_come_from_the_environment_or_fail_with_the_fix():
+    assert dop853._lengths_from("21, 42") == frozenset({21, 42})
+    assert dop853._lengths_from("all") == "all" and dop853._lengths_from("") == frozenset()
+    assert dop853._lengths_from(None) == dop853._lengths_from("none") == frozenset()
+    for bad in ("21;42", "x", "1"):
+        with pytest.raises(ValueError, match="GRANULAR_WSL_SPECIALISE_N.*fix the environment variable"):
+            dop853._lengths_from(bad)
