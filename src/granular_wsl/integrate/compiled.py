@@ -377,7 +377,7 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
     damp = sc[P_DAMP]
     u0 = drive_u0(t, ex)
     if sc[P_HERTZ] != 0.0:
-        # series form unless some contact is far from the static state (see dop853._rhs)
+        # series form unless some contact is far from the static state (see _dop853_workspace._rhs)
         n_far = 0
         for j in range(nc):
             x = (y[j] - y[j + 1]) * inv_delta[j]

@@ -8,10 +8,26 @@ import math
 import numpy as np
 import pytest
 from helpers.paper import paper_problem
-from kernel_cases import DURATION, KERNEL_ONLY, REFERENCE, SUBSAMPLE, batch_problem, digest, runs, single_cases
+from kernel_cases import (
+    DURATION,
+    KERNEL_ONLY,
+    REFERENCE,
+    SUBSAMPLE,
+    batch_problem,
+    digest,
+    runs,
+    single_cases,
+)
 
 from granular_wsl import integrate
-from granular_wsl.integrate import base, compiled, dop853, stiffness
+from granular_wsl.integrate import (
+    _dop853_kernel,
+    _dop853_workspace,
+    base,
+    compiled,
+    dop853,
+    stiffness,
+)
 from granular_wsl.physics import energy, motion
 from granular_wsl.physics.excitation import Chirp, GaussianPulse, with_amplitude
 from granular_wsl.physics.linear import eigenmodes
@@ -315,7 +331,7 @@ def test_a_non_finite_state_stops_the_kernel_with_its_status():
     chain, exc, model = paper_problem(1e-3)
     par, exn, _ = dop853.pack_parameters([chain], [exc], model, SOLVER, 1)
     par = par.copy()
-    par[0, dop853.R_F0C - dop853.R_ATOL, 3] = np.nan  # a NaN force (Chain refuses a NaN beta)
+    par[0, _dop853_workspace.R_F0C - _dop853_workspace.R_ATOL, 3] = np.nan  # a NaN force (Chain refuses a NaN beta)
     out = np.full((1, 1001, 21), 7.0)
     res = dop853.kernel(21, 1)(par[0], exn[0], 1e-3, 1e-6, 1001, 1, 1e-8, math.inf, 10**6, np.arange(21),
                                np.arange(21), out, out.copy(), np.empty((1, 1001)), np.empty((1, 1001, 0)),
@@ -340,9 +356,9 @@ def test_open_contacts_are_counted_on_the_full_grid():
 def test_a_kernels_cache_key_holds_numbers_only():
     # numba keys a cached closure by its code and what its cells hold: integers are the same in
     # every process (a dispatcher in a cell would not be, and every process would recompile)
-    k = dop853._group_kernel(1)
+    k = _dop853_kernel._group_kernel(1)
     assert all(isinstance(c.cell_contents, int) for c in k.py_func.__closure__)
-    assert dop853._group_kernel(1) is k and dop853._group_kernel(2) is not k
+    assert _dop853_kernel._group_kernel(1) is k and _dop853_kernel._group_kernel(2) is not k
 
 
 def test_one_compilation_serves_every_chain_length():
@@ -352,7 +368,7 @@ def test_one_compilation_serves_every_chain_length():
     chain, exc, model = paper_problem(1e-3)
     solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
     integrate.simulate(chain, exc, model, solver, 1e-3)
-    group = dop853._group_kernel(1)
+    group = _dop853_kernel._group_kernel(1)
     compiled_before = len(group.signatures)
     import yaml
     from conftest import ROOT
@@ -435,9 +451,9 @@ def test_a_kernel_specialised_for_its_length_gives_the_generic_kernels_numbers(l
 
 
 def test_the_specialised_lengths_come_from_the_environment_or_fail_with_the_fix():
-    assert dop853._lengths_from("21, 42") == frozenset({21, 42})
-    assert dop853._lengths_from("all") == "all" and dop853._lengths_from("") == frozenset()
-    assert dop853._lengths_from(None) == dop853._lengths_from("none") == frozenset()
+    assert _dop853_kernel._lengths_from("21, 42") == frozenset({21, 42})
+    assert _dop853_kernel._lengths_from("all") == "all" and _dop853_kernel._lengths_from("") == frozenset()
+    assert _dop853_kernel._lengths_from(None) == _dop853_kernel._lengths_from("none") == frozenset()
     for bad in ("21;42", "x", "1"):
         with pytest.raises(ValueError, match="GRANULAR_WSL_SPECIALISE_N.*fix the environment variable"):
-            dop853._lengths_from(bad)
+            _dop853_kernel._lengths_from(bad)
