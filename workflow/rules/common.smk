@@ -33,7 +33,7 @@ except ConfigError as err:  # stop before any job runs, with the message only
 
 # Every job runs the DOP853 kernels specialised for the config's chain lengths (2-3x faster than the
 # generic kernel, the same numbers bit for bit; 30-40 s of compilation once per length and machine,
-# which rule compile_kernels pays before the jobs): the jobs inherit the variable, unless it is set.
+# which the compile_kernels jobs pay first): the jobs inherit the variable, unless it is set.
 os.environ.setdefault("GRANULAR_WSL_SPECIALISE_N", ",".join(str(n) for n in chain_lengths(config)))
 
 # The code fingerprint of each workflow script: the script and every package module it imports,
