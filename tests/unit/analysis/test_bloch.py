@@ -22,8 +22,10 @@ def chain():
 
 
 def test_modal_response_matches_integrator(chain) -> None:
-    """Closed-form modal solution vs DOP853 on the same linearised damped chain (Eq. 5)."""
-    sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("DOP853", 1e-10, 1e-10), 4e-3)
+    """Closed-form modal solution vs DOP853 on the same linearised damped chain (Eq. 5): the
+    compiled one (SciPy's DOP853 on the Python right-hand side took ~100 s here for the same
+    check; the compiled one takes SciPy's steps, tests/unit/integrate/test_dop853.py)."""
+    sim = simulate(chain, EXC, Model("linear", 12.5e-3), Solver("dop853-numba", 1e-10, 1e-10), 4e-3)
     sel = sim.t >= EXC.end_s
     u, v = bloch.modal_response(chain, EXC, 12.5e-3, sim.t[sel])
     # trapezoid quadrature at 1 us of an 18 kHz integrand: relative error ~1e-5
