@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -35,6 +36,7 @@ import harness  # noqa: E402
 
 from granular_wsl.analysis.wsl import WSLCriteria  # noqa: E402
 from granular_wsl.integrate import Solver  # noqa: E402
+from granular_wsl.physics.chain import ChainFactory  # noqa: E402
 from granular_wsl.physics.excitation import GaussianPulse  # noqa: E402
 from granular_wsl.physics.motion import Model  # noqa: E402
 from granular_wsl.physics.params import Boundary, Material  # noqa: E402
@@ -47,15 +49,23 @@ MERGE_CHAINS, MERGE_REPEATS = 100_000, 3
 
 
 def settings() -> dict:
+    """The arguments of ``mc.mc_batch`` from config.yaml (the paper chain), but the indices and the
+    nonlinear runs' ``every`` and ``lanes``."""
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     sw = cfg["sweeps"]
-    return dict(angles_deg=cfg["chains"]["paper"]["angles_deg"], material=Material.from_config(cfg["material"]),
-                precompression_N=float(cfg["precompression_N"]), boundary=Boundary.from_config(cfg["boundary"]),
-                half_width_deg=1.25, seed=0, amplitude_m=float(sw["angle_tolerance"]["nonlinear_amplitude_m"]),
-                model=Model("hertz", float(cfg["damping_tau_s"])),
-                solver=Solver.from_config(sw["angle_tolerance"]["solver"]),
-                fwhm_s=float(sw["gmsp_fwhm_s"]), ringdown_s=float(sw["ringdown_s"]),
-                eccentricity=cfg["contact_law"]["eccentricity"], criteria=WSLCriteria(**cfg["wsl"]))
+    factory = ChainFactory(Material.from_config(cfg["material"]), float(cfg["precompression_N"]),
+                           Boundary.from_config(cfg["boundary"]), cfg["contact_law"]["eccentricity"])
+    runs = mc.NonlinearRuns(0, float(sw["angle_tolerance"]["nonlinear_amplitude_m"]),
+                            Model("hertz", float(cfg["damping_tau_s"])), Solver.from_config(sw["angle_tolerance"]["solver"]),
+                            float(sw["gmsp_fwhm_s"]), float(sw["ringdown_s"]))
+    return dict(angles_deg=cfg["chains"]["paper"]["angles_deg"], factory=factory, half_width_deg=1.25, seed=0,
+                runs=runs, criteria=WSLCriteria(**cfg["wsl"]))
+
+
+def batch(kw: dict, indices, every: int, lanes: int = 1):
+    """One ``mc.mc_batch`` call of these settings."""
+    return mc.mc_batch(kw["angles_deg"], kw["factory"], kw["half_width_deg"], kw["seed"], indices,
+                       replace(kw["runs"], every=every, lanes=lanes), kw["criteria"])
 
 
 def timed(fn):
@@ -97,9 +107,9 @@ def main() -> None:
           f"{REPEATS} rounds{' (first dropped: compile)' if REPEATS > 1 else ''}")
     rows = []
     for r in range(REPEATS):
-        lin, wl, cl = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN), nonlinear_every=0))
-        both, wn, cn = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN, N_LIN + N_NL), nonlinear_every=1))
-        _, w16, c16 = timed(lambda: mc.mc_batch(**kw, indices=range(N_LIN, N_LIN + N_NL), nonlinear_every=1, lanes=16))
+        lin, wl, cl = timed(lambda: batch(kw, range(N_LIN), 0))
+        both, wn, cn = timed(lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1))
+        _, w16, c16 = timed(lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1, lanes=16))
         nl_cpu = cn - N_NL * cl / N_LIN
         nl_wall = wn - N_NL * wl / N_LIN
         c16 -= N_NL * cl / N_LIN
@@ -118,8 +128,8 @@ def main() -> None:
           f"CPU {min(m[1] for m in merges):.1f}-{max(m[1] for m in merges):.1f} s, i.e. "
           f"{min(m[1] for m in merges) * 1e6 / MERGE_CHAINS:.0f}-{max(m[1] for m in merges) * 1e6 / MERGE_CHAINS:.0f} CPU-s per 10^6 chains")
     nl_rows = both[both["method"] == "nonlinear"]
-    n_t = int((max(GaussianPulse(1.0, f, kw["fwhm_s"]).end_s for f in nl_rows["freq_linear_hz"])
-               + kw["ringdown_s"]) / kw["solver"].dt_sample_s) + 1
+    n_t = int((max(GaussianPulse(1.0, f, kw["runs"].fwhm_s).end_s for f in nl_rows["freq_linear_hz"])
+               + kw["runs"].ringdown_s) / kw["runs"].solver.dt_sample_s) + 1
     print(f"CSV bytes per chain: linear {csv_bytes(lin) / N_LIN:.0f} B (3 rows); nonlinear rows "
           f"{csv_bytes(nl_rows) / N_NL:.0f} B per nonlinear chain; simulate_batch output "
           f"{n_t} samples x 21 particles x 8 B = {n_t * 21 * 8 / 1e6:.2f} MB per run, 3 runs per nonlinear chain")

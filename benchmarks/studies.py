@@ -96,10 +96,17 @@ def _tolerance_budget(cfg, case, tree, results, claims):
         exc = excitation_shape(sc, {w: modes.freq_hz[i] for w, i in wsl_modes(chain, modes, crit).items()})
         table = sensitivity_table(chain, mat, ecc, crit, exc)
         targets = [Target.from_config(q, t, bd["coverage"]) for q, t in st["targets"].items()]
-        r = tolerance_study(table, chain.angles_deg, targets, st["monte_carlo_quantities"], mc["sigmas_deg"],
-                            mc["samples"], mc["seed"], mc["agree_rel"], bd["max_tolerance_deg"], bd["allocation"],
-                            bd["check_samples"], bd["seed"], mat, chain.precompression_N,
-                            Boundary.from_config(sc["boundary"]), ecc, crit, exc)
+        try:  # this tree: a settings object and a chain factory
+            from granular_wsl.pipeline.settings import scene_chain_factory, tolerance_settings
+        except ImportError:  # a base tree of the flat signature
+            r = tolerance_study(table, chain.angles_deg, targets, st["monte_carlo_quantities"], mc["sigmas_deg"],
+                                mc["samples"], mc["seed"], mc["agree_rel"], bd["max_tolerance_deg"], bd["allocation"],
+                                bd["check_samples"], bd["seed"], mat, chain.precompression_N,
+                                Boundary.from_config(sc["boundary"]), ecc, crit, exc)
+        else:
+            r = tolerance_study(table, chain.angles_deg, targets, st["monte_carlo_quantities"],
+                                tolerance_settings(mc, bd), scene_chain_factory(sc, chain.precompression_N, ecc),
+                                crit, exc)
         return {"budget": r.budget, "mc": r.comparison, "check": r.check}
     return run
 

@@ -103,6 +103,22 @@ def build_chain(name: str, angles_deg: Sequence[float], material: Material,
                  k_wall=boundary.k_wall)
 
 
+@dataclass(frozen=True)
+class ChainFactory:
+    """What turns contact angles into a chain besides the angles: the material, the static
+    precompression F0 (N), the boundary springs and the eccentricity model of Eq. (2). The one
+    bundle the studies pass around (``.chain(angles)`` is :func:`build_chain`)."""
+
+    material: Material
+    precompression_N: float
+    boundary: Boundary
+    eccentricity: Eccentricity = "approx"
+
+    def chain(self, angles_deg: Sequence[float], name: str = "chain") -> Chain:
+        """The chain of these N-1 contact angles (degrees)."""
+        return build_chain(name, angles_deg, self.material, self.precompression_N, self.boundary, self.eccentricity)
+
+
 def chain_from_table(name: str, angles_deg: Sequence[float], beta: Sequence[float], mass: float,
                      precompression_N: float, boundary: Boundary) -> Chain:
     """Chain from a stored table (``results/chains/<chain>.csv``), F0 and boundary as given."""

@@ -25,6 +25,7 @@ Memory of the call: runs x n_t x N x 8 B (n_t samples of the record at the solve
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -41,12 +42,10 @@ from ..analysis.wsl import WSLCriteria, localisation
 from ..analysis.wsl_tracking import WSLReference, track_wsl, wsl_reference
 from ..integrate.base import Solver
 from ..integrate.ivp import simulate_batch
-from ..physics.chain import Chain, build_chain
-from ..physics.contact import Eccentricity
+from ..physics.chain import Chain, ChainFactory
 from ..physics.excitation import GaussianPulse
 from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model
-from ..physics.params import Boundary, Material
 from .angle_errors import chain_seeds, misset_angles, uniform_errors
 from .sweeps import ringdown_frequency, summarise_angle_tolerance
 
@@ -93,9 +92,8 @@ def _wsl_rows(modes: Eigenmodes, ref: WSLReference) -> list[dict[str, float]]:
     return rows
 
 
-def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, precompression_N: float,
-                           boundary: Boundary, half_width_deg: float, seed: int, indices: Sequence[int],
-                           eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria()
+def angle_tolerance_linear(angles_deg: Sequence[float], factory: ChainFactory, half_width_deg: float, seed: int,
+                           indices: Sequence[int], criteria: WSLCriteria = WSLCriteria()
                            ) -> tuple[pd.DataFrame, dict[int, Chain], WSLReference]:
     """(table, {i: chain}, nominal WSLs) of the linear WSLs of mis-set chains ``indices``.
 
@@ -108,13 +106,13 @@ def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, prec
     if not (math.isfinite(half_width_deg) and half_width_deg >= 0):
         raise ValueError(f"sweeps.angle_tolerance.*.half_widths_deg must hold numbers >= 0, got {half_width_deg!r}")
     base = np.asarray(angles_deg, dtype=float)
-    nominal = build_chain("nominal", base, material, precompression_N, boundary, eccentricity)
+    nominal = factory.chain(base, "nominal")
     ref = wsl_reference(nominal, criteria)
     err = uniform_errors(half_width_deg, base.size, chain_seeds(seed, indices))
     angles = misset_angles(base, err)
     rows, chains = [], {}
     for k, i in enumerate(indices):
-        chain = build_chain(f"sample{i}", angles[k], material, precompression_N, boundary, eccentricity)
+        chain = factory.chain(angles[k], f"sample{i}")
         chains[int(i)] = chain
         for w, r in enumerate(_wsl_rows(eigenmodes(chain), ref)):
             key = ref.peak_particles[w][0]  # contact j joins particles j and j+1
@@ -125,25 +123,42 @@ def angle_tolerance_linear(angles_deg: Sequence[float], material: Material, prec
     return pd.DataFrame(rows), chains, ref
 
 
-def mc_batch(angles_deg: Sequence[float], material: Material, precompression_N: float, boundary: Boundary,
-             half_width_deg: float, seed: int, indices: Sequence[int], nonlinear_every: int,
-             amplitude_m: float, model: Model, solver: Solver, fwhm_s: float, ringdown_s: float,
-             eccentricity: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
-             lanes: int = 1) -> pd.DataFrame:
+@dataclass(frozen=True)
+class NonlinearRuns:
+    """The nonlinear model's runs of a Monte Carlo batch: every ``every``-th chain (0: none), each
+    driven at each of its linear WSL frequencies by a Gaussian-modulated sine pulse of
+    ``amplitude_m`` and ``fwhm_s``, integrated by ``solver`` (``lanes`` chains in lock step) over
+    the pulse and ``ringdown_s`` of ring-down, whose peak gives the nonlinear WSL frequency."""
+
+    every: int
+    amplitude_m: float
+    model: Model
+    solver: Solver
+    fwhm_s: float
+    ringdown_s: float
+    lanes: int = 1
+
+
+def mc_batch(angles_deg: Sequence[float], factory: ChainFactory, half_width_deg: float, seed: int,
+             indices: Sequence[int], nonlinear: NonlinearRuns | None = None,
+             criteria: WSLCriteria = WSLCriteria()) -> pd.DataFrame:
     """Tidy table of one batch, one row per (chain, WSL, method).
 
     Linear rows are those of ``angle_tolerance_linear``. Nonlinear rows add freq_linear_hz (the
     chain's linear WSL frequency), nl_minus_linear_hz, amplitude_m, integrator and resolution_hz
     (1 / ringdown_s).
     """
-    lin, chains, ref = angle_tolerance_linear(angles_deg, material, precompression_N, boundary, half_width_deg,
-                                              seed, indices, eccentricity, criteria)
-    nl = set(nonlinear_indices(indices, nonlinear_every))
+    lin, chains, ref = angle_tolerance_linear(angles_deg, factory, half_width_deg, seed, indices, criteria)
+    if nonlinear is None:
+        return lin
+    nr = nonlinear
+    nl = set(nonlinear_indices(indices, nr.every))
     runs = lin[lin["sample"].isin(sorted(nl))]
     if runs.empty:
         return lin
-    excs = [GaussianPulse(float(amplitude_m), float(f), fwhm_s) for f in runs["freq_hz"]]
-    res = simulate_batch([chains[int(i)] for i in runs["sample"]], excs, model, solver,
+    amplitude_m, solver, ringdown_s, lanes = nr.amplitude_m, nr.solver, nr.ringdown_s, nr.lanes
+    excs = [GaussianPulse(float(amplitude_m), float(f), nr.fwhm_s) for f in runs["freq_hz"]]
+    res = simulate_batch([chains[int(i)] for i in runs["sample"]], excs, nr.model, solver,
                          max(e.end_s for e in excs) + ringdown_s, lanes=lanes)
     out = []
     for m, (_, r) in enumerate(runs.iterrows()):

@@ -57,7 +57,7 @@ from ..analysis.bloch import bo_from_modes, bo_pairs, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
 from ..analysis.wsl import WSLCriteria
 from ..analysis.wsl_tracking import track_wsl, wsl_reference
-from ..physics.chain import build_chain
+from ..physics.chain import ChainFactory, build_chain
 from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
 from ..physics.linear import ChainStack, eigenmodes, stacked_eigenmodes
@@ -409,27 +409,42 @@ class ToleranceStudy:
     linear_range_deg: float
 
 
+@dataclass(frozen=True)
+class ToleranceSettings:
+    """The numbers of one tolerance study (config ``sensitivity.monte_carlo`` and ``.budget``):
+    the angle sigmas of the first-order-vs-Monte-Carlo comparison, its samples and seed, the
+    relative agreement that counts as "first order holds", the largest tolerance the budget may
+    give, the allocation, and the samples and seed of the budget's Monte Carlo check."""
+
+    sigmas_deg: tuple[float, ...]
+    mc_samples: int
+    mc_seed: int
+    agree_rel: float
+    max_tolerance_deg: float
+    allocation: Allocation
+    check_samples: int
+    check_seed: int
+
+
 def tolerance_study(table: pd.DataFrame, angles_deg: Sequence[float], targets: Sequence[Target],
-                    extra_quantities: Sequence[str], sigmas_deg: Sequence[float], mc_samples: int, mc_seed: int,
-                    agree_rel: float, max_tolerance_deg: float, allocation: Allocation, check_samples: int,
-                    check_seed: int, material: Material, precompression_N: float, boundary: Boundary,
-                    model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
-                    bo_excitation: Excitation | None = None) -> ToleranceStudy:
+                    extra_quantities: Sequence[str], settings: ToleranceSettings, factory: ChainFactory,
+                    criteria: WSLCriteria = WSLCriteria(), bo_excitation: Excitation | None = None) -> ToleranceStudy:
     """First order vs Monte Carlo for the targets and ``extra_quantities``, the budget and its
     Monte Carlo check; if the check misses a target's coverage, the budget again with every
     tolerance capped at the first-order range (``linear_range_deg``), and its check."""
-    physics = dict(material=material, precompression_N=precompression_N, boundary=boundary, model=model,
-                   criteria=criteria, bo_excitation=bo_excitation)
+    st = settings
+    physics = dict(material=factory.material, precompression_N=factory.precompression_N, boundary=factory.boundary,
+                   model=factory.eccentricity, criteria=criteria, bo_excitation=bo_excitation)
     qs = list(dict.fromkeys([t.quantity for t in targets] + list(extra_quantities)))
-    cmp = first_order_vs_mc(table, angles_deg, quantities=qs, sigmas_deg=sigmas_deg, n_samples=mc_samples,
-                            seed=mc_seed, agree_rel=agree_rel, **physics)  # type: ignore[arg-type]
+    cmp = first_order_vs_mc(table, angles_deg, quantities=qs, sigmas_deg=st.sigmas_deg, n_samples=st.mc_samples,
+                            seed=st.mc_seed, agree_rel=st.agree_rel, **physics)  # type: ignore[arg-type]
     lin = linear_range_deg(cmp, [t.quantity for t in targets])
-    budget = tolerance_budget(table, angles_deg, targets, max_tolerance_deg, allocation)
-    check = budget_check(budget, targets, angles_deg, n_samples=check_samples, seed=check_seed,
+    budget = tolerance_budget(table, angles_deg, targets, st.max_tolerance_deg, st.allocation)
+    check = budget_check(budget, targets, angles_deg, n_samples=st.check_samples, seed=st.check_seed,
                          **physics)  # type: ignore[arg-type]
-    if _misses(check, check_samples):  # loose tolerances reached the nonlinear range: cap them there
-        budget = tolerance_budget(table, angles_deg, targets, max_tolerance_deg, allocation, lin)
-        check = budget_check(budget, targets, angles_deg, n_samples=check_samples, seed=check_seed,
+    if _misses(check, st.check_samples):  # loose tolerances reached the nonlinear range: cap them there
+        budget = tolerance_budget(table, angles_deg, targets, st.max_tolerance_deg, st.allocation, lin)
+        check = budget_check(budget, targets, angles_deg, n_samples=st.check_samples, seed=st.check_seed,
                              **physics)  # type: ignore[arg-type]
     budget["linear_cap_applied"] = int(bool(np.any(budget["cap_deg"] <= lin)))
     return ToleranceStudy(cmp, budget, check, lin)

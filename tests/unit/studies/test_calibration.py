@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from granular_wsl.physics.contact import hertz_beta
+from granular_wsl.physics.chain import ChainFactory
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
 from granular_wsl.studies import monte_carlo as mc
@@ -108,9 +109,8 @@ def test_noisy_synthetic_recovery_within_uncertainty(model, ref):
 
 def test_one_uniform_cause_explains_the_paper_only_with_angle_errors(model, ref, paper_wsl, config, material):
     exp = paper_wsl[paper_wsl["source"] == "experimental"].set_index("label").loc[list(ref.labels), "freq_hz"]
-    df, _, _ = mc.angle_tolerance_linear(config["chains"]["paper"]["angles_deg"], material,
-                                         config["precompression_N"], Boundary.from_config(config["boundary"]),
-                                         1.25, 0, range(200))
+    factory = ChainFactory(material, config["precompression_N"], Boundary.from_config(config["boundary"]))
+    df, _, _ = mc.angle_tolerance_linear(config["chains"]["paper"]["angles_deg"], factory, 1.25, 0, range(200))
     sig_angle = df.groupby("wsl")["freq_hz"].std().loc[list(ref.labels)].to_numpy()
     cov = sweeps.wsl_covariance(df, 1.25, ref.labels)
     np.testing.assert_allclose(np.sqrt(np.diag(cov)), sig_angle, rtol=1e-12)

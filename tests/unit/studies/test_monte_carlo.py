@@ -1,6 +1,8 @@
 """The batched angle-tolerance Monte Carlo (studies.monte_carlo)."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -8,6 +10,7 @@ import pytest
 from granular_wsl.analysis import mc_stats
 from granular_wsl.analysis.wsl_tracking import wsl_reference
 from granular_wsl.integrate import Solver
+from granular_wsl.physics.chain import ChainFactory
 from granular_wsl.physics.motion import Model
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import monte_carlo as mc
@@ -17,15 +20,21 @@ SORT = ["half_width_deg", "seed", "method", "sample", "wsl"]
 
 @pytest.fixture(scope="module")
 def kw(config, material):
-    return dict(angles_deg=config["chains"]["paper"]["angles_deg"], material=material,
-                precompression_N=config["precompression_N"], boundary=Boundary.from_config(config["boundary"]),
-                seed=7, amplitude_m=3.8e-9, model=Model("hertz", config["damping_tau_s"]),
-                solver=Solver("dop853-numba", 1e-8, 1e-8, 1e-6), fwhm_s=8.2e-4, ringdown_s=4e-3)
+    # the batch's chains and seed, and the nonlinear runs (their ``every`` set per call: _runs)
+    return dict(angles_deg=config["chains"]["paper"]["angles_deg"],
+                factory=ChainFactory(material, config["precompression_N"], Boundary.from_config(config["boundary"])),
+                seed=7, runs=mc.NonlinearRuns(0, 3.8e-9, Model("hertz", config["damping_tau_s"]),
+                                              Solver("dop853-numba", 1e-8, 1e-8, 1e-6), 8.2e-4, 4e-3))
+
+
+def _batch(kw, half_width_deg, indices, nonlinear_every, lanes=1):
+    runs = replace(kw["runs"], every=nonlinear_every, lanes=lanes)
+    return mc.mc_batch(kw["angles_deg"], kw["factory"], half_width_deg, kw["seed"], indices, runs)
 
 
 def _study(kw, n, batch_size, nonlinear_every, half_width_deg=1.25):
-    parts = [mc.mc_batch(**kw, half_width_deg=half_width_deg, indices=mc.batch_indices(n, batch_size, b),
-                         nonlinear_every=nonlinear_every) for b in range(mc.n_batches(n, batch_size))]
+    parts = [_batch(kw, half_width_deg, mc.batch_indices(n, batch_size, b), nonlinear_every)
+             for b in range(mc.n_batches(n, batch_size))]
     return pd.concat(parts, ignore_index=True).sort_values(SORT, kind="stable").reset_index(drop=True)
 
 
@@ -41,8 +50,7 @@ def test_batches_cover_the_samples_once():
 
 
 def _linear(kw, half_width_deg, n, seed):
-    return mc.angle_tolerance_linear(kw["angles_deg"], kw["material"], kw["precompression_N"], kw["boundary"],
-                                     half_width_deg, seed, range(n))[0]
+    return mc.angle_tolerance_linear(kw["angles_deg"], kw["factory"], half_width_deg, seed, range(n))[0]
 
 
 def test_zero_tolerance_reproduces_the_nominal_modes(kw, paper_chain):
@@ -64,7 +72,7 @@ def test_angle_errors_spread_wsl1_most(kw):
 
 def test_the_linear_rows_of_a_batch_are_the_linear_study(kw):
     lin = _linear(kw, 1.25, 4, kw["seed"])
-    got = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(4), nonlinear_every=0)
+    got = _batch(kw, 1.25, range(4), 0)
     pd.testing.assert_frame_equal(got, lin, check_exact=True)
 
 
@@ -123,8 +131,8 @@ def test_summary_intervals_come_from_mc_stats(kw):
 
 
 def test_lock_step_lanes_agree_with_independent_steps_within_the_tolerance(kw):
-    one = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(3), nonlinear_every=1, lanes=1)
-    lock = mc.mc_batch(**kw, half_width_deg=1.25, indices=range(3), nonlinear_every=1, lanes=16)
+    one = _batch(kw, 1.25, range(3), 1, lanes=1)
+    lock = _batch(kw, 1.25, range(3), 1, lanes=16)
     a, b = (t[t.method == "nonlinear"].freq_hz.to_numpy() for t in (one, lock))
     # rtol 1e-8 on both paths: ring-down peaks of ~2e4 Hz differ by ~2e-4 Hz (measured 1.9e-4),
     # far inside the ~0.01 Hz nonlinear shift they measure; not bit for bit
