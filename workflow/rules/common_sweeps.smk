@@ -3,12 +3,14 @@
 import pandas as pd
 from snakemake.utils import Paramspace
 
+from granular_wsl.studies.angle_errors import batch_indices, n_batches
+
 SWEEPS = config["sweeps"]
 _GRID = "full" if SWEEPS["full_size"] else "default"
 
 _ANGLE = SWEEPS["angle_tolerance"][_GRID]
 #: jobs per half-width of the angle-tolerance Monte Carlo: ceil(n_samples / batch_size)
-ANGLE_BATCHES = -(-_ANGLE["n_samples"] // _ANGLE["batch_size"]) if _ANGLE["batch_size"] >= 1 else 1
+ANGLE_BATCHES = n_batches(_ANGLE["n_samples"], _ANGLE["batch_size"])
 ANGLE_SPACE = Paramspace(
     pd.DataFrame(
         [{"half_width_deg": float(h), "batch": b} for h in _ANGLE["half_widths_deg"] for b in range(ANGLE_BATCHES)]
@@ -52,12 +54,12 @@ def angle_space_point(wildcards):
     (so a larger n_samples adds batches and leaves the full ones as they are), the nonlinear
     check's spacing, drive and batch solver."""
     point = ANGLE_SPACE.instance(wildcards)
-    first = int(point["batch"]) * _ANGLE["batch_size"]
+    chains = batch_indices(_ANGLE["n_samples"], _ANGLE["batch_size"], int(point["batch"]))
     return {
         **point,
         "seed": _ANGLE["seed"],
-        "first_sample": first,
-        "stop_sample": min(first + _ANGLE["batch_size"], _ANGLE["n_samples"]),
+        "first_sample": chains.start,
+        "stop_sample": chains.stop,
         "nonlinear_every": _ANGLE["nonlinear_every"],
         "nonlinear_amplitude_m": SWEEPS["angle_tolerance"]["nonlinear_amplitude_m"],
         "solver": SWEEPS["angle_tolerance"]["solver"],

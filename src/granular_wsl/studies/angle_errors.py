@@ -26,7 +26,7 @@ from typing import Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["fold_angle", "misset_angles", "chain_seeds", "uniform_errors"]
+__all__ = ["fold_angle", "misset_angles", "chain_seeds", "uniform_errors", "n_batches", "batch_indices"]
 
 
 def fold_angle(alpha_deg: NDArray[np.float64] | float) -> NDArray[np.float64]:
@@ -74,3 +74,21 @@ def uniform_errors(half_width_deg: float | ArrayLike, n_contacts: int,
         for k, s in enumerate(seeds):
             u[k] = np.random.default_rng(s).uniform(-1.0, 1.0, int(n_contacts))
     return u * hw
+
+
+def n_batches(n_samples: int, batch_size: int) -> int:
+    """ceil(n_samples / batch_size): the jobs of one half-width of a Monte Carlo over mis-set
+    chains (chain i's errors depend on i alone: ``chain_seeds``); in this light module (numpy
+    only), so that the workflow plans its jobs without loading the integrators."""
+    if n_samples < 1 or batch_size < 1:
+        raise ValueError(f"n_samples and batch_size must be >= 1, got {n_samples!r}, {batch_size!r}")
+    return -(-int(n_samples) // int(batch_size))
+
+
+def batch_indices(n_samples: int, batch_size: int, batch: int) -> range:
+    """Global chain indices of batch ``batch`` (0-based): [batch*size, min((batch+1)*size, n))."""
+    nb = n_batches(n_samples, batch_size)
+    if not 0 <= batch < nb:
+        raise ValueError(f"batch {batch!r} out of range: {n_samples} samples in batches of {batch_size} "
+                         f"make {nb} batches (0..{nb - 1})")
+    return range(batch * batch_size, min((batch + 1) * batch_size, n_samples))

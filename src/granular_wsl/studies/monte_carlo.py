@@ -46,7 +46,7 @@ from ..physics.chain import Chain, ChainFactory
 from ..physics.excitation import GaussianPulse
 from ..physics.linear import Eigenmodes, eigenmodes
 from ..physics.motion import Model
-from .angle_errors import chain_seeds, misset_angles, uniform_errors
+from .angle_errors import batch_indices, chain_seeds, misset_angles, n_batches, uniform_errors
 from .sweeps import ringdown_frequency, summarise_angle_tolerance
 
 __all__ = ["n_batches", "batch_indices", "nonlinear_indices", "angle_tolerance_linear", "mc_batch",
@@ -54,22 +54,6 @@ __all__ = ["n_batches", "batch_indices", "nonlinear_indices", "angle_tolerance_l
 
 #: confidence level of every interval in the summary table
 CI_LEVEL = 0.95
-
-
-def n_batches(n_samples: int, batch_size: int) -> int:
-    """ceil(n_samples / batch_size): the jobs of one half-width."""
-    if n_samples < 1 or batch_size < 1:
-        raise ValueError(f"n_samples and batch_size must be >= 1, got {n_samples!r}, {batch_size!r}")
-    return -(-int(n_samples) // int(batch_size))
-
-
-def batch_indices(n_samples: int, batch_size: int, batch: int) -> range:
-    """Global chain indices of batch ``batch`` (0-based): [batch*size, min((batch+1)*size, n))."""
-    nb = n_batches(n_samples, batch_size)
-    if not 0 <= batch < nb:
-        raise ValueError(f"batch {batch!r} out of range: {n_samples} samples in batches of {batch_size} "
-                         f"make {nb} batches (0..{nb - 1})")
-    return range(batch * batch_size, min((batch + 1) * batch_size, n_samples))
 
 
 def nonlinear_indices(indices: Sequence[int], nonlinear_every: int) -> list[int]:
