@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import glob
 import json
+import math
 import os
 import tempfile
 from contextlib import contextmanager
@@ -98,21 +99,36 @@ def read_h5(path: str | os.PathLike[str], names: Sequence[str]) -> tuple[dict[st
 
 
 def write_simulation(path: str | os.PathLike[str], sim: Simulation, attrs: Mapping[str, Any]) -> None:
+    """``results/sims/<scene>.h5``: the trajectory, what ran (solver, tolerances, steps, routing) and
+    its accuracy record (``Simulation.accuracy``), which :func:`read_simulation` restores; ``attrs``
+    add to them (and win where they name the same key)."""
+    record = {"routing": sim.routing, **sim.accuracy()}
     meta = {"solver": sim.solver, "rtol": sim.rtol, "atol": sim.atol, "n_steps": sim.n_steps,
-            "n_rhs": sim.n_rhs, "wall_time_s": sim.wall_time_s, **sim.extra, **attrs}
+            "n_rhs": sim.n_rhs, "wall_time_s": sim.wall_time_s, **sim.extra,
+            **{k: v for k, v in record.items() if k not in attrs}, **attrs}
     write_h5(path, {"t": sim.t, "u": sim.u, "v": sim.v, "u0": sim.u0, "f_wall": sim.f_wall}, meta,
              units={"t": "s", "u": "m", "v": "m/s", "u0": "m", "f_wall": "N"})
 
 
 def read_simulation(path: str | os.PathLike[str]) -> tuple[Simulation, dict[str, Any]]:
-    """(Simulation, attributes) from ``results/sims/<scene>.h5``."""
+    """(Simulation, attributes) from ``results/sims/<scene>.h5``, its routing and accuracy record
+    (error estimate, target, refinement, open contacts, requested tolerances) restored."""
     with _open_complete(path) as h:
         attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in h.attrs.items()}
+        target = float(attrs.get("max_rel_error", math.nan))
         sim = Simulation(t=h["t"][()], u=h["u"][()], v=h["v"][()], u0=h["u0"][()],
                          f_wall=h["f_wall"][()], solver=str(attrs["solver"]),
                          rtol=float(attrs["rtol"]), atol=float(attrs["atol"]),
                          n_steps=int(attrs["n_steps"]), n_rhs=int(attrs["n_rhs"]),
-                         wall_time_s=float(attrs["wall_time_s"]))
+                         wall_time_s=float(attrs["wall_time_s"]), routing=str(attrs.get("routing", "")),
+                         error_estimate=float(attrs.get("error_estimate", math.nan)),
+                         error_method=str(attrs.get("error_method", "")),
+                         max_rel_error=None if math.isnan(target) else target,
+                         refinement=str(attrs.get("refinement", "")),
+                         n_refinements=int(attrs.get("n_refinements", 0)),
+                         open_contact_fraction=float(attrs.get("open_contact_fraction", math.nan)),
+                         rtol_requested=float(attrs.get("rtol_requested", math.nan)),
+                         atol_requested=float(attrs.get("atol_requested", math.nan)))
     return sim, attrs
 
 
