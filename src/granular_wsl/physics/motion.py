@@ -147,6 +147,42 @@ def wall_force(chain: Chain, u_last: NDArray[np.float64], model: Model) -> NDArr
     return chain.precompression_N * np.maximum(u_last / chain.delta_wall, -1.0)
 
 
+def contact_forces(chain: Chain, u: NDArray[np.float64], model: Model) -> NDArray[np.float64]:
+    """Dynamic force f_j = F_j - F0 in every Hertz contact j = 1..N-1 (between particles j and
+    j+1), N, compression positive, at each sample of the displacements ``u`` (n_t, N) of all
+    particles (Eq. 4): F0 g((u_j - u_{j+1}) / delta_j), -F0 where the contact is open (the total
+    force F_j is then 0); ``contact="linear"``: k_j (u_j - u_{j+1}) (Eq. 5). Returns (n_t, N-1).
+    The end springs' forces are ``wall_force`` (wall) and F0 max((u0 - u_1) / delta_a, -1)."""
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 1:
+        u = u[None, :]
+    if u.shape[-1] != chain.n_particles:
+        raise ValueError(f"contact_forces: u has {u.shape[-1]} columns for a chain of {chain.n_particles} particles; "
+                         "pass the displacements of every particle (a run saved with Save(particles=None))")
+    du = u[:, :-1] - u[:, 1:]
+    if model.contact == "linear":
+        return chain.k * du
+    return chain.precompression_N * hertz_dynamic_force(du / chain.delta)
+
+
+def particle_positions(chain: Chain, radius_m: float, u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Centre of every particle along the chain, m, particle 1 at 0 at rest: the crossed
+    cylinders of radius ``radius_m`` touch at centre spacing 2R - delta_j when precompressed
+    (``static_spacing``), plus the displacements ``u`` (n_t, N). A pulse's speed in m/s is its
+    arrival at two particles divided by their distance (not by their index difference)."""
+    u = np.asarray(u, dtype=float)
+    if u.shape[-1] != chain.n_particles:
+        raise ValueError(f"particle_positions: u has {u.shape[-1]} columns for a chain of {chain.n_particles} particles")
+    return np.r_[0.0, np.cumsum(static_spacing(chain, radius_m))] + u
+
+
+def static_spacing(chain: Chain, radius_m: float) -> NDArray[np.float64]:
+    """Centre-to-centre distance of neighbours at rest, 2R - delta_j (m), j = 1..N-1."""
+    if not (radius_m > 0 and math.isfinite(radius_m)):
+        raise ValueError(f"radius_m must be positive and finite, got {radius_m!r} (material.radius, m)")
+    return 2.0 * radius_m - chain.delta
+
+
 def velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
     """(A, omega_max): the drive amplitude and the highest linear eigenfrequency, rad/s."""
     omega_max = 2 * np.pi * max_frequency_hz(chain)
