@@ -45,6 +45,24 @@ CASES: dict[str, list[str]] = {
 
 
 # ------------------------------------------------------------------------------ one case (worker)
+
+def _resolve_design():
+    """``resolve_design`` of the tree under test: pipeline.design_config, or studies.design_fit in a
+    base tree from before it moved."""
+    try:
+        from granular_wsl.pipeline.design_config import resolve_design
+    except ImportError:
+        from granular_wsl.studies.design_fit import resolve_design
+    return resolve_design
+
+
+def _fit_source():
+    try:
+        from granular_wsl.pipeline.design_config import fit_source
+    except ImportError:
+        from granular_wsl.studies.design_fit import fit_source
+    return fit_source
+
 def _worker(study: str, case: str, tree: Path, results: Path, out: Path) -> dict[str, float]:
     """Run one case with the package of ``tree`` (already on sys.path); its tables go to ``out``."""
     import pandas as pd
@@ -67,7 +85,7 @@ def _worker(study: str, case: str, tree: Path, results: Path, out: Path) -> dict
 def _design_search(cfg, case, tree, results, claims):
     from granular_wsl.physics.params import Boundary, Material
     from granular_wsl.studies.design import design_search_table
-    from granular_wsl.studies.design_fit import resolve_design
+    resolve_design = _resolve_design()
 
     d = {k: v for k, v in resolve_design(cfg["designs"], case).items() if k != "description"}
     args = (case, d, Material.from_config(cfg["material"]), float(cfg["precompression_N"]),
@@ -117,7 +135,8 @@ def _robust_design(cfg, case, tree, results, claims):
     from granular_wsl.physics.params import Boundary, Material
     from granular_wsl.pipeline.io import read_csv
     from granular_wsl.studies.design import DesignSpec
-    from granular_wsl.studies.design_fit import apply_fit, resolve_design
+    from granular_wsl.studies.design_fit import apply_fit
+    resolve_design = _resolve_design()
     from granular_wsl.studies.robust_design import ChainSetup, Claim, robust_design_study
 
     st = cfg["sensitivity"]["robust_design"]
@@ -220,7 +239,8 @@ def _bloch_table(cfg, case, tree, results, claims):
     from granular_wsl.pipeline.resolve import resolve_scene
     from granular_wsl.pipeline.scene import chain_for_scene, excitation_shape
     from granular_wsl.studies.design import bloch_table_row
-    from granular_wsl.studies.design_fit import apply_fit, fit_columns, fit_source, resolve_design
+    from granular_wsl.studies.design_fit import apply_fit, fit_columns
+    resolve_design, fit_source = _resolve_design(), _fit_source()
 
     jobs = []
     for name in sorted(cfg["scenes"]):

@@ -21,12 +21,8 @@ FITTED = {
 
 def fitted_spec(config: dict, name: str) -> DesignSpec:
     """The design ``name`` of config.yaml with its fitted keys from :data:`FITTED`."""
-    from granular_wsl.studies.design_fit import (
-        apply_fit,
-        fit_source,
-        fitted_keys,
-        resolve_design,
-    )
+    from granular_wsl.pipeline.design_config import fit_source, fitted_keys, resolve_design
+    from granular_wsl.studies.design_fit import apply_fit
 
     settings = resolve_design(config["designs"], name)
     src = fit_source(config["designs"], name)

@@ -1,5 +1,5 @@
 # Getters of the Fig. 5 stage (studies_design.smk): designs, their fits, bloch and fig5 scenes.
-from granular_wsl.studies.design_fit import fit_source, fitted_keys, resolve_design, search_source
+from granular_wsl.pipeline.design_config import fit_source, fitted_keys, resolve_design, search_source
 
 
 def job_settings(design):

@@ -13,7 +13,8 @@ from typing import Any, Callable, Mapping
 
 from ..integrate.methods import FIXED_STEP_METHODS
 from ..physics.excitation import PULSE_TAIL_FWHM
-from ..studies.design_fit import design_problems, seed_problem
+from ..studies.design_fit import seed_problem
+from .design_config import design_problems
 
 from .recordings import RecordingError, recording_files
 from .resolve import verification_scene_name
@@ -77,7 +78,7 @@ def chain_problems(config: Mapping[str, Any]) -> list[str]:
 
 
 def design_section_problems(config: Mapping[str, Any]) -> list[str]:
-    """Section ``designs`` (``studies.design_fit.design_problems``)."""
+    """Section ``designs`` (``design_config.design_problems``)."""
     return design_problems(config.get("designs") or {})
 
 

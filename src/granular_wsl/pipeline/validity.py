@@ -34,7 +34,7 @@ from ..physics.excitation import drive_max_frequency_hz
 from ..physics.linear import eigenmodes
 from ..physics.params import Boundary, Material
 from ..studies.design import DesignSpec, design_chain
-from ..studies.design_fit import fit_source, resolve_design
+from .design_config import fit_source, resolve_design
 from .provenance import config_hash
 from .resolve import chain_settings, resolve_scene
 from .scene import drive_amplitude, excitation_shape, model_for_scene

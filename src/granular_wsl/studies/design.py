@@ -44,7 +44,7 @@ from ..physics.contact import (
 )
 from ..physics.excitation import Excitation, GaussianPulse
 from ..physics.params import Boundary, Material
-from .design_fit import resolve_design, search_axes  # noqa: F401  (resolve_design: re-exported)
+from .design_fit import search_axes
 from .linear_response import ChainSetup, pulse_metrics
 
 Profile = Literal["linear", "quadratic"]

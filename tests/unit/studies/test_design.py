@@ -127,7 +127,7 @@ def test_in_band_cells() -> None:
 
 
 def test_resolve_design_inherits_and_overrides() -> None:
-    from granular_wsl.studies.design import resolve_design
+    from granular_wsl.pipeline.design_config import resolve_design
 
     designs = {"lin": {"profile": "linear", "f_b_start_hz": 20e3, "f_b_end_hz": 19e3, "graded_contacts": "odd",
                        "search": {"graded_contacts": ["odd"]}, "description": "parent"},

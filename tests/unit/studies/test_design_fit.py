@@ -10,18 +10,8 @@ import pytest
 
 from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.studies.design import design_search_table
-from granular_wsl.studies.design_fit import (
-    apply_fit,
-    design_fit_row,
-    design_problems,
-    design_source,
-    fit_columns,
-    fit_source,
-    fitted_keys,
-    resolve_design,
-    search_source,
-    select_fit,
-)
+from granular_wsl.pipeline.design_config import design_problems, fit_source, fitted_keys, resolve_design, search_source
+from granular_wsl.studies.design_fit import apply_fit, design_fit_row, design_source, fit_columns, select_fit
 
 SEARCH = {"graded_contacts": ["even", "odd"], "soft_angle_deg": [90.0, 40.0],
           "f_b_start_hz": [19e3, 21e3, 250.0], "f_b_end_hz": [17e3, 2e4, 250.0], "f_center_hz": 18e3}
