@@ -17,10 +17,10 @@ from granular_wsl.analysis.sensitivity import angle_gradients, sensitivity_table
 from granular_wsl.physics.excitation import actuator_displacement
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
+from granular_wsl.pipeline.design_config import resolve_design
 from granular_wsl.studies.design import (
     DesignSpec,
     design_angles,
-    resolve_design,
     round_angles,
 )
 from granular_wsl.studies.robust_design import (
