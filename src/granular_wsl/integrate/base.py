@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation, GaussianPulse, drive_max_frequency_hz
-from ..physics.motion import Model, velocity_scale
+from ..physics.motion import Model, contact_forces, particle_positions, velocity_scale
 from .methods import FIXED_STEP_METHODS
 
 
@@ -105,6 +105,23 @@ class Simulation:
     atol_requested: float = math.nan
     particles: NDArray[np.int64] | None = None  # columns of u and v (``Save``); None: every particle
     energy: NDArray[np.float64] | None = None  # (n_t, N) J per particle, if ``Save(energy=True)``
+
+    def contact_forces(self, chain: Chain, model: Model) -> NDArray[np.float64]:
+        """Dynamic force in every contact of ``chain`` (the chain simulated) at the samples, N,
+        (n_t, N-1), compression positive (``physics.motion.contact_forces``, Eq. 4 or 5 as
+        ``model``); needs the displacements of every particle (a run saved with ``Save(particles=None)``)."""
+        return contact_forces(chain, self._all_u("contact_forces"), model)
+
+    def positions(self, chain: Chain, radius_m: float) -> NDArray[np.float64]:
+        """Particle centres along the chain at the samples, m, particle 1 at 0 at rest
+        (``physics.motion.particle_positions``; ``radius_m``: the cylinders' radius)."""
+        return particle_positions(chain, radius_m, self._all_u("positions"))
+
+    def _all_u(self, what: str) -> NDArray[np.float64]:
+        if self.particles is not None or self.u.shape[1] == 0:
+            raise ValueError(f"Simulation.{what}: the run stored u of particles {self.particles} only (or no u); "
+                             "run it with save=Save(particles=None, variables=('u', 'v'))")
+        return self.u
 
     def accuracy(self) -> dict[str, Any]:
         """The accuracy record as flat attributes (HDF5-ready: a missing target is NaN)."""

@@ -105,3 +105,24 @@ def test_particle_positions_are_the_precompressed_spacings_plus_the_displacement
     assert x[1, 3] - x[0, 3] == pytest.approx(1e-7, rel=1e-9)
     with pytest.raises(ValueError, match="radius_m"):
         motion.static_spacing(chain, -1.0)
+
+
+def test_a_simulation_gives_its_contact_forces_and_positions():
+    # a steel chain driven hard enough that the forces are far from linear: the Simulation's
+    # contact forces are the physics function's on its u; a run storing one particle refuses
+    from granular_wsl import integrate
+    from granular_wsl.physics.excitation import Chirp
+
+    chain, steel = _steel_chain()
+    model = motion.Model("hertz", 5e-3)
+    exc = Chirp(2e-7, 5e3, 40e3, 1.5e-3, 0.2e-3)
+    sim = integrate.simulate(chain, exc, model, integrate.Solver(max_rel_error=None), 2e-3)
+    f = sim.contact_forces(chain, model)
+    assert f.shape == (sim.t.size, chain.n_particles - 1)
+    np.testing.assert_array_equal(f, motion.contact_forces(chain, sim.u, model))
+    assert np.abs(f).max() > 1e-3 * chain.precompression_N
+    np.testing.assert_array_equal(sim.positions(chain, steel.radius), motion.particle_positions(chain, steel.radius, sim.u))
+    one = integrate.simulate(chain, exc, model, integrate.Solver(max_rel_error=None), 2e-3,
+                             save=integrate.Save(particles=(0,)))
+    with pytest.raises(ValueError, match="Save"):
+        one.contact_forces(chain, model)
