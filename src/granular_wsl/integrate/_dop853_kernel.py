@@ -327,7 +327,9 @@ def _specialised_kernel(n_particles: int, lanes: int) -> Callable:
     literals (the closure holds the two integers: numba compiles it once per (N, L) and caches it on
     disk): every loop runs over a known number of components at known offsets, which LLVM
     vectorises without run-time alias checks or remainder loops. Same arguments as
-    :func:`_group_kernel`'s, the trailing N included (and ignored: it is the literal)."""
+    :func:`_group_kernel`'s, the trailing N included (and ignored: it is the literal). Two closures,
+    not one with a switch: a value chosen between the argument and the captured N would be typed
+    as a plain integer, and the literal (the point of this kernel) would be lost."""
     N, L = int(n_particles), int(lanes)
 
     @nb.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
