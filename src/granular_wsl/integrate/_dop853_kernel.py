@@ -52,14 +52,14 @@ from ._dop853_workspace import (
 )
 from .compiled import (
     BAD_EXCITATION,
-    KIND_CHIRP,
-    KIND_GMSP,
+    EX_V1,
     MAX_STEPS,
     N_EXC,
     NON_FINITE,
     OK,
     P_HERTZ,
     TOO_SMALL_STEP,
+    drive_kinds,
 )
 from .tableau import N_STAGES, N_STAGES_EXTENDED
 
@@ -67,7 +67,7 @@ from .tableau import N_STAGES, N_STAGES_EXTENDED
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
             out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L):
-    """Integrate L chains of N particles from y = 0 at t = 0 to t_end (packed parameters ``par``,
+    """Integrate L chains of N particles from y(0) (0 but particle 1's velocity, ex[l, EX_V1]) at t = 0 to t_end (packed parameters ``par``,
     excitation vectors ``ex`` (L, N_EXC)); write the grid points 0, every, 2 every, ... < n_t of
     the output rows dest[l]: u of particles rec_u into out_u (rows, n_out, rec_u.size), v of
     rec_v into out_v, u of the last particle into out_w (rows, n_out) unless it has no columns,
@@ -102,22 +102,18 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     for r in range(N_PAR):
         for q in range(width):
             w[ATOL + r * width + q] = par[r, q]
-    n_chirp = 0
-    n_gmsp = 0
+    kinds = drive_kinds(ex)  # a number, not a literal: the callees compile once per (N, L)
+    if kinds < 0:
+        return BAD_EXCITATION, 0, 0, 0, 0.0, 0
+    moving = False  # some chain starts with a velocity (y(0) != 0)
     for l in range(L):
-        kind = ex[l, 0]
-        n_chirp += kind == KIND_CHIRP
-        n_gmsp += kind == KIND_GMSP
-        if kind != KIND_CHIRP and kind != KIND_GMSP:
-            return BAD_EXCITATION, 0, 0, 0, 0.0, 0
         for s in range(N_POINTS):
             for k in range(N_EXC):
                 w[EXC + k * width + s * L + l] = ex[l, k]
-    any_chirp = n_chirp > 0  # (comparisons, so that no flag reaches a callee as a literal)
-    any_gmsp = n_gmsp > 0
+        w[Y + NL + l] = ex[l, EX_V1]  # v_1(0); every other component of y(0) is 0
+        moving |= ex[l, EX_V1] != 0.0
     hertz = w[(R_LANE * width) + P_HERTZ * L] != 0.0
     n_ru = rec_u.size
-    n_rv = rec_v.size
     wall = out_w.shape[1] > 0
     with_energy = out_e.shape[2] > 0
     count_open = count_open and hertz
@@ -126,37 +122,55 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     q0 = NL if velocities_only else 0
     u_first = _first_of_range(rec_u)
     v_first = _first_of_range(rec_v)
+    for q in range(S):  # the grid point t = 0: y(0)
+        w[BUF + q] = w[Y + q]
     for l in range(L):
         r0 = dest[l]
-        for k in range(n_ru):
-            out_u[r0, 0, k] = 0.0
-        for k in range(n_rv):
-            out_v[r0, 0, k] = 0.0
+        _copy_row(out_u[r0, 0], w[BUF + l:BUF + NL], rec_u, u_first, L)
+        _copy_row(out_v[r0, 0], w[BUF + NL + l:BUF + S], rec_v, v_first, L)
         if wall:
-            out_w[r0, 0] = 0.0
+            out_w[r0, 0] = w[BUF + NC + l]
     # stage 0 as a number (non-literal, so that the callees compile once per (N, L))
     stage0 = np.int64(0)
-    if with_energy:  # y = 0 at t = 0, but the actuator may already be displaced
+    if with_energy:  # y(0) in row R_BUF; the actuator may already be displaced
         for l in range(L):
             _energy(w, l, hertz, u0_out[dest[l], 0], out_e, dest[l], stage0, N, L)
     n_open = 0
     t = 0.0
     for l in range(L):
         w[TS + l] = t
-    _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
-    _rhs_at(K, stage0, w, hertz, N, L)  # f(0, y = 0): row ROW_TMP is 0
+    _drive(w, stage0, stage0 + 1, kinds, N, L)
+    if moving:
+        for q in range(S):
+            w[TMP + q] = w[Y + q]
+    _rhs_at(K, stage0, w, hertz, N, L)  # f(0, y(0)): row ROW_TMP is y(0)
     n_rhs = 1
-    # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7). From
-    # y0 = 0 its d0 vanishes, so h0 = 1e-6 and the scale is atol; per chain, smallest of the group.
-    h0 = min(1e-6, t_end)
+    # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7), the scale
+    # atol + |y(0)| rtol; the group takes its chains' smallest h0 and smallest h1. From y(0) = 0
+    # (the actuator drives) d0 vanishes, so h0 = 1e-6 and the scale is atol.
+    h0 = 1e-6
+    if moving:
+        h0 = math.inf
+        for l in range(L):
+            d0 = 0.0
+            d1 = 0.0
+            for i in range(2 * N):
+                q = i * L + l
+                sc_q = w[ATOL + q] + abs(w[Y + q]) * rtol
+                d0 += (w[Y + q] / sc_q) ** 2
+                d1 += (K[q] / sc_q) ** 2
+            d0 = np.sqrt(d0 / (2 * N))
+            d1 = np.sqrt(d1 / (2 * N))
+            h0 = min(h0, 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1)
+    h0 = min(h0, t_end)
     for q in range(S):
-        w[TMP + q] = h0 * K[q]
+        w[TMP + q] = w[Y + q] + h0 * K[q] if moving else h0 * K[q]
     for l in range(L):
         w[TS + l] = t + h0
-    _drive(w, stage0, stage0 + 1, any_chirp, any_gmsp, N, L)
+    _drive(w, stage0, stage0 + 1, kinds, N, L)
     _set_drive(w, stage0, N, L)
     stage1 = stage0 + 1  # K[1] as scratch (the first step writes it again)
-    _rhs(K, stage1, w, hertz, N, L)  # f(h0, h0 f(0, 0))
+    _rhs(K, stage1, w, hertz, N, L)  # f(h0, y(0) + h0 f(0, y(0)))
     n_rhs += 1
     h_abs = min(100 * h0, t_end, max_step)
     for l in range(L):
@@ -164,8 +178,9 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         d2 = 0.0
         for i in range(2 * N):
             q = i * L + l
-            d1 += (K[q] / w[ATOL + q]) ** 2
-            d2 += ((K[width + q] - K[q]) / w[ATOL + q]) ** 2
+            sc_q = w[ATOL + q] + abs(w[Y + q]) * rtol if moving else w[ATOL + q]
+            d1 += (K[q] / sc_q) ** 2
+            d2 += ((K[width + q] - K[q]) / sc_q) ** 2
         d1 = np.sqrt(d1 / (2 * N))
         d2 = np.sqrt(d2 / (2 * N)) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
@@ -200,7 +215,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 ts = t + STAGE_C[s] * h
                 for l in range(L):
                     w[TS + s * L + l] = ts
-            _drive(w, stage0 + 1, stage0 + N_STAGES_EXTENDED, any_chirp, any_gmsp, N, L)
+            _drive(w, stage0 + 1, stage0 + N_STAGES_EXTENDED, kinds, N, L)
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
                 stage_state(s, K, w, h, N, L)

@@ -143,15 +143,15 @@ def _rhs_at(K, s, w, hertz, N, L):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _drive(w, s0, s1, any_chirp, any_gmsp, N, L):
+def _drive(w, s0, s1, kinds, N, L):
     """The drive of every lane at the drive points s0 <= s < s1 (times in row R_TS): amplitudes into
-    row R_AMP, sines of the phase into row R_SIN."""
+    row R_AMP, sines of the phase into row R_SIN (``kinds``: the group's, ``compiled.drive_kinds``)."""
     width = row_width(N, L)
 
     def row(r, k=0):  # the points' entries of row r (+ k rows) as a view (see _rhs)
         return w[(r + k) * width + s0 * L:(r + k) * width + s1 * L]
     drive_points(row(R_TS), row(R_AMP), row(R_SIN), row(R_EXC), row(R_EXC, 1), row(R_EXC, 2), row(R_EXC, 3),
-                 row(R_EXC, 4), row(R_EXC, 5), any_chirp, any_gmsp, w[R_SCR * width:(R_SCR + 1) * width])
+                 row(R_EXC, 4), row(R_EXC, 5), kinds, w[R_SCR * width:(R_SCR + 1) * width])
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})

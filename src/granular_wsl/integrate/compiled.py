@@ -19,10 +19,12 @@ force, F_j = 0). The clamp is written ``if x < -1: x = -1``, which leaves NaN un
 NaN overlap is never read as an open contact; any non-finite state stops the run with
 ``SimulationError``.
 
-Excitations. ``Chirp`` and ``GaussianPulse`` of ``physics.excitation`` are re-implemented inside
-numba with the same formulas, coded as a parameter vector (:func:`excitation_params`), the sine
+Excitations. The kinds of ``physics.excitation.EXCITATIONS`` are re-implemented inside numba
+with the same formulas, coded as a parameter vector (:func:`excitation_params`: the kind's code
+of :data:`KIND_CODES`, its ``compiled_params``, the initial velocity of particle 1), the sine
 by a branch-free polynomial so that the lanes' sines vectorise (:func:`sin_reduced`); the tests
-check them against ``physics.excitation.actuator_displacement``.
+check them against ``physics.excitation.actuator_displacement``. A vector whose kind code is not
+in :data:`KIND_CODES` is refused by every kernel before it starts (status BAD_EXCITATION).
 
 Floating point. Every kernel is compiled with ``fastmath={"contract"}`` only: LLVM may fuse a
 multiply and an add into one FMA (one rounding instead of two), nothing else (no reassociation,
@@ -46,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..physics.chain import Chain
-from ..physics.excitation import Chirp, Excitation, GaussianPulse
+from ..physics.excitation import EXCITATIONS, Excitation
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver
 
@@ -54,17 +56,23 @@ from .base import Simulation, SimulationError, Solver
 # particle of ``dop853``'s on-the-fly reduction: m, and F0 delta_a, F0 delta_e (k_a, k_e if linear).
 P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ, P_MASS, P_EA, P_EE = range(10)
 N_SCALARS = 10
-# Layout of the excitation vector: kind (KIND_CHIRP, KIND_GMSP), A, then per kind
+# Layout of the excitation vector: kind code (KIND_CODES), A, then per kind (its compiled_params)
 #   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)
-N_EXC = 6
+# and last (EX_V1) the velocity of particle 1 at t = 0 (every kind; 0 for the actuator drives).
+N_EXC = 7
+EX_V1 = 6
 KIND_CHIRP, KIND_GMSP = 0.0, 1.0
+#: the compiled code of every excitation kind the kernels know, by ``Excitation.kind``
+KIND_CODES = {"chirp": KIND_CHIRP, "gmsp": KIND_GMSP}
+# bits of :func:`drive_kinds`: which kinds a group of excitation vectors holds
+HAS_CHIRP, HAS_GMSP = 1, 2
 
 # Status codes of the compiled integrators.
 OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS, BAD_EXCITATION = 0, 1, 2, 3, 4
 STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or singular problem)",
                NON_FINITE: "non-finite state (NaN/inf): check the chain's stiffnesses and the drive",
                MAX_STEPS: "exceeded max_steps",
-               BAD_EXCITATION: "unknown excitation kind code (known: 0 chirp, 1 gmsp; build the vector "
+               BAD_EXCITATION: f"unknown excitation kind code (known: {KIND_CODES}; build the vector "
                                "with compiled.excitation_params)"}
 
 
@@ -192,27 +200,46 @@ def drive_u0(t: float, ex: NDArray[np.float64]) -> float:
     return amp * sin_reduced(phase)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def kind_known(code: float) -> bool:
+    """Whether the compiled drives know the kind code (a value of :data:`KIND_CODES`)."""
+    return code == KIND_CHIRP or code == KIND_GMSP
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def drive_kinds(ex: NDArray[np.float64]) -> int:
+    """The kinds of the rows of ``ex`` (L, N_EXC) as bits (HAS_CHIRP, ...) for
+    :func:`drive_points`, or -1 if a row carries a kind code the compiled drives do not know."""
+    kinds = 0
+    for l in range(ex.shape[0]):
+        code = ex[l, 0]
+        if not kind_known(code):
+            return -1
+        if code == KIND_CHIRP:
+            kinds |= HAS_CHIRP
+        if code == KIND_GMSP:
+            kinds |= HAS_GMSP
+    return kinds
+
+
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def excitation_kinds_known(ex: NDArray[np.float64]) -> bool:
     """Whether every row of ``ex`` (L, N_EXC) carries a kind code the compiled drives know."""
-    for l in range(ex.shape[0]):
-        if ex[l, 0] != KIND_CHIRP and ex[l, 0] != KIND_GMSP:
-            return False
-    return True
+    return drive_kinds(ex) >= 0
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, any_chirp, any_gmsp, scratch):
+def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, kinds, scratch):
     """The drive at the points ts (one excitation vector per point, its entries in kind, A,
     p2 .. p5: ``excitation_params``): u0(ts[p]) = amp[p] * sine[p], ``drive_parts``' amplitude
     and the sine of its phase bit for bit, in loops that vectorise (a kernel multiplies the two
     where it uses u0, as ``drive_u0`` does). Chirps: every point's phase and sine at once, then
     the points inside a taper again with their window (libm's sine, as ``drive_parts``). Pulses:
     the exponents and phases at once, libm's exp point by point, then the sines at once.
-    ``any_chirp`` / ``any_gmsp``: whether some point has that kind; ``scratch`` holds 2 ts.size
+    ``kinds``: the kinds some point has (bits of :func:`drive_kinds`); ``scratch`` holds 2 ts.size
     values."""
     m = ts.size
-    if any_chirp:
+    if kinds & HAS_CHIRP:
         taper = False
         for p in range(m):
             t = ts[p]
@@ -228,7 +255,7 @@ def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, any_chirp, any_gmsp, sc
                 r = p5[p]
                 if kind[p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
                     amp[p] = A[p] * chirp_window(t, T, r)
-    if any_gmsp:
+    if kinds & HAS_GMSP:
         for p in range(m):
             s = ts[p] - p4[p]
             scratch[p] = gmsp_exponent(s, p3[p])
@@ -262,7 +289,7 @@ def _u0_points(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.fl
             for p in range(n):
                 if r > 0.0 and t[p] >= 0.0 and t[p] <= T and (t[p] < r or t[p] > T - r):
                     out[p] = (A * chirp_window(t[p], T, r)) * sin_reduced(chirp_phase(t[p], f1, f2, T))
-    else:
+    elif ex[0] == KIND_GMSP:
         fc, fwhm, t0 = ex[2], ex[3], ex[4]
         phase = np.empty(n)
         for p in range(n):
@@ -280,9 +307,9 @@ def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.f
     the compiled path; tested against ``excitation.actuator_displacement``). ValueError for a
     vector whose kind code the compiled drives do not know."""
     ex = np.ascontiguousarray(ex, dtype=np.float64)
-    if ex.shape != (N_EXC,) or ex[0] not in (KIND_CHIRP, KIND_GMSP):
-        raise ValueError(f"u0_compiled: {ex!r} is not an excitation vector of a known kind (0 chirp, "
-                         "1 gmsp); build it with compiled.excitation_params from a Chirp or a GaussianPulse")
+    if ex.shape != (N_EXC,) or ex[0] not in KIND_CODES.values():
+        raise ValueError(f"u0_compiled: {ex!r} is not an excitation vector of a known kind (codes {KIND_CODES}); "
+                         "build it with compiled.excitation_params from an excitation of physics.excitation")
     return _u0_points(np.ascontiguousarray(t, dtype=np.float64), ex)
 
 
@@ -412,12 +439,13 @@ def rhs(t: float, y: NDArray[np.float64], dy: NDArray[np.float64], f: NDArray[np
 # Python side: packing parameters, kernel output -> Simulation
 # ----------------------------------------------------------------------------------------------
 def excitation_params(exc: Excitation) -> NDArray[np.float64]:
-    """The compiled code's parameter vector of an excitation (layout in the module source)."""
-    if isinstance(exc, Chirp):
-        return np.array([KIND_CHIRP, exc.amplitude_m, exc.f_start_hz, exc.f_end_hz, exc.sweep_s, exc.taper_s])
-    if isinstance(exc, GaussianPulse):
-        return np.array([KIND_GMSP, exc.amplitude_m, exc.f_center_hz, exc.fwhm_s, exc.t0_s, 0.0])
-    raise TypeError(f"fast path: unknown excitation {exc!r}; expected excitation.Chirp or GaussianPulse")
+    """The compiled code's parameter vector of an excitation (layout in the module source): its
+    kind's code, ``exc.compiled_params()`` and ``exc.initial_velocity_m_per_s``."""
+    code = KIND_CODES.get(getattr(exc, "kind", None)) if isinstance(exc, Excitation) else None
+    if code is None:
+        raise TypeError(f"compiled drive: unknown excitation {exc!r}; the compiled kernels know the kinds "
+                        f"{sorted(KIND_CODES)} of physics.excitation.EXCITATIONS ({sorted(EXCITATIONS)})")
+    return np.array([code, *exc.compiled_params(), exc.initial_velocity_m_per_s])
 
 
 def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

@@ -38,8 +38,7 @@ from ..physics.motion import Model
 from .base import Simulation, Solver, atol_vector, sample_grid
 from .compiled import (
     BAD_EXCITATION,
-    KIND_CHIRP,
-    KIND_GMSP,
+    EX_V1,
     MAX_STEPS,
     NON_FINITE,
     OK,
@@ -53,6 +52,7 @@ from .compiled import (
     TOO_SMALL_STEP,
     chain_params,
     drive_u0,
+    kind_known,
     excitation_params,
     finish_run,
     rhs,
@@ -171,10 +171,11 @@ def _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old):
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_step, max_steps,
            C, E, T, TI, P, mu_real, mu_complex, out_u, out_v):
-    """Radau IIA from y = 0 at t = 0 to t_end; u, v of every particle on the grid.
+    """Radau IIA from y(0) (0 but particle 1's velocity, ex[EX_V1]) at t = 0 to t_end; u, v of
+    every particle on the grid.
 
     Returns (status, n_steps, n_rejected, n_rhs, n_jac, n_lu, t_reached)."""
-    if ex[0] != KIND_CHIRP and ex[0] != KIND_GMSP:
+    if not kind_known(ex[0]):
         return BAD_EXCITATION, 0, 0, 0, 0, 0, 0.0
     n2 = atol.size
     n = n2 // 2
@@ -204,19 +205,27 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
     piv_c = np.empty(n, dtype=np.complex128)
     low_c = np.empty(n, dtype=np.complex128)
     w_c = np.empty(n, dtype=np.complex128)
+    y[n] = ex[EX_V1]
+    moving = y[n] != 0.0
     for k in range(n):
-        out_u[0, k] = 0.0
-        out_v[0, k] = 0.0
+        out_u[0, k] = y[k]
+        out_v[0, k] = y[n + k]
 
     t = 0.0
     rhs(t, y, f, f_sc, inv_delta, klin_m, sc, ex)
     n_rhs = 1
-    # SciPy's select_initial_step with the error estimator's order 3 (y0 = 0: h0 = 1e-6)
+    # SciPy's select_initial_step with the error estimator's order 3 (y(0) = 0: h0 = 1e-6)
     for i in range(n2):
-        scale[i] = atol[i]
-    h0 = min(1e-6, t_end)
+        scale[i] = atol[i] + abs(y[i]) * rtol if moving else atol[i]
+    h0 = 1e-6
+    if moving:
+        d0 = _rms(y, scale)
+        d1 = _rms(f, scale)
+        if not (d0 < 1e-5 or d1 < 1e-5):
+            h0 = 0.01 * d0 / d1
+    h0 = min(h0, t_end)
     for i in range(n2):
-        tmp[i] = h0 * f[i]
+        tmp[i] = y[i] + h0 * f[i] if moving else h0 * f[i]
     rhs(t + h0, tmp, err, f_sc, inv_delta, klin_m, sc, ex)
     n_rhs += 1
     d1 = _rms(f, scale)

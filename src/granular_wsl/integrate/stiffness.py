@@ -101,7 +101,7 @@ def cached_velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
     """``physics.motion.velocity_scale`` (A, omega_max), omega_max computed once per chain (the same
     bisection, so the same number bit for bit)."""
     omega_max = memo(("omega_max", chain_key(chain)), lambda: velocity_scale(chain, exc)[1])
-    return abs(exc.amplitude_m), omega_max
+    return exc.displacement_scale_m(omega_max), omega_max
 
 
 def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> StiffnessInfo:
@@ -114,9 +114,10 @@ def stiffness_info(chain: Chain, model: Model, exc: Excitation, rtol: float) -> 
     (:func:`dop853_stability_limits`). Accuracy needs
     h omega_acc ~ C_ACC rtol^(1/8), with omega_acc the fastest *excited* motion: underdamped
     modes up to 3x the top drive frequency (modes far above the drive band respond only
-    quasi-statically, with tiny amplitude) or the drive itself.
+    quasi-statically, with tiny amplitude) or the drive itself; every underdamped mode for a
+    broadband excitation (``Excitation.broadband``: an initial velocity reaches them all).
     """
-    key = ("info", chain_key(chain), model.damping_tau_s, drive_max_frequency_hz(exc), rtol)
+    key = ("info", chain_key(chain), model.damping_tau_s, drive_max_frequency_hz(exc), exc.broadband, rtol)
     return memo(key, lambda: _stiffness_info(linear_omegas(chain), model, exc, rtol))
 
 
@@ -130,7 +131,7 @@ def _stiffness_info(om: NDArray[np.float64], model: Model, exc: Excitation, rtol
     radius = np.where(np.abs(lam_re) >= lam_im, R_REAL_DOP853, R_IMAG_DOP853)
     h_stab = float(np.min(radius / lam_abs))
     w_drive = 2 * np.pi * drive_max_frequency_hz(exc)
-    w_modes = om[under & (om <= 3 * w_drive)]
+    w_modes = om[under] if exc.broadband else om[under & (om <= 3 * w_drive)]
     w_acc = float(max(w_modes.max() if w_modes.size else 0.0, w_drive))
     h_acc = C_ACC * rtol ** (1 / 8) / w_acc
     return StiffnessInfo(omega_max_rad_s=float(om.max()), damping_rate_per_s=gamma,

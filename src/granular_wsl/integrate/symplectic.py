@@ -13,7 +13,7 @@ from ..physics.chain import Chain
 from ..physics.excitation import Excitation, actuator_displacement
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver, sample_grid
-from .compiled import BAD_EXCITATION, KIND_CHIRP, KIND_GMSP, STATUS_TEXT, chain_params, excitation_params, rhs
+from .compiled import BAD_EXCITATION, EX_V1, STATUS_TEXT, chain_params, excitation_params, kind_known, rhs
 
 _YOSHIDA_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))
 
@@ -36,11 +36,12 @@ def _accel(t, u, a, y, dy, f, inv_delta, klin_m, sc, ex):
 def _symplectic_core(inv_delta, klin_m, sc, ex, h, substeps, n_t, coeffs, out_u, out_v):
     """Kick-drift-kick Verlet composed with ``coeffs`` (Yoshida) on a fixed step h. Returns
     (status, n_rhs): 0 done, 1 a non-finite state, 2 an unknown excitation kind code."""
-    if ex[0] != KIND_CHIRP and ex[0] != KIND_GMSP:
+    if not kind_known(ex[0]):
         return 2, 0
     n = inv_delta.size + 1
     u = np.zeros(n)
     v = np.zeros(n)
+    v[0] = ex[EX_V1]  # y(0): 0 but particle 1's velocity
     a = np.zeros(n)
     y = np.empty(2 * n)
     dy = np.empty(2 * n)
@@ -49,8 +50,8 @@ def _symplectic_core(inv_delta, klin_m, sc, ex, h, substeps, n_t, coeffs, out_u,
     _accel(t, u, a, y, dy, f, inv_delta, klin_m, sc, ex)
     n_rhs = 1
     for k in range(n):
-        out_u[0, k] = 0.0
-        out_v[0, k] = 0.0
+        out_u[0, k] = u[k]
+        out_v[0, k] = v[k]
     for jg in range(1, n_t):
         for s in range(substeps):
             for c in coeffs:

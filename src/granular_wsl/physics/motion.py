@@ -27,7 +27,7 @@ import scipy
 from numpy.typing import NDArray
 
 from .chain import Chain
-from .excitation import Chirp, Excitation, GaussianPulse, actuator_displacement, with_amplitude
+from .excitation import Excitation, actuator_displacement, with_amplitude
 from .linear import max_frequency_hz, stiffness_matrix
 
 ContactModel = Literal["hertz", "linear"]
@@ -184,9 +184,18 @@ def static_spacing(chain: Chain, radius_m: float) -> NDArray[np.float64]:
 
 
 def velocity_scale(chain: Chain, exc: Excitation) -> tuple[float, float]:
-    """(A, omega_max): the drive amplitude and the highest linear eigenfrequency, rad/s."""
+    """(A, omega_max): the displacement scale of the response (``Excitation.displacement_scale_m``:
+    a drive's amplitude) and the highest linear eigenfrequency, rad/s."""
     omega_max = 2 * np.pi * max_frequency_hz(chain)
-    return abs(exc.amplitude_m), omega_max
+    return exc.displacement_scale_m(omega_max), omega_max
+
+
+def initial_state(chain: Chain, exc: Excitation) -> NDArray[np.float64]:
+    """y(0) = [u_1..u_N, v_1..v_N] of the run: every particle at rest at its static position but
+    particle 1, which starts with ``exc.initial_velocity_m_per_s`` (0 for the actuator drives)."""
+    y0 = np.zeros(2 * chain.n_particles)
+    y0[chain.n_particles] = exc.initial_velocity_m_per_s
+    return y0
 
 
 #: a drive is weakly nonlinear (the regime of the paper's chirps and pulses) while its displacement
@@ -205,13 +214,10 @@ def max_group_velocity(chain: Chain) -> float:
 
 
 def drive_reference_time_s(exc: Excitation) -> float:
-    """When the drive is at full strength: the end of the chirp's taper, the GMSP's envelope peak,
-    else 0 (the earliest time, so that the arrival bound stays a lower bound), s."""
-    if isinstance(exc, Chirp):
-        return float(exc.taper_s)
-    if isinstance(exc, GaussianPulse):
-        return float(exc.t0_s)
-    return 0.0
+    """When the drive is at full strength (``Excitation.reference_time_s``): the end of the chirp's
+    taper, the GMSP's envelope peak, else 0 (the earliest time, so that the arrival bound stays a
+    lower bound), s."""
+    return float(exc.reference_time_s)
 
 
 def wave_arrival_time_s(chain: Chain, exc: Excitation) -> float:

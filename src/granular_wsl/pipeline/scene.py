@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..integrate import Solver
 from ..physics.chain import Chain, build_chain, chain_from_table
-from ..physics.excitation import Chirp, Excitation, GaussianPulse, with_amplitude
+from ..physics.excitation import Excitation, with_amplitude
 from ..physics.motion import (
     WEAK_DRIVE_OVERLAP_FRACTION,
     Model,
@@ -47,21 +47,10 @@ def solver_for_scene(scene: Mapping[str, Any]) -> Solver:
 
 
 def excitation_shape(scene: Mapping[str, Any], wsl_freqs: Mapping[str, float] | None = None) -> Excitation:
-    """The excitation at unit displacement amplitude; 'WSLn' centre frequencies are looked up
-    in ``wsl_freqs`` (label -> Hz, from the chain's eigenmodes)."""
-    e = scene["excitation"]
-    if e["kind"] == "chirp":
-        return Chirp(amplitude_m=1.0, f_start_hz=float(e["f_start_hz"]), f_end_hz=float(e["f_end_hz"]),
-                     sweep_s=float(e["sweep_s"]), taper_s=float(e["taper_s"]))
-    fc = e["f_center_hz"]
-    if isinstance(fc, str):
-        if not wsl_freqs or fc not in wsl_freqs:
-            raise ValueError(f"scenes.{scene['scene']}.excitation.f_center_hz = {fc!r}: chain "
-                             f"{scene['chain']!r} has no such WSL (found {sorted(wsl_freqs or {})}). "
-                             "Fix: give the centre frequency in Hz.")
-        fc = wsl_freqs[fc]
-    return GaussianPulse(amplitude_m=1.0, f_center_hz=float(fc), fwhm_s=float(e["fwhm_s"]),
-                         delay_s=e.get("delay_s"))
+    """The scene's excitation (``Excitation.from_config``; a drive at unit displacement amplitude);
+    'WSLn' centre frequencies are looked up in ``wsl_freqs`` (label -> Hz, from the chain's
+    eigenmodes)."""
+    return Excitation.from_config(scene["excitation"], wsl_freqs, where=f"scenes.{scene['scene']}.excitation")
 
 
 def drive_amplitude(scene: Mapping[str, Any], chain: Chain, model: Model, shape: Excitation) -> dict[str, float]:
