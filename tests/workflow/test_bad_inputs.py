@@ -99,7 +99,7 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("unknown_excitation_kind", setting("scenes.tiny_chirp.excitation.kind", "sine"),
      "scenes.tiny_chirp.excitation.kind", "'sine'", "allowed values: ['chirp', 'gmsp']"),
     ("wsl_peaks_on_gmsp_scene", setting("scenes.tiny_pulse.products", ["spacetime", "wsl_peaks"]),
-     "scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks' or use a chirp"),
+     "scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks' or use a chirp excitation"),
     ("gmsp_without_f_center", setting("scenes.tiny_pulse.excitation.f_center_hz", DELETE),
      "scenes.tiny_pulse.excitation.f_center_hz", "'gmsp'", "Fix: add e.g. f_center_hz: WSL1"),
     ("bad_wsl_label", setting("scenes.tiny_pulse.excitation.f_center_hz", "WSLx"),

@@ -19,7 +19,7 @@ properties:
       (a chirp scene gives a PSD map, a gmsp scene a space-time map).
   excitation:
     type: object
-    required: [kind, amplitude]
+    required: [kind]
     description: "The actuator's drive. Its keys depend on kind: a key of another kind is refused, and only this kind's defaults are filled in."
     properties:
       kind: {enum: [chirp, gmsp], description: "chirp: linear chirp; gmsp: Gaussian-modulated sine pulse."}
@@ -27,6 +27,7 @@ properties:
       - if: {properties: {kind: {const: chirp}}, required: [kind]}
         then:
           additionalProperties: false
+          required: [amplitude]
           description: "A linear chirp (granular_wsl.physics.Chirp)."
           properties:
             kind: {const: chirp}
@@ -47,6 +48,7 @@ properties:
       - if: {properties: {kind: {const: gmsp}}, required: [kind]}
         then:
           additionalProperties: false
+          required: [amplitude]
           description: "A Gaussian-modulated sine pulse (granular_wsl.physics.GaussianPulse)."
           properties:
             kind: {const: gmsp}

@@ -45,6 +45,9 @@ class Excitation:
     #: whether the excitation reaches every mode of the chain whatever its own frequencies (an
     #: initial velocity): the stiffness test then takes the chain's top mode as the fastest motion
     broadband: ClassVar[bool] = False
+    #: whether the actuator moves (u0 != 0): a scene then sets the displacement amplitude by its
+    #: ``excitation.amplitude`` (``pipeline.scene``); otherwise the kind's own keys set its strength
+    actuated: ClassVar[bool] = True
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -12,7 +12,7 @@ import re
 from typing import Any, Callable, Mapping
 
 from ..integrate.methods import FIXED_STEP_METHODS
-from ..physics.excitation import PULSE_TAIL_FWHM
+from ..physics.excitation import EXCITATIONS, PULSE_TAIL_FWHM
 from ..studies.design_fit import seed_problem
 from .design_config import design_problems
 
@@ -27,8 +27,13 @@ WSL_LABEL = re.compile(r"^WSL[1-9][0-9]*$")
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_]+$")
 
 
-#: product -> excitation kinds it makes sense for
-PRODUCT_EXCITATIONS = {"wsl_peaks": {"chirp"}}
+#: excitation kinds whose actuator moves (``Excitation.actuated``)
+ACTUATED_KINDS = frozenset(k for k, cls in EXCITATIONS.items() if cls.actuated)
+#: product -> excitation kinds it makes sense for (a product not named here: every kind). The
+#: experiment, the simplified-model error and the BO table scale the actuator's drive; Fig. 5
+#: draws a chirp's PSD map or a pulse's space-time map.
+PRODUCT_EXCITATIONS = {"wsl_peaks": frozenset({"chirp"}), "fig5": frozenset({"chirp", "gmsp"}),
+                       "experiment": ACTUATED_KINDS, "model_error": ACTUATED_KINDS, "bloch": ACTUATED_KINDS}
 
 
 Check = Callable[[Mapping[str, Any]], list[str]]
@@ -103,7 +108,8 @@ def _scene_problems(config: Mapping[str, Any], sname: str, sc: Mapping[str, Any]
         need = PRODUCT_EXCITATIONS.get(p)
         if need and kind not in need:
             out.append(f"scenes.{sname}.products: {p!r} needs excitation.kind in "
-                       f"{sorted(need)}, the scene has {kind!r}. Fix: drop {p!r} or use a chirp.")
+                       f"{sorted(need)}, the scene has {kind!r}. Fix: drop {p!r} or use a "
+                       f"{' or '.join(sorted(need))} excitation.")
     out += _drive_problems(sname, exc, sc.get("duration_s"))
     solver = {**(config.get("solver") or {}), **(sc.get("solver") or {})}
     if solver.get("method") in FIXED_STEP_METHODS:
@@ -183,6 +189,10 @@ def numerics_problems(config: Mapping[str, Any]) -> list[str]:
                        f"the {section.replace('_', '-')} study should run on.")
         name = verification_scene_name(config, section)
         exc = (_scenes(config).get(name) or {}).get("excitation") or {}
+        if exc.get("kind") in EXCITATIONS and exc.get("kind") not in ACTUATED_KINDS:
+            out.append(f"numerics.{section}.scene = {name!r} has a {exc['kind']!r} excitation, but the "
+                       f"{section.replace('_', '-')} study runs the scene's actuator drive (kinds "
+                       f"{sorted(ACTUATED_KINDS)}). Fix: name a scene with one of them.")
         if exc.get("kind") == "chirp":  # the study's runs sweep the chirp over their own durations
             taper = float(exc.get("taper_s", 2.0e-4))
             keys = ("duration_s",) if section == "work_precision" else ("duration_s", "stiff_duration_s",

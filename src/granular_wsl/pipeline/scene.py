@@ -18,6 +18,7 @@ from ..physics.motion import (
     check_reachable,
     linear_wall_force_per_metre,
     smallest_static_overlap,
+    velocity_scale,
 )
 from ..physics.params import Boundary, Material
 from ..studies.problem import Problem
@@ -63,8 +64,19 @@ def drive_amplitude(scene: Mapping[str, Any], chain: Chain, model: Model, shape:
     say ``excitation.strongly_nonlinear: true``. Returns amplitude_m, drive_overlap_ratio and, for
     a force target, target_max_force_N and linear_gain_N_per_m."""
     key = f"scenes.{scene['scene']}.excitation"
-    amp = scene["excitation"]["amplitude"]
     info: dict[str, float] = {}
+    if not shape.actuated:  # the kind's own keys set its strength: gate its displacement scale
+        a = shape.displacement_scale_m(velocity_scale(chain, shape)[1])
+        ratio = a / smallest_static_overlap(chain)
+        if ratio > WEAK_DRIVE_OVERLAP_FRACTION and not scene["excitation"].get("strongly_nonlinear", False):
+            raise ValueError(
+                f"{key}: the {shape.kind} excitation's displacement scale {a:.3g} m (Excitation.displacement_scale_m) "
+                f"is {ratio:.3g} of the smallest static overlap of chain {chain.name!r} ({smallest_static_overlap(chain):.3g} m, "
+                f"F0 = {chain.precompression_N:g} N); above {WEAK_DRIVE_OVERLAP_FRACTION:g} the run leaves the weakly "
+                f"nonlinear regime of Eq. (5). Fix: a weaker excitation, or set {key}.strongly_nonlinear: true if that "
+                "regime is what the scene is for.")
+        return {"amplitude_m": 0.0, "displacement_scale_m": a, "drive_overlap_ratio": ratio}
+    amp = scene["excitation"]["amplitude"]
     if "displacement_m" in amp:
         a = float(amp["displacement_m"])
     else:
@@ -93,7 +105,7 @@ def excitation_for_scene(scene: Mapping[str, Any], chain: Chain, model: Model,
     shape = excitation_shape(scene, wsl_freqs)
     info = drive_amplitude(scene, chain, model, shape)
     info["f_center_hz"] = float(getattr(shape, "f_center_hz", np.nan))
-    return with_amplitude(shape, info["amplitude_m"]), info
+    return (with_amplitude(shape, info["amplitude_m"]) if shape.actuated else shape), info
 
 
 def verification_problem(scene: Mapping[str, Any], chain_table: pd.DataFrame, eccentricity: str,

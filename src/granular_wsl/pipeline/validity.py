@@ -31,7 +31,7 @@ from ..integrate.stiffness import choose_method
 from ..physics.chain import Chain, build_chain, local_band_edges
 from ..physics.contact import hertz_validity_problems, min_valid_angle_deg
 from ..physics.excitation import drive_max_frequency_hz
-from ..physics.linear import eigenmodes
+from ..physics.linear import eigenmodes, max_frequency_hz
 from ..physics.params import Boundary, Material
 from ..studies.design import DesignSpec, design_chain
 from .design_config import fit_source, resolve_design
@@ -195,12 +195,15 @@ def _sampling_problems(config: Mapping[str, Any], sc: Mapping[str, Any], chain: 
     key = f"scenes.{sc['scene']}"
     exc = sc["excitation"]
     if shape is None:  # a fitted design: the drive's numbers are known without its chain
-        if exc["kind"] != "chirp" and isinstance(exc.get("f_center_hz"), str):
+        if isinstance(exc.get("f_center_hz"), str):
             return []
-        f_drive = (max(exc["f_start_hz"], exc["f_end_hz"]) if exc["kind"] == "chirp"
-                   else float(exc["f_center_hz"]) + 3.0 / float(exc["fwhm_s"]))
-    else:
-        f_drive = drive_max_frequency_hz(shape)
+        try:
+            shape = excitation_shape(sc)
+        except ValueError as err:
+            return [str(err)]
+    f_drive = drive_max_frequency_hz(shape)
+    if shape.broadband and chain is not None:  # every mode is excited: the record must resolve the top one
+        f_drive = max(f_drive, max_frequency_hz(chain))
     dt = float(sc["solver"]["dt_sample_s"])
     nyquist = 0.5 / dt
     raw = config["scenes"][sc["scene"]]
