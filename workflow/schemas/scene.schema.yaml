@@ -22,7 +22,7 @@ properties:
     required: [kind]
     description: "The actuator's drive. Its keys depend on kind: a key of another kind is refused, and only this kind's defaults are filled in."
     properties:
-      kind: {enum: [chirp, gmsp], description: "chirp: linear chirp; gmsp: Gaussian-modulated sine pulse."}
+      kind: {enum: [chirp, gmsp, impact], description: "chirp: linear chirp; gmsp: Gaussian-modulated sine pulse; impact: particle 1 starts with a velocity, the actuator at rest."}
     allOf:
       - if: {properties: {kind: {const: chirp}}, required: [kind]}
         then:
@@ -59,6 +59,15 @@ properties:
               description: "GMSP centre frequency in Hz, or 'WSL<n>' taken from the chain's eigenmodes (required)."
             fwhm_s: {type: number, exclusiveMinimum: 0, default: 8.2e-4, description: "FWHM of the Gaussian amplitude envelope, s (docs/paper_notes.md 9)."}
             delay_s: {type: [number, "null"], minimum: 0, default: null, description: "Envelope centre t0, s; null = 2 FWHM. The pulse must have ended (t0 + 2 FWHM, envelope 1.5e-5 of its peak: `GaussianPulse.end_s`) within duration_s."}
+      - if: {properties: {kind: {const: impact}}, required: [kind]}
+        then:
+          additionalProperties: false
+          required: [velocity_m_per_s]
+          description: "An impact (granular_wsl.physics.Impact): particle 1 starts with velocity_m_per_s toward the wall, every other particle at rest; the actuator does not move (its spring unloads and opens once u_1 > delta_a)."
+          properties:
+            kind: {const: impact}
+            velocity_m_per_s: {type: number, exclusiveMinimum: 0, description: "Initial velocity of particle 1, m/s (toward the wall)."}
+            strongly_nonlinear: *strongly_nonlinear
   model:
     type: object
     additionalProperties: false

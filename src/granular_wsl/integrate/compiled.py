@@ -57,15 +57,15 @@ from .base import Simulation, SimulationError, Solver
 P_F0M, P_INVDA, P_INVDE, P_KAM, P_KEM, P_DAMP, P_HERTZ, P_MASS, P_EA, P_EE = range(10)
 N_SCALARS = 10
 # Layout of the excitation vector: kind code (KIND_CODES), A, then per kind (its compiled_params)
-#   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)
+#   chirp: f_start, f_end, T, taper      gmsp: f_c, fwhm, t0, (unused)      impact: A = 0, (unused)
 # and last (EX_V1) the velocity of particle 1 at t = 0 (every kind; 0 for the actuator drives).
 N_EXC = 7
 EX_V1 = 6
-KIND_CHIRP, KIND_GMSP = 0.0, 1.0
+KIND_CHIRP, KIND_GMSP, KIND_IMPACT = 0.0, 1.0, 2.0
 #: the compiled code of every excitation kind the kernels know, by ``Excitation.kind``
-KIND_CODES = {"chirp": KIND_CHIRP, "gmsp": KIND_GMSP}
+KIND_CODES = {"chirp": KIND_CHIRP, "gmsp": KIND_GMSP, "impact": KIND_IMPACT}
 # bits of :func:`drive_kinds`: which kinds a group of excitation vectors holds
-HAS_CHIRP, HAS_GMSP = 1, 2
+HAS_CHIRP, HAS_GMSP, HAS_STILL = 1, 2, 4
 
 # Status codes of the compiled integrators.
 OK, TOO_SMALL_STEP, NON_FINITE, MAX_STEPS, BAD_EXCITATION = 0, 1, 2, 3, 4
@@ -190,6 +190,8 @@ def drive_parts(t: float, ex: NDArray[np.float64]) -> tuple[float, float]:
     if ex[0] == KIND_GMSP:
         s = t - ex[4]
         return A * np.exp(gmsp_exponent(s, ex[3])), gmsp_phase(s, ex[2])
+    if ex[0] == KIND_IMPACT:  # the actuator stays at rest
+        return 0.0, 0.0
     return math.nan, 0.0
 
 
@@ -203,7 +205,7 @@ def drive_u0(t: float, ex: NDArray[np.float64]) -> float:
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def kind_known(code: float) -> bool:
     """Whether the compiled drives know the kind code (a value of :data:`KIND_CODES`)."""
-    return code == KIND_CHIRP or code == KIND_GMSP
+    return code == KIND_CHIRP or code == KIND_GMSP or code == KIND_IMPACT
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -219,6 +221,8 @@ def drive_kinds(ex: NDArray[np.float64]) -> int:
             kinds |= HAS_CHIRP
         if code == KIND_GMSP:
             kinds |= HAS_GMSP
+        if code == KIND_IMPACT:
+            kinds |= HAS_STILL
     return kinds
 
 
@@ -268,6 +272,11 @@ def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, kinds, scratch):
             s = sin_reduced(scratch[m + p])
             amp[p] = a if gmsp else amp[p]
             sine[p] = s if gmsp else sine[p]
+    if kinds & HAS_STILL:  # kinds whose actuator stays at rest: u0 = 0 (after the loops above wrote every point)
+        for p in range(m):
+            still = kind[p] == KIND_IMPACT
+            amp[p] = 0.0 if still else amp[p]
+            sine[p] = 0.0 if still else sine[p]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -299,6 +308,9 @@ def _u0_points(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.fl
             out[p] = np.exp(out[p])
         for p in range(n):
             out[p] = (A * out[p]) * sin_reduced(phase[p])
+    else:  # KIND_IMPACT: the actuator stays at rest
+        for p in range(n):
+            out[p] = 0.0
     return out
 
 

@@ -15,6 +15,11 @@ the response (the integrators' absolute tolerances) and the numbers the compiled
   sigma = FWHM / (2 sqrt(2 ln 2)). The centre t0 is ``delay_s`` (default 2 FWHM, where the
   envelope is 2^-16 = 1.5e-5 of its peak at t = 0); the pulse is taken to last until
   t0 + 2 FWHM (``end_s``), and ``integrate.simulate`` refuses a record that ends before that.
+* Impact: particle 1 starts with velocity v toward the wall, every other particle at rest, and
+  the actuator does not move (u0 = 0): a striker's momentum handed to the first particle.
+  The actuator spring (6a) stays in the equations: as particle 1 moves into the chain it unloads
+  (its force F0 (1 - u_1 / delta_a) falls) and it opens once u_1 > delta_a (a one-sided contact:
+  it then carries no force and the end is free until particle 1 comes back).
 """
 from __future__ import annotations
 
@@ -25,7 +30,7 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["EXCITATIONS", "PULSE_TAIL_FWHM", "Chirp", "Excitation", "GaussianPulse",
+__all__ = ["EXCITATIONS", "PULSE_TAIL_FWHM", "Chirp", "Excitation", "GaussianPulse", "Impact",
            "actuator_displacement", "drive_max_frequency_hz", "with_amplitude"]
 
 #: a Gaussian pulse lasts until t0 + PULSE_TAIL_FWHM FWHM (``GaussianPulse.end_s``): its envelope
@@ -217,6 +222,48 @@ class GaussianPulse(Excitation):
                                  f"{sorted(wsl_freqs or {})}). Fix: give the centre frequency in Hz.")
             fc = wsl_freqs[fc]
         return cls(amplitude_m=1.0, f_center_hz=float(fc), fwhm_s=float(cfg["fwhm_s"]), delay_s=cfg.get("delay_s"))
+
+
+@dataclass(frozen=True)
+class Impact(Excitation):
+    """Particle 1 starts with ``velocity_m_per_s`` (> 0: toward the wall), the rest of the chain
+    at rest, the actuator held at u0 = 0 (module docstring). The velocity sets the displacement
+    scale v / omega_max of the response, so the velocities' absolute tolerance is atol v."""
+
+    velocity_m_per_s: float
+    kind: str = "impact"
+    broadband: ClassVar[bool] = True
+    actuated: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        _positive(self, "velocity_m_per_s")
+
+    @property
+    def end_s(self) -> float:
+        return 0.0
+
+    def max_frequency_hz(self) -> float:
+        """0: the actuator stays at rest (the initial velocity reaches every mode: ``broadband``)."""
+        return 0.0
+
+    @property
+    def initial_velocity_m_per_s(self) -> float:
+        return float(self.velocity_m_per_s)
+
+    def displacement_scale_m(self, omega_max_rad_s: float) -> float:
+        """v / omega_max: the displacement of a motion of speed v at the chain's top frequency."""
+        return float(self.velocity_m_per_s) / omega_max_rad_s
+
+    def displacement(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.zeros_like(t)
+
+    def compiled_params(self) -> tuple[float, float, float, float, float]:
+        return (0.0, 0.0, 0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], wsl_freqs: Mapping[str, float] | None = None,
+                    where: str = "excitation") -> Impact:
+        return cls(velocity_m_per_s=float(cfg["velocity_m_per_s"]))
 
 
 def actuator_displacement(exc: Excitation, t: ArrayLike) -> NDArray[np.float64]:

@@ -20,6 +20,7 @@ from granular_wsl.physics.motion import WEAK_DRIVE_OVERLAP_FRACTION, Model, smal
 from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.pipeline.config import ConfigError, resolve_scene, validate_config
 from granular_wsl.pipeline.scene import chain_for_scene, excitation_for_scene, paper_comparison
+from granular_wsl.pipeline.simulation import run_scene
 from granular_wsl.studies import experiment as ex
 
 STEEL = {"density": 7800.0, "youngs_modulus": 2.0e+11, "poisson_ratio": 0.3, "radius": 9.5e-3, "height": 1.0e-2}
@@ -157,3 +158,35 @@ def test_comparison_table_leaves_the_papers_columns_empty_with_the_reason():
     assert list(t["paper_comparison"]) == ["not the paper's system (...)"]
     t = ex.comparison_table([peak], [peak], paper, paper_comparison="scenes.x.paper_ref = numerical")
     assert t.loc[0, "paper_sim_freq_hz"] == 20420.0
+
+
+def _impact_config(velocity: float, **extra) -> dict:
+    """The steel config with a scene ``hit``: an impact on the steel chain, space-time map only."""
+    cfg = _steel_config(21)
+    cfg["scenes"]["hit"] = {"chain": "steel", "duration_s": 1.0e-3, "products": ["spacetime"],
+                            "excitation": {"kind": "impact", "velocity_m_per_s": velocity, **extra}}
+    return cfg
+
+
+def test_an_impact_scene_passes_the_gate_and_runs_from_its_config():
+    cfg = validate_config(_impact_config(1e-4), SCHEMA)
+    sc, table = _scene(cfg, "hit")
+    assert sc["excitation"] == {"kind": "impact", "velocity_m_per_s": 1e-4, "strongly_nonlinear": False}
+    sim, attrs = run_scene(sc, table)
+    assert sim.v[0, 0] == 1e-4 and not sim.u0.any()
+    assert attrs["excitation_kind"] == "impact" and attrs["amplitude_m"] == 0.0
+    assert 0 < attrs["drive_overlap_ratio"] < WEAK_DRIVE_OVERLAP_FRACTION
+    assert attrs["error_estimate"] < 1e-6
+
+
+def test_an_impact_scene_is_refused_with_another_kinds_keys_or_products_or_too_hard():
+    msg = _problems(_impact_config(1e-4, amplitude={"displacement_m": 1e-9}))
+    assert "scenes.hit.excitation" in msg and "amplitude" in msg
+    cfg = _impact_config(1e-4)
+    cfg["scenes"]["hit"]["products"] = ["spacetime", "bloch"]
+    assert "scenes.hit.products: 'bloch' needs excitation.kind in ['chirp', 'gmsp'], the scene has 'impact'" in _problems(cfg)
+    # 1 m/s on a 20 N chain of steel: displacement scale v/omega_max far above the static overlap
+    msg = _problems(_impact_config(1.0))
+    assert "scenes.hit.excitation: the impact excitation's displacement scale" in msg
+    assert "set scenes.hit.excitation.strongly_nonlinear: true" in msg
+    validate_config(_impact_config(1.0, strongly_nonlinear=True), SCHEMA)
