@@ -43,14 +43,17 @@ import time
 
 import numpy as np
 import scipy.integrate
-from paper import paper_problem
+from paper import ROOT, paper_problem
 from scipy.integrate import solve_ivp
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
-from granular_wsl.integrate import cost_model, dop853
+from granular_wsl.integrate import dop853
 from granular_wsl.integrate.base import DEFAULT_MAX_REL_ERROR
 from granular_wsl.physics import motion
+
+sys.path.insert(0, str(ROOT / "tools"))
+import cost_model  # noqa: E402  (tools/cost_model.py: the flop-count lower bound)
 
 TARGET = 1e-6
 DURATION = 10e-3

@@ -3,6 +3,7 @@ package's own formulas (excitations, dynamic Hertz force, right-hand side)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from helpers.paper import paper_problem
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
-from granular_wsl.integrate import compiled, tableau
+from granular_wsl.integrate import compiled, dop853, tableau
 from granular_wsl.physics import motion
 from granular_wsl.physics.excitation import (
     Chirp,
@@ -207,11 +208,16 @@ def test_unknown_method_names_the_choices(paper):
 
 
 def test_generated_stage_code_is_current():
-    # _dop853_stages.py is written by dop853_codegen from SciPy's tableau; edits to either
-    # must be regenerated (python -m granular_wsl.integrate.dop853_codegen)
-    from granular_wsl.integrate import dop853_codegen
+    # _dop853_stages.py is written by tools/dop853_codegen.py from SciPy's tableau; edits to
+    # either must be regenerated (python tools/dop853_codegen.py)
+    import importlib.util
 
-    assert dop853_codegen.TARGET.read_text() == dop853_codegen.source()
+    path = Path(__file__).resolve().parents[3] / "tools" / "dop853_codegen.py"
+    spec = importlib.util.spec_from_file_location("_dop853_codegen", path)
+    codegen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(codegen)
+    assert codegen.TARGET == Path(dop853.__file__).resolve().with_name("_dop853_stages.py")  # the file this package imports
+    assert codegen.TARGET.read_text() == codegen.source()
 
 
 def test_generated_stage_sums_equal_the_tableau():

@@ -1,6 +1,7 @@
 """A lower bound on the run time of ``dop853-numba``: the minimum operation counts of DOP853 with
 dense output times this machine's best measured throughput per operation, with the kernels'
-own compiler flags. ``benchmarks/speed.py`` holds the kernel against it."""
+own compiler flags. ``benchmarks/speed.py`` holds the kernel against it (it puts ``tools/`` on
+``sys.path`` and imports ``cost_model``)."""
 from __future__ import annotations
 
 import time
@@ -8,9 +9,9 @@ import time
 import numba as nb
 import numpy as np
 
-from .base import Simulation
-from .compiled import drive_u0, g_exact, g_series
-from .tableau import (
+from granular_wsl.integrate.base import Simulation
+from granular_wsl.integrate.compiled import drive_u0, g_exact, g_series
+from granular_wsl.integrate.tableau import (
     N_STAGES,
     N_STAGES_EXTENDED,
     TABLEAU_A,
