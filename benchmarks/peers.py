@@ -26,8 +26,9 @@ lanes = 16), timed as the whole call (per-chain setup and fresh output memory in
 Batch tolerances are chosen on 33 of the chains (every 8th and the strongest-driven) from each
 method's single-chain tolerance down; the batch error is measured on those 33 chains.
 
-Timing: methods run in interleaved rounds (ours, then every peer, repeated), so a change of the
-load on a shared machine hits all of them alike (runs over 20 s are timed once). Times are the
+Timing (benchmarks/harness.py): methods run in interleaved rounds (ours, then every peer; forward
+in odd rounds, reversed in even ones), so a change of the load on a shared machine hits all of
+them alike (runs over 20 s are timed once); the host line is printed before and after. Times are the
 process CPU time (all threads: what the run costs), median [min-max] over the rounds, wall
 time beside. Ours and the numba callables run on one thread; JAX/XLA keeps its default thread
 pool (its CPU time over all threads is what is compared); the batch table also gives ours on
@@ -35,6 +36,10 @@ all numba threads. Ratio = median over the rounds of (method time / ours in the 
 so > 1 means ours is faster; batch ratios are against ours on one thread. The last line is
 ``fastest peer / ours: single <r1>x, batch <r2>x`` (the smallest ratio of each table).
 The table also goes to ``--out`` (CSV).
+
+The peers live by family beside this driver: ``peers_jax`` (diffrax), ``peers_sundials`` (CVODE),
+``peers_scipy`` (solve_ivp, odeint); ``peers_common`` holds the table row, the tolerance ladder
+and the compiled right-hand side they share.
 
     pip install -e ".[bench]"
     python benchmarks/peers.py [--out results/benchmarks/peers.csv] [--rounds 5]   # ~10 min quiet, 20+ under load
@@ -47,249 +52,25 @@ import math
 import os
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numba as nb
 import numpy as np
-from scipy.integrate import odeint, solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from batch import sweep  # noqa: E402  (the chain family of benchmarks/batch.py)
-from paper import paper_problem
+from harness import host_line, interleaved, timed  # noqa: E402
+from paper import paper_problem  # noqa: E402
+from peers_common import DURATION, LADDER, N_ERR, TARGET, Method, choose_tol  # noqa: E402
+from peers_jax import batch_methods, diffrax_methods  # noqa: E402
+from peers_scipy import odeint_loop_method, scipy_methods  # noqa: E402
+from peers_sundials import cvode_methods  # noqa: E402
 
-from granular_wsl import integrate
-from granular_wsl.analysis import errors
-from granular_wsl.integrate import compiled, dop853
-from granular_wsl.physics import motion
-
-TARGET = 1e-6
-DURATION = 10e-3
-DT = 1e-6
-M = 256
-N_ERR = 32  # chains of the batch whose error is measured (every M/N_ERR-th, plus the strongest-driven)
-DURATION_POINTS = int(round(DURATION / DT)) + 1
-LADDER = [10 ** (-k / 2) for k in range(10, 25)]  # 1e-5 ... 1e-12
+from granular_wsl import integrate  # noqa: E402
+from granular_wsl.analysis import errors  # noqa: E402
+from granular_wsl.integrate import dop853  # noqa: E402
 
 
-# ----------------------------------------------------------------------------------------------
-# timing
-# ----------------------------------------------------------------------------------------------
-def timed(fn):
-    """(result, process CPU seconds, wall seconds) of fn()."""
-    c0 = time.process_time()
-    w0 = time.perf_counter()
-    res = fn()
-    return res, time.process_time() - c0, time.perf_counter() - w0
-
-
-class Method:
-    """One row of the table: a callable run(tol) -> (v on the grid, steps), its chosen tolerance."""
-
-    def __init__(self, name, run, group="single", note=""):
-        self.name, self.run, self.group, self.note = name, run, group, note
-        self.tol = self.err = self.steps = self.n_rhs = None
-        self.cpu, self.wall = [], []
-        self.compile_s = None
-        self.failed = None
-
-    def time_once(self):
-        _, c, w = timed(lambda: self.run(self.tol))
-        self.cpu.append(c)
-        self.wall.append(w)
-
-
-def choose_tol(m: Method, error_of, ladder=LADDER, max_seconds=60.0) -> None:
-    """Loosest tolerance of the ladder whose error is <= TARGET (prints the ladder)."""
-    spent = 0.0
-    for tol in ladder:
-        try:
-            (v, steps, n_rhs), c, w = timed(lambda: m.run(tol))
-        except Exception as e:  # a peer failing at a loose tolerance is a result, not a crash
-            print(f"  {m.name:38s} tol={tol:.1e}: failed ({type(e).__name__}: {str(e)[:100]})")
-            continue
-        spent += w
-        err = error_of(v)
-        print(f"  {m.name:38s} tol={tol:.1e}: error {err:.2e}, {steps} steps, {n_rhs} rhs, {w:.3f} s wall")
-        if err <= TARGET:
-            m.tol, m.err, m.steps, m.n_rhs = tol, err, steps, n_rhs
-            return
-        if spent > max_seconds:
-            break
-    m.failed = f"no tolerance down to {ladder[-1]:.0e} reached {TARGET:.0e} within {max_seconds:.0f} s"
-    print(f"  {m.name}: {m.failed}")
-
-
-# ----------------------------------------------------------------------------------------------
-# the project's right-hand side, compiled, for SciPy and CVODE
-# ----------------------------------------------------------------------------------------------
-def numba_rhs(chain, exc, model):
-    """(rhs(t, y) -> dy, rhs_into(t, y, dy)): numba-compiled ``compiled.rhs`` with this chain's
-    parameters frozen into the code (no argument unpacking per call)."""
-    inv_delta, klin_m, sc = compiled.chain_params(chain, model)
-    ex = compiled.excitation_params(exc)
-    nc = chain.n_particles - 1
-
-    @nb.njit(fastmath={"contract"}, error_model="numpy")
-    def rhs_into(t, y, dy):
-        compiled.rhs(t, y, dy, np.empty(nc), inv_delta, klin_m, sc, ex)
-
-    @nb.njit(fastmath={"contract"}, error_model="numpy")
-    def rhs(t, y):
-        dy = np.empty(y.size)
-        rhs_into(t, y, dy)
-        return dy
-
-    return rhs, rhs_into
-
-
-def atol_of(chain, exc, tol):
-    n = chain.n_particles
-    A, om = motion.velocity_scale(chain, exc)
-    return np.r_[np.full(n, tol * A), np.full(n, tol * A * om)]
-
-
-def scipy_methods(chain, exc, model, t_grid):
-    n = chain.n_particles
-    rhs, _ = numba_rhs(chain, exc, model)
-    rhs(0.0, np.zeros(2 * n))  # compile
-    y0 = np.zeros(2 * n)
-
-    def ivp(method):
-        def run(tol):
-            sol = solve_ivp(rhs, (0.0, t_grid[-1]), y0, method=method, t_eval=t_grid, rtol=tol,
-                            atol=atol_of(chain, exc, tol))
-            if not sol.success:
-                raise RuntimeError(sol.message)
-            return sol.y[n:].T, -1, int(sol.nfev)
-        return run
-
-    def run_odeint(tol):
-        y, info = odeint(rhs, y0, t_grid, rtol=tol, atol=atol_of(chain, exc, tol), tfirst=True,
-                         full_output=True, mxstep=10**7)
-        if info["message"] != "Integration successful.":
-            raise RuntimeError(info["message"])
-        return y[:, n:], int(info["nst"][-1]), int(info["nfe"][-1])
-
-    return [Method("scipy solve_ivp DOP853 (numba rhs)", ivp("DOP853")),
-            Method("scipy solve_ivp LSODA (numba rhs)", ivp("LSODA")),
-            Method("scipy odeint LSODA (numba rhs)", run_odeint)]
-
-
-def cvode_methods(chain, exc, model, t_grid):
-    try:
-        from sksundae.cvode import CVODE
-    except ImportError as e:
-        return [], f"scikit-sundae not importable: {e}"
-    n = chain.n_particles
-    _, rhs_into = numba_rhs(chain, exc, model)
-    y_ro = np.zeros(2 * n)
-    y_ro.flags.writeable = False  # CVODE hands the state over read-only: compile that signature
-    rhs_into(0.0, y_ro, np.zeros(2 * n))
-    rhs_into(0.0, np.zeros(2 * n), np.zeros(2 * n))
-
-    def make(method):
-        def run(tol):
-            solver = CVODE(rhs_into, method=method, rtol=tol, atol=atol_of(chain, exc, tol),
-                           max_num_steps=10**7, linsolver="dense")
-            sol = solver.solve(t_grid, np.zeros(2 * n))
-            if not sol.success:
-                raise RuntimeError(sol.message)
-            return sol.y[:, n:], -1, int(sol.nfev)
-        return run
-
-    return [Method("SUNDIALS CVODE Adams (numba rhs)", make("Adams")),
-            Method("SUNDIALS CVODE BDF (numba rhs)", make("BDF"),
-                   note="rhs excludes the finite-difference Jacobian's")], ""
-
-
-# ----------------------------------------------------------------------------------------------
-# diffrax
-# ----------------------------------------------------------------------------------------------
-def jax_params(chains, excs, model):
-    """Stacked per-chain parameters for the JAX right-hand side (leading axis: chain)."""
-    rows = []
-    for c, e in zip(chains, excs):
-        inv_delta, _, sc = compiled.chain_params(c, model)
-        A, om = motion.velocity_scale(c, e)
-        n = c.n_particles
-        rows.append(dict(inv_delta=inv_delta, F0m=sc[compiled.P_F0M], invda=sc[compiled.P_INVDA],
-                         invde=sc[compiled.P_INVDE], damp=sc[compiled.P_DAMP],
-                         scale=np.r_[np.full(n, A), np.full(n, A * om)],
-                         ex=compiled.excitation_params(e)))
-    return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
-
-
-def diffrax_setup(n, t_grid):
-    """jit-compiled solve(params, tol) for one chain and its vmap over chains, per solver name."""
-    import jax
-
-    jax.config.update("jax_enable_x64", True)
-    import diffrax
-    import jax.numpy as jnp
-
-    def u0(t, ex):  # excitation.actuator_displacement, chirp branch
-        A, f1, f2, T, r = ex[1], ex[2], ex[3], ex[4], ex[5]
-        phase = 2 * jnp.pi * (f1 * t + (f2 - f1) * t**2 / (2 * T))
-        w = jnp.where(t < r, jnp.sin(jnp.pi * t / (2 * r)) ** 2, 1.0)
-        w = jnp.where(t > T - r, jnp.sin(jnp.pi * (T - t) / (2 * r)) ** 2, w)
-        return jnp.where((t >= 0) & (t <= T), A * w * jnp.sin(phase), 0.0)
-
-    def rhs(t, z, p):  # z = y / scale (scalar atol = the project's per-component atol)
-        y = z * p["scale"]
-        u, v = y[:n], y[n:]
-        x = jnp.maximum((u[:-1] - u[1:]) * p["inv_delta"], -1.0)
-        s = jnp.sqrt(1.0 + x)
-        f = p["F0m"] * (x * (2.0 + x + s) / (1.0 + s))  # F0 g(x) / m, g = (1+x)^1.5 - 1
-        fa = p["F0m"] * jnp.maximum((u0(t, p["ex"]) - u[0]) * p["invda"], -1.0)
-        fe = p["F0m"] * jnp.maximum(u[-1] * p["invde"], -1.0)
-        acc = jnp.concatenate([(fa - f[0])[None], f[:-1] - f[1:], (f[-1] - fe)[None]]) - p["damp"] * v
-        return jnp.concatenate([v, acc]) / p["scale"]
-
-    ts = jnp.asarray(t_grid)
-    solvers = {"Dopri8": diffrax.Dopri8(), "Tsit5": diffrax.Tsit5()}
-    fns = {}
-    for name, solver in solvers.items():
-        def solve(p, tol, solver=solver):
-            sol = diffrax.diffeqsolve(
-                diffrax.ODETerm(rhs), solver, t0=0.0, t1=ts[-1], dt0=None, y0=jnp.zeros(2 * n), args=p,
-                saveat=diffrax.SaveAt(ts=ts, fn=lambda t, z, p: z[n:] * p["scale"][n:]),
-                stepsize_controller=diffrax.PIDController(rtol=tol, atol=tol),
-                max_steps=2_000_000)
-            return sol.ys, sol.stats["num_steps"]
-
-        def solve_stacked(p, tol, solver=solver):  # the M chains as one system, one step size
-            sol = diffrax.diffeqsolve(
-                diffrax.ODETerm(jax.vmap(rhs, in_axes=(None, 0, 0))), solver, t0=0.0, t1=ts[-1], dt0=None,
-                y0=jnp.zeros((p["scale"].shape[0], 2 * n)), args=p,
-                saveat=diffrax.SaveAt(ts=ts, fn=lambda t, z, p: z[:, n:] * p["scale"][:, n:]),
-                stepsize_controller=diffrax.PIDController(  # every chain meets its own tolerance
-                    rtol=tol, atol=tol, norm=lambda e: jnp.max(jnp.sqrt(jnp.mean(e**2, axis=1)))),
-                max_steps=2_000_000)
-            return sol.ys, sol.stats["num_steps"]  # ys: (n_t, M, N)
-        fns[name] = (jax.jit(solve), jax.jit(jax.vmap(solve, in_axes=(0, None))), jax.jit(solve_stacked))
-    return fns, jax
-
-
-def diffrax_methods(chain, exc, model, t_grid):
-    try:
-        fns, jax = diffrax_setup(chain.n_particles, t_grid)
-    except ImportError as e:
-        return [], None, f"diffrax/jax not importable: {e}"
-    p1 = {k: v[0] for k, v in jax_params([chain], [exc], model).items()}
-    methods = []
-    for name, (one, _, _) in fns.items():
-        def run(tol, one=one):
-            ys, steps = one(p1, tol)
-            return np.asarray(jax.block_until_ready(ys)), int(steps), -1
-        m = Method(f"diffrax {name} (jit)", run)
-        _, c, w = timed(lambda: run(1e-6))
-        m.compile_s = w
-        methods.append(m)
-    return methods, fns, ""
-
-
-# ----------------------------------------------------------------------------------------------
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/benchmarks/peers.csv", help="CSV of the table")
@@ -298,9 +79,9 @@ def main() -> None:
     ap.add_argument("--no-batch", action="store_true", help="skip the M = 256 comparison")
     ap.add_argument("--chains", type=int, default=256, help="M, chains in the batch comparison (default 256)")
     args = ap.parse_args()
-    globals()["M"] = args.chains
     dop853.specialise_kernels([21])  # the paper chain's kernels, as the pipeline's jobs run them
     n_threads = nb.get_num_threads()
+    print(host_line())
     print(f"machine: {os.cpu_count()} CPUs; numba threads available {n_threads}; "
           f"load average {os.getloadavg()[0]:.1f} (shared machine: times vary with the load)")
 
@@ -345,16 +126,18 @@ def main() -> None:
         choose_tol(m, error_of)
     live = [m for m in peers if m.failed is None]
     print(f"timing: {args.rounds} interleaved rounds, one thread")
-    for _ in range(args.rounds):
-        for m in [ours] + live:
-            m.time_once()
+    rounds = interleaved({m.name: (lambda m=m: m.run(m.tol)) for m in [ours] + live}, args.rounds, warmup=False)
+    for m in [ours] + live:
+        for t in rounds.times[m.name]:
+            m.add(t)
+    del rounds
 
     rows = [ours] + peers
     batch_rows = []
     if not args.no_batch:
         single = {"ours": ours.tol, "scipy odeint LSODA": next(m.tol for m in peers if m.name.startswith("scipy odeint"))}
         single.update({m.name.replace(" (jit)", ""): m.tol for m in dmeth})
-        batch_rows = run_batch(model, dfns, args.batch_rounds, n_threads, single)
+        batch_rows = run_batch(model, dfns, args.chains, args.batch_rounds, n_threads, single)
 
     header = (f"{'method':46s} {'tol':>7s} {'error':>8s} {'steps':>7s} {'rhs':>8s} {'CPU ms':>10s} "
               f"{'CPU range':>17s} {'wall ms':>9s} {'ratio':>7s}")
@@ -371,7 +154,7 @@ def main() -> None:
     r2 = math.nan
     if batch_rows:
         ob1 = next(m for m in batch_rows if m.name.startswith("ours") and m.threads == 1)
-        print(f"\nbatch, M = {M} chains (times per batch; ratio = time / ours on one thread)")
+        print(f"\nbatch, M = {args.chains} chains (times per batch; ratio = time / ours on one thread)")
         print(header)
         for m in batch_rows:
             table.append(report_row(m, ob1, "batch", m.threads))
@@ -394,9 +177,9 @@ def main() -> None:
         w.writeheader()
         w.writerows(table)
     print(f"table written to {out}")
+    print(host_line())
     print(f"fastest peer / ours: single {best_single[0]:.1f}x, batch {r2:.1f}x")
     sys.stdout.flush()
-
 
 def report_row(m, ours, group, threads):
     """Print and return one table row; ratio = median over the rounds of (time / ours' time in
@@ -419,24 +202,12 @@ def report_row(m, ours, group, threads):
                 compile_s=m.compile_s or "", note=m.note)
 
 
-def numba_rhs_args():
-    """The project's compiled right-hand side with the chain's parameters as arguments (one
-    compiled function for every chain: what a loop over chains calls)."""
-    @nb.njit(fastmath={"contract"}, error_model="numpy")
-    def rhs(t, y, inv_delta, klin_m, sc, ex):
-        dy = np.empty(y.size)
-        compiled.rhs(t, y, dy, np.empty(inv_delta.size), inv_delta, klin_m, sc, ex)
-        return dy
-
-    return rhs
-
-
-def run_batch(model, dfns, rounds, n_threads, single):
+def run_batch(model, dfns, n_chains, rounds, n_threads, single):
     """Ours (simulate_batch, lanes 16, on 1 and on all threads) against diffrax (jax.vmap of the
     single-chain solve, and the M chains stacked into one system) and a loop of the fastest
-    single-chain SciPy peer, M chains of benchmarks/batch.py."""
+    single-chain SciPy peer, M = ``n_chains`` chains of benchmarks/batch.py."""
+    M = n_chains
     chains, excs, _ = sweep(M)
-    n = chains[0].n_particles
     strongest = int(np.argmax([e.amplitude_m for e in excs]))
     pick = sorted(set(range(0, M, max(1, M // N_ERR))) | {strongest})
     refb = integrate.simulate_batch([chains[i] for i in pick], [excs[i] for i in pick], model,
@@ -475,65 +246,22 @@ def run_batch(model, dfns, rounds, n_threads, single):
         methods.append((m, rounds, "mtn"))
 
     if dfns is not None:
-        import jax
+        methods += batch_methods(dfns, chains, excs, sub_c, sub_e, model, rounds, n_threads,
+                                 single["diffrax Dopri8"], err_rows, len(pick), ladder_from)
 
-        pf = jax_params(chains, excs, model)
-        ps = jax_params(sub_c, sub_e, model)
-        name = "Dopri8"  # Tsit5 needs 5x more steps than Dopri8 at 1e-6 (single-chain table)
-        _, many, stacked = dfns[name]
-        for label, fn, layout, reps in ((f"diffrax {name} jax.vmap", many, "mtn", 1),
-                                        (f"diffrax {name} M chains as one system", stacked, "tmn", rounds)):
-            def run_on(p, fn=fn):
-                def run(tol):
-                    ys, steps = fn(p, tol)
-                    return np.asarray(jax.block_until_ready(ys)), int(np.max(steps)), -1
-                return run
-            m = Method(label, run_on(pf), note="whole call; " + ("steps = max over chains" if layout == "mtn"
-                                                                  else "one step size for all chains"))
-            m.threads = n_threads
-            _, _, m.compile_s = timed(lambda: run_on(pf)(1e-6))
-            ms = Method(label + " (subset)", run_on(ps))
-            if layout == "mtn":
-                choose_tol(ms, lambda v: err_rows(lambda r: v[r], range(len(pick))),
-                           ladder_from(single[f"diffrax {name}"]), max_seconds=120)
-            else:
-                choose_tol(ms, lambda v: err_rows(lambda r: v[:, r], range(len(pick))),
-                           ladder_from(single[f"diffrax {name}"]), max_seconds=120)
-            m.tol, m.failed = ms.tol, ms.failed
-            methods.append((m, reps, layout))
-
-    rhs = numba_rhs_args()
-    rhs(0.0, np.zeros(2 * n), *compiled.chain_params(chains[0], model)[:3], compiled.excitation_params(excs[0]))
-
-    def loop_odeint(tol):
-        out = np.empty((M, DURATION_POINTS, n))
-        steps = 0
-        t_grid = np.arange(DURATION_POINTS) * DT
-        for k, (c, e) in enumerate(zip(chains, excs)):
-            inv_delta, klin_m, sc = compiled.chain_params(c, model)
-            y, info = odeint(rhs, np.zeros(2 * n), t_grid, args=(inv_delta, klin_m, sc, compiled.excitation_params(e)),
-                             rtol=tol, atol=atol_of(c, e, tol), tfirst=True, full_output=True, mxstep=10**7)
-            if info["message"] != "Integration successful.":
-                raise RuntimeError(info["message"])
-            out[k] = y[:, n:]
-            steps = max(steps, int(info["nst"][-1]))
-        return out, steps, -1
-    m = Method("scipy odeint LSODA, loop over chains", loop_odeint, note="whole call; numba rhs with arguments")
-    m.threads, m.tol = 1, single["scipy odeint LSODA"]
-    methods.append((m, 1, "mtn"))
+    methods.append((odeint_loop_method(chains, excs, model, single["scipy odeint LSODA"]), 1, "mtn"))
 
     for m, _, layout in methods:  # error of the full batch at the chosen tolerance (also a timed run)
         if m.tol is None:
             continue
-        (v, steps, n_rhs), c, w = timed(lambda: m.run(m.tol))
-        m.cpu.append(c)
-        m.wall.append(w)
+        (v, steps, n_rhs), t = timed(m.run, m.tol)
+        m.add(t)
         m.err = err_rows((lambda r, v=v: v[r]) if layout == "mtn" else (lambda r, v=v: v[:, r]), pick)
         m.steps, m.n_rhs = steps, n_rhs
         del v
     print(f"timing: up to {rounds} interleaved rounds (one for runs over 20 s)")
-    for k in range(rounds - 1):
-        for m, reps, _ in methods:
+    for k in range(rounds - 1):  # the timed run above was round 1: forward; then reversed, forward, ...
+        for m, reps, _ in (methods[::-1] if k % 2 == 0 else methods):
             if m.tol is not None and k < reps - 1:
                 m.time_once()
     return [m for m, _, _ in methods]
