@@ -10,21 +10,23 @@ effective parallelism CPU / wall (about the thread count when every thread had a
 own; about 1 when other work held the other core). Configurations: lock-step groups (lanes=16,
 the default) on all numba threads and on one thread, and independent steps (lanes=1) on all
 threads, and the single-chain path (one ``integrate.simulate`` call per chain, one thread), in
-REPEATS interleaved rounds; medians [min-max] are printed, and each configuration's ratio to the
-single-chain loop of the same round. The per-chain CPU time
+REPEATS interleaved rounds (benchmarks/harness.py: forward in odd rounds, reversed in even ones;
+the host line before and after); medians [min-max] are printed, and each configuration's ratio to
+the single-chain loop of the same round. The per-chain CPU time
 is the figure a rerun on a busy shared machine reproduces best; the wall time follows how many
 cores were free. The last line is the median whole-call wall time per chain of lanes=16.
 
-    python benchmarks/batch.py          # ~1 min, 430 MB of output arrays per call
+    python benchmarks/batch.py [--chains 256] [--rounds 3]   # ~1 min, 430 MB of output arrays per call
 """
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
-import time
 
 import numba
 import numpy as np
+from harness import host_line, timed
 from paper import paper_angles, paper_problem
 
 from granular_wsl import integrate
@@ -55,20 +57,25 @@ def sweep(M: int):
 
 def first_touch_s(nbytes: int) -> float:
     """Seconds to allocate and write ``nbytes`` of fresh memory (page faults only)."""
-    start = time.perf_counter()
-    a = np.empty(nbytes // 8)
-    a[:] = 1.0
-    elapsed = time.perf_counter() - start
-    del a
-    return elapsed
+    def touch():
+        a = np.empty(nbytes // 8)
+        a[:] = 1.0
+
+    return timed(touch)[1].wall_s
 
 
 def main() -> None:
-    chains, excs, model = sweep(M)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--chains", type=int, default=M, help=f"M, chains of the sweep (default {M})")
+    ap.add_argument("--rounds", type=int, default=REPEATS, help=f"interleaved rounds (default {REPEATS})")
+    a = ap.parse_args()
+    M_, rounds = a.chains, a.rounds
+    print(host_line())
+    chains, excs, model = sweep(M_)
     dop853.specialise_kernels([chains[0].n_particles])  # as the pipeline's jobs (speed.py times the generic one)
     solver = integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None)
     n_t = int(round(DURATION / solver.dt_sample_s)) + 1
-    out_bytes = M * n_t * chains[0].n_particles * 8
+    out_bytes = M_ * n_t * chains[0].n_particles * 8
     # On a VM whose memory the host backs lazily, the first touch of never-used guest memory
     # costs seconds (page faults served by the host), later ones ~0.1 s: measure it apart, then
     # time the integrator on memory the machine has touched before (as any long-running host).
@@ -84,29 +91,30 @@ def main() -> None:
     loop = []  # the same M chains, one integrate.simulate call each (the single-chain path), one thread
     integrate.simulate(chains[0], excs[0], model, solver, 1e-3)  # load
     res = None
-    for rep in range(REPEATS):
-        numba.set_num_threads(1)
-        c0 = time.process_time()
-        w0 = time.perf_counter()
+
+    def loop_of_simulate():
         for chain, exc in zip(chains, excs):
             integrate.simulate(chain, exc, model, solver, DURATION)
-        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-        loop.append((wall / M, cpu / M))
-        print(f"  round {rep + 1} loop of simulate(), one thread: {wall / M * 1e3:.2f} ms per chain, "
-              f"CPU {cpu / M * 1e3:.2f} ms per chain")
-        for lanes, nth in configs:
+
+    for rep in range(rounds):
+        for case in ([None, *configs] if rep % 2 == 0 else [*configs[::-1], None]):
+            if case is None:
+                numba.set_num_threads(1)
+                _, t = timed(loop_of_simulate)
+                loop.append((t.wall_s / M_, t.cpu_s / M_))
+                print(f"  round {rep + 1} loop of simulate(), one thread: {t.wall_s / M_ * 1e3:.2f} ms per chain, "
+                      f"CPU {t.cpu_s / M_ * 1e3:.2f} ms per chain")
+                continue
+            lanes, nth = case
             numba.set_num_threads(nth)
             res = None  # free the previous output first, so every run reuses the same memory
-            c0 = time.process_time()
-            w0 = time.perf_counter()
-            res = integrate.simulate_batch(chains, excs, model, solver, DURATION, lanes=lanes)
-            wall = time.perf_counter() - w0
-            cpu = time.process_time() - c0
-            runs[(lanes, nth)].append((wall / M, res.wall_time_s / M, cpu / M))
-            print(f"  round {rep + 1} lanes={lanes:2d} threads={nth}: whole call {wall / M * 1e3:.2f} ms per chain "
-                  f"(kernel {res.wall_time_s / M * 1e3:.2f}), CPU {cpu / M * 1e3:.2f} ms per chain, "
+            res, t = timed(integrate.simulate_batch, chains, excs, model, solver, DURATION, lanes=lanes)
+            wall, cpu = t.wall_s, t.cpu_s
+            runs[(lanes, nth)].append((wall / M_, res.wall_time_s / M_, cpu / M_))
+            print(f"  round {rep + 1} lanes={lanes:2d} threads={nth}: whole call {wall / M_ * 1e3:.2f} ms per chain "
+                  f"(kernel {res.wall_time_s / M_ * 1e3:.2f}), CPU {cpu / M_ * 1e3:.2f} ms per chain, "
                   f"parallelism {cpu / wall:.2f}; steps {res.n_steps.min()}-{res.n_steps.max()}")
-            if rep == REPEATS - 1 and nth == threads:
+            if rep == rounds - 1 and nth == threads:
                 worst = int(np.argmax(np.abs(res.v).max(axis=(1, 2))))
                 ref = integrate.simulate(chains[worst], excs[worst], model,
                                         integrate.Solver("dop853-numba", 1e-12, 1e-12, max_rel_error=None), DURATION)
@@ -118,7 +126,7 @@ def main() -> None:
     def span(xs):
         return f"{statistics.median(xs) * 1e3:.2f} [{min(xs) * 1e3:.2f}-{max(xs) * 1e3:.2f}]"
 
-    print(f"per chain, median [min-max] of {REPEATS} rounds (ms):")
+    print(f"per chain, median [min-max] of {rounds} rounds (ms):")
     for (lanes, nth), r in runs.items():
         print(f"  lanes={lanes:2d} threads={nth}: whole call wall {span([x[0] for x in r])}, kernel wall "
               f"{span([x[1] for x in r])}, CPU {span([x[2] for x in r])}, parallelism "
@@ -136,10 +144,11 @@ def main() -> None:
     print(f"threads: Python threads over the lock-step groups (the kernel releases the GIL); "
           f"load average {os.getloadavg()[0]:.1f}")
     head = runs[configs[0]]
-    print(f"per-chain wall time at M={M}, all {chains[0].n_particles} velocities stored (lanes=16, default, "
-          f"{configs[0][1]} threads, whole call), median of {REPEATS}: {statistics.median(x[0] for x in head) * 1e3:.2f} ms "
+    print(f"per-chain wall time at M={M_}, all {chains[0].n_particles} velocities stored (lanes=16, default, "
+          f"{configs[0][1]} threads, whole call), median of {rounds}: {statistics.median(x[0] for x in head) * 1e3:.2f} ms "
           f"(CPU {statistics.median(x[2] for x in head) * 1e3:.2f} ms per chain; target <= 2 ms); "
           f"{statistics.median(lp[0] / x[0] for lp, x in zip(loop, head)):.2f}x the loop of simulate() in wall time")
+    print(host_line())
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ and after.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -33,6 +34,7 @@ print(json.dumps({"import_s": t_import, "rows": rows}))
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     print(host_line())
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)

@@ -5,7 +5,9 @@ On a shared machine the wall time follows how many cores were free and the host'
 3-4x from hour to hour, so a benchmark compares cases measured side by side: each round runs
 every case once, in forward order in odd rounds and reversed in even ones (no case always runs
 first, after a cold cache or a quiet moment), and a ratio is the median of the per-round ratios.
-The process CPU time (all threads) is the figure a rerun on a busy machine reproduces best.
+The process CPU time (all threads) is the figure a rerun on a busy machine reproduces best;
+``thread_timed`` gives the calling thread's CPU time instead, for a single-threaded call in a
+process whose idle worker threads (numba's, BLAS's) should not count.
 
     from harness import Timing, host_line, interleaved, timed
     print(host_line())
@@ -41,6 +43,14 @@ def timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, Timin
     w0, c0 = time.perf_counter(), time.process_time()
     out = fn(*args, **kwargs)
     return out, Timing(time.perf_counter() - w0, time.process_time() - c0)
+
+
+def thread_timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, Timing]:
+    """``fn(*args, **kwargs)`` and its :class:`Timing`, the CPU time being the calling thread's
+    (``time.thread_time``)."""
+    w0, c0 = time.perf_counter(), time.thread_time()
+    out = fn(*args, **kwargs)
+    return out, Timing(time.perf_counter() - w0, time.thread_time() - c0)
 
 
 Clock = Literal["wall_s", "cpu_s"]

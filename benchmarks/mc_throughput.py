@@ -3,7 +3,8 @@ and the bytes of table it writes per chain; docs/cluster.md sizes a cluster stud
 
 Paper chain (21 particles), config.yaml's physics and sweep settings (3 WSLs; GMSP of 0.82 ms
 FWHM at 3.8 nm plus a 4 ms ring-down, sampled at 1 us; compiled DOP853 at rtol = atol = 1e-8),
-numba on ONE thread, so every figure is per core. In each of REPEATS interleaved rounds:
+numba on ONE thread, so every figure is per core. In each of REPEATS interleaved rounds
+(benchmarks/harness.py: forward in odd rounds, reversed in even ones):
   * linear: one batch of N_LIN chains, linear WSLs only (nonlinear_every = 0);
   * nonlinear: one batch of N_NL chains, all nonlinear (nonlinear_every = 1: 3 GMSP runs per
     chain in one simulate_batch call, lanes = 1 as the study runs them); its linear part is
@@ -21,6 +22,7 @@ The first round also compiles (numba cache); it is dropped when REPEATS > 1.
 """
 from __future__ import annotations
 
+import argparse
 import os
 import tempfile
 from dataclasses import replace
@@ -68,12 +70,6 @@ def batch(kw: dict, indices, every: int, lanes: int = 1):
                        replace(kw["runs"], every=every, lanes=lanes), kw["criteria"])
 
 
-def timed(fn):
-    """(result, wall s, CPU s) of ``fn()`` (harness.timed)."""
-    out, t = harness.timed(fn)
-    return out, t.wall_s, t.cpu_s
-
-
 def csv_bytes(table) -> int:
     with tempfile.TemporaryDirectory() as d:
         write_csv(Path(d) / "t.csv", table)
@@ -96,20 +92,24 @@ def merge_cost(lin) -> tuple[float, float]:
             mc.summarise_monte_carlo(t)
             write_csv(Path(d) / "merged.csv", t.reset_index(drop=True))
 
-        _, w, c = timed(merge)
-    return w, c
+        _, t = harness.timed(merge)
+    return t.wall_s, t.cpu_s
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     kw = settings()
     print(harness.host_line())
     print(f"numba threads {numba.get_num_threads()}; {N_LIN} linear chains, {N_NL} nonlinear chains x 3 WSL runs; "
           f"{REPEATS} rounds{' (first dropped: compile)' if REPEATS > 1 else ''}")
     rows = []
+    cases = {"linear": lambda: batch(kw, range(N_LIN), 0),
+             "nonlinear": lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1),
+             "lanes=16": lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1, lanes=16)}
+    rounds = harness.interleaved(cases, rounds=REPEATS, warmup=False)  # round 1 compiles: dropped below
+    lin, both = rounds.results["linear"], rounds.results["nonlinear"]
     for r in range(REPEATS):
-        lin, wl, cl = timed(lambda: batch(kw, range(N_LIN), 0))
-        both, wn, cn = timed(lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1))
-        _, w16, c16 = timed(lambda: batch(kw, range(N_LIN, N_LIN + N_NL), 1, lanes=16))
+        (wl, cl), (wn, cn), (w16, c16) = ((rounds.times[k][r].wall_s, rounds.times[k][r].cpu_s) for k in cases)
         nl_cpu = cn - N_NL * cl / N_LIN
         nl_wall = wn - N_NL * wl / N_LIN
         c16 -= N_NL * cl / N_LIN

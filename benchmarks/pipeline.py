@@ -63,7 +63,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from harness import host_line, probe_workload_s
+from harness import host_line, probe_workload_s, timed
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -168,12 +168,9 @@ def script_imports(script: Path) -> str:
 
 
 def timed_python(code: str, runs: int) -> float:
-    best = float("inf")
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
-        best = min(best, time.perf_counter() - t0)
-    return best
+    """Best wall time of ``runs`` fresh interpreters running ``code``."""
+    return min(timed(subprocess.run, [sys.executable, "-c", code], check=True, cwd=ROOT)[1].wall_s
+               for _ in range(runs))
 
 
 def imports(runs: int) -> None:
@@ -198,9 +195,8 @@ def _copy_tree(dest: Path) -> None:
 
 
 def _run(args: list[str], cwd: Path) -> tuple[float, str]:
-    t0 = time.perf_counter()
-    proc = subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
-    dt = time.perf_counter() - t0
+    proc, t = timed(subprocess.run, [*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
+    dt = t.wall_s
     if proc.returncode != 0:
         sys.exit(f"pipeline.py: snakemake {' '.join(args)} failed in {cwd}:\n{proc.stderr[-3000:]}")
     return dt, proc.stdout + proc.stderr

@@ -12,11 +12,11 @@ steps, and kernel time per (step x particle).
 """
 from __future__ import annotations
 
-import time
+import argparse
 
 import numba
 import numpy as np
-from harness import host_line
+from harness import host_line, thread_timed, timed
 from paper import paper, paper_angles, paper_problem
 
 from granular_wsl import integrate
@@ -35,19 +35,18 @@ def run(n_contacts: int, T: float, buf: np.ndarray, reps: int = 3):
     out = buf[: n_t * chain.n_particles].reshape(1, n_t, chain.n_particles)
     best, kernel, res = float("inf"), float("inf"), None
     for _ in range(reps):
-        c0 = time.thread_time()
-        res = integrate.simulate_batch([chain], [exc], model, solver, T, lanes=1, out=out)
-        best = min(best, time.thread_time() - c0)
+        res, t = thread_timed(integrate.simulate_batch, [chain], [exc], model, solver, T, lanes=1, out=out)
+        best = min(best, t.cpu_s)
         kernel = min(kernel, res.wall_time_s)
     return best, kernel, res
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     numba.set_num_threads(1)
     print(host_line())
-    c0 = time.perf_counter()
-    buf = np.ones((int(round(20e-3 / DT)) + 1) * N_MAX)  # the largest output, touched once
-    print(f"first touch of the output buffer ({buf.nbytes / 1e6:.0f} MB): {time.perf_counter() - c0:.2f} s")
+    buf, t = timed(np.ones, (int(round(20e-3 / DT)) + 1) * N_MAX)  # the largest output, touched once
+    print(f"first touch of the output buffer ({buf.nbytes / 1e6:.0f} MB): {t.wall_s:.2f} s")
     run(20, 1e-3, buf, 1)
     print("whole call: CPU of the calling thread incl. setup (eigenvalues for the atol scale);")
     print("kernel: the compiled integration alone (wall, one thread); both best of 3")
@@ -58,6 +57,7 @@ def main() -> None:
         n = nc + 1
         steps = int(res.n_steps[0])
         print(f"{n:<5d} {T * 1e3:<5.0f} {cpu:<9.4f} {kernel:<9.4f} {steps:<6d} {kernel / steps / n * 1e9:.1f}")
+    print(host_line())
 
 
 if __name__ == "__main__":

@@ -12,10 +12,10 @@ Baselines, both with the Python right-hand side ``motion.make_rhs``:
   so the same steps (checked: steps and right-hand-side counts printed side by side); the ratio
   to it is what compilation alone buys, the rest of the RK45 ratio is the better algorithm.
 
-Timing (CPU time of the calling thread, which a busy shared machine distorts less than wall
-time): the compiled path is warmed first (its first call compiles or loads the kernel and
+Timing (CPU time of the calling thread, ``harness.thread_timed``, which a busy shared machine
+distorts less than wall time; the host line of benchmarks/harness.py before and after): the compiled path is warmed first (its first call compiles or loads the kernel and
 allocates the output arrays, which later calls reuse; the page faults per call are printed),
-then ROUNDS interleaved rounds, each timing the compiled whole call CALLS times (median) and each
+then ROUNDS (``--rounds``) interleaved rounds, each timing the compiled whole call CALLS times (median) and each
 baseline once, so a change of load hits all of them alike. The whole call is timed as a user
 makes it (``simulate()``, its output memory reused from the previous call, which was dropped)
 and into the caller's arrays (``simulate(..., out=(u, v))``); the compiled kernel alone is its
@@ -31,18 +31,19 @@ The compiled path runs the kernel specialised for the chain's length, as the pip
 (``integrate.dop853.specialise_kernels``); each round also times the generic kernel (the chain
 length a run-time argument, the library's default for lengths not named), same steps, same numbers.
 
-    python benchmarks/speed.py            # ~1 min on a quiet machine, several under load
+    python benchmarks/speed.py [--rounds 5]   # ~1 min on a quiet machine, several under load
 """
 from __future__ import annotations
 
+import argparse
 import os
 import resource
 import statistics
 import sys
-import time
 
 import numpy as np
 import scipy.integrate
+from harness import host_line, thread_timed
 from paper import ROOT, paper_problem
 from scipy.integrate import solve_ivp
 
@@ -78,10 +79,9 @@ def scipy_python_rhs(method, chain, exc, model, t_grid, rtol):
             n_steps += 1
             return msg
 
-    c0 = time.thread_time()
-    sol = solve_ivp(rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method=Counting, t_eval=t_grid,
-                    rtol=rtol, atol=atol)
-    cpu = time.thread_time() - c0
+    sol, t = thread_timed(solve_ivp, rhs, (0.0, t_grid[-1]), np.zeros(2 * n), method=Counting, t_eval=t_grid,
+                          rtol=rtol, atol=atol)
+    cpu = t.cpu_s
     if not sol.success:
         raise RuntimeError(sol.message)
     return sol.y[n:].T, cpu, n_steps, int(sol.nfev)
@@ -91,10 +91,9 @@ def fast_run(chain, exc, model, rtol, with_cpu=False, out=None, max_rel_error=No
     """One whole simulate() call; ``max_rel_error=None``: the run alone (no error estimate), else
     the accuracy policy with its companion run(s) (``integrate.accuracy``)."""
     kw = {} if out is None else {"out": out}
-    c0 = time.thread_time()
-    sim = integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", rtol, rtol, max_rel_error=max_rel_error),
-                             DURATION, **kw)
-    cpu = time.thread_time() - c0
+    sim, t = thread_timed(integrate.simulate, chain, exc, model,
+                          integrate.Solver("dop853-numba", rtol, rtol, max_rel_error=max_rel_error), DURATION, **kw)
+    cpu = t.cpu_s
     return (sim, cpu) if with_cpu else sim
 
 
@@ -107,6 +106,10 @@ def span(xs, scale=1.0, fmt=".2f") -> str:
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=ROUNDS, help=f"interleaved timing rounds (default {ROUNDS})")
+    n_rounds = ap.parse_args().rounds
+    print(host_line())
     chain, exc, model = paper_problem(DURATION)
     dop853.specialise_kernels([chain.n_particles])
     fast_run(chain, exc, model, 1e-6)  # load/compile
@@ -149,7 +152,7 @@ def main() -> None:
     # the caller's own output arrays (simulate(..., out=(u, v))): no output allocation in the call at all
     out = (np.empty_like(sim_fast.u), np.empty_like(sim_fast.v))
     rounds = []
-    for k in range(ROUNDS):
+    for k in range(n_rounds):
         rnd = {}
         whole, kernel, kernel_wall, flt = [], [], [], 0
         for _ in range(CALLS):
@@ -191,8 +194,8 @@ def main() -> None:
               f"{rnd['policy'] * 1e3:.2f} ms; RK45 {rnd['rk']:.3f} s, "
               f"DOP853-python {rnd['dp']:.3f} s -> {rnd['rk'] / rnd['fast']:.0f}x, {rnd['dp'] / rnd['fast']:.0f}x")
     lb = cost_model.dop853_lower_bound_s(sim_fast, chain.n_particles, n_record=2 * chain.n_particles)
-    print("times are CPU time of the calling thread (time.thread_time; robust on a shared machine); "
-          f"median [min-max] over {ROUNDS} interleaved rounds; load average {os.getloadavg()[0]:.1f}")
+    print("times are CPU time of the calling thread (harness.thread_timed; robust on a shared machine); "
+          f"median [min-max] over {n_rounds} interleaved rounds; load average {os.getloadavg()[0]:.1f}")
     print(f"dop853-numba : rtol={r_fast:.1e} error {e_fast:.2e}  whole simulate() call "
           f"{span([r['fast'] for r in rounds], 1e3)} ms, compiled kernel alone {span([r['kernel'] for r in rounds], 1e3)} ms "
           f"(wall clock {span([r['kernel_wall'] for r in rounds], 1e3)} ms) ({sim_fast.n_steps} steps, {sim_fast.n_rhs} rhs)")
@@ -216,6 +219,7 @@ def main() -> None:
           "companion run) (per-round ratios)")
     print(f"  machine throughput used: g {lb['g'] * 1e9:.2f} ns/force, fma {lb['fma'] * 1e9:.3f} ns, "
           f"u0 {lb['u0'] * 1e9:.1f} ns")
+    print(host_line())
     dp_ratio = [r["dp"] / r["fast"] for r in rounds]
     print(f"speed-up vs scipy DOP853 (same steps, Python rhs): {span(dp_ratio, 1, '.0f')} (compilation alone)")
     out_ratio = [r["rk"] / r["out"] for r in rounds]

@@ -9,6 +9,8 @@ is the smallest speed-up.
 """
 from __future__ import annotations
 
+import argparse
+
 from harness import host_line, timed
 from paper import paper_problem
 
@@ -27,6 +29,7 @@ def run(chain, exc, model, solver, reps=3):
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     print(host_line())
     chain, exc, model = paper_problem(T)
     cases = {"k_wall = 1e12 N/m": (chain.with_(k_wall=1e12), model), "tau = 1e-8 s": (chain, Model("hertz", 1e-8))}

@@ -28,7 +28,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,9 +72,10 @@ def _worker(study: str, case: str, tree: Path, results: Path, out: Path) -> dict
     cfg = check_files([], tree / "config.yaml")
     claims = read_csv(tree / "data_ref" / "fig5_claims.csv").set_index("design")
     call = _PREPARE[study](cfg, case, tree, results, claims)
-    c0, w0 = time.process_time(), time.perf_counter()
-    tables = call()
-    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    from harness import timed  # this script's folder, benchmarks/, is sys.path[0] of the worker
+
+    tables, t = timed(call)
+    cpu, wall = t.cpu_s, t.wall_s
     out.mkdir(parents=True, exist_ok=True)
     for name, table in tables.items():
         write_csv(out / f"{study}_{case}_{name}.csv", table if isinstance(table, pd.DataFrame) else pd.DataFrame(table))
