@@ -1,5 +1,5 @@
-"""What the documentation names exists: every benchmark imports (its work runs only under
-``__main__``), every ``granular_wsl.*`` name of README.md and docs/*.md imports (a module, or a
+"""What the documentation names exists: every benchmark and every developer tool of tools/
+imports (its work runs only under ``__main__``), every ``granular_wsl.*`` name of README.md and docs/*.md imports (a module, or a
 module and an attribute of it), and every repository path or rule file that README.md,
 docs/*.md and the comments of the Snakefile and workflow/rules/*.smk name is a file or folder
 of the repository (``<x>`` / ``{x}`` placeholders and ``*`` match anything, ``{a,b}`` expands),
@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 RULE_FILES = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
 BENCHMARKS = sorted((ROOT / "benchmarks").glob("*.py"))
+TOOLS = sorted((ROOT / "tools").glob("*.py"))  # outside the package: not part of any code fingerprint
 LAYERS = ("physics", "integrate", "analysis", "studies", "plotting", "pipeline")
 
 
@@ -55,11 +56,12 @@ def _exists(pattern: str, base: Path = ROOT) -> bool:
 
 
 # ------------------------------------------------------------------------------------ benchmarks
-def test_there_are_benchmarks():
+def test_there_are_benchmarks_and_tools():
     assert len(BENCHMARKS) >= 5 and (ROOT / "benchmarks" / "harness.py") in BENCHMARKS
+    assert {"cost_model.py", "dop853_codegen.py"} <= {p.name for p in TOOLS}
 
 
-@pytest.mark.parametrize("path", BENCHMARKS, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", BENCHMARKS + TOOLS, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_benchmark_imports_and_runs_only_as_main(path, monkeypatch, capsys):
     """The module imports, without printing (a benchmark that reports on import measures on
     import), and holds no module-level statement but imports, definitions, assignments, set-up
@@ -76,7 +78,7 @@ def test_benchmark_imports_and_runs_only_as_main(path, monkeypatch, capsys):
             assert isinstance(node, (ast.Import, ast.ImportFrom, ast.FunctionDef, ast.ClassDef, ast.Assign,
                                      ast.AnnAssign)), f"{where}: a {type(node).__name__} at module level"
     monkeypatch.syspath_prepend(str(path.parent))  # the benchmarks import each other (paper, harness)
-    name = f"_bench_{path.stem}"
+    name = f"_{path.parent.name}_{path.stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
@@ -111,7 +113,7 @@ def test_every_module_name_the_docs_cite_imports():
 
 # ---------------------------------------------------------------------------------- file paths
 def test_every_repository_path_the_docs_and_rule_headers_name_exists():
-    paths = _where(r"(?<![\w/.\-])((?:workflow|benchmarks|src|tests|docs|data_ref|profiles)/[\w./<>{}*,\-]*[\w*>}])")
+    paths = _where(r"(?<![\w/.\-])((?:workflow|benchmarks|tools|src|tests|docs|data_ref|profiles)/[\w./<>{}*,\-]*[\w*>}])")
     assert len(paths) >= 50
     bad = [f"{p} ({', '.join(w[:3])})" for p, w in sorted(paths.items()) if not _exists(p.rstrip("."))]
     assert not bad, "the docs name paths that do not exist:\n" + "\n".join(bad)
