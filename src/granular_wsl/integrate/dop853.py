@@ -11,7 +11,7 @@ known number of components. Everything the loops touch lives in the rows of one 
 (``_dop853_workspace``: the stages, the state, the parameters, the drive values, and the pieces of
 the step: right-hand side, drive, energy, open contacts, interpolant). The stage sums, the
 solution, the error estimates and the dense-output coefficients are the generated loops of
-``_dop853_stages`` (``dop853_codegen``: SciPy's tableau as literals). The drive is evaluated once
+``_dop853_stages`` (``tools/dop853_codegen.py``: SciPy's tableau as literals). The drive is evaluated once
 per step for all its stage times and lanes at once (``compiled.drive_points``), the right-hand
 side reads it from the workspace. This module is the Python side: packing the chains'
 parameters, the output memory, the calls and their results.
