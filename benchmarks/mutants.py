@@ -118,7 +118,7 @@ MUTANTS: list[Mutant] = [
       (DRIVE, DRIVE_COMPILED)),
     M("chirp_ends_compiled", "physics/excitation.py", "(self.amplitude_m, self.f_start_hz, self.f_end_hz, self.sweep_s",
       "(self.amplitude_m, self.f_end_hz, self.f_start_hz, self.sweep_s", "chirp ends swapped in the compiled drive", (COMPILED,)),
-    M("gmsp_fwhm_compiled", "integrate/compiled.py", "return -4 * math.log(2.0) * s**2 / fwhm**2",
+    M("gmsp_fwhm_compiled", "integrate/drive.py", "return -4 * math.log(2.0) * s**2 / fwhm**2",
       "return -2 * math.log(2.0) * s**2 / fwhm**2", "intensity FWHM in the compiled pulse", (COMPILED,)),
     # --- right-hand sides (physics/motion, integrate/compiled) ---
     M("damping_sign_python", "physics/motion.py", "return np.concatenate((v, force / m - damp * v))",

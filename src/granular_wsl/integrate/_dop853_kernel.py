@@ -50,17 +50,8 @@ from ._dop853_workspace import (
     _set_drive,
     interpolant,
 )
-from .compiled import (
-    BAD_EXCITATION,
-    EX_V1,
-    MAX_STEPS,
-    N_EXC,
-    NON_FINITE,
-    OK,
-    P_HERTZ,
-    TOO_SMALL_STEP,
-    drive_kinds,
-)
+from .compiled import BAD_EXCITATION, MAX_STEPS, NON_FINITE, OK, P_HERTZ, TOO_SMALL_STEP
+from .drive import EX_V1, N_EXC, drive_kinds
 from .tableau import N_STAGES, N_STAGES_EXTENDED
 
 

@@ -15,7 +15,6 @@ import numba as nb
 
 from ._dop853_stages import LANE_WIDTH_MIN, N_ROWS, ROW_TMP, row_width
 from .compiled import (
-    N_EXC,
     N_SCALARS,
     P_EA,
     P_EE,
@@ -26,12 +25,12 @@ from .compiled import (
     P_KEM,
     P_MASS,
     X_SERIES,
-    drive_points,
     g_exact,
     g_series,
     hertz_potential,
     spring_potential,
 )
+from .drive import N_EXC, drive_points
 from .tableau import N_STAGES_EXTENDED
 
 # ----------------------------------------------------------------------------------------------

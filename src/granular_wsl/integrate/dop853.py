@@ -64,16 +64,8 @@ from ._dop853_workspace import (
     N_PAR,
 )
 from .base import Save, Simulation, SimulationError, Solver, atol_vector, sample_grid
-from .compiled import (
-    N_EXC,
-    OK,
-    P_DAMP,
-    P_F0M,
-    STATUS_TEXT,
-    chain_params,
-    excitation_params,
-    u0_compiled,
-)
+from .compiled import OK, P_DAMP, P_F0M, STATUS_TEXT, chain_params
+from .drive import N_EXC, excitation_params, u0_compiled
 from .stiffness import cached_velocity_scale, chain_key, memo
 
 # ----------------------------------------------------------------------------------------------

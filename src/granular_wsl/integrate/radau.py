@@ -8,21 +8,8 @@ prediction (Gustafsson), Jacobian-reuse rules and cubic collocation dense output
 same right-hand side it takes SciPy's steps; the tests compare steps and states with SciPy's
 ``Radau`` on the Python right-hand side.
 
-What is not SciPy's is the linear algebra. Every linear system of the method has the matrix
-M I - J with M = mu/h (mu real or complex) and the analytic Jacobian of Eq. (4),
-
-    J = [[0, I], [-K_t(u)/m, -I/tau]],
-
-K_t the tangent stiffness (``physics.motion.tangent_stiffness``: tridiagonal, a weighted graph
-Laplacian plus the end springs, positive semi-definite). Eliminating the velocity block,
-
-    (M I - J) [z_u; z_v] = [r_u; r_v]   <=>   (K_t/m + M (M + 1/tau) I) z_u = r_v + (M + 1/tau) r_u,
-                                              z_v = M z_u - r_u,
-
-a tridiagonal system solved by Thomas' algorithm in O(N) instead of a dense LU in O(N^3). It
-needs no pivoting: for real M > 0 the matrix is strictly diagonally dominant; for complex M
-every pivot has an imaginary part of the sign of Im(M (M + 1/tau)) and at least its size (each
-elimination step adds b^2 Im(p)/|p|^2 of that sign), so no pivot can vanish.
+The linear algebra (every Newton system M I - J solved as one tridiagonal system in O(N)) is
+``_radau_linear``.
 """
 from __future__ import annotations
 
@@ -35,28 +22,20 @@ import numpy as np
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
 from ..physics.motion import Model
+from ._radau_linear import tangent, thomas_factor, thomas_solve
 from .base import Simulation, Solver, atol_vector, sample_grid
 from .compiled import (
     BAD_EXCITATION,
-    EX_V1,
     MAX_STEPS,
     NON_FINITE,
     OK,
     P_DAMP,
-    P_F0M,
-    P_HERTZ,
-    P_INVDA,
-    P_INVDE,
-    P_KAM,
-    P_KEM,
     TOO_SMALL_STEP,
     chain_params,
-    drive_u0,
-    kind_known,
-    excitation_params,
     finish_run,
     rhs,
 )
+from .drive import EX_V1, drive_u0, excitation_params, kind_known
 
 S6 = 6 ** 0.5
 C = np.array([(4 - S6) / 10, (4 + S6) / 10, 1.0])
@@ -86,62 +65,6 @@ def _check_tableau() -> None:
     for name in ("C", "E", "T", "TI", "P"):
         assert np.array_equal(globals()[name], getattr(sr, name)), name
     assert MU_REAL == sr.MU_REAL and MU_COMPLEX == sr.MU_COMPLEX and NEWTON_MAXITER == sr.NEWTON_MAXITER
-
-
-# ----------------------------------------------------------------------------------------------
-# Linear algebra: tangent stiffness and the reduced tridiagonal solves
-# ----------------------------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _tangent(u, u0, inv_delta, klin_m, sc, kd, ko):
-    """K_t(u)/m of Eq. (4): diagonal ``kd`` (N), off-diagonal ``ko`` (N-1), 1/s^2."""
-    n = u.size
-    nc = n - 1
-    for i in range(n):
-        kd[i] = 0.0
-    if sc[P_HERTZ] != 0.0:
-        F0m = sc[P_F0M]
-        for j in range(nc):
-            x = (u[j] - u[j + 1]) * inv_delta[j]
-            c = 1.5 * F0m * inv_delta[j] * math.sqrt(1.0 + x) if x > -1.0 else 0.0
-            kd[j] += c
-            kd[j + 1] += c
-            ko[j] = -c
-        if (u0 - u[0]) * sc[P_INVDA] > -1.0:
-            kd[0] += F0m * sc[P_INVDA]
-        if u[nc] * sc[P_INVDE] > -1.0:
-            kd[nc] += F0m * sc[P_INVDE]
-    else:
-        for j in range(nc):
-            kd[j] += klin_m[j]
-            kd[j + 1] += klin_m[j]
-            ko[j] = -klin_m[j]
-        kd[0] += sc[P_KAM]
-        kd[nc] += sc[P_KEM]
-
-
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _factor(kd, ko, M, damp, piv, low):
-    """Thomas factorisation of K_t/m + M (M + damp) I (real or complex M): pivots and multipliers."""
-    c = M * (M + damp)
-    piv[0] = kd[0] + c
-    for i in range(1, kd.size):
-        low[i] = ko[i - 1] / piv[i - 1]
-        piv[i] = kd[i] + c - low[i] * ko[i - 1]
-
-
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _solve(ko, M, damp, piv, low, r, z, w):
-    """z = (M I - J)^{-1} r for r = [r_u, r_v] via the reduced tridiagonal system (module doc)."""
-    n = piv.size
-    for i in range(n):
-        w[i] = r[n + i] + (M + damp) * r[i]
-    for i in range(1, n):
-        w[i] -= low[i] * w[i - 1]
-    z[n - 1] = w[n - 1] / piv[n - 1]
-    for i in range(n - 2, -1, -1):
-        z[i] = (w[i] - ko[i] * z[i + 1]) / piv[i]
-    for i in range(n):
-        z[n + i] = M * z[i] - r[i]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -241,7 +164,7 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
     error_norm_old_state = math.nan
     newton_tol = max(10 * EPS / rtol, min(0.03, rtol ** 0.5))
 
-    _tangent(y[:n], drive_u0(t, ex), inv_delta, klin_m, sc, kd, ko)
+    tangent(y[:n], drive_u0(t, ex), inv_delta, klin_m, sc, kd, ko)
     n_jac = 1
     current_jac = True
     lu_valid = False
@@ -301,8 +224,8 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
             converged = False
             while not converged:
                 if not lu_valid:
-                    _factor(kd, ko, mu_real / h, damp, piv_r, low_r)
-                    _factor(kd, ko, mu_complex / h, damp, piv_c, low_c)
+                    thomas_factor(kd, ko, mu_real / h, damp, piv_r, low_r)
+                    thomas_factor(kd, ko, mu_complex / h, damp, piv_c, low_c)
                     n_lu += 2
                     lu_valid = True
                 # ---- simplified Newton iteration (SciPy solve_collocation_system) ----
@@ -331,8 +254,8 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
                         fr[i] = F[0, i] * TI[0, 0] + F[1, i] * TI[0, 1] + F[2, i] * TI[0, 2] - Mr * W[0, i]
                         fc[i] = (F[0, i] * (TI[1, 0] + 1j * TI[2, 0]) + F[1, i] * (TI[1, 1] + 1j * TI[2, 1])
                                  + F[2, i] * (TI[1, 2] + 1j * TI[2, 2])) - Mc * (W[1, i] + 1j * W[2, i])
-                    _solve(ko, Mr, damp, piv_r, low_r, fr, zr, w_r)
-                    _solve(ko, Mc, damp, piv_c, low_c, fc, zc, w_c)
+                    thomas_solve(ko, Mr, damp, piv_r, low_r, fr, zr, w_r)
+                    thomas_solve(ko, Mc, damp, piv_c, low_c, fc, zc, w_c)
                     ss = 0.0
                     for i in range(n2):
                         dW[0, i] = zr[i]
@@ -360,7 +283,7 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
                 if not converged:
                     if current_jac:
                         break
-                    _tangent(y[:n], drive_u0(t, ex), inv_delta, klin_m, sc, kd, ko)
+                    tangent(y[:n], drive_u0(t, ex), inv_delta, klin_m, sc, kd, ko)
                     n_jac += 1
                     current_jac = True
                     lu_valid = False
@@ -372,7 +295,7 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
             for i in range(n2):
                 y_new[i] = y[i] + Z[2, i]
                 tmp[i] = f[i] + (Z[0, i] * E[0] + Z[1, i] * E[1] + Z[2, i] * E[2]) / h
-            _solve(ko, mu_real / h, damp, piv_r, low_r, tmp, err, w_r)
+            thomas_solve(ko, mu_real / h, damp, piv_r, low_r, tmp, err, w_r)
             for i in range(n2):
                 scale[i] = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
             error_norm = _rms(err, scale)
@@ -384,7 +307,7 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
                 n_rhs += 1
                 for i in range(n2):
                     tmp[i] = zr[i] + (Z[0, i] * E[0] + Z[1, i] * E[1] + Z[2, i] * E[2]) / h
-                _solve(ko, mu_real / h, damp, piv_r, low_r, tmp, err, w_r)
+                thomas_solve(ko, mu_real / h, damp, piv_r, low_r, tmp, err, w_r)
                 error_norm = _rms(err, scale)
             if not math.isfinite(error_norm):
                 return NON_FINITE, n_steps, n_rej, n_rhs, n_jac, n_lu, t
@@ -406,7 +329,7 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
         rhs(t_new, y_new, f, f_sc, inv_delta, klin_m, sc, ex)
         n_rhs += 1
         if recompute_jac:
-            _tangent(y_new[:n], drive_u0(t_new, ex), inv_delta, klin_m, sc, kd, ko)
+            tangent(y_new[:n], drive_u0(t_new, ex), inv_delta, klin_m, sc, kd, ko)
             n_jac += 1
             current_jac = True
         else:

@@ -13,7 +13,8 @@ from ..physics.chain import Chain
 from ..physics.excitation import Excitation, actuator_displacement
 from ..physics.motion import Model, wall_force
 from .base import Simulation, SimulationError, Solver, sample_grid
-from .compiled import BAD_EXCITATION, EX_V1, STATUS_TEXT, chain_params, excitation_params, kind_known, rhs
+from .compiled import BAD_EXCITATION, STATUS_TEXT, chain_params, rhs
+from .drive import EX_V1, excitation_params, kind_known
 
 _YOSHIDA_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from granular_wsl.integrate import Save, Solver, simulate, simulate_batch
-from granular_wsl.integrate.compiled import EX_V1, N_EXC, excitation_params, u0_compiled
+from granular_wsl.integrate.drive import EX_V1, N_EXC, excitation_params, u0_compiled
 from granular_wsl.physics import (
     EXCITATIONS,
     Boundary,

@@ -311,13 +311,14 @@ def test_the_drive_refuses_an_unknown_kind_code():
     chain, exc, model = paper_problem(1e-3)
     ex = compiled.excitation_params(exc)
     bad = ex.copy()
-    bad[0] = 2.0  # neither chirp (0) nor gmsp (1)
+    unknown = max(compiled.KIND_CODES.values()) + 1.0  # no kind's code
+    bad[0] = unknown
     with pytest.raises(ValueError, match="not an excitation vector of a known kind"):
         compiled.u0_compiled(np.linspace(0, 1e-3, 11), bad)
     amp, _ = compiled.drive_parts(1e-4, bad)
     assert math.isnan(amp)  # the scalar drive of the other kernels: NaN, never a pulse
     par, exn, _ = dop853.pack_parameters([chain] * 2, [exc] * 2, model, SOLVER, 2)
-    exn[0, 1, 0] = 2.0
+    exn[0, 1, 0] = unknown
     k = dop853.kernel(chain.n_particles, 2)
     status = k(par[0], exn[0], 1e-3, 1e-6, 1001, 1, 1e-8, math.inf, 10**6, np.empty(0, np.int64),
                np.arange(21), np.empty((2, 1001, 0)), np.empty((2, 1001, 21)), np.empty((1, 0)),

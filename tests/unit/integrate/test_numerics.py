@@ -223,9 +223,9 @@ def test_symplectic_methods_run_through_dynamics_simulate():
 
 
 def test_compiled_tangent_stiffness_matches_the_reference():
-    # radau._tangent (compiled, per unit mass) against motion.tangent_stiffness (NumPy), with
+    # _radau_linear.tangent (compiled, per unit mass) against motion.tangent_stiffness (NumPy), with
     # an open contact and an open wall spring
-    from granular_wsl.integrate import radau
+    from granular_wsl.integrate import _radau_linear
 
     chain, exc, model = paper_problem(duration_s=1e-3)
     rng = np.random.default_rng(2)
@@ -236,7 +236,7 @@ def test_compiled_tangent_stiffness_matches_the_reference():
         diag, off = motion.tangent_stiffness(chain, u, 1e-9, mdl)
         inv_delta, klin_m, sc = compiled.chain_params(chain, mdl)
         kd, ko = np.empty(chain.n_particles), np.empty(chain.n_particles - 1)
-        radau._tangent(u, 1e-9, inv_delta, klin_m, sc, kd, ko)
+        _radau_linear.tangent(u, 1e-9, inv_delta, klin_m, sc, kd, ko)
         assert np.allclose(kd, diag / chain.mass, rtol=1e-12, atol=0)
         assert np.allclose(ko, off / chain.mass, rtol=1e-12, atol=0)
         if mdl.contact == "hertz":  # the open contact and the open wall spring carry no stiffness
