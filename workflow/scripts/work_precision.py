@@ -6,19 +6,17 @@ from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.provenance import provenance
 from granular_wsl.pipeline.scene import verification_problem
+from granular_wsl.pipeline.settings import work_precision_settings
 from granular_wsl.studies import work_precision as wpr
 
 log = script_logger(snakemake)
 p = snakemake.params
 wp, sc = dict(p.wp), p.scene
 scene_solver = (str(sc["solver"]["method"]), float(sc["solver"]["rtol"]))
-rows = wpr.work_precision(
-    verification_problem(sc, read_csv(snakemake.input.chain), p.eccentricity), float(wp["duration_s"]),
-    scipy_rtols=dict(wp["scipy_rtols"]), fast_rtols=list(wp["fast_rtols"]), symplectic_dts=dict(wp["symplectic_dt_s"]),
-    reference_rtol=float(wp["reference_rtol"]), repeats=int(wp["repeats"]), target_error=float(wp["target_error"]),
-    stiff_rtols=[float(r) for r in wp.get("stiff_rtols", [])], scene_solver=scene_solver,
-    long_duration_s=None if wp.get("long_duration_s") is None else float(wp["long_duration_s"]), log=log.info)
-problem = wpr.scene_tolerance_problem(rows, sc["scene"], *scene_solver, float(wp["target_error"]))
+settings = work_precision_settings(wp)
+rows = wpr.work_precision(verification_problem(sc, read_csv(snakemake.input.chain), p.eccentricity), settings,
+                          scene_solver, log=log.info)
+problem = wpr.scene_tolerance_problem(rows, sc["scene"], *scene_solver, settings.target_error)
 if problem:  # the rows are in the log above; no table that would pass for a verdict
     log.error(problem)
     raise SystemExit(f"granular-wsl: {problem}")
@@ -26,5 +24,5 @@ write_csv(snakemake.output.table, {c: [r[c] for r in rows] for c in wpr.WP_COLUM
 peers = read_csv(snakemake.input.peers) if snakemake.input.peers else None
 plotting.save(plotting.work_precision_figure(rows, peers, sc["scene"]), [snakemake.output.png, snakemake.output.pdf],
               provenance({"numerics": wp}), "Work-precision: error against run time")
-log.info("loosest compiled rtol with error <= %g: %g; scene %s runs %s at %g", float(wp["target_error"]),
+log.info("loosest compiled rtol with error <= %g: %g; scene %s runs %s at %g", settings.target_error,
          wpr.default_tolerance(rows), sc["scene"], *scene_solver)

@@ -7,6 +7,7 @@ from typing import Any, Mapping
 from ..physics.chain import ChainFactory
 from ..physics.params import Boundary, Material
 from ..studies.tolerance import ToleranceSettings
+from ..studies.work_precision import WorkPrecisionSettings
 
 
 def tolerance_settings(monte_carlo: Mapping[str, Any], budget: Mapping[str, Any]) -> ToleranceSettings:
@@ -21,3 +22,15 @@ def scene_chain_factory(scene: Mapping[str, Any], precompression_N: float, eccen
     """The scene's material and boundary with the chain's F0 and the contact law's eccentricity."""
     return ChainFactory(Material.from_config(scene["material"]), precompression_N,
                         Boundary.from_config(scene["boundary"]), eccentricity)  # type: ignore[arg-type]
+
+
+def work_precision_settings(wp: Mapping[str, Any]) -> WorkPrecisionSettings:
+    """``numerics.work_precision`` as one :class:`WorkPrecisionSettings` (scalars as float or int,
+    the tolerance lists in the config's order; ``dt_sample_s`` keeps its default)."""
+    long_s = wp.get("long_duration_s")
+    return WorkPrecisionSettings(duration_s=float(wp["duration_s"]), scipy_rtols=dict(wp["scipy_rtols"]),
+                                 fast_rtols=tuple(wp["fast_rtols"]), symplectic_dts=dict(wp["symplectic_dt_s"]),
+                                 reference_rtol=float(wp["reference_rtol"]), repeats=int(wp["repeats"]),
+                                 target_error=float(wp["target_error"]),
+                                 long_duration_s=None if long_s is None else float(long_s),
+                                 stiff_rtols=tuple(float(r) for r in wp.get("stiff_rtols", [])))

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
-from typing import Any, Callable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -51,15 +51,37 @@ def warm_up(problem: Problem) -> None:
     simulate_symplectic(chain, exc, replace(model, damping_tau_s=None), 1e-6, 1e-5, order=4)
 
 
-def work_precision(problem: Problem, duration_s: float,
-                   scipy_rtols: dict[str, Sequence[float]], fast_rtols: Sequence[float],
-                   symplectic_dts: dict[str, Sequence[float]], reference_rtol: float = 1e-13,
-                   repeats: int = 3, target_error: float = 1e-6, dt_sample_s: float = 1e-6,
-                   long_duration_s: float | None = None, stiff_rtols: Sequence[float] = (),
-                   scene_solver: tuple[str, float] | None = None,
+@dataclass(frozen=True)
+class WorkPrecisionSettings:
+    """The numbers of the work-precision study (config ``numerics.work_precision``).
+
+    ``duration_s``: simulated time of the damped and undamped problems, s (the chirp sweeps over
+    it); ``scipy_rtols``: SciPy methods and their tolerances ({method: [rtol, ...]}, Python
+    right-hand side); ``fast_rtols``: tolerances of the compiled DOP853 path; ``symplectic_dts``:
+    fixed steps of the symplectic methods on the undamped problem ({"verlet"|"yoshida4": [dt_s, ...]}, s);
+    ``reference_rtol``: rtol = atol of the compiled reference run; ``repeats``: runs per setting
+    (the compiled path runs max(repeats, 5)); ``target_error``: relative velocity error the
+    pipeline default must meet; ``dt_sample_s``: output sampling step, s; ``long_duration_s``:
+    length of the compiled-only "damped_long" problem, s (None: none); ``stiff_rtols``: tolerances
+    of the compiled Radau IIA (``radau-numba``) on the damped problem. Tolerances are rtol = atol."""
+
+    duration_s: float
+    scipy_rtols: Mapping[str, Sequence[float]]
+    fast_rtols: Sequence[float]
+    symplectic_dts: Mapping[str, Sequence[float]]
+    reference_rtol: float = 1e-13
+    repeats: int = 3
+    target_error: float = 1e-6
+    dt_sample_s: float = 1e-6
+    long_duration_s: float | None = None
+    stiff_rtols: Sequence[float] = ()
+
+
+def work_precision(problem: Problem, settings: WorkPrecisionSettings, scene_solver: tuple[str, float] | None = None,
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
     """Error against run time for every method, one row per (method, setting), on ``problem``
-    run for ``duration_s`` (its chirp sweeping over the whole run).
+    run for ``settings.duration_s`` (its chirp sweeping over the whole run); the other names
+    below are fields of ``settings`` (:class:`WorkPrecisionSettings`).
 
     Damped problem (the problem's model): SciPy methods of ``scipy_rtols`` ({method: [rtol, ...]}, Python
     right-hand side), the compiled path at ``fast_rtols`` and the compiled Radau IIA
@@ -76,8 +98,12 @@ def work_precision(problem: Problem, duration_s: float,
     ``long_duration_s`` (the pipeline's longest scene) the compiled path alone also runs on
     that longer problem ("damped_long": the chirp sweeps over the whole longer record) and the
     default is chosen there. ``scene_solver`` = (method, rtol) of the scene the problem comes from:
-    ``scene_setting`` marks the rows that run what the scene runs (:func:`scene_rows`).
+    ``scene_setting`` marks the rows that run what the scene runs (``_runs_scene``).
     """
+    st = settings
+    duration_s, scipy_rtols, fast_rtols, symplectic_dts = st.duration_s, st.scipy_rtols, st.fast_rtols, st.symplectic_dts
+    reference_rtol, repeats, target_error, dt_sample_s = st.reference_rtol, st.repeats, st.target_error, st.dt_sample_s
+    long_duration_s, stiff_rtols = st.long_duration_s, st.stiff_rtols
     rows: list[dict[str, Any]] = []
     warm_up(problem)
     chain, exc, model = problem.at(duration_s)

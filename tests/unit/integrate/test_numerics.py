@@ -277,8 +277,8 @@ def test_scene_refuses_explicit_on_a_stiff_chain_and_auto_routes_it():
 
 
 def test_work_precision_rows_include_the_stiff_path():
-    rows = work_precision.work_precision(paper(), 1e-3, scipy_rtols={}, fast_rtols=[1e-8],
-                                         symplectic_dts={}, stiff_rtols=[1e-5, 1e-9], repeats=3)
+    rows = work_precision.work_precision(paper(), work_precision.WorkPrecisionSettings(
+        1e-3, scipy_rtols={}, fast_rtols=[1e-8], symplectic_dts={}, stiff_rtols=[1e-5, 1e-9], repeats=3))
     stiff = {r["rtol"]: r for r in rows if r["method"] == "radau-numba"}
     assert set(stiff) == {1e-5, 1e-9} and all(r["problem"] == "damped" for r in stiff.values())
     # converges towards the (DOP853) reference as the tolerance tightens

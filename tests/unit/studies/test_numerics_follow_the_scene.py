@@ -82,8 +82,9 @@ def test_a_scene_looser_than_the_chosen_tolerance_is_named_with_the_fix():
 
 def test_work_precision_marks_what_the_scene_runs():
     pr = problem_from_config(ROOT / "config.yaml", "chirp")
-    rows = wpr.work_precision(pr, 5e-4, scipy_rtols={"DOP853": [1e-8]}, fast_rtols=[1e-6, 1e-8],
-                              symplectic_dts={}, repeats=3, scene_solver=("dop853-numba", 1e-8))
+    settings = wpr.WorkPrecisionSettings(5e-4, scipy_rtols={"DOP853": [1e-8]}, fast_rtols=[1e-6, 1e-8],
+                                         symplectic_dts={}, repeats=3)
+    rows = wpr.work_precision(pr, settings, scene_solver=("dop853-numba", 1e-8))
     marked = {(r["method"], r["problem"], r["rtol"]) for r in rows if r["scene_setting"]}
     assert marked == {("dop853-numba", "damped", 1e-8), ("dop853-numba", "undamped", 1e-8)}
 

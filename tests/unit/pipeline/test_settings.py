@@ -1,0 +1,16 @@
+"""The studies' settings objects built from the shipped config hold the config's numbers: the
+values each rule's script passed to its study before the settings objects existed."""
+from __future__ import annotations
+
+from granular_wsl.pipeline import settings as ps
+
+
+def test_work_precision_settings_hold_the_config_numbers(config):
+    wp = config["numerics"]["work_precision"]
+    st = ps.work_precision_settings(wp)
+    assert st.duration_s == float(wp["duration_s"]) and isinstance(st.duration_s, float)
+    assert st.scipy_rtols == dict(wp["scipy_rtols"]) and st.symplectic_dts == dict(wp["symplectic_dt_s"])
+    assert list(st.fast_rtols) == list(wp["fast_rtols"]) and list(st.stiff_rtols) == list(wp["stiff_rtols"])
+    assert (st.reference_rtol, st.repeats, st.target_error, st.long_duration_s) == (
+        wp["reference_rtol"], wp["repeats"], wp["target_error"], wp["long_duration_s"])
+    assert st.dt_sample_s == 1e-6  # not a config key: the study's default
