@@ -57,16 +57,15 @@ from ..analysis.bloch import bo_from_modes, bo_pairs, drive_spectrum
 from ..analysis.sensitivity import angle_gradients
 from ..analysis.wsl import WSLCriteria
 from ..analysis.wsl_tracking import track_wsl, wsl_reference
-from ..physics.chain import ChainFactory, build_chain
-from ..physics.contact import Eccentricity, hertz_beta_array, linear_stiffness
+from ..physics.chain import ChainFactory
+from ..physics.contact import hertz_beta_array, linear_stiffness
 from ..physics.excitation import Excitation
 from ..physics.linear import ChainStack, eigenmodes, stacked_eigenmodes
-from ..physics.params import Boundary, Material
 from .angle_errors import misset_angles, uniform_errors
 
-__all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities",
+__all__ = ["Allocation", "ALLOCATIONS", "Target", "first_order_sigma", "sample_quantities", "FirstOrderComparison",
            "first_order_vs_mc", "linear_range_deg", "allocate", "tolerance_budget", "budget_check",
-           "ToleranceStudy", "tolerance_study"]
+           "ToleranceSettings", "ToleranceStudy", "tolerance_study"]
 
 Allocation = Literal["equal", "sensitivity_weighted"]
 ALLOCATIONS: tuple[str, ...] = ("equal", "sensitivity_weighted")
@@ -134,12 +133,12 @@ def _drive_table(exc: Excitation, f_max_hz: float) -> _DriveSpectrum:
     return _DriveSpectrum(exc, f_max_hz)
 
 
-def sample_quantities(angles_deg: Sequence[float], material: Material, precompression_N: float,
-                      boundary: Boundary, errors_deg: NDArray[np.float64], quantities: Sequence[str],
-                      model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+def sample_quantities(angles_deg: Sequence[float], factory: ChainFactory, errors_deg: NDArray[np.float64],
+                      quantities: Sequence[str], criteria: WSLCriteria = WSLCriteria(),
                       bo_excitation: Excitation | None = None) -> pd.DataFrame:
-    """Quantities of the mis-set chains (one row per sample): each chain rebuilt through
-    Eq. (2) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``analysis.wsl_tracking.track_wsl``), the BO
+    """Quantities of the mis-set chains (one row per sample, ``errors_deg`` (samples, N-1) the
+    angle errors in deg): each chain rebuilt through Eq. (2) by ``factory`` (material, F0,
+    boundary, eccentricity) and its eigenmodes (Eq. 5), the WSLs tracked by shape (``analysis.wsl_tracking.track_wsl``), the BO
     period re-picked by ``bloch.bo_from_modes`` as the pipeline would.
 
     All chains at once: Eq. (2) over the array of angles (``contact.hertz_beta_array``) and the
@@ -149,8 +148,9 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
     Columns: sample, each quantity, ``<WSLn>_mac`` per tracked WSL and ``bo_pair_changed``
     (1 where the dominant pair is not the nominal chain's modes).
     """
+    material, precompression_N, boundary = factory.material, factory.precompression_N, factory.boundary
     base = np.asarray(angles_deg, float)
-    nominal = build_chain("nominal", base, material, precompression_N, boundary, model)
+    nominal = factory.chain(base, "nominal")
     labels = sorted({q.split("_")[0] for q in quantities if q.startswith("WSL")})
     ref = wsl_reference(nominal, criteria) if labels else None
     unknown = [w for w in labels if ref is not None and w not in ref.labels]
@@ -160,7 +160,7 @@ def sample_quantities(angles_deg: Sequence[float], material: Material, precompre
     if want_bo and bo_excitation is None:
         raise ValueError("BO quantities need the excitation that defines the dominant pair (bo_excitation)")
     angles = misset_angles(base, errors_deg)
-    beta = hertz_beta_array(angles, material, model)
+    beta = hertz_beta_array(angles, material, factory.eccentricity)
     stack = ChainStack(linear_stiffness(beta, precompression_N), material.mass, boundary.k_actuator, boundary.k_wall)
     modes = stacked_eigenmodes(stack)
     n = np.arange(1, base.size + 2)
@@ -212,13 +212,26 @@ def _swap_fraction(samples: pd.DataFrame, quantity: str) -> float:
     return 0.0
 
 
-def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material: Material,
-                      precompression_N: float, boundary: Boundary, quantities: Sequence[str],
-                      sigmas_deg: Sequence[float], n_samples: int, seed: int,
-                      model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
-                      bo_excitation: Excitation | None = None, agree_rel: float = 0.1) -> pd.DataFrame:
+@dataclass(frozen=True)
+class FirstOrderComparison:
+    """The numbers of :func:`first_order_vs_mc` (config ``sensitivity.monte_carlo``): the angle
+    sigmas compared (``sigmas_deg``, deg), the ``n_samples`` chains drawn from
+    ``SeedSequence(seed)`` at each sigma (the same draws for every sigma), and ``agree_rel``, the
+    relative difference of Monte Carlo and first-order sigma that still counts as agreement."""
+
+    sigmas_deg: tuple[float, ...]
+    n_samples: int
+    seed: int
+    agree_rel: float = 0.1
+
+
+def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], factory: ChainFactory,
+                      quantities: Sequence[str], comparison: FirstOrderComparison,
+                      criteria: WSLCriteria = WSLCriteria(), bo_excitation: Excitation | None = None) -> pd.DataFrame:
     """First-order sigma of each quantity against the Monte Carlo sigma at the same angle sigma
-    (errors uniform in +-sqrt(3) sigma, independent per contact), one row per (quantity, sigma).
+    (errors uniform in +-sqrt(3) sigma, independent per contact), one row per (quantity, sigma);
+    the sigmas, samples, seed and ``agree_rel`` are those of ``comparison``, the chains built by
+    ``factory`` (:func:`sample_quantities`).
 
     Columns: quantity, sigma_deg, half_width_deg, nominal, first_order_sigma, mc_sigma,
     mc_sigma_se (standard error of the MC sigma), linear_sigma_same_draws (sigma of the
@@ -231,6 +244,8 @@ def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material
     chains whose tracked WSL has MAC < 0.5 with the nominal shape, or whose dominant BO pair
     changed), n_samples.
     """
+    sigmas_deg, n_samples, seed, agree_rel = (comparison.sigmas_deg, comparison.n_samples, comparison.seed,
+                                              comparison.agree_rel)
     qs, nominal, grad = angle_gradients(table, quantities)
     base = np.asarray(angles_deg, float)
     if grad.shape[1] != base.size:
@@ -244,8 +259,7 @@ def first_order_vs_mc(table: pd.DataFrame, angles_deg: Sequence[float], material
                              "Fix: lower it.")
         # one block of draws from SeedSequence(seed): every sigma reuses them (common random numbers)
         err = uniform_errors(hw, base.size, np.random.SeedSequence(int(seed)), n_samples)
-        smp = sample_quantities(base, material, precompression_N, boundary, err, qs, model, criteria,
-                                bo_excitation)
+        smp = sample_quantities(base, factory, err, qs, criteria, bo_excitation)
         fo = first_order_sigma(grad, float(sigma))
         eff = misset_angles(base, err) - base[None, :]  # the errors the chains carry
         for q, q0, s1, g in zip(qs, nominal, fo, grad):
@@ -362,12 +376,12 @@ def tolerance_budget(table: pd.DataFrame, angles_deg: Sequence[float], targets: 
 
 
 def budget_check(budget: pd.DataFrame, targets: Sequence[Target], angles_deg: Sequence[float],
-                 material: Material, precompression_N: float, boundary: Boundary, n_samples: int, seed: int,
-                 model: Eccentricity = "approx", criteria: WSLCriteria = WSLCriteria(),
+                 factory: ChainFactory, n_samples: int, seed: int, criteria: WSLCriteria = WSLCriteria(),
                  bo_excitation: Excitation | None = None) -> pd.DataFrame:
     """Monte Carlo of the combined budget (errors uniform in +-tolerance_deg of the ``all``
-    rows, and in +-tolerance_equal_deg for the equal allocation): per target and allocation,
-    the MC sigma, the first-order sigma and the share of chains inside the target band."""
+    rows, and in +-tolerance_equal_deg for the equal allocation; ``n_samples`` chains built by
+    ``factory`` from ``SeedSequence(seed)``, one block for both allocations): per target and
+    allocation, the MC sigma, the first-order sigma and the share of chains inside the target band."""
     angles = np.asarray(angles_deg, float)
     comb = budget[budget["quantity"] == "all"].sort_values("contact")
     qs = [t.quantity for t in targets]
@@ -375,7 +389,7 @@ def budget_check(budget: pd.DataFrame, targets: Sequence[Target], angles_deg: Se
     for name, col in (("allocated", "tolerance_deg"), ("equal", "tolerance_equal_deg")):
         tol = comb[col].to_numpy(float)
         err = uniform_errors(tol, tol.size, np.random.SeedSequence(int(seed)), n_samples)  # one block, both allocations
-        smp = sample_quantities(angles, material, precompression_N, boundary, err, qs, model, criteria, bo_excitation)
+        smp = sample_quantities(angles, factory, err, qs, criteria, bo_excitation)
         for t in targets:
             q0 = float(budget.loc[budget["quantity"] == t.quantity, "nominal"].iloc[0])
             g = budget.loc[budget["quantity"] == t.quantity].sort_values("contact")["derivative"].to_numpy(float)
@@ -425,6 +439,11 @@ class ToleranceSettings:
     check_samples: int
     check_seed: int
 
+    @property
+    def comparison(self) -> FirstOrderComparison:
+        """The first-order vs Monte Carlo part, as :func:`first_order_vs_mc` takes it."""
+        return FirstOrderComparison(self.sigmas_deg, self.mc_samples, self.mc_seed, self.agree_rel)
+
 
 def tolerance_study(table: pd.DataFrame, angles_deg: Sequence[float], targets: Sequence[Target],
                     extra_quantities: Sequence[str], settings: ToleranceSettings, factory: ChainFactory,
@@ -433,18 +452,14 @@ def tolerance_study(table: pd.DataFrame, angles_deg: Sequence[float], targets: S
     Monte Carlo check; if the check misses a target's coverage, the budget again with every
     tolerance capped at the first-order range (``linear_range_deg``), and its check."""
     st = settings
-    physics = dict(material=factory.material, precompression_N=factory.precompression_N, boundary=factory.boundary,
-                   model=factory.eccentricity, criteria=criteria, bo_excitation=bo_excitation)
     qs = list(dict.fromkeys([t.quantity for t in targets] + list(extra_quantities)))
-    cmp = first_order_vs_mc(table, angles_deg, quantities=qs, sigmas_deg=st.sigmas_deg, n_samples=st.mc_samples,
-                            seed=st.mc_seed, agree_rel=st.agree_rel, **physics)  # type: ignore[arg-type]
+    cmp = first_order_vs_mc(table, angles_deg, factory, qs, st.comparison, criteria, bo_excitation)
     lin = linear_range_deg(cmp, [t.quantity for t in targets])
     budget = tolerance_budget(table, angles_deg, targets, st.max_tolerance_deg, st.allocation)
-    check = budget_check(budget, targets, angles_deg, n_samples=st.check_samples, seed=st.check_seed,
-                         **physics)  # type: ignore[arg-type]
+    check = budget_check(budget, targets, angles_deg, factory, st.check_samples, st.check_seed, criteria, bo_excitation)
     if _misses(check, st.check_samples):  # loose tolerances reached the nonlinear range: cap them there
         budget = tolerance_budget(table, angles_deg, targets, st.max_tolerance_deg, st.allocation, lin)
-        check = budget_check(budget, targets, angles_deg, n_samples=st.check_samples, seed=st.check_seed,
-                             **physics)  # type: ignore[arg-type]
+        check = budget_check(budget, targets, angles_deg, factory, st.check_samples, st.check_seed, criteria,
+                             bo_excitation)
     budget["linear_cap_applied"] = int(bool(np.any(budget["cap_deg"] <= lin)))
     return ToleranceStudy(cmp, budget, check, lin)

@@ -12,12 +12,13 @@ import pytest
 from granular_wsl.analysis.bloch import bo_from_modes
 from granular_wsl.analysis.sensitivity import sensitivity_table
 from granular_wsl.analysis.wsl_tracking import track_wsl, wsl_reference
-from granular_wsl.physics.chain import build_chain
+from granular_wsl.physics.chain import ChainFactory, build_chain
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies.angle_errors import fold_angle, uniform_errors
 from granular_wsl.studies.tolerance import (
+    FirstOrderComparison,
     Target,
     _DriveSpectrum,
     allocate,
@@ -76,8 +77,8 @@ def test_first_order_equals_sampled_chains_for_small_errors(paper, material):
     # measured 0.3 % for WSL1), and the MC sigma lies within 4 standard errors of first order.
     ch, bnd, exc, table = paper
     qs = ["WSL1_freq_hz", "WSL2_freq_hz", "WSL3_freq_hz", "bo_period_s", "WSL1_centre_particle"]
-    r = first_order_vs_mc(table, ch.angles_deg, material, ch.precompression_N, bnd, qs, [0.01], 150, 3,
-                          bo_excitation=exc)
+    r = first_order_vs_mc(table, ch.angles_deg, ChainFactory(material, ch.precompression_N, bnd), qs,
+                          FirstOrderComparison((0.01,), 150, 3), bo_excitation=exc)
     assert (r.nonlinear_rms / r.mc_sigma < 0.01).all(), r
     assert (np.abs(r.mc_sigma - r.first_order_sigma) < 4 * r.mc_sigma_se).all(), r
     assert (r.swap_fraction == 0).all() and (r.agree == 1).all()
@@ -88,7 +89,8 @@ def test_monte_carlo_bo_pair_is_bloch_bo_from_modes(paper, material):
     # bloch.bo_from_modes, including chains (sigma 0.5 deg) where the pair differs from the nominal one.
     ch, bnd, exc, _ = paper
     err = uniform_errors(math.sqrt(3) * 0.5, ch.angles_deg.size, np.random.SeedSequence(5), 12)
-    smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, ["bo_period_s"], bo_excitation=exc)
+    smp = sample_quantities(ch.angles_deg, ChainFactory(material, ch.precompression_N, bnd), err, ["bo_period_s"],
+                            bo_excitation=exc)
     for e, (_, row) in zip(err, smp.iterrows()):
         c = build_chain("s", fold_angle(ch.angles_deg + e), material, ch.precompression_N, bnd)
         m = eigenmodes(c)
@@ -104,7 +106,7 @@ def test_monte_carlo_equals_the_chain_by_chain_loop(paper, material):
     ch, bnd, exc, _ = paper
     qs = ["WSL1_freq_hz", "WSL3_centre_particle", "bo_period_s", "bo_low_centre_particle"]
     err = uniform_errors(math.sqrt(3) * 0.3, ch.angles_deg.size, np.random.SeedSequence(11), 25)
-    smp = sample_quantities(ch.angles_deg, material, ch.precompression_N, bnd, err, qs, bo_excitation=exc)
+    smp = sample_quantities(ch.angles_deg, ChainFactory(material, ch.precompression_N, bnd), err, qs, bo_excitation=exc)
     ref = wsl_reference(ch)
     spec = _DriveSpectrum(exc, 1.5 * float(eigenmodes(ch).freq_hz.max()))
     n = np.arange(1, ch.n_particles + 1)

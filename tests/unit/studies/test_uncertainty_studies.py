@@ -24,6 +24,7 @@ import scipy
 from helpers.fig5_fits import fitted_spec
 
 from granular_wsl.analysis.sensitivity import angle_gradients, sensitivity_table
+from granular_wsl.physics.chain import ChainFactory
 from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies import calibration as cal
@@ -124,7 +125,7 @@ def test_the_budget_check_of_real_chains_meets_the_first_order_coverage(linear_d
     predicted = float(np.mean(np.abs(lin) <= 0.05 * nominal[0]))
     assert predicted == pytest.approx(GAUSS_2, abs=0.01)
     n = 300
-    chk = budget_check(b, targets, chain.angles_deg, material, config["precompression_N"], bnd, n, 3,
+    chk = budget_check(b, targets, chain.angles_deg, ChainFactory(material, config["precompression_N"], bnd), n, 3,
                        bo_excitation=exc).set_index("tolerances")
     got = chk.mc_fraction_within_target["equal"]
     assert got == pytest.approx(predicted, abs=3 * math.sqrt(predicted * (1 - predicted) / n))
