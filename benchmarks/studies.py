@@ -152,9 +152,15 @@ def _robust_design(cfg, case, tree, results, claims):
                      Claim.from_row(claims.loc[d["paper_claim"]], st["period_weight"])))
 
     def run():
-        parts = [robust_design_study(fam, search, base, setup, claim, st["resolutions_deg"], st["samples"], st["seed"],
-                                     st["screen_top_k"], st["screen_samples"], st["screen_seed"], st["bootstrap"],
-                                     st.get("refine")) for fam, search, base, setup, claim in jobs]
+        try:  # this tree: a settings object
+            from granular_wsl.pipeline.settings import robust_design_settings
+        except ImportError:  # a base tree of the flat signature
+            parts = [robust_design_study(fam, search, base, setup, claim, st["resolutions_deg"], st["samples"],
+                                         st["seed"], st["screen_top_k"], st["screen_samples"], st["screen_seed"],
+                                         st["bootstrap"], st.get("refine")) for fam, search, base, setup, claim in jobs]
+        else:
+            parts = [robust_design_study(fam, search, base, setup, claim, robust_design_settings(st))
+                     for fam, search, base, setup, claim in jobs]
         return {"table": pd.concat([p.summary for p in parts], ignore_index=True),
                 "objective": pd.concat([p.objective for p in parts], ignore_index=True)}
     return run

@@ -6,6 +6,8 @@ from typing import Any, Mapping
 
 from ..physics.chain import ChainFactory
 from ..physics.params import Boundary, Material
+from ..studies.robust_design import RobustDesignSettings, RobustScreen
+from ..studies.stability import StabilitySettings
 from ..studies.tolerance import ToleranceSettings
 from ..studies.work_precision import WorkPrecisionSettings
 
@@ -34,3 +36,19 @@ def work_precision_settings(wp: Mapping[str, Any]) -> WorkPrecisionSettings:
                                  target_error=float(wp["target_error"]),
                                  long_duration_s=None if long_s is None else float(long_s),
                                  stiff_rtols=tuple(float(r) for r in wp.get("stiff_rtols", [])))
+
+
+def stability_settings(stability: Mapping[str, Any]) -> StabilitySettings:
+    """``numerics.stability`` (but its ``scene``) as one :class:`StabilitySettings`, each number as
+    float; a key the mapping lacks keeps the study's default."""
+    return StabilitySettings(**{k: float(v) for k, v in stability.items() if k != "scene"})
+
+
+def robust_design_settings(robust: Mapping[str, Any]) -> RobustDesignSettings:
+    """``sensitivity.robust_design`` (but ``families`` and ``period_weight``, which pick the designs
+    and weigh their claim) as one :class:`RobustDesignSettings`."""
+    return RobustDesignSettings(resolutions_deg=tuple(robust["resolutions_deg"]), samples=robust["samples"],
+                                seed=robust["seed"],
+                                screen=RobustScreen(robust["screen_top_k"], robust["screen_samples"],
+                                                    robust["screen_seed"]),
+                                bootstrap=robust["bootstrap"], refine=robust.get("refine"))

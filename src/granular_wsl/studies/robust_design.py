@@ -67,8 +67,8 @@ from .robust_chain import (
 )
 from .angle_errors import uniform_errors
 
-__all__ = ["Claim", "DESIGN_KEYS", "ROLES", "RobustStudy", "robust_objective", "meets_claim", "sample_mismatch",
-           "objective_table", "refine_rows", "fit_row", "summarise", "paired_gain", "select_robust",
+__all__ = ["Claim", "DESIGN_KEYS", "ROLES", "RobustDesignSettings", "RobustScreen", "RobustStudy",
+           "robust_objective", "meets_claim", "sample_mismatch", "objective_table", "refine_rows", "fit_row", "summarise", "paired_gain", "select_robust",
            "robust_design_study",
            # re-exported from studies.robust_chain
            "ChainSetup", "PulseTransform", "StackMetrics", "bo_pair", "chain_metrics", "chain_metrics_stack",
@@ -281,20 +281,32 @@ def _angles(base: DesignSpec, row: Mapping[str, Any], setup: ChainSetup, resolut
     return ang if resolution_deg is None else round_angles(ang, float(resolution_deg))
 
 
+@dataclass(frozen=True)
+class RobustScreen:
+    """The Monte Carlo screen of ``select_robust`` (config ``sensitivity.robust_design``
+    ``screen_top_k``, ``screen_samples``, ``screen_seed``): the ``top_k`` candidates of least
+    first-order J, each sampled on ``samples`` chains of errors drawn from ``SeedSequence(seed)``
+    (draws of its own, not the evaluation's)."""
+
+    top_k: int = 8
+    samples: int = 100
+    seed: int = 16
+
+
 def select_robust(obj: pd.DataFrame, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
-                  resolution_deg: float, top_k: int, screen_samples: int, screen_seed: int
-                  ) -> tuple[pd.Series, pd.DataFrame]:
-    """The robust design at one resolution, and the screened candidates.
+                  resolution_deg: float, screen: RobustScreen = RobustScreen()) -> tuple[pd.Series, pd.DataFrame]:
+    """The robust design at one resolution ``resolution_deg`` (deg), and the screened candidates.
 
     1. Candidates: the rows whose rounded chain meets the claim itself (``meets_claim``); all
        rows when none does (``meets_claim_nominal`` then 0 in the result).
     2. Rank by the first-order J; distinct rounded chains only (many grid rows round to the
        same angles; the one of least search mismatch stands for them).
-    3. The ``top_k`` best are screened by a Monte Carlo of ``screen_samples`` chains drawn
-       from ``screen_seed`` (not the draws of the evaluation, which would bias the gain): the
+    3. The ``screen.top_k`` best are screened by a Monte Carlo of ``screen.samples`` chains drawn
+       from ``screen.seed`` (not the draws of the evaluation, which would bias the gain): the
        least Monte Carlo J wins. First order cannot see the integer range change under the
        errors, nor a change of the dominant pair; the screen does.
     """
+    top_k, screen_samples, screen_seed = screen.top_k, screen.samples, screen.seed
     o = obj[obj["resolution_deg"] == float(resolution_deg)]
     cand = o[o["meets_claim_nominal"] == 1]
     cand = (cand if not cand.empty else o).sort_values(["objective", "search_mismatch"], kind="stable")
@@ -314,9 +326,9 @@ def select_robust(obj: pd.DataFrame, search: pd.DataFrame, base: DesignSpec, set
         j = sample_mismatch(monte_carlo(ang, err, setup), claim)
         rows.append({**r.to_dict(), "screen_objective_mc": float(j.mean()),
                      "screen_objective_mc_se": float(j.std(ddof=1) / math.sqrt(j.size))})
-    screen = pd.DataFrame(rows)
-    best = screen.sort_values(["screen_objective_mc", "objective"], kind="stable").iloc[0]
-    return best, screen
+    screened = pd.DataFrame(rows)
+    best = screened.sort_values(["screen_objective_mc", "objective"], kind="stable").iloc[0]
+    return best, screened
 
 
 @dataclass(frozen=True)
@@ -329,16 +341,35 @@ class RobustStudy:
 ROLES = ("fit_exact", "fit_rounded", "robust")
 
 
+@dataclass(frozen=True)
+class RobustDesignSettings:
+    """The numbers of one robust-design study (config ``sensitivity.robust_design``): the angle
+    resolutions r (``resolutions_deg``, deg), the evaluation Monte Carlo's ``samples`` chains per
+    (design, resolution) and their ``seed`` (the bootstrap uses seed + 1), the candidates' Monte
+    Carlo ``screen``, the ``bootstrap`` resamples behind the gain's standard error, and
+    ``refine`` ({span_hz, points}: the local grid of ``refine_rows``; None: the search's rows only)."""
+
+    resolutions_deg: tuple[float, ...]
+    samples: int
+    seed: int
+    screen: RobustScreen = RobustScreen()
+    bootstrap: int = 200
+    refine: Mapping[str, float] | None = None
+
+
 def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
-                        resolutions_deg: Sequence[float], n_samples: int, seed: int, top_k: int = 8,
-                        screen_samples: int = 100, screen_seed: int = 16, n_boot: int = 200,
-                        refine: Mapping[str, float] | None = None) -> RobustStudy:
-    """For each resolution r: the robust design (``select_robust``), and the Monte Carlo of
-    three designs on the same ``n_samples`` draws (``seed``) of errors uniform in +-r/2: the
-    current fit (least search mismatch) at its exact angles (``fit_exact``) and rounded to r
-    (``fit_rounded``, the configured <family>_r03/_r25), and the robust design rounded to r
-    (``robust``, with its gain over ``fit_rounded``, ``paired_gain``). Candidates: the feasible
-    rows of the design search and, with ``refine`` ({span_hz, points}), ``refine_rows``."""
+                        settings: RobustDesignSettings) -> RobustStudy:
+    """For each resolution r of ``settings.resolutions_deg``: the robust design
+    (``select_robust`` with ``settings.screen``), and the Monte Carlo of three designs on the same
+    ``settings.samples`` draws (``settings.seed``) of errors uniform in +-r/2: the current fit
+    (least search mismatch) at its exact angles (``fit_exact``) and rounded to r (``fit_rounded``,
+    the configured <family>_r03/_r25), and the robust design rounded to r (``robust``, with its
+    gain over ``fit_rounded``, ``paired_gain`` on ``settings.bootstrap`` resamples). Candidates:
+    the feasible rows of the design search and, with ``settings.refine`` ({span_hz, points}),
+    ``refine_rows``."""
+    st = settings
+    resolutions_deg, n_samples, seed, n_boot, refine = st.resolutions_deg, st.samples, st.seed, st.bootstrap, st.refine
+    screen_seed = st.screen.seed
     problem = seed_problem(seed, screen_seed)
     if problem:
         raise ValueError(f"robust design: {problem}")
@@ -348,7 +379,7 @@ def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, set
     obj = objective_table(search, base, setup, claim, resolutions_deg)
     rows, samples, screens = [], [], []
     for res in resolutions_deg:
-        best, screen = select_robust(obj, search, base, setup, claim, float(res), top_k, screen_samples, screen_seed)
+        best, screen = select_robust(obj, search, base, setup, claim, float(res), st.screen)
         screens.append(screen)
         fit_o = obj[(obj["resolution_deg"] == float(res)) & (obj["search_row"] == int(fit.name))].iloc[0]
         err = uniform_errors(0.5 * float(res), base.n_contacts, np.random.SeedSequence(int(seed)), n_samples)

@@ -4,7 +4,7 @@ judged against a reference."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -29,13 +29,36 @@ STABILITY_COLUMNS = ("case", "description", "method", "routing", "stiffness_rati
                      "criterion", "passed", "note")
 
 
-def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duration_s: float = 50e-3,
-                    undamped_sweep_s: float = 5e-3, rtol: float = 1e-8, reference_rtol: float = 1e-12,
-                    error_limit: float = 1e-5, psd_limit: float = 1e-2, drift_limit: float = 1e-6,
-                    stiff_duration_s: float = 0.5e-3, stiff_reference_rtol: float = 1e-10,
-                    stiff_error_limit: float = 1e-3,
+@dataclass(frozen=True)
+class StabilitySettings:
+    """The numbers of the stability suite (config ``numerics.stability``), times in s.
+
+    ``duration_s``: simulated time of the non-stiff cases; ``undamped_duration_s`` and
+    ``undamped_sweep_s``: length of the undamped energy-drift run and of its chirp (the energy is
+    measured after it); ``rtol``: tolerance of the runs under test; ``reference_rtol``: of the
+    compiled DOP853 reference runs; ``error_limit``: pass limit of the relative velocity error
+    (non-stiff, no gaps); ``psd_limit``: of the chain-summed PSD relative L2 difference where
+    contacts open; ``drift_limit``: of the relative energy drift of undamped runs;
+    ``stiff_duration_s``, ``stiff_reference_rtol`` and ``stiff_error_limit``: simulated time,
+    reference (SciPy Radau) tolerance and error limit of the stiff cases. Tolerances are rtol = atol."""
+
+    duration_s: float = 2e-3
+    undamped_duration_s: float = 50e-3
+    undamped_sweep_s: float = 5e-3
+    rtol: float = 1e-8
+    reference_rtol: float = 1e-12
+    error_limit: float = 1e-5
+    psd_limit: float = 1e-2
+    drift_limit: float = 1e-6
+    stiff_duration_s: float = 0.5e-3
+    stiff_reference_rtol: float = 1e-10
+    stiff_error_limit: float = 1e-3
+
+
+def stability_suite(problem: Problem, settings: StabilitySettings = StabilitySettings(),
                     log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
-    """Stiff and extreme variants of ``problem`` (Eq. 4): one row per case.
+    """Stiff and extreme variants of ``problem`` (Eq. 4): one row per case; the names below are
+    fields of ``settings`` (:class:`StabilitySettings`).
 
     Every case runs through ``integrate.simulate`` with ``method = "auto"`` at ``rtol`` and is
     compared with a reference (the compiled DOP853 at ``reference_rtol`` unless stated). Where
@@ -44,6 +67,12 @@ def stability_suite(problem: Problem, duration_s: float = 2e-3, undamped_duratio
     those cases are judged on the chain-summed PSD (:func:`psd_relative_difference`) and the
     point-wise error is only reported.
     """
+    st = settings
+    duration_s, undamped_duration_s, undamped_sweep_s = st.duration_s, st.undamped_duration_s, st.undamped_sweep_s
+    rtol, reference_rtol, error_limit, psd_limit, drift_limit = (st.rtol, st.reference_rtol, st.error_limit,
+                                                                 st.psd_limit, st.drift_limit)
+    stiff_duration_s, stiff_reference_rtol, stiff_error_limit = (st.stiff_duration_s, st.stiff_reference_rtol,
+                                                                 st.stiff_error_limit)
     rows: list[dict[str, Any]] = []
     base_chain, base_exc, model = problem.at(duration_s)
     auto = Solver("auto", rtol, rtol)

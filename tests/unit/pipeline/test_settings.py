@@ -2,6 +2,8 @@
 values each rule's script passed to its study before the settings objects existed."""
 from __future__ import annotations
 
+import dataclasses
+
 from granular_wsl.pipeline import settings as ps
 
 
@@ -14,3 +16,19 @@ def test_work_precision_settings_hold_the_config_numbers(config):
     assert (st.reference_rtol, st.repeats, st.target_error, st.long_duration_s) == (
         wp["reference_rtol"], wp["repeats"], wp["target_error"], wp["long_duration_s"])
     assert st.dt_sample_s == 1e-6  # not a config key: the study's default
+
+
+def test_stability_settings_hold_the_config_numbers(config):
+    cfg = config["numerics"]["stability"]
+    st = ps.stability_settings(cfg)
+    assert {k: getattr(st, k) for k in cfg if k != "scene"} == {k: float(v) for k, v in cfg.items() if k != "scene"}
+    assert len(cfg) - 1 == len(dataclasses.fields(st))  # every field comes from the config
+
+
+def test_robust_design_settings_hold_the_config_numbers(config):
+    rd = config["sensitivity"]["robust_design"]
+    st = ps.robust_design_settings(rd)
+    assert list(st.resolutions_deg) == list(rd["resolutions_deg"])
+    assert (st.samples, st.seed, st.bootstrap, st.refine) == (rd["samples"], rd["seed"], rd["bootstrap"], rd.get("refine"))
+    assert (st.screen.top_k, st.screen.samples, st.screen.seed) == (rd["screen_top_k"], rd["screen_samples"],
+                                                                    rd["screen_seed"])

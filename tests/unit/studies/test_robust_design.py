@@ -26,6 +26,8 @@ from granular_wsl.studies.design import (
 from granular_wsl.studies.robust_design import (
     ChainSetup,
     Claim,
+    RobustDesignSettings,
+    RobustScreen,
     bo_pair,
     chain_metrics,
     chain_metrics_stack,
@@ -233,7 +235,7 @@ def test_selection_is_the_brute_force_monte_carlo_optimum(config, material, smal
     claim = Claim.from_row(claims.loc["linear"])
     search = refine_rows(small_search, 200.0, 5)
     obj = objective_table(search, base, setup, claim, [0.3])
-    best, screen = select_robust(obj, search, base, setup, claim, 0.3, top_k=4, screen_samples=60, screen_seed=16)
+    best, screen = select_robust(obj, search, base, setup, claim, 0.3, RobustScreen(top_k=4, samples=60, seed=16))
     assert best.meets_claim_nominal == 1 and len(screen) <= 4
     cand = obj[obj.meets_claim_nominal == 1]
     assert len(cand) >= 3  # a choice to make
@@ -262,9 +264,10 @@ def test_study_rows_and_seed_guard(config, material, small_search, claims):
     base, setup = _family(config, material, "linear")
     claim = Claim.from_row(claims.loc["linear"])
     with pytest.raises(ValueError, match="screening seed"):
-        robust_design_study("linear", small_search, base, setup, claim, [0.3], 20, 5, screen_seed=5)
-    st = robust_design_study("linear", small_search, base, setup, claim, [0.3], 40, 15, top_k=2, screen_samples=20,
-                             n_boot=20)
+        robust_design_study("linear", small_search, base, setup, claim,
+                            RobustDesignSettings((0.3,), 20, 5, screen=RobustScreen(seed=5)))
+    st = robust_design_study("linear", small_search, base, setup, claim,
+                             RobustDesignSettings((0.3,), 40, 15, screen=RobustScreen(top_k=2, samples=20), bootstrap=20))
     s = st.summary.set_index("role")
     assert list(s.index) == ["fit_exact", "fit_rounded", "robust"]
     # the fit at exact angles is the search's choice, the rounded one its 0.3 deg rounding
