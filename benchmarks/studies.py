@@ -209,8 +209,14 @@ def _noise_sweep(cfg, case, tree, results, claims):
     psd = {"window": p["window"], "nperseg": p["nperseg"], "t_start_s": float(p["t_start_s"]), "f_max_hz": float(p["f_max_hz"])}
 
     def run():
-        sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), sw["snr_db"], int(sw["seeds"]), peaks,
-                               local_band_edges(chain), WSLCriteria(**sc["wsl"]), psd, float(sw["freq_tol_bins"]))
+        try:  # this tree: a settings object
+            from granular_wsl.pipeline.settings import noise_sweep_settings
+        except ImportError:  # a base tree of the flat signature
+            sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), sw["snr_db"], int(sw["seeds"]), peaks,
+                                   local_band_edges(chain), WSLCriteria(**sc["wsl"]), psd, float(sw["freq_tol_bins"]))
+        else:
+            sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), noise_sweep_settings(sw), peaks,
+                                   local_band_edges(chain), WSLCriteria(**sc["wsl"]), psd)
         return {"table": sweep, "summary": ex.sweep_summary(sweep)}
     return run
 
@@ -268,8 +274,14 @@ def _bloch_table(cfg, case, tree, results, claims):
         for name, sc, sim, attrs, table, design in jobs:
             claim = claims.loc[design["paper_claim"]] if design.get("paper_claim") in claims.index else None
             exc = with_amplitude(excitation_shape(sc), float(attrs["amplitude_m"]))
-            row = bloch_table_row(name, chain_for_scene(sc, table), table, exc, sim.t, sim.u, sim.v, sim.u0, sc["bloch"],
-                                  design, claim, attrs)
+            try:  # this tree: the simulation and a settings object
+                from granular_wsl.pipeline.settings import bloch_settings
+            except ImportError:  # a base tree of the flat signature
+                row = bloch_table_row(name, chain_for_scene(sc, table), table, exc, sim.t, sim.u, sim.v, sim.u0,
+                                      sc["bloch"], design, claim, attrs)
+            else:
+                row = bloch_table_row(name, chain_for_scene(sc, table), exc, sim, bloch_settings(sc["bloch"]), design,
+                                      claim, attrs)
             row.update(fit_columns(design, nonlinear=attrs.get("model_contact", "") != "linear"))
             rows.append(row)
         return {"table": pd.DataFrame(rows)}

@@ -6,6 +6,8 @@ from typing import Any, Mapping
 
 from ..physics.chain import ChainFactory
 from ..physics.params import Boundary, Material
+from ..studies.design import BlochSettings
+from ..studies.experiment import NoiseSweepSettings
 from ..studies.robust_design import RobustDesignSettings, RobustScreen
 from ..studies.stability import StabilitySettings
 from ..studies.tolerance import ToleranceSettings
@@ -52,3 +54,17 @@ def robust_design_settings(robust: Mapping[str, Any]) -> RobustDesignSettings:
                                 screen=RobustScreen(robust["screen_top_k"], robust["screen_samples"],
                                                     robust["screen_seed"]),
                                 bootstrap=robust["bootstrap"], refine=robust.get("refine"))
+
+
+def bloch_settings(bloch: Mapping[str, Any]) -> BlochSettings:
+    """A scene's ``bloch`` block as one :class:`BlochSettings` (numbers as float)."""
+    return BlochSettings(fraction=float(bloch["fraction"]), f_min_hz=float(bloch["f_min_hz"]),
+                         f_max_hz=float(bloch["f_max_hz"]),
+                         other_fractions=tuple(float(x) for x in bloch["other_fractions"]))
+
+
+def noise_sweep_settings(sweep: Mapping[str, Any]) -> NoiseSweepSettings:
+    """``experiment.noise_sweep`` (but its ``scene``) as one :class:`NoiseSweepSettings`; the
+    peak-matching distance keeps the study's default."""
+    return NoiseSweepSettings(snr_db=tuple(sweep["snr_db"]), seeds=int(sweep["seeds"]),
+                              freq_tol_bins=float(sweep["freq_tol_bins"]))

@@ -34,6 +34,7 @@ import scipy
 from numpy.typing import ArrayLike, NDArray
 
 from ..analysis import bloch
+from ..integrate.base import Simulation
 from ..physics.chain import Chain, build_chain, local_band_edges
 from ..physics.contact import (
     MIN_ANGLE_DEG,
@@ -42,7 +43,7 @@ from ..physics.contact import (
     hertz_beta,
     linear_stiffness,
 )
-from ..physics.excitation import Excitation, GaussianPulse
+from ..physics.excitation import GaussianPulse
 from ..physics.params import Boundary, Material
 from .design_fit import search_axes
 from .linear_response import ChainSetup, pulse_metrics
@@ -241,14 +242,12 @@ def in_band_cells(chain: Chain, f_hz: float) -> NDArray[np.int64]:
     return np.flatnonzero((e["f_b_hz"] <= f_hz) & (f_hz <= e["f_c_hz"])) + 1
 
 
-def evaluate_design(spec: DesignSpec, material: Material, precompression_N: float, boundary: Boundary,
-                    exc: "Excitation", damping_tau_s: float | None, duration_s: float,
-                    model: Eccentricity = "approx", dt_s: float = 5e-6, fraction: float = 0.9,
-                    f_min_hz: float = 100.0, f_max_hz: float = 3000.0) -> dict[str, float]:
-    """Localisation range and BO period of a design under a pulse, from the linearised chain:
+def evaluate_design(spec: DesignSpec, setup: ChainSetup, f_min_hz: float = 100.0,
+                    f_max_hz: float = 3000.0) -> dict[str, float]:
+    """Localisation range and BO period of a design under the pulse of ``setup`` (material, F0,
+    boundary, GMSP, damping tau, record length, energy fraction, eccentricity, sampling step), from
+    the linearised chain, the BO frequency searched in [``f_min_hz``, ``f_max_hz``] (Hz):
     :func:`evaluate_designs` of one design (raises its ValueError)."""
-    setup = ChainSetup(material, float(precompression_N), boundary, exc, damping_tau_s,  # type: ignore[arg-type]
-                       float(duration_s), float(fraction), model, dt_s=float(dt_s))
     out = evaluate_designs([spec], setup, f_min_hz, f_max_hz)[0]
     if isinstance(out, ValueError):
         raise out
@@ -363,19 +362,32 @@ def band_edge_gradient(chain: Chain, first_particle: int, last_particle: int) ->
     return float(np.mean(np.abs(np.diff(f_b[sel]))))
 
 
-def bloch_table_row(scene_name: str, chain: Chain, chain_table: Any, exc: GaussianPulse, t: NDArray[np.float64],
-                    u: NDArray[np.float64], v: NDArray[np.float64], u0: NDArray[np.float64],
-                    bloch_cfg: Mapping[str, Any], design: Mapping[str, Any], claim: Any | None,
-                    sim_attrs: Mapping[str, Any]) -> dict[str, Any]:
+@dataclass(frozen=True)
+class BlochSettings:
+    """The numbers of a scene's Bloch-oscillation analysis (config ``scenes.<scene>.bloch``): the
+    energy ``fraction`` defining the localisation range, the BO frequencies searched in the
+    energy-centre periodogram (``f_min_hz`` to ``f_max_hz``, Hz) and the ``other_fractions`` whose
+    ranges are reported beside it (loc_first_<pct>, loc_last_<pct>)."""
+
+    fraction: float = 0.9
+    f_min_hz: float = 100.0
+    f_max_hz: float = 3000.0
+    other_fractions: tuple[float, ...] = ()
+
+
+def bloch_table_row(scene_name: str, chain: Chain, exc: GaussianPulse, sim: Simulation, settings: BlochSettings,
+                    design: Mapping[str, Any], claim: Any | None, sim_attrs: Mapping[str, Any]) -> dict[str, Any]:
     """One row of ``results/tables/bloch_oscillations.csv``: the localisation range and BO period of
-    a GMSP response (``analysis.bloch.bo_row``), the cells whose local optical band contains f_c,
-    the f_b gradient over the range (Eq. 6) and its BO period 1/gradient, beside the paper's Fig. 5
-    claim (``claim``: a row of data_ref/fig5_claims.csv, or None) and the design's settings."""
+    the GMSP response ``sim`` of ``chain`` (``analysis.bloch.bo_row`` with ``settings``), the cells
+    whose local optical band contains f_c, the f_b gradient over the range (Eq. 6) and its BO period
+    1/gradient, beside the paper's Fig. 5 claim (``claim``: a row of data_ref/fig5_claims.csv, or
+    None), the design's settings, the chain's smallest angle (deg) and the run's contact model and
+    force record (``sim_attrs``)."""
     paper_range = None if claim is None else (int(claim.loc_first_particle), int(claim.loc_last_particle))
-    b = bloch_cfg
+    b = settings
     row = {"scene": scene_name, "design": chain.name, "f_c_hz": exc.f_center_hz,
-           **bloch.bo_row(chain, exc, t, u, v, u0, float(b["fraction"]), float(b["f_min_hz"]), float(b["f_max_hz"]),
-                          paper_range, tuple(float(x) for x in b["other_fractions"]))}
+           **bloch.bo_row(chain, exc, sim.t, sim.u, sim.v, sim.u0, b.fraction, b.f_min_hz, b.f_max_hz,
+                          paper_range, b.other_fractions)}
     band = in_band_cells(chain, exc.f_center_hz)
     row["in_band_first_particle"] = float(2 * band.min()) if band.size else np.nan
     row["in_band_last_particle"] = float(2 * band.max()) if band.size else np.nan
@@ -388,7 +400,7 @@ def bloch_table_row(scene_name: str, chain: Chain, chain_table: Any, exc: Gaussi
     res = design.get("angle_resolution_deg")
     row["angle_resolution_deg"] = np.nan if res is None else float(res)
     row["graded_contacts"] = design.get("graded_contacts", "")
-    row["min_angle_deg"] = float(np.min(chain_table["angle_deg"]))
+    row["min_angle_deg"] = float(np.min(chain.angles_deg))
     row["model_contact"] = sim_attrs.get("model_contact", "")
     row["max_transmitted_force_N"] = float(sim_attrs.get("max_transmitted_force_N", np.nan))
     row["min_relative_compression"] = float(sim_attrs.get("min_relative_compression", np.nan))

@@ -320,14 +320,31 @@ def settings_from_config(cfg: Mapping[str, Any], **overrides: Any) -> LDVSetting
     return LDVSettings(**kw)
 
 
+@dataclass(frozen=True)
+class NoiseSweepSettings:
+    """The numbers of the noise sweep (config ``experiment.noise_sweep``): the SNR levels
+    (``snr_db``, dB, chain-wide; best to worst), the noise draws per level (``seeds``: seeds
+    seed, seed+1, ... of the base settings), the frequency tolerance of a recovered WSL in PSD
+    bins (``freq_tol_bins``) and the largest relative distance of a matched peak
+    (``max_rel_distance``, as in :func:`peaks_recovered`)."""
+
+    snr_db: tuple[float, ...]
+    seeds: int
+    freq_tol_bins: float = 1.0
+    max_rel_distance: float = 0.15
+
+
 def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LDVSettings,
-                snr_db: Sequence[float], n_seeds: int, sim_peaks: Sequence[WSLPeak],
+                sweep: NoiseSweepSettings, sim_peaks: Sequence[WSLPeak],
                 band_edges: Mapping[str, NDArray[np.float64]], criteria: WSLCriteria,
-                psd_kwargs: Mapping[str, Any], freq_tol_bins: float = 1.0,
-                max_rel_distance: float = 0.15) -> pd.DataFrame:
-    """Measure the same simulation at each SNR with ``n_seeds`` noise draws and run the
-    simulation's own PSD (``spectra.psd_along_chain``) and peak picking (``wsl.pick_wsl_from_psd``)
-    on each; one row per (snr_db, seed) with :func:`peaks_recovered` and the per-label errors."""
+                psd_kwargs: Mapping[str, Any]) -> pd.DataFrame:
+    """Measure the same simulation (``t_sim`` (s), ``v_sim`` (m/s, samples x particles)) with
+    ``base`` at each SNR of ``sweep`` with ``sweep.seeds`` noise draws and run the simulation's
+    own PSD (``spectra.psd_along_chain`` with ``psd_kwargs``) and peak picking
+    (``wsl.pick_wsl_from_psd`` against ``band_edges`` and ``criteria``) on each; one row per
+    (snr_db, seed) with :func:`peaks_recovered` (against ``sim_peaks``) and the per-label errors."""
+    snr_db, n_seeds = sweep.snr_db, sweep.seeds
+    freq_tol_bins, max_rel_distance = sweep.freq_tol_bins, sweep.max_rel_distance
     rows = []
     src = _Source(np.asarray(t_sim, float), np.asarray(v_sim, float), base)  # every draw resamples this record
     beams_all = np.concatenate([beam_projection(v_sim[:, j], base.beam_angle_deg) for j in range(v_sim.shape[1])])

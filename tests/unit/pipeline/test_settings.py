@@ -32,3 +32,13 @@ def test_robust_design_settings_hold_the_config_numbers(config):
     assert (st.samples, st.seed, st.bootstrap, st.refine) == (rd["samples"], rd["seed"], rd["bootstrap"], rd.get("refine"))
     assert (st.screen.top_k, st.screen.samples, st.screen.seed) == (rd["screen_top_k"], rd["screen_samples"],
                                                                     rd["screen_seed"])
+
+
+def test_bloch_settings_hold_the_config_numbers(config):
+    # the rule bloch passes scenes.<scene>.bloch as the config holds it (schema defaults filled)
+    blocks = [sc["bloch"] for sc in config["scenes"].values() if "bloch" in sc]
+    assert blocks
+    for b in blocks:
+        st = ps.bloch_settings(b)
+        assert (st.fraction, st.f_min_hz, st.f_max_hz) == (float(b["fraction"]), float(b["f_min_hz"]), float(b["f_max_hz"]))
+        assert st.other_fractions == tuple(float(x) for x in b["other_fractions"])

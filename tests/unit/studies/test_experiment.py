@@ -220,7 +220,8 @@ def test_noise_sweep_equals_a_fresh_acquisition_per_draw(chirp_sim) -> None:
     sim_peaks = pick_wsl_from_psd(psd_along_chain(sim.t, sim.v, f_max_hz=40e3), edges)
     base = ex.LDVSettings(sampling_rate_hz=5e5, trigger_jitter_s=2e-7, seed=4)
     psd = {"window": "hann", "nperseg": None, "t_start_s": 0.0, "f_max_hz": 40e3}
-    got = ex.noise_sweep(sim.t, sim.v, base, [20.0, -10.0], 2, sim_peaks, edges, WSLCriteria(), psd)
+    got = ex.noise_sweep(sim.t, sim.v, base, ex.NoiseSweepSettings((20.0, -10.0), 2), sim_peaks, edges, WSLCriteria(),
+                         psd)
     beams = np.concatenate([ex.beam_projection(sim.v[:, j], 45.0) for j in range(sim.v.shape[1])])
     for (_, row), (snr, k) in zip(got.iterrows(), [(20.0, 0), (20.0, 1), (-10.0, 0), (-10.0, 1)]):
         s = ex.LDVSettings(sampling_rate_hz=5e5, trigger_jitter_s=2e-7, seed=4 + k, noise_mode="snr", snr_db=snr)

@@ -22,6 +22,7 @@ from granular_wsl.physics.params import Boundary
 from granular_wsl.pipeline.io import read_csv
 from granular_wsl.pipeline.config import problem_from_config
 from granular_wsl.studies.design import evaluate_design
+from granular_wsl.studies.linear_response import ChainSetup
 
 
 def test_config_states_the_papers_parameters(config):
@@ -76,8 +77,9 @@ def test_fig5_designs_ranges_and_periods_pinned(config, material, design, first,
     # our own output (README: 2.436 +- 0.111 ms, 1.561 +- 0.046 ms)
     spec = fitted_spec(config, design)  # the fit of rule design_fit (tests/helpers/fig5_fits.py)
     exc = GaussianPulse(3.8e-9, 18000.0, 8.2e-4)
-    r = evaluate_design(spec, material, config["precompression_N"], Boundary.from_config(config["boundary"]),
-                        exc, config["damping_tau_s"], 0.03)
+    setup = ChainSetup(material, float(config["precompression_N"]), Boundary.from_config(config["boundary"]), exc,
+                       config["damping_tau_s"], 0.03, dt_s=5e-6)
+    r = evaluate_design(spec, setup)
     assert (r["loc_first_particle"], r["loc_last_particle"]) == (first, last)
     assert r["bo_period_s"] == pytest.approx(period_s, abs=2e-8)
     assert r["bo_period_uncertainty_s"] == pytest.approx(unc_s, abs=2e-9)
