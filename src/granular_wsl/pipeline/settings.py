@@ -1,11 +1,15 @@
-"""The studies' settings objects built from the config (the config's numbers, as given: no
-conversion, so tables keep the values and types the config holds)."""
+"""The studies' settings objects built from the config, one function per study: each takes the
+config sections its rule passes and converts only what the study's script converted before (as
+float or int; ``tolerance_settings`` converts nothing, so tables keep the values and types the
+config holds)."""
 from __future__ import annotations
 
 from typing import Any, Mapping
 
+from ..analysis.wsl import WSLCriteria
 from ..physics.chain import ChainFactory
 from ..physics.params import Boundary, Material
+from ..studies.claims import ClaimsSettings
 from ..studies.design import BlochSettings
 from ..studies.experiment import NoiseSweepSettings
 from ..studies.robust_design import RobustDesignSettings, RobustScreen
@@ -68,3 +72,11 @@ def noise_sweep_settings(sweep: Mapping[str, Any]) -> NoiseSweepSettings:
     peak-matching distance keeps the study's default."""
     return NoiseSweepSettings(snr_db=tuple(sweep["snr_db"]), seeds=int(sweep["seeds"]),
                               freq_tol_bins=float(sweep["freq_tol_bins"]))
+
+
+def claims_settings(claims: Mapping[str, Any], damping_tau_s: float, wsl: Mapping[str, Any]) -> ClaimsSettings:
+    """Config ``claims``, the pipeline's ``damping_tau_s`` and the chain's ``wsl`` criteria as one
+    :class:`ClaimsSettings` (numbers as float)."""
+    return ClaimsSettings(damping_tau_s=float(damping_tau_s), consistent_rel_tol=float(claims["consistent_rel_tol"]),
+                          gravity_m_per_s2=float(claims["gravity_m_per_s2"]),
+                          q_frequency_hz=float(claims["q_frequency_hz"]), criteria=WSLCriteria(**wsl))

@@ -4,6 +4,7 @@ written here."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
@@ -25,25 +26,50 @@ def verdict(paper: float, recomputed: float, rel_tol: float) -> str:
     return f"not reproduced ({recomputed / paper:.2f}x the paper)"
 
 
-def claims_table(chain: Chain, claims: pd.Series, parameters: pd.Series, paper_wsl: pd.DataFrame,
-                 f_wall_N: np.ndarray, sim_attrs: Mapping[str, Any], amplitude: pd.DataFrame,
-                 calibration: pd.DataFrame, cfg: Mapping[str, Any], wsl: Mapping[str, Any],
-                 damping_tau_s: float) -> pd.DataFrame:
+@dataclass(frozen=True)
+class PaperValues:
+    """The paper's numbers the claims are checked against (data_ref/): ``claims``, the
+    ``paper_value`` of claims.csv indexed by claim; ``parameters``, the ``value`` of
+    model_parameters.csv indexed by parameter; ``wsl``, wsl_frequencies.csv (numerical and
+    experimental WSL frequencies, Hz, and the reported relative errors, %)."""
+
+    claims: pd.Series
+    parameters: pd.Series
+    wsl: pd.DataFrame
+
+
+@dataclass(frozen=True)
+class ClaimsSettings:
+    """The numbers of the claim audit: the pipeline's damping time ``damping_tau_s`` (s, config
+    ``damping_tau_s``), and from config ``claims`` the relative deviation below which a number is
+    confirmed (``consistent_rel_tol``), g for the gravity audit (``gravity_m_per_s2``, m/s^2) and
+    the frequency of Q = omega tau (``q_frequency_hz``, Hz); ``criteria``: the WSL criteria of the
+    chain's eigenmode WSLs."""
+
+    damping_tau_s: float
+    consistent_rel_tol: float = 0.1
+    gravity_m_per_s2: float = 9.80665
+    q_frequency_hz: float = 20000.0
+    criteria: WSLCriteria = WSLCriteria()
+
+
+def claims_table(chain: Chain, paper: PaperValues, f_wall_N: np.ndarray, sim_attrs: Mapping[str, Any],
+                 amplitude: pd.DataFrame, calibration: pd.DataFrame, settings: ClaimsSettings) -> pd.DataFrame:
     """One row per claim (columns :data:`CLAIM_COLUMNS`).
 
-    ``claims``/``parameters``: ``paper_value``/``value`` indexed by name (data_ref/claims.csv,
-    data_ref/model_parameters.csv); ``paper_wsl``: data_ref/wsl_frequencies.csv; ``f_wall_N`` and
-    ``sim_attrs``: the claims scene's simulation; ``amplitude``: the amplitude sweep's summary
-    indexed by WSL; ``calibration``: results/tables/calibration.csv; ``cfg``: the config's
-    ``claims`` section; ``wsl``: WSL criteria; ``damping_tau_s``: the pipeline's tau."""
-    tol = float(cfg["consistent_rel_tol"])
+    ``paper``: the paper's values (:class:`PaperValues`); ``f_wall_N`` (N) and ``sim_attrs``: the
+    claims scene's simulation; ``amplitude``: the amplitude sweep's summary indexed by WSL;
+    ``calibration``: results/tables/calibration.csv; ``settings``: :class:`ClaimsSettings`."""
+    claims, parameters, paper_wsl = paper.claims, paper.parameters, paper.wsl
+    damping_tau_s = settings.damping_tau_s
+    tol = settings.consistent_rel_tol
     rows: list[dict[str, Any]] = []
 
     def add(claim: str, paper: float, recomputed: float, unit: str, notes: str, v: str | None = None) -> None:
         rows.append({"claim": claim, "paper_value": paper, "recomputed_value": recomputed,
                      "verdict": verdict(paper, recomputed, tol) if v is None else v, "units": unit, "notes": notes})
 
-    g = float(cfg["gravity_m_per_s2"])
+    g = settings.gravity_m_per_s2
     audit = gravity.gravity_audit(chain, g)
     add("gravity_extra_static_force_bottom", claims["gravity_extra_static_force_bottom"],
         audit["extra_force_actuator"], "fraction of F0",
@@ -77,12 +103,12 @@ def claims_table(chain: Chain, claims: pd.Series, parameters: pd.Series, paper_w
         v="confirmed (contacts never open)" if zmin > 0 else "rejected (a contact opens)")
 
     tau_printed = float(parameters["damping_tau_printed"])
-    w = 2 * math.pi * float(cfg["q_frequency_hz"])
+    w = 2 * math.pi * settings.q_frequency_hz
     add("damping_tau_printed_quality_factor", tau_printed, w * tau_printed, "paper: s; recomputed: Q = omega tau (1)",
-        f"Q at {cfg['q_frequency_hz']:g} Hz; Q ~ 1.6 would wash out every WSL peak and BO (docs/paper_notes.md 5); "
+        f"Q at {settings.q_frequency_hz:g} Hz; Q ~ 1.6 would wash out every WSL peak and BO (docs/paper_notes.md 5); "
         f"the pipeline uses tau = {damping_tau_s:g} s, Q = {w * damping_tau_s:.0f}", v="misprint (12.5 ms meant)")
 
-    ref = wsl_reference(chain, WSLCriteria(**wsl))
+    ref = wsl_reference(chain, settings.criteria)
     num = paper_wsl[paper_wsl["source"] == "numerical"].set_index("label")["freq_hz"]
     expw = paper_wsl[paper_wsl["source"] == "experimental"].set_index("label")
     for i, lab in enumerate(ref.labels):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from granular_wsl.analysis.wsl import WSLCriteria
 from granular_wsl.pipeline import settings as ps
 
 
@@ -42,3 +43,19 @@ def test_bloch_settings_hold_the_config_numbers(config):
         st = ps.bloch_settings(b)
         assert (st.fraction, st.f_min_hz, st.f_max_hz) == (float(b["fraction"]), float(b["f_min_hz"]), float(b["f_max_hz"]))
         assert st.other_fractions == tuple(float(x) for x in b["other_fractions"])
+
+
+def test_noise_sweep_settings_hold_the_config_numbers(config):
+    sw = config["experiment"]["noise_sweep"]
+    st = ps.noise_sweep_settings(sw)
+    assert list(st.snr_db) == list(sw["snr_db"]) and st.seeds == int(sw["seeds"])
+    assert st.freq_tol_bins == float(sw["freq_tol_bins"]) and st.max_rel_distance == 0.15  # the study's default
+
+
+def test_claims_settings_hold_the_config_numbers(config):
+    cl = config["claims"]
+    st = ps.claims_settings(cl, config["damping_tau_s"], {})
+    assert st.damping_tau_s == float(config["damping_tau_s"])
+    assert (st.consistent_rel_tol, st.gravity_m_per_s2, st.q_frequency_hz) == (
+        float(cl["consistent_rel_tol"]), float(cl["gravity_m_per_s2"]), float(cl["q_frequency_hz"]))
+    assert st.criteria == WSLCriteria()
