@@ -1,7 +1,7 @@
 """The studies' settings objects built from the config, one function per study: each takes the
-config sections its rule passes and converts only what the study's script converted before (as
-float or int; ``tolerance_settings`` converts nothing, so tables keep the values and types the
-config holds)."""
+config sections its rule passes and converts the numbers its study takes as float or int
+(``tolerance_settings`` and ``robust_design_settings`` convert nothing, so tables keep the values
+and types the config holds)."""
 from __future__ import annotations
 
 from typing import Any, Mapping
