@@ -6,12 +6,9 @@ min_version("9.0")
 
 # A malformed config.yaml: name the line and column (Snakemake's own message names neither).
 import sys
-from granular_wsl.pipeline.config import ConfigError, check_yaml_file
+from granular_wsl.pipeline.config import check_report_inputs, check_yaml_file, exit_on_config_error
 
-try:
-    check_yaml_file("config.yaml")
-except ConfigError as err:
-    sys.exit(f"granular-wsl: {err}")
+exit_on_config_error(check_yaml_file, "config.yaml")
 
 
 configfile: "config.yaml"
@@ -54,4 +51,4 @@ rule scene:
 
 
 # `snakemake --report` after a partial run: one message naming every missing file.
-check_report_inputs(ALL_TARGETS + scene_targets())
+exit_on_config_error(check_report_inputs, sys.argv[1:], ALL_TARGETS + scene_targets())

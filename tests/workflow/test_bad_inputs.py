@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import re
 from pathlib import Path
 from typing import Any, Callable
 
@@ -298,9 +299,31 @@ CLI_CASES: dict[str, tuple[tuple[Any, list[str], str], list[str]]] = {
 }
 
 
+#: CLI cases the config command line cannot refuse as Snakemake does: targets (it takes none), and a
+#: malformed overlay (Snakemake reads it before the workflow runs; the command line names line and column)
+NOT_THE_GATE = {"unknown_scene_target", "malformed_overlay_yaml"}
+
+
+def _refusal(text: str) -> str:
+    """The gate's refusal in a run's output: from the first 'granular-wsl: ' line that is not a
+    note about an overlay redefining a scene, through the lines that continue it."""
+    lines = text.splitlines()
+    start = next((i for i, line in enumerate(lines)
+                  if line.startswith("granular-wsl: ") and not re.match(r"granular-wsl: \S+ redefines scene '", line)),
+                 None)
+    if start is None:
+        return ""
+    rest = itertools.takewhile(lambda line: line.startswith(("  - ", "Fix: ")), lines[start + 1:])
+    return "\n".join([lines[start], *rest])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CLI_CASES))
-def test_bad_input_end_to_end(tmp_path, name):
+def test_bad_input_end_to_end(tmp_path, name, monkeypatch, capsys):
+    """Snakemake (dry and real run) refuses before any job; the config command line, given the same
+    config.yaml and overlay as a user runs it, refuses with the same message."""
+    from granular_wsl.pipeline.config import main
+
     (config, args, overlay), expected = CLI_CASES[name]
     wd = workflow_copy(tmp_path / "wf", config)
     if overlay:
@@ -314,6 +337,13 @@ def test_bad_input_end_to_end(tmp_path, name):
             assert part in out, f"{mode}: {part!r} missing from:\n{out[-3000:]}"
         assert result_files(wd) == [], f"{mode}: outputs left behind: {result_files(wd)}"
         assert not (wd / "logs").exists(), f"{mode}: a job started (logs/ exists)"
+    if name in NOT_THE_GATE:
+        return
+    monkeypatch.chdir(wd)
+    capsys.readouterr()
+    assert main(["overlay.yaml"] if overlay else []) == 1
+    message = _refusal(capsys.readouterr().err)
+    assert message and message == _refusal(out), f"config CLI:\n{message}\nSnakemake:\n{_refusal(out)}"
 
 
 def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
@@ -337,15 +367,21 @@ def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------------ one gate
-def test_no_config_check_lives_in_a_rule_file():
-    """The rule files stop a run only through the gate (pipeline.config) and on command-line
-    targets: no check of their own, so the config command line refuses what Snakemake refuses."""
-    rules = Path(__file__).resolve().parents[2] / "workflow" / "rules"
-    exits = {f.name: f.read_text().count("sys.exit(") for f in rules.glob("*.smk")}
-    assert {k: v for k, v in exits.items() if v} == {"common.smk": 4}, exits
-    text = (rules / "common.smk").read_text()
-    for call in ("merge_files(", "validate_config(", "unknown_target_problems(", "the report needs the outputs"):
-        assert call in text
+def test_no_config_check_lives_in_a_workflow_file():
+    """The workflow stops a run only through the package's gate (pipeline.config), so the config
+    command line refuses what Snakemake refuses: no sys.exit and no check of its own in the
+    Snakefile or a rule file."""
+    root = Path(__file__).resolve().parents[2]
+    files = [root / "Snakefile", *sorted((root / "workflow" / "rules").glob("*.smk"))]
+    exits = {f.name: f.read_text().count("sys.exit") for f in files}
+    assert not {k: v for k, v in exits.items() if v}, exits
+    for f in files:
+        for check in ("validate_config(", "merge_files(", "unknown_target_problems(", "ConfigError"):
+            assert check not in f.read_text(), f"{f.name}: {check}"
+    text = (root / "workflow" / "rules" / "common.smk").read_text()
+    assert re.search(r"exit_on_config_error\(\s*gate,\s*config,", text)
+    text = (root / "Snakefile").read_text()
+    assert "exit_on_config_error(check_yaml_file," in text and "exit_on_config_error(check_report_inputs," in text
 
 
 def _gate_message(text: str) -> str:
@@ -356,26 +392,32 @@ def _gate_message(text: str) -> str:
 
 
 @pytest.mark.slow
-def test_command_line_and_snakemake_refuse_the_same_configs(tmp_path):
-    """Every case of the catalogue, in one workflow copy: `python -m granular_wsl.pipeline.config`
-    and `snakemake -n` both exit non-zero with the same message, and no job starts."""
-    import subprocess
-    import sys
+def test_command_line_and_snakemake_refuse_the_same_configs(tmp_path, monkeypatch, capsys):
+    """Every case of the catalogue as config.yaml: `python -m granular_wsl.pipeline.config` (its
+    main, in this process) and `snakemake -n` both exit non-zero with the same message, and no
+    job starts."""
     from concurrent.futures import ThreadPoolExecutor
 
+    from granular_wsl.pipeline.config import main
+
     wds = [workflow_copy(tmp_path / f"wf{i}") for i in range(2)]  # two copies: two cases at a time
+    cli: dict[str, tuple[int, str]] = {}
+    monkeypatch.chdir(wds[0])
+    for name, mutate, *_ in CASES:
+        (wds[0] / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
+        capsys.readouterr()
+        cli[name] = (main([]), capsys.readouterr().err)
 
     def compare(i: int) -> list[str]:
         wd, out = wds[i], []
         for name, mutate, *_ in CASES[i::2]:
             (wd / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
-            cli = subprocess.run([sys.executable, "-m", "granular_wsl.pipeline.config"], cwd=wd, capture_output=True,
-                                 text=True, timeout=120)
             smk = snakemake(wd, "-n", *TINY_TARGETS, timeout=180)
-            if cli.returncode == 0 or smk.returncode == 0:
-                out.append(f"{name}: exit {cli.returncode} (config CLI) / {smk.returncode} (snakemake)")
-            elif _gate_message(cli.stderr) != _gate_message(smk.stdout + smk.stderr):
-                out.append(f"{name}:\n{_gate_message(cli.stderr)}\n  !=\n{_gate_message(smk.stdout + smk.stderr)}")
+            (rc, err), smk_out = cli[name], smk.stdout + smk.stderr
+            if rc == 0 or smk.returncode == 0:
+                out.append(f"{name}: exit {rc} (config CLI) / {smk.returncode} (snakemake)")
+            elif _gate_message(err) != _gate_message(smk_out):
+                out.append(f"{name}:\n{_gate_message(err)}\n  !=\n{_gate_message(smk_out)}")
         return out
 
     with ThreadPoolExecutor(2) as pool:

@@ -13,6 +13,7 @@ import yaml
 from wfcopy import TINY_TARGETS, result_files, snakemake, tiny_config, workflow_copy
 
 from granular_wsl.pipeline import recordings as rec_io
+from granular_wsl.pipeline.config import main
 from granular_wsl.studies import experiment as ex
 
 pytestmark = pytest.mark.slow
@@ -94,7 +95,7 @@ def test_recordings_key_typo_refused_before_any_job(tmp_path):
     assert res.returncode != 0 and "experiment.recordings.tiny_chrip: unknown scene" in res.stderr, res.stderr[-3000:]
 
 
-def test_overlays_reported_and_hybrid_refused(tmp_path):
+def test_overlays_reported_and_hybrid_refused(tmp_path, monkeypatch, capsys):
     wd = workflow_copy(tmp_path / "wf")
     (wd / "a.yaml").write_text("scenes:\n  tiny_chirp:\n    duration_s: 0.004\n")
     (wd / "b.yaml").write_text("scenes:\n  tiny_pulse:\n    excitation:\n      kind: chirp\n      sweep_s: 0.002\n")
@@ -105,6 +106,12 @@ def test_overlays_reported_and_hybrid_refused(tmp_path):
     assert res.returncode != 0
     assert "scenes.tiny_pulse.excitation.kind = 'chirp' redefines scene 'tiny_pulse'" in res.stderr, res.stderr[-3000:]
     assert "Traceback" not in res.stderr and not (wd / "logs").exists()
+    # the config command line, given the same overlays, refuses with the same message
+    monkeypatch.chdir(wd)
+    capsys.readouterr()
+    assert main(["a.yaml", "b.yaml"]) == 1
+    refusal = capsys.readouterr().err.splitlines()[-1]
+    assert "redefines scene 'tiny_pulse'" in refusal and refusal in res.stderr.splitlines(), refusal
 
 
 def test_report_on_partial_run_lists_every_missing_file(tmp_path):

@@ -4,32 +4,29 @@ import re
 import sys
 
 from granular_wsl.pipeline.config import (
-    ConfigError,
+    exit_on_config_error,
+    gate,
     is_simplified,
-    merge_files,
     resolve_scene,
-    unknown_target_problems,
-    validate_config,
     verification_scene_name,
 )
 from granular_wsl.pipeline.closure import modules_fingerprint, script_fingerprints
 from granular_wsl.pipeline.resolve import chain_settings
 from granular_wsl.pipeline.validity import chain_lengths
 
-# --configfile overlays (Snakemake has merged them already): say which overlay redefines which
-# scene key, and refuse a merge that mixes two excitation kinds in one scene.
-try:
-    _overlays = [str(f) for f in (workflow.overwrite_configfiles or [])]
-    if _overlays and os.path.isfile("config.yaml"):
-        for _note in merge_files(_overlays, "config.yaml")[1]:
-            print(f"granular-wsl: {_note}", file=sys.stderr)
-except ConfigError as err:
-    sys.exit(f"granular-wsl: {err}")
-
-try:
-    validate_config(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
-except ConfigError as err:  # stop before any job runs, with the message only
-    sys.exit(f"granular-wsl: {err}")
+# The one gate (pipeline.config.gate, which `python -m granular_wsl.pipeline.config` runs too),
+# before any job: the --configfile overlays' merge (Snakemake has merged them already; each
+# scene an overlay redefines is noted), the config's schema and semantic checks (defaults filled
+# in), and the command line's targets naming unknown scenes or chains. A refusal prints the
+# message and stops Snakemake (exit status 1).
+exit_on_config_error(
+    gate,
+    config,
+    base="config.yaml",
+    overlays=workflow.overwrite_configfiles,
+    schema=os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"),
+    targets=sys.argv[1:],
+)
 
 # Every job runs the DOP853 kernels specialised for the config's chain lengths (2-3x faster than the
 # generic kernel, the same numbers bit for bit; 30-40 s of compilation once per length and machine,
@@ -49,12 +46,6 @@ CODE["compile_kernels"] = modules_fingerprint(["granular_wsl.integrate.ivp"])
 SCENES = sorted(config["scenes"])
 CHAINS = sorted(config["chains"])
 DESIGNS = sorted(config.get("designs") or {})
-
-# A requested path naming an unknown scene or chain: say which and what exists (Snakemake
-# itself reports only a missing producer). Targets come from the command line.
-_target_problems = unknown_target_problems(sys.argv[1:], config)
-if _target_problems:
-    sys.exit("granular-wsl: " + "\n".join(_target_problems))
 
 
 def _one_of(names):
@@ -161,22 +152,3 @@ def scene_targets():
     for p in sorted({p for s in SCENES for p in scene(s)["products"]}):
         out.extend(GATHERED.get(p, lambda: [])())
     return sorted(set(out))
-
-
-def check_report_inputs(targets):
-    """`snakemake --report` on a partial run: stop with one message listing every missing output
-    of the default target and the command that builds them (Snakemake stops at the first)."""
-    args = sys.argv[1:]
-    if not any(a == "--report" or a.startswith("--report=") for a in args):
-        return
-    if any(a.startswith(("results/", "./results/")) for a in args):
-        return  # explicit targets: Snakemake checks their own inputs
-    missing = [t for t in sorted(set(targets)) if not os.path.exists(t)]
-    if missing:
-        sys.exit(
-            f"granular-wsl: the report needs the outputs of a complete run; {len(missing)} file"
-            f"{'s are' if len(missing) > 1 else ' is'} missing:\n"
-            + "\n".join(f"  - {m}" for m in missing)
-            + "\nFix: build them with `snakemake --cores 2` (with the same --configfile/--config "
-            "options), then run `snakemake --report report.html` again."
-        )

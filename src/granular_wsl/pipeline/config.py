@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import copy
 import re
+import sys
 from pathlib import Path
-from typing import Any, Mapping, MutableMapping
+from typing import Any, Callable, Mapping, MutableMapping, TypeVar
 
 import jsonschema
 import pandas as pd
@@ -237,16 +238,89 @@ def check_files(files: list[str | Path], base: str | Path = "config.yaml",
 
     Snakemake loads ``--configfile`` overlays before the Snakefile runs and reports a malformed
     one without line or column; this checks each file's YAML syntax (naming line and column),
-    merges them onto ``base`` in order, as Snakemake does, and validates the result. Returns the
-    validated configuration; raises ConfigError."""
-    base = Path(base)
-    schema = Path(schema) if schema is not None else base.resolve().parent / "workflow" / "schemas" / "config.schema.yaml"
+    merges them onto ``base`` in order, as Snakemake does, and passes the result through
+    :func:`gate`. Returns the validated configuration; raises ConfigError."""
     for f in [base, *files]:
         if not Path(f).is_file():
             raise ConfigError(f"{f}: no such file. Fix: give the path of a YAML config file.")
         check_yaml_file(f)
-    merged, _ = merge_files(files, base)
-    return validate_config(merged, schema)
+    merged, _ = merge_files(_overlays(files, base), base)
+    gate(merged, base=base, overlays=files, schema=schema)
+    return merged
+
+
+# ---------------------------------------------------------------------------------- the gate
+def _overlays(files: Any, base: str | Path) -> list[Path]:
+    """The overlay files, without ``base`` itself (``--configfile config.yaml`` overlays nothing),
+    each inside the working directory named relative to it: Snakemake passes them as absolute
+    paths, a user types them relative, and both messages name the same file the same way."""
+    base, cwd = Path(base), Path.cwd()
+    out = []
+    for f in map(Path, files or []):
+        if f.is_file() and base.is_file() and f.samefile(base):
+            continue
+        out.append(f.relative_to(cwd) if f.is_absolute() and f.is_relative_to(cwd) else f)
+    return out
+
+
+def gate(config: MutableMapping[str, Any], *, base: str | Path = "config.yaml", overlays: Any = (),
+         schema: str | Path | None = None, targets: Any = ()) -> MutableMapping[str, Any]:
+    """The one gate, shared by Snakemake (``workflow/rules/common.smk``) and the config command
+    line (:func:`main`): raises ConfigError with the full message, else returns ``config``
+    validated in place (defaults filled).
+
+    ``config`` is ``base`` with the ``overlays`` deep-merged in order (what Snakemake runs with
+    after ``--configfile OVERLAY ...``). In turn: the overlays' merge onto ``base`` is checked
+    (an overlay that changes a scene's excitation kind is refused; each scene an overlay
+    redefines is noted on stderr), then :func:`validate_config` against ``schema`` (default:
+    ``workflow/schemas/config.schema.yaml`` beside ``base``), then the requested ``targets``
+    (output paths naming an unknown scene or chain; other arguments are ignored)."""
+    base = Path(base)
+    files = _overlays(overlays, base)
+    if files and base.is_file():
+        for note in merge_files(files, base)[1]:
+            print(f"granular-wsl: {note}", file=sys.stderr)
+    schema = Path(schema) if schema is not None else base.resolve().parent / "workflow" / "schemas" / "config.schema.yaml"
+    validate_config(config, schema)
+    problems = unknown_target_problems([str(t) for t in targets], config)
+    if problems:
+        raise ConfigError("\n".join(problems))
+    return config
+
+
+def check_report_inputs(argv: list[str], targets: list[str]) -> None:
+    """``snakemake --report`` (in ``argv``) on a partial run: raise ConfigError listing every
+    missing file of ``targets`` (the default target's outputs) and the command that builds them
+    (Snakemake itself stops at the first). No-op without ``--report`` or with explicit
+    ``results/`` targets (Snakemake checks their inputs)."""
+    if not any(a == "--report" or a.startswith("--report=") for a in argv):
+        return
+    if any(a.startswith(("results/", "./results/")) for a in argv):
+        return
+    missing = [t for t in sorted(set(targets)) if not Path(t).exists()]
+    if missing:
+        raise ConfigError(
+            f"the report needs the outputs of a complete run; {len(missing)} file"
+            f"{'s are' if len(missing) > 1 else ' is'} missing:\n"
+            + "\n".join(f"  - {m}" for m in missing)
+            + "\nFix: build them with `snakemake --cores 2` (with the same --configfile/--config "
+            "options), then run `snakemake --report report.html` again."
+        )
+
+
+T = TypeVar("T")
+
+
+def exit_on_config_error(check: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+    """``check(*args, **kwargs)`` as the workflow's files run the gate: on ConfigError, print
+    ``granular-wsl: <message>`` to stderr and raise SystemExit(1), which stops Snakemake while it
+    reads the workflow, before it plans or runs any job. (Snakemake shows an exception raised
+    there with the file and line of the call and the stack of package lines below it.)"""
+    try:
+        return check(*args, **kwargs)
+    except ConfigError as err:
+        print(f"granular-wsl: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
 
 
 def _leaves(node: Any, prefix: str = "") -> list[str]:
@@ -312,21 +386,18 @@ def problem_from_config(config_file: str | Path, scene_name: str = "chirp") -> P
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m granular_wsl.pipeline.config [--base config.yaml] [OVERLAY.yaml ...]``: exit 0 and say so
-    when the merged configuration is valid, else print every problem and exit 1."""
+    when the merged configuration passes the gate (what ``snakemake --configfile OVERLAY.yaml ...``
+    runs with), else print every problem and exit 1."""
     import argparse
-    import sys
 
     ap = argparse.ArgumentParser(prog="python -m granular_wsl.pipeline.config",
                                  description="Check config.yaml and --configfile overlays before running Snakemake.")
     ap.add_argument("overlays", nargs="*", help="overlay files, in the order given to --configfile")
     ap.add_argument("--base", default="config.yaml", help="the workflow's config file (default: config.yaml)")
     args = ap.parse_args(argv)
-    base = Path(args.base)
-    overlays = [o for o in args.overlays if not (Path(o).is_file() and base.is_file() and Path(o).samefile(base))]
+    overlays = [str(o) for o in _overlays(args.overlays, args.base)]
     try:
-        check_files(overlays, base)
-        for note in merge_files(overlays, base)[1]:
-            print(f"granular-wsl: {note}", file=sys.stderr)
+        check_files(overlays, args.base)
     except ConfigError as err:
         print(f"granular-wsl: {err}", file=sys.stderr)
         return 1
@@ -334,8 +405,8 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-__all__ = ["ConfigError", "check_files", "check_yaml_file", "is_simplified", "load_schema", "merge_files",
-           "problem_from_config", "resolve_scene", "semantic_problems", "unknown_target_problems", "validate_config",
+__all__ = ["ConfigError", "check_files", "check_report_inputs", "check_yaml_file", "exit_on_config_error", "gate",
+           "is_simplified", "load_schema", "merge_files", "problem_from_config", "resolve_scene", "semantic_problems", "unknown_target_problems", "validate_config",
            "verification_scene_name"]
 
 

@@ -13,6 +13,9 @@ from wfcopy import ROOT, SCHEMA, tiny_config
 from granular_wsl.pipeline.config import (
     ConfigError,
     check_files,
+    check_report_inputs,
+    exit_on_config_error,
+    gate,
     main,
     merge_files,
     validate_config,
@@ -164,3 +167,55 @@ def test_overlays_mixing_two_excitation_kinds_are_refused(tmp_path: Path) -> Non
     assert f"{b}: scenes.drive.excitation.kind = 'gmsp' redefines scene 'drive' of {a}" in msg
     assert "'chirp'" in msg and "Fix: give the gmsp scene a new name" in msg
     check_files([a], ROOT / "config.yaml")  # the first alone is fine
+
+
+# ------------------------------------------------------------------------------------ the gate
+def test_gate_checks_the_merge_the_config_and_the_targets(tmp_path: Path, capsys, monkeypatch) -> None:
+    base = ROOT / "config.yaml"
+    a = _overlay(tmp_path, "a.yaml", {"scenes": {"chirp": {"duration_s": 0.03}}})
+    merged, _ = merge_files([a], base)
+    assert gate(merged, base=base, overlays=[a, base], schema=SCHEMA) is merged  # base as overlay: skipped
+    assert "scenes" in merged and merged["solver"]["method"]  # validated in place, defaults filled
+    assert capsys.readouterr().err.splitlines() == [
+        f"granular-wsl: {a} redefines scene 'chirp' of {base}: scenes.chirp.duration_s"]
+    # a merge that mixes two drives is refused although the config given is valid
+    b = _overlay(tmp_path, "b.yaml", {"scenes": {"pulse_wsl1": {"excitation": {"kind": "chirp", "sweep_s": 0.002}}}})
+    with pytest.raises(ConfigError, match="scenes.pulse_wsl1.excitation.kind = 'chirp' redefines scene 'pulse_wsl1'"):
+        gate(merge_files([], base)[0], base=base, overlays=[b], schema=SCHEMA)
+    # Snakemake passes overlays as absolute paths: one in the working directory is named as typed
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError) as err:
+        gate(merge_files([], base)[0], base=base, overlays=[b.resolve()], schema=SCHEMA)
+    assert str(err.value).startswith("b.yaml: scenes.pulse_wsl1") and "new name in b.yaml" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        gate(merge_files([], base)[0], base=base, schema=SCHEMA,
+             targets=["-n", "results/sims/chirp.h5", "results/sims/chrip.h5", "results/tables/eigenmodes_papr.csv"])
+    lines = str(err.value).splitlines()
+    assert len(lines) == 2 and lines[0].startswith("target results/sims/chrip.h5: unknown scene 'chrip'"), lines
+    assert "Fix: request one of them or define the scene under 'scenes:'" in lines[0] and "'papr'" in lines[1]
+
+
+def test_report_inputs_listed_only_for_a_report_of_the_default_target(tmp_path: Path) -> None:
+    have, lack = tmp_path / "have.csv", [str(tmp_path / "b.csv"), str(tmp_path / "a.csv")]
+    have.write_text("x\n")
+    targets = [str(have), *lack, lack[0]]
+    check_report_inputs(["-n", "--cores", "2"], targets)  # no report: no check
+    check_report_inputs(["--report", "r.html", "results/tables/claims.csv"], targets)  # explicit target
+    check_report_inputs(["--report=r.html"], [str(have)])
+    with pytest.raises(ConfigError) as err:
+        check_report_inputs(["--report", "r.html"], targets)
+    msg = str(err.value)
+    assert msg.startswith("the report needs the outputs of a complete run; 2 files are missing:\n"), msg
+    assert f"  - {lack[1]}\n  - {lack[0]}\n" in msg and str(have) not in msg
+    assert "Fix: build them with `snakemake --cores 2`" in msg
+
+
+def test_exit_on_config_error_prints_the_message_and_exits_1(capsys) -> None:
+    def refuse(key: str) -> None:
+        raise ConfigError(f"{key}: got -1.0; must be > 0.")
+
+    assert exit_on_config_error(lambda x, y=0: x + y, 1, y=2) == 3
+    with pytest.raises(SystemExit) as stop:
+        exit_on_config_error(refuse, "material.density")
+    assert stop.value.code == 1
+    assert capsys.readouterr().err == "granular-wsl: material.density: got -1.0; must be > 0.\n"
