@@ -39,8 +39,8 @@ def main() -> None:
     print(r.summary())
     print(f"ratio (CPU, median of per-round ratios): {r.ratio('DOP853 (linear contacts)', 'modal closed form'):.0f}x")
     sim = r.results["DOP853 (linear contacts)"]
-    r_ode = bloch.analyse(chain, EXC, sim.t, sim.u, sim.v, sim.u0)
-    r_modal = bloch.analyse(chain, EXC, t, *r.results["modal closed form"])
+    r_ode = bloch.analyse(chain, EXC, sim)
+    r_modal = bloch.analyse(chain, EXC, bloch.Record(t, *r.results["modal closed form"]))
     print(f"BO period: DOP853 {r_ode.period.period_s * 1e3:.4f} ms, modal {r_modal.period.period_s * 1e3:.4f} ms; "
           f"range DOP853 {r_ode.loc_first}-{r_ode.loc_last}, modal {r_modal.loc_first}-{r_modal.loc_last}")
 

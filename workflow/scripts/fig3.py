@@ -27,10 +27,9 @@ for label in fc["mode_shape_labels"]:
     title = f"{label}: sim {s.freq_hz / 1e3:.2f} kHz" + (f", exp {e.freq_hz / 1e3:.2f} kHz" if e else ", exp: not found")
     shapes.append((title, ex.psd_mode_shape(psd_sim, s.freq_hz),
                    ex.psd_mode_shape(psd_exp, e.freq_hz) if e else None, s.peak_particles))
-fig = pl.fig3(psd_sim.freq_hz, psd_sim.psd, psd_exp.freq_hz, psd_exp.psd, edges,
-              [(p.label, p.freq_hz, p.centre_particle) for p in sim_peaks],
-              [(p.label, p.freq_hz, p.centre_particle) for p in exp_peaks], shapes,
-              tuple(fc["f_range_hz"]), float(fc["psd_decades"]),
+fig = pl.fig3(pl.PSDPanel(psd_sim.freq_hz, psd_sim.psd, [(p.label, p.freq_hz, p.centre_particle) for p in sim_peaks]),
+              pl.PSDPanel(psd_exp.freq_hz, psd_exp.psd, [(p.label, p.freq_hz, p.centre_particle) for p in exp_peaks]),
+              edges, shapes, tuple(fc["f_range_hz"]), float(fc["psd_decades"]),
               exp_title="LDV experiment (real recordings)" if a_exp.get("source") == "real" else "synthetic LDV experiment")
 pl.save(fig, [snakemake.output.png, snakemake.output.pdf],
         provenance({"figures": dict(fc), "sim": a_sim.get("config_hash"), "exp": a_exp.get("config_hash")}),

@@ -30,7 +30,8 @@ the design search and the robust design, thousands of chains each).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -198,20 +199,48 @@ class BOAnalysis:
     energy: NDArray[np.float64]
 
 
-def analyse(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np.float64],
-            v: NDArray[np.float64], u0: NDArray[np.float64] | None = None, fraction: float = 0.9,
-            f_min_hz: float = 100.0, f_max_hz: float = 3000.0,
-            t_start_s: float | None = None) -> BOAnalysis:
-    """Localisation range, energy centre and BO period (both ways) of one GMSP response.
+class Response(Protocol):
+    """A run's record on its time grid: t (n_t,), s; u and v (n_t, N), m and m/s; u0 (n_t,) the
+    actuator's displacement, m, or None (then 0). ``integrate.Simulation`` is one;
+    :class:`Record` holds arrays from elsewhere (the modal response, a file)."""
 
-    The analysis window starts at the end of the pulse (``exc.end_s``) unless given.
-    """
-    t0 = exc.end_s if t_start_s is None else t_start_s
-    e = particle_energy(chain, u, v, u0)
+    t: NDArray[np.float64]
+    u: NDArray[np.float64]
+    v: NDArray[np.float64]
+    u0: NDArray[np.float64] | None
+
+
+@dataclass(frozen=True)
+class Record:
+    """A :class:`Response` of plain arrays."""
+
+    t: NDArray[np.float64]
+    u: NDArray[np.float64]
+    v: NDArray[np.float64]
+    u0: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class BOWindow:
+    """How a pulse response is read: the energy share ``fraction`` that defines the localisation
+    range, the band [f_min_hz, f_max_hz] (Hz) searched for the oscillation of the energy centre,
+    and the start of the analysis ``t_start_s`` (s; None: the end of the pulse, ``exc.end_s``)."""
+
+    fraction: float = 0.9
+    f_min_hz: float = 100.0
+    f_max_hz: float = 3000.0
+    t_start_s: float | None = None
+
+
+def analyse(chain: Chain, exc: Excitation, response: Response, window: BOWindow = BOWindow()) -> BOAnalysis:
+    """Localisation range, energy centre and BO period (both ways) of one GMSP response."""
+    t = response.t
+    t0 = exc.end_s if window.t_start_s is None else window.t_start_s
+    e = particle_energy(chain, response.u, response.v, response.u0)
     sel = np.asarray(t) >= t0
-    first, last = localisation_range(e[sel], fraction)
+    first, last = localisation_range(e[sel], window.fraction)
     centre = energy_centre(e)
-    period = bo_period_from_centre(t, centre, t0, f_min_hz, f_max_hz)
+    period = bo_period_from_centre(t, centre, t0, window.f_min_hz, window.f_max_hz)
     return BOAnalysis(loc_first=first, loc_last=last, period=period,
                       modal=bo_from_modes(chain, exc), centre=centre, energy=e)
 
@@ -222,14 +251,15 @@ def energy_fraction(energy: NDArray[np.float64], first: int, last: int) -> float
     return float(e[first - 1:last].sum() / e.sum())
 
 
-def bo_row(chain: Chain, exc: Excitation, t: NDArray[np.float64], u: NDArray[np.float64],
-           v: NDArray[np.float64], u0: NDArray[np.float64] | None = None, fraction: float = 0.9,
-           f_min_hz: float = 100.0, f_max_hz: float = 3000.0,
-           paper_range: tuple[int, int] | None = None,
-           other_fractions: tuple[float, ...] = ()) -> dict[str, float]:
-    """One row of ``results/tables/bloch_oscillations.csv`` (without the labels); the
-    localisation range is also given for each of ``other_fractions`` (loc_first_80, ...)."""
-    r = analyse(chain, exc, t, u, v, u0, fraction, f_min_hz, f_max_hz)
+def bo_row(chain: Chain, exc: Excitation, response: Response, window: BOWindow = BOWindow(),
+           paper_range: tuple[int, int] | None = None, other_fractions: tuple[float, ...] = ()) -> dict[str, float]:
+    """One row of ``results/tables/bloch_oscillations.csv`` (without the labels) from the end of
+    the pulse on (``window.t_start_s`` is not used); the localisation range is also given for each
+    of ``other_fractions`` (loc_first_80, ...) and, with ``paper_range`` (first, last particle),
+    the energy share there."""
+    fraction = window.fraction
+    t = response.t
+    r = analyse(chain, exc, response, replace(window, t_start_s=None))
     sel = np.asarray(t) >= exc.end_s
     row = {
         "loc_first_particle": r.loc_first, "loc_last_particle": r.loc_last,

@@ -1,7 +1,6 @@
 """Compiled pieces shared by the compiled integrators (``dop853``, ``radau``, ``symplectic``):
 the right-hand side of Eq. (4) with (6a)/(6b) for one chain and for L chains in lock step, the
-packing of a chain into its parameter vectors, the status codes and
-the conversion of a kernel's output into a ``Simulation``.
+packing of a chain into its parameter vectors and the status codes.
 
 Right-hand side. As in ``physics.motion.make_rhs`` the forces are written relative to the
 static state, f_j = F_j - F0 = F0 g(x_j), x_j = (u_j - u_{j+1})/delta_j, so nothing of size F0
@@ -44,8 +43,7 @@ from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
-from ..physics.motion import Model, wall_force
-from .base import Simulation, SimulationError, Solver
+from ..physics.motion import Model
 
 # the compiled drives: KIND_CODES, drive_u0 and u0_compiled used below, the rest re-exported for
 # callers that know them from here (``integrate.drive`` is their home)
@@ -252,23 +250,6 @@ def chain_params(chain: Chain, model: Model) -> tuple[NDArray[np.float64], NDArr
     sc[P_EA] = chain.precompression_N * chain.delta_actuator if hertz else chain.k_actuator
     sc[P_EE] = chain.precompression_N * chain.delta_wall if hertz else chain.k_wall
     return 1.0 / chain.delta, chain.k / m, sc
-
-
-def finish_run(chain: Chain, model: Model, solver: Solver, t_grid: NDArray[np.float64], ex: NDArray[np.float64],
-               out_u: NDArray[np.float64], out_v: NDArray[np.float64], status: int, n_steps: int, n_rhs: int,
-               t_reached: float, wall: float, extra: dict, hint: str = "") -> Simulation:
-    """A compiled kernel's outputs as a ``Simulation``: SimulationError for a failed status or a
-    non-finite sample (nothing is returned then), else the drive record the kernel saw and the
-    wall force. Shared by ``dop853-numba`` and ``radau-numba``."""
-    if status != OK:
-        raise SimulationError(f"{solver.method}: {STATUS_TEXT[status]} at t = {t_reached:.6g} s "
-                              f"after {n_steps} steps (chain {chain.name!r}){hint}")
-    if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
-        raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
-    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),
-                      f_wall=wall_force(chain, out_u[:, -1], model), solver=solver.method,
-                      rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
-                      wall_time_s=wall, extra=extra)
 
 
 def rhs_compiled(chain: Chain, exc: Excitation, model: Model, t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -292,9 +292,9 @@ class SavedBatch(BatchResult):
 
 
 def run_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
-              solver: Solver, duration_s: float, record: Sequence[int] | None = None,
+              solver: Solver, duration_s: float, *, record: Sequence[int] | None = None,
               max_steps: int = 20_000_000, lanes: int = 16,
-              out: NDArray[np.float64] | None = None, *, save: Save | None = None) -> BatchResult:
+              out: NDArray[np.float64] | None = None, save: Save | None = None) -> BatchResult:
     """Advance M chains (same N; any angles, F0, drive amplitudes or frequencies) in one call.
 
     ``lanes = 1``: every chain keeps its own adaptive step (results equal the single-chain

@@ -189,7 +189,7 @@ def _single_runner(chain: Chain, exc: Excitation, model: Model, stored: Save | N
 
 
 def simulate_batch(chains: Sequence[Chain], excitations: Sequence[Excitation], model: Model,
-                   solver: Solver, duration_s: float, record: Sequence[int] | None = None,
+                   solver: Solver, duration_s: float, *, record: Sequence[int] | None = None,
                    max_steps: int = 20_000_000, lanes: int = 16,
                    out: NDArray[np.float64] | None = None, save: Save | None = None) -> BatchResult:
     """M chains (same N) in one call of the compiled DOP853 (``integrate.dop853.run_batch``:

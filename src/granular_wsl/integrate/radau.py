@@ -18,24 +18,25 @@ import time
 
 import numba as nb
 import numpy as np
+from numpy.typing import NDArray
 
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
-from ..physics.motion import Model
+from ..physics.motion import Model, wall_force
 from ._radau_linear import tangent, thomas_factor, thomas_solve
-from .base import Simulation, Solver, atol_vector, sample_grid
+from .base import Simulation, SimulationError, Solver, atol_vector, sample_grid
 from .compiled import (
     BAD_EXCITATION,
     MAX_STEPS,
     NON_FINITE,
     OK,
     P_DAMP,
+    STATUS_TEXT,
     TOO_SMALL_STEP,
     chain_params,
-    finish_run,
     rhs,
 )
-from .drive import EX_V1, drive_u0, excitation_params, kind_known
+from .drive import EX_V1, drive_u0, excitation_params, kind_known, u0_compiled
 
 S6 = 6 ** 0.5
 C = np.array([(4 - S6) / 10, (4 + S6) / 10, 1.0])
@@ -360,6 +361,23 @@ def _radau(inv_delta, klin_m, sc, ex, t_end, dt_sample, n_t, rtol, atol, max_ste
     return OK, n_steps, n_rej, n_rhs, n_jac, n_lu, t
 
 
+def _simulation(chain: Chain, model: Model, solver: Solver, t_grid: NDArray[np.float64], ex: NDArray[np.float64],
+               out_u: NDArray[np.float64], out_v: NDArray[np.float64], status: int, n_steps: int, n_rhs: int,
+               t_reached: float, wall: float, extra: dict, hint: str = "") -> Simulation:
+    """A compiled kernel's outputs as a ``Simulation``: SimulationError for a failed status or a
+    non-finite sample (nothing is returned then), else the drive record the kernel saw and the
+    wall force."""
+    if status != OK:
+        raise SimulationError(f"{solver.method}: {STATUS_TEXT[status]} at t = {t_reached:.6g} s "
+                              f"after {n_steps} steps (chain {chain.name!r}){hint}")
+    if not (np.all(np.isfinite(out_u)) and np.all(np.isfinite(out_v))):
+        raise SimulationError(f"{solver.method}: non-finite sampled values (chain {chain.name!r})")
+    return Simulation(t=t_grid, u=out_u, v=out_v, u0=u0_compiled(t_grid, ex),
+                      f_wall=wall_force(chain, out_u[:, -1], model), solver=solver.method,
+                      rtol=solver.rtol, atol=solver.atol, n_steps=int(n_steps), n_rhs=int(n_rhs),
+                      wall_time_s=wall, extra=extra)
+
+
 def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
         max_steps: int = 20_000_000) -> Simulation:
     """``radau-numba``: compiled Radau IIA solution of Eq. (4), (6a), (6b) from rest, sampled every
@@ -377,5 +395,5 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
         inv_delta, klin_m, sc, ex, float(t_grid[-1]), solver.dt_sample_s, n_t, solver.rtol, atol,
         float(solver.max_step_s), int(max_steps), C, E, T, TI, P, MU_REAL, MU_COMPLEX, out_u, out_v)
     wall = time.perf_counter() - start
-    return finish_run(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
-                           {"n_rejected": int(n_rej), "n_jac": int(n_jac), "n_lu": int(n_lu)})
+    return _simulation(chain, model, solver, t_grid, ex, out_u, out_v, status, n_steps, n_rhs, t_reached, wall,
+                       {"n_rejected": int(n_rej), "n_jac": int(n_jac), "n_lu": int(n_lu)})

@@ -10,7 +10,7 @@ from .panels import (
                             psd_map,
                             spacetime,
 )
-from .paper_figures import fig1e, fig2, fig3, fig4, fig5
+from .paper_figures import Fig5Inputs, PSDPanel, fig1e, fig2, fig3, fig4, fig5
 from .study_figures import (
                             PROBLEM_LABELS,
                             WSL_COLORS,
@@ -37,7 +37,7 @@ from .style import (
                             save,
 )
 
-__all__ = ["CMAP_PSD", "CMAP_VELOCITY", "COLORS", "DOUBLE_COLUMN_IN", "PROBLEM_LABELS", "SINGLE_COLUMN_IN", "STYLE",
+__all__ = ["Fig5Inputs", "PSDPanel", "CMAP_PSD", "CMAP_VELOCITY", "COLORS", "DOUBLE_COLUMN_IN", "PROBLEM_LABELS", "SINGLE_COLUMN_IN", "STYLE",
            "WSL_COLORS", "amplitude_figure", "angle_tolerance_figure", "band_edges_along_chain", "calibration_figure",
            "colorbar", "contact_law", "dimer_dispersion", "fig1e", "fig2", "fig3", "fig4", "fig5", "figure",
            "log_norm", "metadata", "mode_shapes", "noise_sweep_figure", "panel_label", "plt", "psd_map",

@@ -2,6 +2,7 @@
 and never read files (the workflow's scripts read and save)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import matplotlib.ticker
@@ -44,16 +45,28 @@ def fig2(disp: Mapping[str, NDArray[np.float64]], dimer_edges_hz: tuple[float, f
     return fig
 
 
-def fig3(freq_sim: NDArray[np.float64], psd_sim: NDArray[np.float64], freq_exp: NDArray[np.float64] | None,
-         psd_exp: NDArray[np.float64] | None, edges: Mapping[str, NDArray[np.float64]],
-         peaks_sim: Sequence[tuple[str, float, float]], peaks_exp: Sequence[tuple[str, float, float]],
+@dataclass(frozen=True)
+class PSDPanel:
+    """One PSD map of Fig. 3: frequencies (Hz), the PSD along the chain (particles, frequencies),
+    (m/s)^2/Hz, and its WSL peaks (label, frequency Hz, centre particle)."""
+
+    freq_hz: NDArray[np.float64]
+    psd: NDArray[np.float64]
+    peaks: Sequence[tuple[str, float, float]] = ()
+
+
+def fig3(sim: PSDPanel, exp: PSDPanel | None, edges: Mapping[str, NDArray[np.float64]],
          shapes: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64] | None, Sequence[int]]],
          f_range_hz: tuple[float, float], decades: float = 6.0,
          exp_title: str = "synthetic LDV experiment") -> Figure:
-    """Fig. 3: (a) PSD map of the simulation, (b) of the experiment, (c)-(d) mode shapes at WSL1/2.
+    """Fig. 3: (a) PSD map of the simulation ``sim``, (b) of the experiment ``exp`` (None: left
+    blank), (c)-(d) mode shapes at WSL1/2, over ``f_range_hz`` with ``decades`` of colour scale;
+    ``edges``: the local band edges (``physics.chain.local_band_edges``).
 
     ``shapes``: (title, sim |amplitude|, exp |amplitude| or None, peak particles) per lower panel.
     """
+    freq_sim, psd_sim, peaks_sim = sim.freq_hz, sim.psd, sim.peaks
+    freq_exp, psd_exp, peaks_exp = (None, None, ()) if exp is None else (exp.freq_hz, exp.psd, exp.peaks)
     fig = plt.figure(figsize=(DOUBLE_COLUMN_IN, 0.78 * DOUBLE_COLUMN_IN), layout="constrained")
     gs = fig.add_gridspec(2, 2, height_ratios=[1.6, 1])
     ax_a, ax_b = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
@@ -123,16 +136,34 @@ def velocity_centre(t_s: NDArray[np.float64], v: NDArray[np.float64], window_s: 
     return num / np.where(den > 0, den, np.nan)
 
 
-def fig5(chains: Sequence[pd.DataFrame], chain_names: Sequence[str], band_edges: Sequence[pd.DataFrame],
-         psds: Sequence[Any], sims: Sequence[Any], bloch: pd.DataFrame, pulse_scenes: Sequence[str],
-         f_range_hz: tuple[float, float], psd_decades: float, t_max_s: float | None, raw: bool = False) -> Figure:
+@dataclass(frozen=True)
+class Fig5Inputs:
+    """What Fig. 5 draws, one entry per design (column): its chain table (``results/chains/``), name
+    and band edges (``results/tables/band_edges_<chain>.csv``), the PSD of its chirp scene
+    (``analysis.spectra.PSD``), the simulation of its pulse scene (``integrate.Simulation``) and
+    that scene's name; ``bloch``: ``results/tables/bloch_oscillations.csv`` indexed by scene."""
+
+    chains: Sequence[pd.DataFrame]
+    chain_names: Sequence[str]
+    band_edges: Sequence[pd.DataFrame]
+    psds: Sequence[Any]
+    sims: Sequence[Any]
+    bloch: pd.DataFrame
+    pulse_scenes: Sequence[str]
+
+
+def fig5(inputs: Fig5Inputs, f_range_hz: tuple[float, float], psd_decades: float, t_max_s: float | None,
+         raw: bool = False) -> Figure:
     """Fig. 5, tailored Bloch oscillations, one column per design: the graded angles above,
     (a)-(b) the PSD map under the chirp with the analytic band edges (Eq. 6, dashed) and f_c,
     (c)-(d) space-time maps under the GMSP at f_c with the localisation range (90 % energy,
     dashed): the envelope of |v| (running maximum over two carrier periods), the kinetic-energy
     centre (:func:`velocity_centre`, white) and ticks every T_B after the pulse, so the period
     shows at a glance; ``raw=True`` draws |v| itself with its carrier instead. ``bloch``: ``results/tables/bloch_oscillations.csv`` indexed by scene; ``psds`` and
-    ``sims`` per column (``analysis.spectra.PSD``, ``integrate.Simulation``)."""
+    ``sims`` per column (``analysis.spectra.PSD``, ``integrate.Simulation``); the PSD maps over
+    ``f_range_hz`` (Hz) with ``psd_decades`` of colour scale, the space-time maps up to ``t_max_s``."""
+    chains, chain_names, band_edges, psds = inputs.chains, inputs.chain_names, inputs.band_edges, inputs.psds
+    sims, bloch, pulse_scenes = inputs.sims, inputs.bloch, inputs.pulse_scenes
     ncol = len(chains)
     if ncol == 0 or not (len(pulse_scenes) == len(psds) == len(sims) == len(band_edges) == ncol):
         raise ValueError(f"fig5 needs as many chirp as pulse scenes with product 'fig5', got {ncol} chains and "

@@ -386,7 +386,7 @@ def bloch_table_row(scene_name: str, chain: Chain, exc: GaussianPulse, sim: Simu
     paper_range = None if claim is None else (int(claim.loc_first_particle), int(claim.loc_last_particle))
     b = settings
     row = {"scene": scene_name, "design": chain.name, "f_c_hz": exc.f_center_hz,
-           **bloch.bo_row(chain, exc, sim.t, sim.u, sim.v, sim.u0, b.fraction, b.f_min_hz, b.f_max_hz,
+           **bloch.bo_row(chain, exc, sim, bloch.BOWindow(b.fraction, b.f_min_hz, b.f_max_hz),
                           paper_range, b.other_fractions)}
     band = in_band_cells(chain, exc.f_center_hz)
     row["in_band_first_particle"] = float(2 * band.min()) if band.size else np.nan

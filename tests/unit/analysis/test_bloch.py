@@ -66,7 +66,7 @@ def test_bo_period_equals_inverse_spacing_of_dominant_modes(chain) -> None:
     eigenmode pair (two independent routes: time series vs eigenvalues)."""
     t = np.arange(EXC.end_s, 30e-3, 5e-6)
     u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
-    r = bloch.analyse(chain, EXC, t, u, v)
+    r = bloch.analyse(chain, EXC, bloch.Record(t, u, v))
     # the centre's periodogram peak is the dominant line pulled by its neighbours: the method's
     # error is the worst-case pull of the next lines of the slow spectrum (|c_i c_j X_ij|, at
     # any phase) through the Hann kernel, computed from the modes (1.3 % here: lines of 28 %
@@ -158,7 +158,7 @@ def test_bo_row_other_fractions_nest(chain) -> None:
     in the fraction; the runs themselves need not be nested)."""
     t = np.arange(EXC.end_s, 20e-3, 5e-6)
     u, v = bloch.modal_response(chain, EXC, 12.5e-3, t)
-    row = bloch.bo_row(chain, EXC, t, u, v, other_fractions=(0.8, 0.95))
+    row = bloch.bo_row(chain, EXC, bloch.Record(t, u, v), other_fractions=(0.8, 0.95))
     w80 = row["loc_last_80"] - row["loc_first_80"]
     w90 = row["loc_last_particle"] - row["loc_first_particle"]
     w95 = row["loc_last_95"] - row["loc_first_95"]

@@ -103,8 +103,8 @@ def test_whole_figures_are_fully_labelled(tmp_path: Path) -> None:
     edges = {"center_particle": np.arange(2.0, n), "f_a_hz": np.full(n - 2, 1e4),
              "f_b_hz": np.linspace(19e3, 11e3, n - 2), "f_c_hz": np.linspace(21e3, 15e3, n - 2)}
     shape = np.exp(-np.abs(np.arange(n) - 2.0))
-    fig = pl.fig3(freq, psd, freq, psd * 1.1, edges, [("WSL1", 20e3, 2.5)], [("WSL1", 20e3, 2.5)],
-                  [("WSL1", shape, shape, (2, 3)), ("WSL2", shape, None, (4, 5))], (5e3, 30e3))
+    fig = pl.fig3(pl.PSDPanel(freq, psd, [("WSL1", 20e3, 2.5)]), pl.PSDPanel(freq, psd * 1.1, [("WSL1", 20e3, 2.5)]),
+                  edges, [("WSL1", shape, shape, (2, 3)), ("WSL2", shape, None, (4, 5))], (5e3, 30e3))
     _assert_all_axes_labelled(fig)
     t = np.arange(3000) * 1e-5
     v = rng.normal(size=(t.size, n)) * 1e-4
