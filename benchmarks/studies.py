@@ -153,13 +153,13 @@ def _robust_design(cfg, case, tree, results, claims):
 
     def run():
         try:  # this tree: a settings object
-            from granular_wsl.pipeline.settings import robust_design_settings
+            from granular_wsl.studies.robust_design import RobustDesignSettings
         except ImportError:  # a base tree of the flat signature
             parts = [robust_design_study(fam, search, base, setup, claim, st["resolutions_deg"], st["samples"],
                                          st["seed"], st["screen_top_k"], st["screen_samples"], st["screen_seed"],
                                          st["bootstrap"], st.get("refine")) for fam, search, base, setup, claim in jobs]
         else:
-            parts = [robust_design_study(fam, search, base, setup, claim, robust_design_settings(st))
+            parts = [robust_design_study(fam, search, base, setup, claim, RobustDesignSettings.from_config(st))
                      for fam, search, base, setup, claim in jobs]
         return {"table": pd.concat([p.summary for p in parts], ignore_index=True),
                 "objective": pd.concat([p.objective for p in parts], ignore_index=True)}
@@ -210,12 +210,12 @@ def _noise_sweep(cfg, case, tree, results, claims):
 
     def run():
         try:  # this tree: a settings object
-            from granular_wsl.pipeline.settings import noise_sweep_settings
+            from granular_wsl.studies.experiment import NoiseSweepSettings
         except ImportError:  # a base tree of the flat signature
             sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), sw["snr_db"], int(sw["seeds"]), peaks,
                                    local_band_edges(chain), WSLCriteria(**sc["wsl"]), psd, float(sw["freq_tol_bins"]))
         else:
-            sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), noise_sweep_settings(sw), peaks,
+            sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(ldv), NoiseSweepSettings.from_config(sw), peaks,
                                    local_band_edges(chain), WSLCriteria(**sc["wsl"]), psd)
         return {"table": sweep, "summary": ex.sweep_summary(sweep)}
     return run
@@ -275,12 +275,12 @@ def _bloch_table(cfg, case, tree, results, claims):
             claim = claims.loc[design["paper_claim"]] if design.get("paper_claim") in claims.index else None
             exc = with_amplitude(excitation_shape(sc), float(attrs["amplitude_m"]))
             try:  # this tree: the simulation and a settings object
-                from granular_wsl.pipeline.settings import bloch_settings
+                from granular_wsl.studies.design import BlochSettings
             except ImportError:  # a base tree of the flat signature
                 row = bloch_table_row(name, chain_for_scene(sc, table), table, exc, sim.t, sim.u, sim.v, sim.u0,
                                       sc["bloch"], design, claim, attrs)
             else:
-                row = bloch_table_row(name, chain_for_scene(sc, table), exc, sim, bloch_settings(sc["bloch"]), design,
+                row = bloch_table_row(name, chain_for_scene(sc, table), exc, sim, BlochSettings.from_config(sc["bloch"]), design,
                                       claim, attrs)
             row.update(fit_columns(design, nonlinear=attrs.get("model_contact", "") != "linear"))
             rows.append(row)

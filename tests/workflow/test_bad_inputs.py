@@ -98,7 +98,7 @@ CASES: list[tuple[str, Callable[[dict[str, Any]], None], str, str, str]] = [
     ("unknown_product", setting("scenes.tiny_chirp.products", ["psd", "wsl"]),
      "scenes.tiny_chirp.products[1]", "'wsl'", "'wsl_peaks'"),
     ("unknown_excitation_kind", setting("scenes.tiny_chirp.excitation.kind", "sine"),
-     "scenes.tiny_chirp.excitation.kind", "'sine'", "allowed values: ['chirp', 'gmsp']"),
+     "scenes.tiny_chirp.excitation.kind", "'sine'", "allowed values: ['chirp', 'gmsp', 'impact']"),
     ("wsl_peaks_on_gmsp_scene", setting("scenes.tiny_pulse.products", ["spacetime", "wsl_peaks"]),
      "scenes.tiny_pulse.products", "'gmsp'", "Fix: drop 'wsl_peaks' or use a chirp excitation"),
     ("gmsp_without_f_center", setting("scenes.tiny_pulse.excitation.f_center_hz", DELETE),

@@ -8,8 +8,7 @@ from granular_wsl.physics.excitation import with_amplitude
 from granular_wsl.pipeline.io import read_csv, read_simulation, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.scene import chain_for_scene, excitation_shape
-from granular_wsl.pipeline.settings import bloch_settings
-from granular_wsl.studies.design import bloch_table_row
+from granular_wsl.studies.design import BlochSettings, bloch_table_row
 from granular_wsl.studies.design_fit import apply_fit, fit_columns
 
 log = script_logger(snakemake)
@@ -21,7 +20,7 @@ table = read_csv(inp.chain)
 design = apply_fit(p.design, read_csv(inp.fit), sc["chain"]) if "fit" in inp.keys() else p.design
 claim = claims.loc[design["paper_claim"]] if design.get("paper_claim") in claims.index else None
 exc = with_amplitude(excitation_shape(sc), float(attrs["amplitude_m"]))
-row = bloch_table_row(sc["scene"], chain_for_scene(sc, table), exc, sim, bloch_settings(sc["bloch"]), design, claim,
+row = bloch_table_row(sc["scene"], chain_for_scene(sc, table), exc, sim, BlochSettings.from_config(sc["bloch"]), design, claim,
                       attrs)
 row.update(fit_columns(design, nonlinear=attrs.get("model_contact", "") != "linear"))
 write_csv(snakemake.output.table, pd.DataFrame([row]))

@@ -7,15 +7,15 @@ from granular_wsl.pipeline.io import read_csv, read_simulation, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.provenance import provenance
 from granular_wsl.pipeline.scene import chain_for_scene
-from granular_wsl.pipeline.settings import noise_sweep_settings
 from granular_wsl.studies import experiment as ex
+from granular_wsl.studies.experiment import NoiseSweepSettings
 
 log = script_logger(snakemake)
 sc, sw = snakemake.params.scene, snakemake.params.sweep
 sim, attrs = read_simulation(snakemake.input.sim)
 chain = chain_for_scene(sc, read_csv(snakemake.input.chain))
 p = sc["psd"]
-sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(snakemake.params.ldv), noise_sweep_settings(sw),
+sweep = ex.noise_sweep(sim.t, sim.v, ex.settings_from_config(snakemake.params.ldv), NoiseSweepSettings.from_config(sw),
                        ex.peaks_from_table(read_csv(snakemake.input.sim_wsl)), local_band_edges(chain),
                        WSLCriteria(**sc["wsl"]),
                        {"window": p["window"], "nperseg": p["nperseg"], "t_start_s": float(p["t_start_s"]),

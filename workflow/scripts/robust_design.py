@@ -7,18 +7,22 @@ from granular_wsl.physics.params import Boundary, Material
 from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.provenance import provenance
-from granular_wsl.pipeline.settings import robust_design_settings
 from granular_wsl.plotting import save
 from granular_wsl.plotting.robust_figures import robust_design_figure
 from granular_wsl.studies.design import DesignSpec
 from granular_wsl.studies.design_fit import apply_fit
-from granular_wsl.studies.robust_design import ChainSetup, Claim, robust_design_study
+from granular_wsl.studies.robust_design import (
+    ChainSetup,
+    Claim,
+    RobustDesignSettings,
+    robust_design_study,
+)
 
 log = script_logger(snakemake)
 p, st = snakemake.params, snakemake.params.settings
 claims = read_csv(snakemake.input.claims).set_index("design")
 mat, bnd = Material.from_config(p.material), Boundary.from_config(p.boundary)
-settings = robust_design_settings(st)
+settings = RobustDesignSettings.from_config(st)
 parts = []
 for fam, path, fit in zip(st["families"], snakemake.input.searches, snakemake.input.fits):
     d = apply_fit(p.designs[fam], read_csv(fit), fam)  # the current fit: the template of every candidate

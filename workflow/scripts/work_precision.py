@@ -6,14 +6,14 @@ from granular_wsl.pipeline.io import read_csv, write_csv
 from granular_wsl.pipeline.logs import script_logger
 from granular_wsl.pipeline.provenance import provenance
 from granular_wsl.pipeline.scene import verification_problem
-from granular_wsl.pipeline.settings import work_precision_settings
 from granular_wsl.studies import work_precision as wpr
+from granular_wsl.studies.work_precision import WorkPrecisionSettings
 
 log = script_logger(snakemake)
 p = snakemake.params
 wp, sc = dict(p.wp), p.scene
 scene_solver = (str(sc["solver"]["method"]), float(sc["solver"]["rtol"]))
-settings = work_precision_settings(wp)
+settings = WorkPrecisionSettings.from_config(wp)
 rows = wpr.work_precision(verification_problem(sc, read_csv(snakemake.input.chain), p.eccentricity), settings,
                           scene_solver, log=log.info)
 problem = wpr.scene_tolerance_problem(rows, sc["scene"], *scene_solver, settings.target_error)

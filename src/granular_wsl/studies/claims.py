@@ -52,6 +52,14 @@ class ClaimsSettings:
     q_frequency_hz: float = 20000.0
     criteria: WSLCriteria = WSLCriteria()
 
+    @classmethod
+    def from_config(cls, claims: Mapping[str, Any], damping_tau_s: float, wsl: Mapping[str, Any]) -> ClaimsSettings:
+        """Config ``claims``, the pipeline's ``damping_tau_s`` and the chain's ``wsl`` criteria
+        (numbers as float)."""
+        return cls(damping_tau_s=float(damping_tau_s), consistent_rel_tol=float(claims["consistent_rel_tol"]),
+                   gravity_m_per_s2=float(claims["gravity_m_per_s2"]), q_frequency_hz=float(claims["q_frequency_hz"]),
+                   criteria=WSLCriteria(**wsl))
+
 
 def claims_table(chain: Chain, paper: PaperValues, f_wall_N: np.ndarray, sim_attrs: Mapping[str, Any],
                  amplitude: pd.DataFrame, calibration: pd.DataFrame, settings: ClaimsSettings) -> pd.DataFrame:

@@ -374,6 +374,12 @@ class BlochSettings:
     f_max_hz: float = 3000.0
     other_fractions: tuple[float, ...] = ()
 
+    @classmethod
+    def from_config(cls, bloch: Mapping[str, Any]) -> BlochSettings:
+        """A scene's ``bloch`` block (numbers as float)."""
+        return cls(fraction=float(bloch["fraction"]), f_min_hz=float(bloch["f_min_hz"]),
+                   f_max_hz=float(bloch["f_max_hz"]), other_fractions=tuple(float(x) for x in bloch["other_fractions"]))
+
 
 def bloch_table_row(scene_name: str, chain: Chain, exc: GaussianPulse, sim: Simulation, settings: BlochSettings,
                     design: Mapping[str, Any], claim: Any | None, sim_attrs: Mapping[str, Any]) -> dict[str, Any]:

@@ -333,6 +333,12 @@ class NoiseSweepSettings:
     freq_tol_bins: float = 1.0
     max_rel_distance: float = 0.15
 
+    @classmethod
+    def from_config(cls, sweep: Mapping[str, Any]) -> NoiseSweepSettings:
+        """Config ``experiment.noise_sweep`` (but its ``scene``); the peak-matching distance keeps the
+        study's default."""
+        return cls(snr_db=tuple(sweep["snr_db"]), seeds=int(sweep["seeds"]), freq_tol_bins=float(sweep["freq_tol_bins"]))
+
 
 def noise_sweep(t_sim: NDArray[np.float64], v_sim: NDArray[np.float64], base: LDVSettings,
                 sweep: NoiseSweepSettings, sim_peaks: Sequence[WSLPeak],

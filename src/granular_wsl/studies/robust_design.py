@@ -356,6 +356,14 @@ class RobustDesignSettings:
     bootstrap: int = 200
     refine: Mapping[str, float] | None = None
 
+    @classmethod
+    def from_config(cls, robust: Mapping[str, Any]) -> RobustDesignSettings:
+        """Config ``sensitivity.robust_design`` (but ``families`` and ``period_weight``, which pick the
+        designs and weigh their claim); no number converted, so tables keep the config's types."""
+        return cls(resolutions_deg=tuple(robust["resolutions_deg"]), samples=robust["samples"], seed=robust["seed"],
+                   screen=RobustScreen(robust["screen_top_k"], robust["screen_samples"], robust["screen_seed"]),
+                   bootstrap=robust["bootstrap"], refine=robust.get("refine"))
+
 
 def robust_design_study(family: str, search: pd.DataFrame, base: DesignSpec, setup: ChainSetup, claim: Claim,
                         settings: RobustDesignSettings) -> RobustStudy:

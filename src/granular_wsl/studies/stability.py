@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -53,6 +53,12 @@ class StabilitySettings:
     stiff_duration_s: float = 0.5e-3
     stiff_reference_rtol: float = 1e-10
     stiff_error_limit: float = 1e-3
+
+    @classmethod
+    def from_config(cls, stability: Mapping[str, Any]) -> StabilitySettings:
+        """Config ``numerics.stability`` (but its ``scene``), each number as float; a key the mapping
+        lacks keeps the study's default."""
+        return cls(**{k: float(v) for k, v in stability.items() if k != "scene"})
 
 
 def stability_suite(problem: Problem, settings: StabilitySettings = StabilitySettings(),

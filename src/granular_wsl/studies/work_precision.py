@@ -76,6 +76,17 @@ class WorkPrecisionSettings:
     long_duration_s: float | None = None
     stiff_rtols: Sequence[float] = ()
 
+    @classmethod
+    def from_config(cls, wp: Mapping[str, Any]) -> WorkPrecisionSettings:
+        """Config ``numerics.work_precision`` (scalars as float or int, the tolerance lists in the
+        config's order; ``dt_sample_s`` keeps its default)."""
+        long_s = wp.get("long_duration_s")
+        return cls(duration_s=float(wp["duration_s"]), scipy_rtols=dict(wp["scipy_rtols"]),
+                   fast_rtols=tuple(wp["fast_rtols"]), symplectic_dts=dict(wp["symplectic_dt_s"]),
+                   reference_rtol=float(wp["reference_rtol"]), repeats=int(wp["repeats"]),
+                   target_error=float(wp["target_error"]), long_duration_s=None if long_s is None else float(long_s),
+                   stiff_rtols=tuple(float(r) for r in wp.get("stiff_rtols", [])))
+
 
 def work_precision(problem: Problem, settings: WorkPrecisionSettings, scene_solver: tuple[str, float] | None = None,
                    log: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:
