@@ -58,10 +58,11 @@ from .tableau import N_STAGES, N_STAGES_EXTENDED
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, rec_u, rec_v,
             out_u, out_v, out_w, out_e, u0_out, dest, count_open, N, L):
-    """Integrate L chains of N particles from y(0) (0 but particle 1's velocity, ex[l, EX_V1]) at t = 0 to t_end (packed parameters ``par``,
-    excitation vectors ``ex`` (L, N_EXC)); write the grid points 0, every, 2 every, ... < n_t of
-    the output rows dest[l]: u of particles rec_u into out_u (rows, n_out, rec_u.size), v of
-    rec_v into out_v, u of the last particle into out_w (rows, n_out) unless it has no columns,
+    """Integrate L chains of N particles from y(0) at t = 0 (0 but particle 1's velocity,
+    ex[l, EX_V1]) to t_end (packed parameters ``par``, excitation vectors ``ex`` (L, N_EXC));
+    write the grid points 0, every, 2 every, ... < n_t of the output rows dest[l]: u of
+    particles rec_u into out_u (rows, n_out, rec_u.size), v of rec_v into out_v, u of the last
+    particle into out_w (rows, n_out) unless it has no columns,
     the energy of every particle into out_e (rows, n_out, N) unless it has none (with the drive
     u0_out (rows, n_out) on those points, ``compiled.u0_compiled``).
     ``count_open``: count the (sample, contact) pairs with an open Hertz contact on the full grid.

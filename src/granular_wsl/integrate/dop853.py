@@ -202,11 +202,11 @@ def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s:
         max_steps: int = 20_000_000,
         out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
         save: Save | None = None) -> Simulation:
-    """``dop853-numba``: compiled DOP853 solution of Eq. (4), (6a), (6b) from rest, sampled every
-    ``dt_sample_s`` (called by ``integrate.simulate``, which checks the method and the stiffness).
-    Raises SimulationError if the step size collapses, a state or a sample is non-finite or
-    ``max_steps`` is exceeded (a stiff problem: ``radau-numba``, or ``auto`` to route by the
-    stiffness test).
+    """``dop853-numba``: compiled DOP853 solution of Eq. (4), (6a), (6b) from
+    ``physics.motion.initial_state``, sampled every ``dt_sample_s`` (called by
+    ``integrate.simulate``, which checks the method and the stiffness). Raises SimulationError if
+    the step size collapses, a state or a sample is non-finite or ``max_steps`` is exceeded (a
+    stiff problem: ``radau-numba``, or ``auto`` to route by the stiffness test).
 
     ``save`` (``integrate.Save``): which particles, which of u and v, every k-th sample, and the
     energy of every particle (``Simulation.energy``), computed as the run goes; default u and v

@@ -64,7 +64,8 @@ def route(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_
 def simulate(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float, *,
              refine_gaps: bool = True, allow_stiff: bool = False, save: Save | None = None,
              **options) -> Simulation:
-    """Integrate Eq. (4) from rest over [0, duration_s] and sample every ``solver.dt_sample_s``.
+    """Integrate Eq. (4) from ``physics.motion.initial_state`` (rest, or an impact's velocity of
+    particle 1) over [0, duration_s] and sample every ``solver.dt_sample_s``.
 
     ``solver.method``: a name of ``integrate.METHODS`` (SciPy's ``RK45``, ``DOP853``, ``LSODA``,
     ``Radau``, ``BDF``, ``RK23`` on the Python right-hand side; the compiled ``dop853-numba``

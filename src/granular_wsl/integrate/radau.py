@@ -380,9 +380,10 @@ def _simulation(chain: Chain, model: Model, solver: Solver, t_grid: NDArray[np.f
 
 def run(chain: Chain, exc: Excitation, model: Model, solver: Solver, duration_s: float,
         max_steps: int = 20_000_000) -> Simulation:
-    """``radau-numba``: compiled Radau IIA solution of Eq. (4), (6a), (6b) from rest, sampled every
-    ``dt_sample_s`` (called by ``integrate.simulate``). Raises SimulationError if the step
-    size collapses, a state is non-finite or ``max_steps`` is exceeded."""
+    """``radau-numba``: compiled Radau IIA solution of Eq. (4), (6a), (6b) from
+    ``physics.motion.initial_state``, sampled every ``dt_sample_s`` (called by
+    ``integrate.simulate``). Raises SimulationError if the step size collapses, a state is
+    non-finite or ``max_steps`` is exceeded."""
     n = chain.n_particles
     n_t, t_grid = sample_grid(duration_s, solver.dt_sample_s)
     inv_delta, klin_m, sc = chain_params(chain, model)

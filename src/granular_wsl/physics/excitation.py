@@ -275,7 +275,8 @@ def actuator_displacement(exc: Excitation, t: ArrayLike) -> NDArray[np.float64]:
 
 def drive_max_frequency_hz(exc: Excitation) -> float:
     """Highest frequency the actuator puts in (``Excitation.max_frequency_hz``): the chirp's end
-    (or start) frequency, the pulse centre plus 3/FWHM. Sets the accuracy step of the stiffness test and the grouping of lock-step batches."""
+    (or start) frequency, the pulse centre plus 3/FWHM, 0 for an impact (the actuator stays at
+    rest). Sets the accuracy step of the stiffness test and the grouping of lock-step batches."""
     if not isinstance(exc, Excitation):
         raise TypeError(f"unknown excitation {exc!r}; expected one of {sorted(EXCITATIONS)} (physics.excitation)")
     return exc.max_frequency_hz()
