@@ -17,10 +17,10 @@ from granular_wsl.physics.excitation import GaussianPulse
 from granular_wsl.physics.linear import eigenmodes
 from granular_wsl.physics.params import Boundary
 from granular_wsl.studies.angle_errors import fold_angle, uniform_errors
+from granular_wsl.studies.misset_chains import _DriveSpectrum
 from granular_wsl.studies.tolerance import (
     FirstOrderComparison,
     Target,
-    _DriveSpectrum,
     allocate,
     first_order_vs_mc,
     linear_range_deg,
