@@ -35,16 +35,19 @@ def pipeline_run():
 
 def pytest_collection_finish(session: pytest.Session) -> None:
     """Start the runs the selected tests will read (``wfcopy.EARLY``), so that they run while the
-    tests before them run."""
+    tests before them run; first compile the kernels they share (``wfcopy.warm_kernels``)."""
     if session.config.option.collectonly:
         return
     import shared_runs  # noqa: F401 (registers pipeline_run)
-    from wfcopy import EARLY
+    from wfcopy import EARLY, warm_kernels
 
-    for fixture, starter in EARLY.items():
-        items = [item for item in session.items if fixture in getattr(item, "fixturenames", ())]
-        if items:
-            starter(items)
+    selected = {fixture: [item for item in session.items if fixture in getattr(item, "fixturenames", ())]
+                for fixture in EARLY}
+    selected = {fixture: items for fixture, items in selected.items() if items}
+    if selected:  # once, before the runs that would each compile the same kernels side by side
+        warm_kernels()
+    for fixture, items in selected.items():
+        EARLY[fixture](items)
 
 
 def pytest_terminal_summary(terminalreporter) -> None:

@@ -3,6 +3,7 @@ and running the Snakemake CLI in it (never in the repository itself)."""
 from __future__ import annotations
 
 import copy
+import json
 import os
 import re
 import shutil
@@ -153,6 +154,26 @@ def snakemake(wd: Path, *args: str, timeout: float = 300, **kw: Any) -> subproce
                           timeout=timeout, env=env, **kw)
 
 
+def snakemake_many(runs: Sequence[tuple[Path, Sequence[str]]], width: int = 2,
+                   timeout: float = 600) -> list[subprocess.CompletedProcess[str]]:
+    """Run the Snakemake CLI once per (working directory, arguments), ``width`` at a time, from one
+    interpreter that has imported Snakemake (tests/snakefork.py: each run a forked child calling
+    ``snakemake.cli.main``); the same exit codes and output as :func:`snakemake` run by run, without
+    paying the ~1.4 s import per run."""
+    logs = [wd / f".snakefork-{i}.log" for i, (wd, _) in enumerate(runs)]
+    payload = [{"wd": str(wd), "args": [*args], "log": str(log)} for (wd, args), log in zip(runs, logs)]
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    proc = subprocess.run([sys.executable, str(ROOT / "tests" / "snakefork.py"), str(width)], input=json.dumps(payload),
+                          capture_output=True, text=True, timeout=timeout, env=env)
+    assert proc.returncode == 0, f"tests/snakefork.py failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
+    codes = json.loads(proc.stdout)
+    out = []
+    for (wd, args), log, code in zip(runs, logs, codes):
+        out.append(subprocess.CompletedProcess([*SNAKEMAKE, *args], code, log.read_text(errors="replace"), ""))
+        log.unlink()
+    return out
+
+
 def result_files(wd: Path) -> list[str]:
     """Every file under ``wd/results`` (relative paths, sorted)."""
     base = wd / "results"
@@ -241,6 +262,38 @@ def start_early(fixture: str, starter: Callable[[], object] | Callable[[list[Any
     """Run ``starter`` when collection ends if a selected test uses ``fixture`` (``with_items``:
     it is given those tests, e.g. to start only their parameters' runs)."""
     EARLY[fixture] = starter if with_items else (lambda _items: starter())  # type: ignore[misc,call-arg]
+
+
+#: the compiled kernels the runs and tests use, in processes of their own side by side: the explicit
+#: group of ``integrate.warm.KERNEL_GROUPS`` split in two (its single-chain and its batch kernel
+#: compile independently), then the implicit group
+WARM_GROUPS = (("dop853-numba", "verlet", "yoshida4"), ("simulate_batch",), ("radau-numba",))
+_WARM_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from helpers.paper import paper_problem
+from granular_wsl.integrate.warm import warm_up
+chain, exc, model = paper_problem(2e-3)
+warm_up(tuple(sys.argv[1:]), chain, exc, model, 1e-4)
+"""
+
+
+def warm_kernels(timeout: float = 600) -> None:
+    """Compile the kernels of :data:`WARM_GROUPS` into numba's cache (a load if they are there)
+    before the early runs start: else every run's compile_kernels job, started side by side,
+    compiles the same kernels, each paying the full compilation (~15 s of CPU per kernel and run).
+    The kernels are the generic ones (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the
+    ones the runs and most tests use."""
+    script = _WARM_SCRIPT.format(tests=str(ROOT / "tests"))
+    procs = [subprocess.Popen([sys.executable, "-c", script, *group], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for group in WARM_GROUPS]
+    failed = []
+    for group, proc in zip(WARM_GROUPS, procs):
+        out, _ = proc.communicate(timeout=timeout)
+        if proc.returncode != 0:
+            failed.append(f"{group}: exit {proc.returncode}\n{out[-3000:]}")
+    if failed:
+        raise RuntimeError("compiling the kernels before the early runs failed:\n" + "\n".join(failed))
 
 
 def background(wd: Path, args: Sequence[str], timeout: float, **kw: Any) -> Background:

@@ -20,6 +20,7 @@ from wfcopy import (
     TINY_TARGETS,
     result_files,
     snakemake,
+    snakemake_many,
     tiny_config,
     workflow_copy,
 )
@@ -396,32 +397,22 @@ def test_command_line_and_snakemake_refuse_the_same_configs(tmp_path, monkeypatc
     """Every case of the catalogue as config.yaml: `python -m granular_wsl.pipeline.config` (its
     main, in this process) and `snakemake -n` both exit non-zero with the same message, and no
     job starts."""
-    from concurrent.futures import ThreadPoolExecutor
-
     from granular_wsl.pipeline.config import main
 
-    wds = [workflow_copy(tmp_path / f"wf{i}") for i in range(2)]  # two copies: two cases at a time
+    wds = {name: workflow_copy(tmp_path / name, _mutated(mutate)) for name, mutate, *_ in CASES}
     cli: dict[str, tuple[int, str]] = {}
-    monkeypatch.chdir(wds[0])
-    for name, mutate, *_ in CASES:
-        (wds[0] / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
+    for name, wd in wds.items():
+        monkeypatch.chdir(wd)
         capsys.readouterr()
         cli[name] = (main([]), capsys.readouterr().err)
-
-    def compare(i: int) -> list[str]:
-        wd, out = wds[i], []
-        for name, mutate, *_ in CASES[i::2]:
-            (wd / "config.yaml").write_text(yaml.safe_dump(_mutated(mutate), sort_keys=False))
-            smk = snakemake(wd, "-n", *TINY_TARGETS, timeout=180)
-            (rc, err), smk_out = cli[name], smk.stdout + smk.stderr
-            if rc == 0 or smk.returncode == 0:
-                out.append(f"{name}: exit {rc} (config CLI) / {smk.returncode} (snakemake)")
-            elif _gate_message(err) != _gate_message(smk_out):
-                out.append(f"{name}:\n{_gate_message(err)}\n  !=\n{_gate_message(smk_out)}")
-        return out
-
-    with ThreadPoolExecutor(2) as pool:
-        diffs = [d for part in pool.map(compare, range(2)) for d in part]
+    runs = snakemake_many([(wd, ["-n", *TINY_TARGETS]) for wd in wds.values()])
+    diffs = []
+    for (name, wd), smk in zip(wds.items(), runs):
+        (rc, err), smk_out = cli[name], smk.stdout + smk.stderr
+        if rc == 0 or smk.returncode == 0:
+            diffs.append(f"{name}: exit {rc} (config CLI) / {smk.returncode} (snakemake)")
+        elif _gate_message(err) != _gate_message(smk_out):
+            diffs.append(f"{name}:\n{_gate_message(err)}\n  !=\n{_gate_message(smk_out)}")
     assert not diffs, "\n".join(diffs)
-    for wd in wds:
+    for wd in wds.values():
         assert result_files(wd) == [] and not (wd / "logs").exists()

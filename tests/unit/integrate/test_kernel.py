@@ -418,13 +418,17 @@ def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
     assert status == 2
 
 
-@pytest.mark.parametrize("lanes", [1, pytest.param(2, marks=pytest.mark.slow)])  # each: a 30-40 s compilation
+# the pipeline's lengths and lane counts (21 particles; lanes 1 and 16, integrate.warm): where the
+# pipeline has run (CI), its kernels are in numba's cache; elsewhere each is a 30-40 s compilation
+@pytest.mark.parametrize("lanes", [1, pytest.param(16, marks=pytest.mark.slow)])
 def test_a_kernel_specialised_for_its_length_gives_the_generic_kernels_numbers(lanes):
     # the same arithmetic with N a literal: bit for bit the generic kernel's steps and samples, on
-    # a chain that is not the paper's (13 particles, another F0, a Hertz chain pushed to open contacts)
+    # a chain that is not the paper's (its angles reversed, stiffer contacts, another F0, a Hertz
+    # chain pushed to open contacts; 42 state components, not a multiple of the 4-wide vectors)
     chain, exc, model = paper_problem(1e-3)
-    other = chain.with_(angles_deg=chain.angles_deg[:12], beta=chain.beta[:12] * 1.7, precompression_N=35.0)
+    other = chain.with_(angles_deg=chain.angles_deg[::-1], beta=chain.beta[::-1] * 1.7, precompression_N=35.0)
     strong = with_amplitude(exc, exc.amplitude_m * 40)
+    excs = [exc, strong] * (lanes // 2) if lanes > 1 else [exc]
     generic = dop853.kernel(other.n_particles, lanes)
     try:
         dop853.specialise_kernels([other.n_particles])
@@ -433,8 +437,7 @@ def test_a_kernel_specialised_for_its_length_gives_the_generic_kernels_numbers(l
         if lanes == 1:
             runs_ = [integrate.simulate(other, e, model, SOLVER, 1e-3) for e in (exc, strong)]
         else:
-            runs_ = [integrate.simulate_batch([other] * lanes, [exc, strong], model, SOLVER, 1e-3,
-                                              lanes=lanes)]
+            runs_ = [integrate.simulate_batch([other] * lanes, excs, model, SOLVER, 1e-3, lanes=lanes)]
     finally:
         dop853.specialise_kernels([])
     assert dop853.kernel(other.n_particles, lanes) is generic
@@ -446,7 +449,7 @@ def test_a_kernel_specialised_for_its_length_gives_the_generic_kernels_numbers(l
             np.testing.assert_array_equal(a.u, b.u)
             np.testing.assert_array_equal(a.v, b.v)
     else:
-        ref = integrate.simulate_batch([other] * lanes, [exc, strong], model, SOLVER, 1e-3, lanes=lanes)
+        ref = integrate.simulate_batch([other] * lanes, excs, model, SOLVER, 1e-3, lanes=lanes)
         np.testing.assert_array_equal(runs_[0].v, ref.v)
         np.testing.assert_array_equal(runs_[0].n_steps, ref.n_steps)
 

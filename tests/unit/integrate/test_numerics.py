@@ -117,7 +117,7 @@ def test_lock_step_batch_meets_the_tolerance():
     chain, exc, model = paper_problem(duration_s=2e-3)
     excs = [with_amplitude(exc, a * exc.amplitude_m) for a in (0.5, 1.0, 2.0)]
     solver = integrate.Solver("dop853-numba", 1e-8, 1e-8)
-    res = integrate.simulate_batch([chain] * 3, excs, model, solver, 2e-3, lanes=2)
+    res = integrate.simulate_batch([chain] * 3, excs, model, solver, 2e-3, lanes=4)  # a group of 3 in 4 lanes
     for m in range(3):
         ref = integrate.simulate(chain, excs[m], model, integrate.Solver("dop853-numba", 1e-12, 1e-12), 2e-3)
         assert errors.rel_velocity_error(res.v[m], ref.v) < 1e-6

@@ -1,0 +1,64 @@
+"""Many Snakemake CLI runs from one interpreter (``wfcopy.snakemake_many``): Snakemake and the
+package are imported once, then each run is a forked child that calls ``snakemake.cli.main``
+with its arguments in its working directory, as ``python -m snakemake ARGS`` would, and exits
+with its exit code; its standard output and error go to a file. A run of ``python -m snakemake``
+spends ~1.4 s of its ~2.1 s importing; a forked child starts from the imported state.
+
+Reads one JSON list from standard input: ``[{"wd": ..., "args": [...], "log": ...}, ...]`` and
+the number of runs at a time as ``argv[1]``; writes one exit code per run, in order, as a JSON
+list to standard output.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+import snakemake.cli
+import granular_wsl.pipeline.config  # noqa: F401 (the Snakefile's first import)
+
+
+def _child(run: dict) -> None:
+    """In the forked child: the run, then ``os._exit`` with its code (never returns)."""
+    code = 1
+    try:
+        fd = os.open(run["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(fd, 1)
+        os.dup2(fd, 2)
+        os.chdir(run["wd"])
+        sys.argv = ["snakemake", *run["args"]]
+        snakemake.cli.main(run["args"])
+        code = 0
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    except BaseException as e:  # noqa: BLE001 (reported in the run's log, exit 1)
+        print(f"snakefork: {type(e).__name__}: {e}", file=sys.stderr)
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def main() -> None:
+    runs = json.load(sys.stdin)
+    width = max(1, int(sys.argv[1]))
+    codes: list[int | None] = [None] * len(runs)
+    running: dict[int, int] = {}  # pid -> index
+    for i, run in enumerate(runs):
+        while len(running) >= width:
+            pid, status = os.wait()
+            codes[running.pop(pid)] = os.waitstatus_to_exitcode(status)
+        pid = os.fork()
+        if pid == 0:
+            _child(run)
+        running[pid] = i
+    while running:
+        pid, status = os.wait()
+        codes[running.pop(pid)] = os.waitstatus_to_exitcode(status)
+    json.dump(codes, sys.stdout)
+
+
+if __name__ == "__main__":
+    main()
