@@ -15,6 +15,7 @@ import os
 import sys
 
 import snakemake.cli
+
 import granular_wsl.pipeline.config  # noqa: F401 (the Snakefile's first import)
 
 
