@@ -264,10 +264,6 @@ def start_early(fixture: str, starter: Callable[[], object] | Callable[[list[Any
     EARLY[fixture] = starter if with_items else (lambda _items: starter())  # type: ignore[misc,call-arg]
 
 
-#: the compiled kernels the runs and tests use, in processes of their own side by side: the explicit
-#: group of ``integrate.warm.KERNEL_GROUPS`` split in two (its single-chain and its batch kernel
-#: compile independently), then the implicit group
-WARM_GROUPS = (("dop853-numba", "verlet", "yoshida4"), ("simulate_batch",), ("radau-numba",))
 _WARM_SCRIPT = """
 import sys
 sys.path.insert(0, {tests!r})
@@ -279,16 +275,20 @@ warm_up(tuple(sys.argv[1:]), chain, exc, model, 1e-4)
 
 
 def warm_kernels(timeout: float = 600) -> None:
-    """Compile the kernels of :data:`WARM_GROUPS` into numba's cache (a load if they are there)
+    """Compile the kernels the runs and tests share into numba's cache (a load if they are there),
+    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (batch: 16 lanes),
     before the early runs start: else every run's compile_kernels job, started side by side,
     compiles the same kernels, each paying the full compilation (~15 s of CPU per kernel and run).
     The kernels are the generic ones (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the
     ones the runs and most tests use."""
+    from granular_wsl.integrate.warm import KERNEL_GROUPS
+
+    groups = tuple(KERNEL_GROUPS.values())
     script = _WARM_SCRIPT.format(tests=str(ROOT / "tests"))
     procs = [subprocess.Popen([sys.executable, "-c", script, *group], stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True) for group in WARM_GROUPS]
+                              stderr=subprocess.STDOUT, text=True) for group in groups]
     failed = []
-    for group, proc in zip(WARM_GROUPS, procs):
+    for group, proc in zip(groups, procs):
         out, _ = proc.communicate(timeout=timeout)
         if proc.returncode != 0:
             failed.append(f"{group}: exit {proc.returncode}\n{out[-3000:]}")

@@ -130,6 +130,17 @@ def test_targets_plan_only_their_own_jobs(shipped):
 
 
 @pytest.mark.slow
+def test_only_a_lock_step_monte_carlo_compiles_the_batch_kernel(shipped):
+    # lanes = 1 (shipped): every run a single-chain run, the explicit group's kernel; lanes = 16: the
+    # batch group's kernel too, compiled for 16 lanes, and nothing else of the plan changes
+    target = ["results/tables/angle_tolerance.csv"]
+    one, sixteen = (dry(shipped, target, overlay) for overlay in
+                    (None, {"sweeps": {"angle_tolerance": {"lanes": 16}}}))
+    assert {w for r, w in one if r == "compile_kernels"} == {"group=explicit"}
+    assert sixteen - one == jobs("compile_kernels:group=batch")
+
+
+@pytest.mark.slow
 def test_the_gathered_tables_gather(shipped):
     # wsl_peaks.csv gathers every wsl_peaks scene and its solver-error column the work-precision
     # report; the default target runs the verification studies
@@ -416,7 +427,7 @@ def test_every_job_that_integrates_runs_the_kernels_of_the_warm_up():
     users = set()  # the scripts of the rules with a kernels table among their inputs
     for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
         for block in re.split(r"\nrule ", smk.read_text())[1:]:
-            if "results/benchmarks/kernels/" in block.split("output:")[0]:
+            if re.search(r"results/benchmarks/kernels/|batch_kernel_tables", block.split("output:")[0]):
                 users.add(re.search(r"scripts/(\w+)\.py", block).group(1))
     assert {"simulate", "sweep_amplitude", "sweep_angle_tolerance", "work_precision", "stability"} <= users
     for script in users:

@@ -67,6 +67,18 @@ def angle_space_point(wildcards):
     }
 
 
+def batch_lanes():
+    """The Monte Carlo's lock-step lane count (sweeps.angle_tolerance.lanes)."""
+    return int(SWEEPS["angle_tolerance"]["lanes"])
+
+
+def batch_kernel_tables(wildcards):
+    """The kernel tables a Monte Carlo batch waits for: the explicit group's (with lanes = 1 every
+    run is a single-chain run), and for lanes > 1 the batch group's, compiled for that count."""
+    tables = ["results/benchmarks/kernels/explicit.csv"]
+    return tables + (["results/benchmarks/kernels/batch.csv"] if batch_lanes() > 1 else [])
+
+
 def amplitude_space_point(wildcards):
     return AMP_SPACE.instance(wildcards)
 

@@ -50,7 +50,8 @@ rule simulate_full_model:
 rule compile_kernels:
     # One job per group of integrate.warm.KERNEL_GROUPS, each compiled kernel called once on the
     # paper's printed chain (data_ref/): it depends on the integrators' code and on no chain,
-    # scene or material of the config.
+    # scene or material of the config; the batch group also on the Monte Carlo's lane count
+    # (a kernel per count; only a Monte Carlo of lanes > 1 takes its table: batch_kernel_tables).
     input:
         parameters="data_ref/model_parameters.csv",
         angles="data_ref/contact_angles.csv",
@@ -61,12 +62,13 @@ rule compile_kernels:
     benchmark:
         "results/benchmarks/rules/compile_kernels/{group}.tsv"
     wildcard_constraints:
-        group="explicit|implicit",
+        group="explicit|batch|implicit",
     conda:
         "../envs/granular-wsl.yaml"
     params:
         code=CODE["compile_kernels"],
         duration_s=config["numerics"]["compile_kernels"]["sweep_s"],
         run_s=config["numerics"]["compile_kernels"]["run_s"],
+        lanes=lambda w: batch_lanes() if w.group == "batch" else 16,
     script:
         "../scripts/compile_kernels.py"

@@ -8,7 +8,7 @@ include: "common_sweeps.smk"
 
 rule sweep_angle_tolerance:
     input:
-        kernels="results/benchmarks/kernels/explicit.csv",
+        kernels=batch_kernel_tables,
     output:
         table=f"results/sweeps/angle_tolerance/{ANGLE_SPACE.wildcard_pattern}.csv",
     log:

@@ -3,8 +3,9 @@
 The compiled families are ``cache=True``: the first process that calls one compiles it (seconds
 each) and writes the cache next to the sources; later processes load it (a fraction of a
 second). Jobs started side by side in a fresh environment would each compile the same kernels.
-The pipeline runs :func:`warm_up` once per group of :data:`KERNEL_GROUPS` (two jobs, one per
-core) before every job that integrates.
+The pipeline runs :func:`warm_up` once per group of :data:`KERNEL_GROUPS` before the jobs that
+need the group: every job that integrates the explicit group, the verification studies also the
+implicit one, a Monte Carlo in lock-step groups of L > 1 lanes also the batch one (at its L).
 """
 from __future__ import annotations
 
@@ -24,27 +25,34 @@ from .methods import COMPILED_METHODS, FIXED_STEP_METHODS, METHODS
 
 __all__ = ["BATCH_KERNEL", "KERNEL_GROUPS", "warm_up"]
 
-#: the many-chain kernel of ``simulate_batch`` (its own compiled wrapper around DOP853's steps)
+#: the DOP853 kernel of ``simulate_batch``'s lock-step groups of L > 1 chains (with ``lanes=1``
+#: it runs the single-chain kernel of ``dop853-numba``, compiled with the explicit group)
 BATCH_KERNEL = "simulate_batch"
 #: kernels by the jobs that need them: every integrating job the explicit and symplectic ones,
-#: the verification studies also the implicit (stiff) one
+#: the verification studies also the implicit (stiff) one, lock-step batches of L lanes the batch
+#: one (compiled for its L: a kernel per lane count)
 KERNEL_GROUPS: dict[str, tuple[str, ...]] = {
-    "explicit": (*(n for n in COMPILED_METHODS if METHODS[n].kind != "implicit"), BATCH_KERNEL),
+    "explicit": tuple(n for n in COMPILED_METHODS if METHODS[n].kind != "implicit"),
+    "batch": (BATCH_KERNEL,),
     "implicit": tuple(n for n in COMPILED_METHODS if METHODS[n].kind == "implicit"),
 }
 
 
 def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Model, duration_s: float,
-            log: Callable[[str], None] | None = None) -> list[dict[str, object]]:
+            log: Callable[[str], None] | None = None, lanes: int = 16) -> list[dict[str, object]]:
     """Run each of ``kernels`` (names of compiled methods of ``integrate.METHODS``, or
-    :data:`BATCH_KERNEL`) once over ``duration_s`` (a few hundred steps suffice); the DOP853 ones
-    also on a chain of every length whose kernel is specialised (``dop853.specialise_kernels``: the
-    chain's angles and stiffnesses repeated to that length). Returns one row per kernel:
-    ``kernel`` and ``first_call_s`` (compile or cache load, plus the tiny runs)."""
+    :data:`BATCH_KERNEL`, run as a lock-step group of ``lanes`` chains) once over ``duration_s``
+    (a few hundred steps suffice); the DOP853 ones also on a chain of every length whose kernel is
+    specialised (``dop853.specialise_kernels``: the chain's angles and stiffnesses repeated to that
+    length). Returns one row per kernel: ``kernel`` and ``first_call_s`` (compile or cache load,
+    plus the tiny runs)."""
     unknown = [k for k in kernels if k not in (*COMPILED_METHODS, BATCH_KERNEL)]
     if unknown:
         raise ValueError(f"warm_up: {unknown} are not compiled kernels; choose from "
                          f"{[*COMPILED_METHODS, BATCH_KERNEL]}")
+    if int(lanes) < 2 and BATCH_KERNEL in kernels:
+        raise ValueError(f"warm_up: lanes={lanes} for {BATCH_KERNEL!r}: a batch of 1 lane runs the single-chain kernel "
+                         "of 'dop853-numba' (warm that one); give lanes >= 2")
     dt = min(duration_s / 20.0, 1e-6)
     if isinstance(exc, GaussianPulse) and exc.end_s > duration_s:  # a pulse must fit the record: any drive compiles
         exc = Chirp(exc.amplitude_m, sweep_s=duration_s, taper_s=0.0)
@@ -58,7 +66,7 @@ def warm_up(kernels: tuple[str, ...], chain: Chain, exc: Excitation, model: Mode
         if kernel == BATCH_KERNEL:
             for c in chains:
                 simulate_batch([c, c], [exc, exc], model, Solver("dop853-numba", dt_sample_s=dt, max_rel_error=None),
-                               duration_s)
+                               duration_s, lanes=int(lanes))
         elif kernel == "dop853-numba":
             for c in chains:
                 simulate(c, exc, model, Solver(kernel, dt_sample_s=dt, max_rel_error=None), duration_s, allow_stiff=True)

@@ -401,6 +401,21 @@ def test_the_cached_spectrum_is_the_chains():
     assert stiffness.stiffness_info(chain, model, Chirp(exc.amplitude_m, 5e3, 60e3, 1e-3, 0.1e-3), 1e-8) is not info
 
 
+def test_the_batch_warm_up_compiles_its_lane_count():
+    # rule compile_kernels' batch group (integrate.warm): the kernel of the Monte Carlo's lane count;
+    # one lane is the single-chain kernel (the explicit group's), refused here with the fix
+    from granular_wsl.integrate import _dop853_kernel
+    from granular_wsl.integrate.warm import BATCH_KERNEL, KERNEL_GROUPS, warm_up
+
+    chain, exc, model = paper_problem(1e-3)
+    assert KERNEL_GROUPS["batch"] == (BATCH_KERNEL,) and BATCH_KERNEL not in KERNEL_GROUPS["explicit"]
+    with pytest.raises(ValueError, match="lanes=1 .*single-chain kernel.*give lanes >= 2"):
+        warm_up(KERNEL_GROUPS["batch"], chain, exc, model, 1e-4, lanes=1)
+    rows = warm_up(KERNEL_GROUPS["batch"], chain, exc, model, 1e-4, lanes=4)
+    assert [r["kernel"] for r in rows] == [BATCH_KERNEL]
+    assert _dop853_kernel._group_kernel(4).signatures  # the 4-lane kernel is compiled (or loaded)
+
+
 def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
     from granular_wsl.integrate import radau, symplectic
 
