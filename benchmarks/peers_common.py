@@ -8,7 +8,7 @@ import numba as nb
 import numpy as np
 from harness import Timing, timed
 
-from granular_wsl.integrate import compiled
+from granular_wsl.integrate import compiled, drive
 from granular_wsl.physics import motion
 
 TARGET = 1e-6
@@ -65,7 +65,7 @@ def numba_rhs(chain, exc, model):
     """(rhs(t, y) -> dy, rhs_into(t, y, dy)): numba-compiled ``compiled.rhs`` with this chain's
     parameters frozen into the code (no argument unpacking per call)."""
     inv_delta, klin_m, sc = compiled.chain_params(chain, model)
-    ex = compiled.excitation_params(exc)
+    ex = drive.excitation_params(exc)
     nc = chain.n_particles - 1
 
     @nb.njit(fastmath={"contract"}, error_model="numpy")

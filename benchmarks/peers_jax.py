@@ -10,7 +10,7 @@ import numpy as np
 from harness import timed
 from peers_common import Method, choose_tol
 
-from granular_wsl.integrate import compiled
+from granular_wsl.integrate import compiled, drive
 from granular_wsl.physics import motion
 
 
@@ -24,7 +24,7 @@ def jax_params(chains, excs, model):
         rows.append(dict(inv_delta=inv_delta, F0m=sc[compiled.P_F0M], invda=sc[compiled.P_INVDA],
                          invde=sc[compiled.P_INVDE], damp=sc[compiled.P_DAMP],
                          scale=np.r_[np.full(n, A), np.full(n, A * om)],
-                         ex=compiled.excitation_params(e)))
+                         ex=drive.excitation_params(e)))
     return {k: np.stack([r[k] for r in rows]) for k in rows[0]}
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from peers_common import DT, DURATION_POINTS, Method, atol_of, numba_rhs
 from scipy.integrate import odeint, solve_ivp
 
-from granular_wsl.integrate import compiled
+from granular_wsl.integrate import compiled, drive
 
 
 def scipy_methods(chain, exc, model, t_grid):
@@ -56,7 +56,7 @@ def odeint_loop_method(chains, excs, model, tol) -> Method:
     v of shape (M, n_t, N)."""
     n = chains[0].n_particles
     rhs = numba_rhs_args()
-    rhs(0.0, np.zeros(2 * n), *compiled.chain_params(chains[0], model)[:3], compiled.excitation_params(excs[0]))
+    rhs(0.0, np.zeros(2 * n), *compiled.chain_params(chains[0], model)[:3], drive.excitation_params(excs[0]))
 
     def loop_odeint(tol):
         out = np.empty((len(chains), DURATION_POINTS, n))
@@ -64,7 +64,7 @@ def odeint_loop_method(chains, excs, model, tol) -> Method:
         t_grid = np.arange(DURATION_POINTS) * DT
         for k, (c, e) in enumerate(zip(chains, excs)):
             inv_delta, klin_m, sc = compiled.chain_params(c, model)
-            y, info = odeint(rhs, np.zeros(2 * n), t_grid, args=(inv_delta, klin_m, sc, compiled.excitation_params(e)),
+            y, info = odeint(rhs, np.zeros(2 * n), t_grid, args=(inv_delta, klin_m, sc, drive.excitation_params(e)),
                              rtol=tol, atol=atol_of(c, e, tol), tfirst=True, full_output=True, mxstep=10**7)
             if info["message"] != "Integration successful.":
                 raise RuntimeError(info["message"])

@@ -10,7 +10,8 @@ import numba as nb
 import numpy as np
 
 from granular_wsl.integrate.base import Simulation
-from granular_wsl.integrate.compiled import drive_u0, g_exact, g_series
+from granular_wsl.integrate.compiled import g_exact, g_series
+from granular_wsl.integrate.drive import drive_u0
 from granular_wsl.integrate.tableau import (
     N_STAGES,
     N_STAGES_EXTENDED,

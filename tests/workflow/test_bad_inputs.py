@@ -1,9 +1,10 @@
 """Catalogue of bad inputs: each is refused before any job runs, with a message that names the
 key, the value and the fix, and leaves no output behind.
 
-Every case is checked at unit level (granular_wsl.config, milliseconds each); a handful go
-end to end through the Snakemake CLI in a private copy of the workflow, both as a dry run
-(`snakemake -n`) and as a real run (`snakemake --cores 1`).
+Every case is checked at unit level (granular_wsl.pipeline.config, milliseconds each), and as
+config.yaml of a private copy of the workflow through both the config command line and
+`snakemake -n` (the same refusal); a handful go end to end through the Snakemake CLI, both as a
+dry run (`snakemake -n`) and as a real run (`snakemake --cores 1`).
 """
 from __future__ import annotations
 
@@ -349,7 +350,7 @@ def test_bad_input_end_to_end(tmp_path, name, monkeypatch, capsys):
 
 def test_overlay_files_checked_before_snakemake(tmp_path, capsys):
     # Snakemake reads --configfile overlays itself and reports a malformed one without a place;
-    # `python -m granular_wsl.config OVERLAY` names line and column and validates the merge
+    # `python -m granular_wsl.pipeline.config OVERLAY` names line and column and validates the merge
     from granular_wsl.pipeline.config import check_files, main
 
     repo = Path(__file__).resolve().parents[2]

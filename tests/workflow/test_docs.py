@@ -172,8 +172,7 @@ def test_overlay_block_is_a_valid_config(block, tmp_path):
     wd = private_copy(tmp_path, block.page)
     overlay = wd / (block.filename or "overlay.yaml")
     overlay.write_text(block.text)
-    module = "granular_wsl.pipeline.config" if importlib.util.find_spec("granular_wsl.pipeline") else "granular_wsl.config"
-    r = subprocess.run([sys.executable, "-m", module, overlay.name], cwd=wd, capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "granular_wsl.pipeline.config", overlay.name], cwd=wd, capture_output=True, text=True,
                        timeout=120, env=run_env())
     assert r.returncode == 0, f"{block.id}: {r.stdout}{r.stderr}"
 

@@ -64,7 +64,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     particles rec_u into out_u (rows, n_out, rec_u.size), v of rec_v into out_v, u of the last
     particle into out_w (rows, n_out) unless it has no columns,
     the energy of every particle into out_e (rows, n_out, N) unless it has none (with the drive
-    u0_out (rows, n_out) on those points, ``compiled.u0_compiled``).
+    u0_out (rows, n_out) on those points, ``drive.u0_compiled``).
     ``count_open``: count the (sample, contact) pairs with an open Hertz contact on the full grid.
     L arrives as a literal (:func:`kernel`): this is compiled once per L, for every N.
 

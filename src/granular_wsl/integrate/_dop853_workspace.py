@@ -125,7 +125,7 @@ def _rhs(K, s, w, hertz, N, L):
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _set_drive(w, s, N, L):
     """u0 of drive point s (stage s) as the right-hand side's drive: amplitude times
-    sine rounded on its own, as ``compiled.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
+    sine rounded on its own, as ``drive.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
     the product out of the FMA that u0 - u_1 would otherwise fuse it into)."""
     width = row_width(N, L)
     amp = w[R_AMP * width + s * L:R_AMP * width + (s + 1) * L]
@@ -144,7 +144,7 @@ def _rhs_at(K, s, w, hertz, N, L):
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _drive(w, s0, s1, kinds, N, L):
     """The drive of every lane at the drive points s0 <= s < s1 (times in row R_TS): amplitudes into
-    row R_AMP, sines of the phase into row R_SIN (``kinds``: the group's, ``compiled.drive_kinds``)."""
+    row R_AMP, sines of the phase into row R_SIN (``kinds``: the group's, ``drive.drive_kinds``)."""
     width = row_width(N, L)
 
     def row(r, k=0):  # the points' entries of row r (+ k rows) as a view (see _rhs)

@@ -44,17 +44,7 @@ from numpy.typing import NDArray
 from ..physics.chain import Chain
 from ..physics.excitation import Excitation
 from ..physics.motion import Model
-
-# the compiled drives: KIND_CODES, drive_u0 and u0_compiled used below, the rest re-exported for
-# callers that know them from here (``integrate.drive`` is their home)
-from .drive import (  # noqa: F401
-    KIND_CODES,
-    drive_parts,
-    drive_u0,
-    excitation_params,
-    sin_reduced,
-    u0_compiled,
-)
+from .drive import KIND_CODES, drive_u0, excitation_params
 
 # Layout of the scalar parameter vector of one chain. P_MASS, P_EA, P_EE serve the energy per
 # particle of ``dop853``'s on-the-fly reduction: m, and F0 delta_a, F0 delta_e (k_a, k_e if linear).
@@ -67,7 +57,7 @@ STATUS_TEXT = {TOO_SMALL_STEP: "step size fell below 10 ulp of t (stiff or singu
                NON_FINITE: "non-finite state (NaN/inf): check the chain's stiffnesses and the drive",
                MAX_STEPS: "exceeded max_steps",
                BAD_EXCITATION: f"unknown excitation kind code (known: {KIND_CODES}; build the vector "
-                               "with compiled.excitation_params)"}
+                               "with drive.excitation_params)"}
 
 
 def kernel_fingerprint(folder: Path | None = None) -> str:

@@ -12,7 +12,7 @@ known number of components. Everything the loops touch lives in the rows of one 
 the step: right-hand side, drive, energy, open contacts, interpolant). The stage sums, the
 solution, the error estimates and the dense-output coefficients are the generated loops of
 ``_dop853_stages`` (``tools/dop853_codegen.py``: SciPy's tableau as literals). The drive is evaluated once
-per step for all its stage times and lanes at once (``compiled.drive_points``), the right-hand
+per step for all its stage times and lanes at once (``drive.drive_points``), the right-hand
 side reads it from the workspace. This module is the Python side: packing the chains'
 parameters, the output memory, the calls and their results.
 

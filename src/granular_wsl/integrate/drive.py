@@ -238,7 +238,7 @@ def u0_compiled(t: NDArray[np.float64], ex: NDArray[np.float64]) -> NDArray[np.f
     ex = np.ascontiguousarray(ex, dtype=np.float64)
     if ex.shape != (N_EXC,) or ex[0] not in KIND_CODES.values():
         raise ValueError(f"u0_compiled: {ex!r} is not an excitation vector of a known kind (codes {KIND_CODES}); "
-                         "build it with compiled.excitation_params from an excitation of physics.excitation")
+                         "build it with drive.excitation_params from an excitation of physics.excitation")
     return _u0_points(np.ascontiguousarray(t, dtype=np.float64), ex)
 
 

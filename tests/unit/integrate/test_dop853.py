@@ -12,7 +12,7 @@ from helpers.paper import paper_problem
 
 from granular_wsl import integrate
 from granular_wsl.analysis import errors
-from granular_wsl.integrate import compiled, dop853, tableau
+from granular_wsl.integrate import compiled, dop853, drive, tableau
 from granular_wsl.physics import motion
 from granular_wsl.physics.excitation import (
     Chirp,
@@ -39,7 +39,7 @@ def test_compiled_excitation_matches_actuator_displacement(exc):
     # by the rounding of the phase: a few ulp of the largest phase (~200 rad here) times A
     t = np.r_[np.linspace(-1e-4, 3e-3, 4001), 0.0, 0.2e-3, 1.8e-3, 2e-3, 1e-3]
     ref = actuator_displacement(exc, t)
-    got = compiled.u0_compiled(t, compiled.excitation_params(exc))
+    got = drive.u0_compiled(t, drive.excitation_params(exc))
     assert np.max(np.abs(got - ref)) <= 8 * np.spacing(200.0) * exc.amplitude_m
     assert np.all(got[t > getattr(exc, "sweep_s", np.inf)] == 0.0)
 
@@ -58,12 +58,12 @@ def test_compiled_drive_conventions_without_the_formula():
     # the pulse envelope is A/2 at t0 +- FWHM/2 (carrier at +-1 there), the chirp's zero
     # crossings give a linear 5 -> 30 kHz instantaneous frequency
     fwhm, t0, amp = 0.82e-3, 2.0e-3, 3.0e-9
-    p = compiled.excitation_params(GaussianPulse(amp, 14.5 / fwhm, fwhm, delay_s=t0))
-    u = compiled.u0_compiled(np.array([t0 - fwhm / 2, t0 + fwhm / 2]), p)
+    p = drive.excitation_params(GaussianPulse(amp, 14.5 / fwhm, fwhm, delay_s=t0))
+    u = drive.u0_compiled(np.array([t0 - fwhm / 2, t0 + fwhm / 2]), p)
     np.testing.assert_allclose(u, [-amp / 2, amp / 2], rtol=1e-12)
     c = Chirp(1.0, 5e3, 30e3, 20e-3, 0.0)
     t = np.linspace(0.0, c.sweep_s, 4_000_001)
-    tm, f = zero_crossing_frequency(compiled.u0_compiled(t, compiled.excitation_params(c)), t)
+    tm, f = zero_crossing_frequency(drive.u0_compiled(t, drive.excitation_params(c)), t)
     np.testing.assert_allclose(f, 5e3 + 25e3 * tm / c.sweep_s, rtol=1e-4)
     slope, f0 = np.polyfit(tm, f, 1)
     assert f0 == pytest.approx(5e3, rel=1e-5) and f0 + slope * c.sweep_s == pytest.approx(30e3, rel=1e-5)
@@ -268,7 +268,7 @@ def test_compiled_sine_matches_libm():
     def sines(x):
         out = np.empty(x.size)
         for i in range(x.size):
-            out[i] = compiled.sin_reduced(x[i])
+            out[i] = drive.sin_reduced(x[i])
         return out
 
     x = np.r_[np.linspace(-np.pi, np.pi, 200_001), -np.pi, np.pi, 0.0, 0.5 * np.pi, -0.5 * np.pi]

@@ -309,13 +309,13 @@ def test_the_pool_keeps_a_bounded_amount_of_memory():
 
 def test_the_drive_refuses_an_unknown_kind_code():
     chain, exc, model = paper_problem(1e-3)
-    ex = compiled.excitation_params(exc)
+    ex = drive.excitation_params(exc)
     bad = ex.copy()
-    unknown = max(compiled.KIND_CODES.values()) + 1.0  # no kind's code
+    unknown = max(drive.KIND_CODES.values()) + 1.0  # no kind's code
     bad[0] = unknown
     with pytest.raises(ValueError, match="not an excitation vector of a known kind"):
-        compiled.u0_compiled(np.linspace(0, 1e-3, 11), bad)
-    amp, _ = compiled.drive_parts(1e-4, bad)
+        drive.u0_compiled(np.linspace(0, 1e-3, 11), bad)
+    amp, _ = drive.drive_parts(1e-4, bad)
     assert math.isnan(amp)  # the scalar drive of the other kernels: NaN, never a pulse
     par, exn, _ = dop853.pack_parameters([chain] * 2, [exc] * 2, model, SOLVER, 2)
     exn[0, 1, 0] = unknown
@@ -421,7 +421,7 @@ def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
 
     chain, exc, model = paper_problem(1e-3)
     inv_delta, klin_m, sc = compiled.chain_params(chain, model)
-    bad = compiled.excitation_params(exc)
+    bad = drive.excitation_params(exc)
     bad[0] = 5.0
     n = chain.n_particles
     res = radau._radau(inv_delta, klin_m, sc, bad, 1e-4, 1e-6, 101, 1e-6, np.ones(2 * n), math.inf, 1000,
