@@ -55,6 +55,8 @@ def pytest_terminal_summary(terminalreporter) -> None:
     import sys
 
     wf = sys.modules.get("wfcopy")
+    for wall in getattr(wf, "WARM_WALL_S", []):
+        terminalreporter.write_line(f"kernels compiled before the early runs: {wall:6.1f} s")
     for run in getattr(wf, "STARTED", []):
         if run.wall_s:
             terminalreporter.write_line(f"early run {run.label}: {run.wall_s:6.1f} s, exit {run.proc.returncode}")

@@ -270,30 +270,37 @@ sys.path.insert(0, {tests!r})
 from helpers.paper import paper_problem
 from granular_wsl.integrate.warm import warm_up
 chain, exc, model = paper_problem(2e-3)
-warm_up(tuple(sys.argv[1:]), chain, exc, model, 1e-4)
+warm_up(tuple(sys.argv[2:]), chain, exc, model, 1e-4, lanes=int(sys.argv[1]))
 """
+#: lane counts of the lock-step kernel the tests run (tests/unit/integrate: 4; the default: 16)
+WARM_BATCH_LANES = (16, 4)
+#: wall time of :func:`warm_kernels` in this session, s (reported at the end of the session)
+WARM_WALL_S: list[float] = []
 
 
 def warm_kernels(timeout: float = 600) -> None:
     """Compile the kernels the runs and tests share into numba's cache (a load if they are there),
-    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (batch: 16 lanes),
-    before the early runs start: else every run's compile_kernels job, started side by side,
-    compiles the same kernels, each paying the full compilation (~15 s of CPU per kernel and run).
-    The kernels are the generic ones (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the
-    ones the runs and most tests use."""
+    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (the batch group once
+    per lane count of :data:`WARM_BATCH_LANES`), before the early runs start: else every run's
+    compile_kernels job, started side by side, compiles the same kernels, each paying the full
+    compilation (~15 s of CPU per kernel and run). The kernels are the generic ones
+    (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the ones the runs and most tests use."""
     from granular_wsl.integrate.warm import KERNEL_GROUPS
 
-    groups = tuple(KERNEL_GROUPS.values())
+    t0 = time.monotonic()
+    jobs = [(16, KERNEL_GROUPS["explicit"]), *((lanes, KERNEL_GROUPS["batch"]) for lanes in WARM_BATCH_LANES),
+            (16, KERNEL_GROUPS["implicit"])]
     script = _WARM_SCRIPT.format(tests=str(ROOT / "tests"))
-    procs = [subprocess.Popen([sys.executable, "-c", script, *group], stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True) for group in groups]
+    procs = [subprocess.Popen([sys.executable, "-c", script, str(lanes), *group], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for lanes, group in jobs]
     failed = []
-    for group, proc in zip(groups, procs):
+    for (lanes, group), proc in zip(jobs, procs):
         out, _ = proc.communicate(timeout=timeout)
         if proc.returncode != 0:
-            failed.append(f"{group}: exit {proc.returncode}\n{out[-3000:]}")
+            failed.append(f"{group} (lanes {lanes}): exit {proc.returncode}\n{out[-3000:]}")
     if failed:
         raise RuntimeError("compiling the kernels before the early runs failed:\n" + "\n".join(failed))
+    WARM_WALL_S.append(time.monotonic() - t0)
 
 
 def background(wd: Path, args: Sequence[str], timeout: float, **kw: Any) -> Background:

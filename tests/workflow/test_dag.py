@@ -408,15 +408,21 @@ def test_fingerprints_follow_the_code_not_its_comments(tmp_path):
 def test_the_closure_covers_what_a_script_loads(tmp_path):
     # an independent route: the package modules a fresh interpreter holds after a script's imports
     graph = cl.import_graph()
-    for script in sorted((ROOT / "workflow" / "scripts").glob("*.py")):
+
+    def loaded_modules(script: Path) -> set[str]:
         head = "\n".join(ast.unparse(n) for n in ast.parse(script.read_text()).body
                          if isinstance(n, (ast.Import, ast.ImportFrom)))
         code = head + "\nimport sys\nprint('\\n'.join(m for m in sys.modules if m.startswith('granular_wsl')))"
-        loaded = set(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                                    cwd=tmp_path).stdout.split())
+        return set(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                  cwd=tmp_path).stdout.split())
+
+    scripts = sorted((ROOT / "workflow" / "scripts").glob("*.py"))
+    with ThreadPoolExecutor(2) as pool:  # a fresh interpreter per script, two at a time
+        loaded = dict(zip(scripts, pool.map(loaded_modules, scripts)))
+    for script in scripts:
         own = cl._parse(script.read_bytes(), "__script__", False)
         closure = set(cl.import_closure(own.imports, graph, [own]))
-        assert loaded <= closure, f"{script.name}: loads {sorted(loaded - closure)} outside its closure"
+        assert loaded[script] <= closure, f"{script.name}: loads {sorted(loaded[script] - closure)} outside its closure"
 
 
 def test_every_job_that_integrates_runs_the_kernels_of_the_warm_up():

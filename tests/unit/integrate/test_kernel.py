@@ -317,12 +317,12 @@ def test_the_drive_refuses_an_unknown_kind_code():
         drive.u0_compiled(np.linspace(0, 1e-3, 11), bad)
     amp, _ = drive.drive_parts(1e-4, bad)
     assert math.isnan(amp)  # the scalar drive of the other kernels: NaN, never a pulse
-    par, exn, _ = dop853.pack_parameters([chain] * 2, [exc] * 2, model, SOLVER, 2)
+    par, exn, _ = dop853.pack_parameters([chain] * 4, [exc] * 4, model, SOLVER, 4)  # 4 lanes, as other tests
     exn[0, 1, 0] = unknown
-    k = dop853.kernel(chain.n_particles, 2)
+    k = dop853.kernel(chain.n_particles, 4)
     status = k(par[0], exn[0], 1e-3, 1e-6, 1001, 1, 1e-8, math.inf, 10**6, np.empty(0, np.int64),
-               np.arange(21), np.empty((2, 1001, 0)), np.empty((2, 1001, 21)), np.empty((1, 0)),
-               np.empty((1, 1, 0)), np.empty((1, 0)), np.arange(2), False)[0]
+               np.arange(21), np.empty((4, 1001, 0)), np.empty((4, 1001, 21)), np.empty((1, 0)),
+               np.empty((1, 1, 0)), np.empty((1, 0)), np.arange(4), False)[0]
     assert status == compiled.BAD_EXCITATION
     assert "unknown excitation kind" in compiled.STATUS_TEXT[status]
 
