@@ -26,6 +26,7 @@ from granular_wsl.integrate import (
     base,
     compiled,
     dop853,
+    drive,
     stiffness,
 )
 from granular_wsl.physics import energy, motion
