@@ -16,7 +16,6 @@ from typing import Any, Callable, Sequence
 
 import yaml
 
-
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -154,15 +153,16 @@ def snakemake(wd: Path, *args: str, timeout: float = 300, **kw: Any) -> subproce
                           timeout=timeout, env=env, **kw)
 
 
-def snakemake_many(runs: Sequence[tuple[Path, Sequence[str]]], width: int = 2,
-                   timeout: float = 600) -> list[subprocess.CompletedProcess[str]]:
+def snakemake_many(runs: Sequence[tuple[Path, Sequence[str]]], width: int = 2, timeout: float = 600,
+                   pythonpath: Path | None = None) -> list[subprocess.CompletedProcess[str]]:
     """Run the Snakemake CLI once per (working directory, arguments), ``width`` at a time, from one
     interpreter that has imported Snakemake (tests/snakefork.py: each run a forked child calling
     ``snakemake.cli.main``); the same exit codes and output as :func:`snakemake` run by run, without
-    paying the ~1.4 s import per run."""
+    paying the ~1.4 s import per run. ``pythonpath``: the package to import (a private copy).
+    Runs side by side in one working directory must not write to it (dry runs)."""
     logs = [wd / f".snakefork-{i}.log" for i, (wd, _) in enumerate(runs)]
     payload = [{"wd": str(wd), "args": [*args], "log": str(log)} for (wd, args), log in zip(runs, logs)]
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", **({"PYTHONPATH": str(pythonpath)} if pythonpath else {})}
     proc = subprocess.run([sys.executable, str(ROOT / "tests" / "snakefork.py"), str(width)], input=json.dumps(payload),
                           capture_output=True, text=True, timeout=timeout, env=env)
     assert proc.returncode == 0, f"tests/snakefork.py failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}"

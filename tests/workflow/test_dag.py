@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 import os
 import re
 import shutil
@@ -26,7 +27,18 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from wfcopy import ROOT, SNAKEMAKE, planned_jobs, tiny_config, workflow_copy
+from wfcopy import (
+    ROOT,
+    SNAKEMAKE,
+    Background,
+    background,
+    planned_jobs,
+    scratch,
+    snakemake_many,
+    start_early,
+    tiny_config,
+    workflow_copy,
+)
 
 from granular_wsl.physics.chain import build_chain
 from granular_wsl.physics.linear import eigenmodes
@@ -175,16 +187,27 @@ def small_config() -> dict:
     return cfg
 
 
-@pytest.fixture(scope="module")
-def small(tmp_path_factory):
-    """The small scenes run, with a private copy of the package (its numba cache included)."""
-    base = tmp_path_factory.mktemp("small")
+@functools.lru_cache(maxsize=1)
+def _small_run() -> tuple[Background, Path]:
+    """The small scenes run, with a private copy of the package (its numba cache included: copied
+    after tests/conftest.py compiled the shared kernels), started when collection ends."""
+    base = scratch("granular-wsl-dag-small-")
     pkg = base / "pkg"
     shutil.copytree(PACKAGE, pkg / "granular_wsl")
     wd = workflow_copy(base / "wf", small_config())
-    res = run(wd, "--cores", "2", *SMALL_TARGETS, pythonpath=pkg, timeout=1500)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return wd, pkg
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": str(pkg)}
+    return background(wd, ["--cores", "2", *SMALL_TARGETS], 1500, env=env, label="test_dag small scenes").start(), pkg
+
+
+start_early("small", _small_run)
+
+
+@pytest.fixture(scope="module")
+def small():
+    job, pkg = _small_run()
+    res = job.result()
+    assert res.returncode == 0, res.stdout[-4000:]
+    return job.wd, pkg
 
 
 TINY_ANGLES = [90.0, 40.5, 90.0, 40.0]  # the tiny chain with contact 2 moved by 0.5 deg
@@ -209,12 +232,30 @@ OVERLAY_CASES = {
 }
 
 
+@pytest.fixture(scope="module")
+def config_edit_plans(small) -> dict[str, set]:
+    """The jobs ``snakemake -n`` plans for each of OVERLAY_CASES on the small run (dry runs, two
+    at a time from one Snakemake import: wfcopy.snakemake_many)."""
+    wd, pkg = small
+    args = {}
+    for case, (overlay, _) in OVERLAY_CASES.items():
+        args[case] = ["-n", "--cores", "2", *SMALL_TARGETS]
+        if overlay is not None:
+            name = f"overlay_{abs(hash(repr(overlay)))}.yaml"
+            (wd / name).write_text(yaml.safe_dump(overlay))
+            args[case] += ["--configfile", "config.yaml", name]  # after the targets: it takes every later word
+    runs = snakemake_many([(wd, a) for a in args.values()], pythonpath=pkg)
+    out = {}
+    for case, res in zip(args, runs):
+        assert res.returncode == 0, f"{case}: {res.stdout[-3000:]}"
+        out[case] = planned_jobs(res.stdout)
+    return out
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", OVERLAY_CASES)
-def test_a_config_edit_reruns_what_depends_on_it(small, case):
-    wd, pkg = small
-    overlay, want = OVERLAY_CASES[case]
-    assert dry(wd, SMALL_TARGETS, overlay, pythonpath=pkg) == want
+def test_a_config_edit_reruns_what_depends_on_it(config_edit_plans, case):
+    assert config_edit_plans[case] == OVERLAY_CASES[case][1]
 
 
 def _edit(path: Path, text: str) -> tuple[str, int]:
