@@ -61,6 +61,11 @@ class Excitation:
             raise TypeError(f"{cls.__name__}: an excitation kind needs a field `kind: str = \"<name>\"`")
         if name in EXCITATIONS:
             raise TypeError(f"{cls.__name__}: excitation kind {name!r} is already {EXCITATIONS[name].__name__}")
+        fields = {k for c in cls.__mro__ for k in getattr(c, "__annotations__", {})}
+        if cls.actuated and "amplitude_m" not in fields:
+            raise TypeError(f"{cls.__name__}: an actuated excitation kind (actuated = True) needs a field "
+                            "`amplitude_m: float` (the displacement amplitude the scenes set, ``with_amplitude``); "
+                            "a kind that does not move the actuator sets `actuated: ClassVar[bool] = False`")
         EXCITATIONS[name] = cls
 
     def displacement(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -89,8 +94,9 @@ class Excitation:
 
     def displacement_scale_m(self, omega_max_rad_s: float) -> float:
         """Displacement scale of the response, m: the integrators' absolute tolerances are
-        atol times it (u) and atol times it times omega_max (v). A drive: its amplitude."""
-        return abs(getattr(self, "amplitude_m"))
+        atol times it (u) and atol times it times omega_max (v). A drive: its amplitude (every
+        actuated kind has ``amplitude_m``, checked when the class is made)."""
+        return abs(self.amplitude_m)  # type: ignore[attr-defined]
 
     def compiled_params(self) -> tuple[float, float, float, float, float]:
         """The five numbers after the kind code that the compiled drive reads (layout in

@@ -32,3 +32,18 @@ def test_the_default_delay_starts_the_pulse_at_its_documented_envelope():
     p = GaussianPulse(1.0, 33.25 / (2 * 0.82e-3), 0.82e-3)  # sin(2 pi f_c (0 - t0)) = sin(-66.5 pi) = -1
     assert abs(float(actuator_displacement(p, 0.0))) == pytest.approx(2.0**-16, rel=1e-9)
     assert "delay_s" in GaussianPulse.__doc__ and "2 FWHM" in GaussianPulse.__doc__
+
+
+def test_an_actuated_kind_without_a_displacement_amplitude_is_refused_when_made():
+    # every actuated kind is scaled by its amplitude_m (scenes, atol): a kind without one fails
+    # when its class is made, not in the middle of a run, and is not registered
+    from dataclasses import dataclass
+
+    from granular_wsl.physics.excitation import EXCITATIONS, Excitation
+
+    with pytest.raises(TypeError, match="needs a field `amplitude_m: float`.*actuated: ClassVar"):
+        @dataclass(frozen=True)
+        class Nudge(Excitation):
+            kind: str = "nudge_without_amplitude"
+            width_s: float = 1e-3
+    assert "nudge_without_amplitude" not in EXCITATIONS
