@@ -32,9 +32,11 @@ changed (:func:`drop_stale_cache`).
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numba as nb
@@ -91,6 +93,32 @@ def drop_stale_cache(cache: Path | None = None, current: str | None = None) -> b
 
 
 drop_stale_cache()  # before any kernel of integrate/ loads its cache (kernels compile on first call)
+
+
+@contextlib.contextmanager
+def compile_lock(name: str) -> Iterator[None]:
+    """Hold an exclusive file lock named ``name`` beside numba's cache of ``integrate/`` around a
+    kernel's first call in a process: of processes making the same first call side by side (jobs
+    started together on a chain length no warm-up compiled), one compiles and writes the cache,
+    the others wait and then load it, instead of each compiling the same kernel. Without
+    ``fcntl`` (Windows) or a writable cache folder (a read-only install) it holds nothing."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover (not on POSIX)
+        yield
+        return
+    path = Path(__file__).resolve().parent / "__pycache__" / f".compile-{name}.lock"
+    try:
+        path.parent.mkdir(exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # closing the descriptor releases the lock
 
 
 # ----------------------------------------------------------------------------------------------

@@ -64,7 +64,7 @@ from ._dop853_workspace import (
     N_PAR,
 )
 from .base import Save, Simulation, SimulationError, Solver, atol_vector, sample_grid
-from .compiled import OK, P_DAMP, P_F0M, STATUS_TEXT, chain_params
+from .compiled import OK, P_DAMP, P_F0M, STATUS_TEXT, chain_params, compile_lock
 from .drive import N_EXC, excitation_params, u0_compiled
 from .stiffness import cached_velocity_scale, chain_key, memo
 
@@ -175,8 +175,10 @@ def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int,
     k = kernel(n, L)
     args = (solver.dt_sample_s, n_t, every, solver.rtol, float(solver.max_step_s), int(max_steps), rec_u, rec_v,
             *outs)
-    if k not in _WARM:
-        k(par[0], ex[0], 0.0, *args, dest[0], count_open)
+    if k not in _WARM:  # compiled or loaded here; side by side, one process compiles (compile_lock)
+        lengths = specialised_lengths()
+        with compile_lock(f"dop853-N{n}-L{L}" if lengths == "all" or n in lengths else f"dop853-L{L}"):
+            k(par[0], ex[0], 0.0, *args, dest[0], count_open)
         _WARM.add(k)
     G = par.shape[0]
     stats = np.empty((G, 6))

@@ -4,6 +4,7 @@ finiteness check folded into the kernel's status, and the cached stiffness test.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -415,6 +416,43 @@ def test_the_batch_warm_up_compiles_its_lane_count():
     rows = warm_up(KERNEL_GROUPS["batch"], chain, exc, model, 1e-4, lanes=4)
     assert [r["kernel"] for r in rows] == [BATCH_KERNEL]
     assert _dop853_kernel._group_kernel(4).signatures  # the 4-lane kernel is compiled (or loaded)
+
+
+_FIRST_CALL = """
+import os, sys, time
+os.environ["GRANULAR_WSL_SPECIALISE_N"] = "7"
+sys.path.insert(0, {tests!r})
+from helpers.paper import paper_problem
+from granular_wsl import integrate
+chain, exc, model = paper_problem(1e-3, angles_deg=[90.0, 40.0] * 3)
+cpu = time.process_time()
+integrate.simulate(chain, exc, model, integrate.Solver("dop853-numba", 1e-8, 1e-8, max_rel_error=None), 1e-3)
+print(time.process_time() - cpu)
+"""
+
+
+@pytest.mark.slow
+def test_side_by_side_first_calls_compile_a_kernel_once(tmp_path):
+    # two processes making the same first call at once (jobs started together on a chain length no
+    # warm-up compiled), on a private copy of the package with an empty numba cache: one compiles,
+    # the other waits for its cache (compiled.compile_lock) and loads it; each prints its CPU time
+    import shutil
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    shutil.copytree(ROOT / "src" / "granular_wsl", tmp_path / "granular_wsl",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    code = _FIRST_CALL.format(tests=str(ROOT / "tests"))
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env) for _ in range(2)]
+    outs = [p.communicate(timeout=600) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
+    cpu = sorted(float(o[0].split()[-1]) for o in outs)
+    assert cpu[1] > 3.0, cpu  # one compiled the 7-particle kernel (seconds of CPU)
+    assert cpu[0] < 0.3 * cpu[1], cpu  # the other loaded it: a fraction of that
 
 
 def test_the_other_compiled_kernels_refuse_an_unknown_kind_code():
