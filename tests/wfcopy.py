@@ -272,26 +272,25 @@ from granular_wsl.integrate.warm import warm_up
 chain, exc, model = paper_problem(2e-3)
 warm_up(tuple(sys.argv[2:]), chain, exc, model, 1e-4, lanes=int(sys.argv[1]))
 """
+#: lane counts of the lock-step kernel the tests run (tests/unit/integrate: 4; the default: 16)
+WARM_BATCH_LANES = (16, 4)
 #: wall time of :func:`warm_kernels` in this session, s (reported at the end of the session)
 WARM_WALL_S: list[float] = []
-#: lane counts of the lock-step kernel that only unit tests run (tests/unit/integrate), compiled
-#: beside the early runs instead of before them
-TEST_BATCH_LANES = (4,)
 
 
 def warm_kernels(timeout: float = 600) -> None:
     """Compile the kernels the runs and tests share into numba's cache (a load if they are there),
-    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (the batch group at 16
-    lanes), before the early runs start: else every run's compile_kernels job, started side by
-    side, compiles the same kernels, each paying the full compilation (~15 s of CPU per kernel and
-    run). The kernels are the generic ones (``GRANULAR_WSL_SPECIALISE_N=none``,
-    tests/conftest.py), the ones the runs and most tests use. The lane counts only unit tests use
-    (:data:`TEST_BATCH_LANES`) are compiled by a background process started after them."""
+    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (the batch group once
+    per lane count of :data:`WARM_BATCH_LANES`), before the early runs start: else every run's
+    compile_kernels job, started side by side, compiles the same kernels, each paying the full
+    compilation (~15 s of CPU per kernel and run). The kernels are the generic ones
+    (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the ones the runs and most tests use."""
     from granular_wsl.integrate.warm import KERNEL_GROUPS
 
     t0 = time.monotonic()
+    jobs = [(16, KERNEL_GROUPS["explicit"]), *((lanes, KERNEL_GROUPS["batch"]) for lanes in WARM_BATCH_LANES),
+            (16, KERNEL_GROUPS["implicit"])]
     script = _WARM_SCRIPT.format(tests=str(ROOT / "tests"))
-    jobs = [(16, group) for group in KERNEL_GROUPS.values()]
     procs = [subprocess.Popen([sys.executable, "-c", script, str(lanes), *group], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True) for lanes, group in jobs]
     failed = []
@@ -302,9 +301,6 @@ def warm_kernels(timeout: float = 600) -> None:
     if failed:
         raise RuntimeError("compiling the kernels before the early runs failed:\n" + "\n".join(failed))
     WARM_WALL_S.append(time.monotonic() - t0)
-    for lanes in TEST_BATCH_LANES:
-        background(scratch("granular-wsl-kernels-"), [str(lanes), *KERNEL_GROUPS["batch"]], timeout,
-                   command=[sys.executable, "-c", script], label=f"batch kernel, {lanes} lanes").start()
 
 
 def background(wd: Path, args: Sequence[str], timeout: float, **kw: Any) -> Background:
