@@ -3,6 +3,7 @@ replaced, what ``Save`` stores, output memory reused safely, the drive's kind co
 finiteness check folded into the kernel's status, and the cached stiffness test."""
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -19,6 +20,7 @@ from kernel_cases import (
     runs,
     single_cases,
 )
+from wfcopy import start_early
 
 from granular_wsl import integrate
 from granular_wsl.integrate import (
@@ -431,26 +433,44 @@ print(time.process_time() - cpu)
 """
 
 
-@pytest.mark.slow
-def test_side_by_side_first_calls_compile_a_kernel_once(tmp_path):
-    # two processes making the same first call at once (jobs started together on a chain length no
-    # warm-up compiled), on a private copy of the package with an empty numba cache: one compiles,
-    # the other waits for its cache (compiled.compile_lock) and loads it; each prints its CPU time
+@functools.lru_cache(maxsize=1)
+def _side_by_side_first_calls() -> list:
+    """Two processes making the same first call at once, on a private copy of the package with an
+    empty numba cache, started when collection ends (tests/conftest.py)."""
     import shutil
-    import subprocess
     import sys
 
-    from conftest import ROOT
+    from wfcopy import ROOT, background, scratch
 
-    shutil.copytree(ROOT / "src" / "granular_wsl", tmp_path / "granular_wsl",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    base = scratch("granular-wsl-first-calls-")
+    shutil.copytree(ROOT / "src" / "granular_wsl", base / "granular_wsl", ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "PYTHONPATH": str(base)}
     code = _FIRST_CALL.format(tests=str(ROOT / "tests"))
-    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True, env=env) for _ in range(2)]
-    outs = [p.communicate(timeout=600) for p in procs]
-    assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
-    cpu = sorted(float(o[0].split()[-1]) for o in outs)
+    runs = []
+    for i in range(2):
+        wd = base / f"run{i}"
+        wd.mkdir()
+        runs.append(background(wd, [], 600, command=[sys.executable, "-c", code], env=env,
+                               label=f"first call {i + 1} of 2 (test_kernel)").start())
+    return runs
+
+
+start_early("side_by_side_first_calls", _side_by_side_first_calls)
+
+
+@pytest.fixture
+def side_by_side_first_calls():
+    return _side_by_side_first_calls()
+
+
+@pytest.mark.slow
+def test_side_by_side_first_calls_compile_a_kernel_once(side_by_side_first_calls):
+    # two processes making the same first call at once (jobs started together on a chain length no
+    # warm-up compiled): one compiles, the other waits for its cache (compiled.compile_lock) and
+    # loads it; each prints the CPU time of its first call
+    results = [run.result() for run in side_by_side_first_calls]
+    assert all(r.returncode == 0 for r in results), [r.stdout[-2000:] for r in results]
+    cpu = sorted(float(r.stdout.split()[-1]) for r in results)
     assert cpu[1] > 3.0, cpu  # one compiled the 7-particle kernel (seconds of CPU)
     assert cpu[0] < 0.3 * cpu[1], cpu  # the other loaded it: a fraction of that
 
