@@ -52,6 +52,7 @@ from ..physics.chain import Chain
 from ..physics.excitation import Excitation, actuator_displacement
 from ..physics.motion import Model
 from .base import Simulation, SimulationError, Solver
+from .compiled import open_contacts_count
 from .methods import DEFAULT_METHOD, METHODS, STIFF_METHOD
 
 #: the companion of an adaptive run is the problem again at rtol / COMPANION_FACTOR[companion method]:
@@ -88,9 +89,9 @@ def open_contact_fraction(chain: Chain, model: Model, u: NDArray[np.float64], u0
     :func:`relative_compression`; 0 for the linear model (no clamp)."""
     if model.contact != "hertz":
         return 0.0
-    n_open = (np.count_nonzero(np.subtract(u[:, :-1], u[:, 1:]) <= -chain.delta)
-              + np.count_nonzero(np.subtract(u0, u[:, 0]) <= -chain.delta_actuator)
-              + np.count_nonzero(u[:, -1] <= -chain.delta_wall))
+    n_open = open_contacts_count(np.ascontiguousarray(u, dtype=np.float64), np.ascontiguousarray(u0, dtype=np.float64),
+                                 np.ascontiguousarray(chain.delta, dtype=np.float64), float(chain.delta_actuator),
+                                 float(chain.delta_wall))
     return n_open / (u.shape[0] * (u.shape[1] + 1))
 
 

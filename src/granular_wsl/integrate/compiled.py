@@ -121,6 +121,24 @@ def compile_lock(name: str) -> Iterator[None]:
         os.close(fd)  # closing the descriptor releases the lock
 
 
+@nb.njit(cache=True, error_model="numpy")
+def open_contacts_count(u: NDArray[np.float64], u0: NDArray[np.float64], delta: NDArray[np.float64],
+                        delta_actuator: float, delta_wall: float) -> int:
+    """How many (sample, contact) pairs of a trajectory have an open contact: u_j - u_{j+1} <= -delta_j
+    for the Hertz contacts, u0 - u_1 <= -delta_a for the actuator spring, u_N <= -delta_w for the
+    wall spring (``accuracy.open_contact_fraction``). The same subtractions and comparisons as
+    NumPy's (no fast-math: the count is NumPy's, bit for bit), in one pass without temporaries."""
+    n_t, n = u.shape
+    count = 0
+    for i in range(n_t):
+        row = u[i]
+        for j in range(n - 1):
+            count += row[j] - row[j + 1] <= -delta[j]
+        count += u0[i] - row[0] <= -delta_actuator
+        count += row[n - 1] <= -delta_wall
+    return count
+
+
 # ----------------------------------------------------------------------------------------------
 # Excitation and right-hand side (compiled)
 # ----------------------------------------------------------------------------------------------

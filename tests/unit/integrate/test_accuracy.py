@@ -190,3 +190,27 @@ def test_the_simulate_job_stores_the_accuracy_record(config):
                 "open_contact_fraction", "rtol_requested", "atol_requested", "routing"):
         assert key in attrs, key
     assert attrs["max_rel_error"] == 1e-6 and attrs["error_estimate"] == sim.error_estimate <= 1e-6
+
+
+def test_the_compiled_open_contact_count_is_numpys():
+    # accuracy.open_contact_fraction counts in one compiled pass; the count must be NumPy's
+    # (subtract, then compare), ties at exactly -delta and NaN included, on a chain not the paper's
+    from granular_wsl.integrate.accuracy import open_contact_fraction
+
+    steel = Material(density=7850.0, youngs_modulus=2.0e11, poisson_ratio=0.29, radius=0.01, height=0.02)
+    chain = build_chain("steel_11", np.resize([90.0, 60.0], 11), steel, 20.0, Boundary(k_actuator=1e8, k_wall=1e8))
+    rng = np.random.default_rng(7)
+    n_t, n = 400, chain.n_particles
+    u = rng.normal(0.0, 2.0 * chain.delta.max(), (n_t, n))
+    u0 = rng.normal(0.0, 2.0 * chain.delta_actuator, n_t)
+    u[5, 3] = u[5, 4] - chain.delta[3]  # a contact exactly at the opening threshold
+    u[6, -1] = -chain.delta_wall
+    u0[7] = u[7, 0] - chain.delta_actuator
+    u[8, 2] = np.nan
+    for arr_u, arr_u0 in ((u, u0), (np.asfortranarray(u), u0[::-1].copy()[::-1])):  # C and other layouts
+        n_open = (np.count_nonzero(np.subtract(arr_u[:, :-1], arr_u[:, 1:]) <= -chain.delta)
+                  + np.count_nonzero(np.subtract(arr_u0, arr_u[:, 0]) <= -chain.delta_actuator)
+                  + np.count_nonzero(arr_u[:, -1] <= -chain.delta_wall))
+        assert 0 < n_open < n_t * (n + 1)
+        assert open_contact_fraction(chain, Model("hertz", None), arr_u, arr_u0) == n_open / (n_t * (n + 1))
+    assert open_contact_fraction(chain, Model("linear", None), u, u0) == 0.0
