@@ -410,4 +410,5 @@ def _bound_kernel(n: int, L: int, specialised: bool) -> Callable:
     def dop853_group(*args):
         return group(*args, n)
 
+    dop853_group.compiled_name = f"dop853-N{n}-L{L}" if specialised else f"dop853-L{L}"  # one per compilation
     return dop853_group

@@ -176,8 +176,7 @@ def _run_groups(n: int, L: int, par, ex, t_end: float, solver: Solver, n_t: int,
     args = (solver.dt_sample_s, n_t, every, solver.rtol, float(solver.max_step_s), int(max_steps), rec_u, rec_v,
             *outs)
     if k not in _WARM:  # compiled or loaded here; side by side, one process compiles (compile_lock)
-        lengths = specialised_lengths()
-        with compile_lock(f"dop853-N{n}-L{L}" if lengths == "all" or n in lengths else f"dop853-L{L}"):
+        with compile_lock(k.compiled_name):
             k(par[0], ex[0], 0.0, *args, dest[0], count_open)
         _WARM.add(k)
     G = par.shape[0]
