@@ -40,13 +40,11 @@ from ._dop853_workspace import (
     R_Q5,
     R_TS,
     W_ROWS,
-    _copy_row,
     _drive,
     _energy,
     _first_of_range,
     _open_contacts,
     _rhs,
-    _rhs_at,
     _set_drive,
     interpolant,
 )
@@ -91,6 +89,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     BUF = R_BUF * width
     w = np.zeros(W_ROWS * width)
     K = np.zeros(N_STAGES_EXTENDED * width)
+    K2 = K.reshape((N_STAGES_EXTENDED, width))  # the stages as rows: the right-hand side writes K2[s]
     for r in range(N_PAR):
         for q in range(width):
             w[ATOL + r * width + q] = par[r, q]
@@ -106,20 +105,23 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         moving |= ex[l, EX_V1] != 0.0
     hertz = w[(R_LANE * width) + P_HERTZ * L] != 0.0
     n_ru = rec_u.size
+    n_rv = rec_v.size
+    all_u = n_ru == N and _first_of_range(rec_u) == 0  # every particle recorded, in order
+    all_v = n_rv == N and _first_of_range(rec_v) == 0
     wall = out_w.shape[1] > 0
     with_energy = out_e.shape[2] > 0
     count_open = count_open and hertz
     # the output needs the velocities; the displacements too for u, the wall, the energy, the gaps
     velocities_only = not (n_ru > 0 or wall or with_energy or count_open)
     q0 = NL if velocities_only else 0
-    u_first = _first_of_range(rec_u)
-    v_first = _first_of_range(rec_v)
     for q in range(S):  # the grid point t = 0: y(0)
         w[BUF + q] = w[Y + q]
     for l in range(L):
         r0 = dest[l]
-        _copy_row(out_u[r0, 0], w[BUF + l:BUF + NL], rec_u, u_first, L)
-        _copy_row(out_v[r0, 0], w[BUF + NL + l:BUF + S], rec_v, v_first, L)
+        for k in range(n_ru):  # the row copies are written out here (_dop853_workspace: reference counts)
+            out_u[r0, 0, k] = w[BUF + l + rec_u[k] * L]
+        for k in range(n_rv):
+            out_v[r0, 0, k] = w[BUF + NL + l + rec_v[k] * L]
         if wall:
             out_w[r0, 0] = w[BUF + NC + l]
     # stage 0 as a number (non-literal, so that the callees compile once per (N, L))
@@ -135,7 +137,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     if moving:
         for q in range(S):
             w[TMP + q] = w[Y + q]
-    _rhs_at(K, stage0, w, hertz, N, L)  # f(0, y(0)): row ROW_TMP is y(0)
+    _set_drive(w, stage0, N, L)
+    _rhs(K2, stage0, w, hertz, N, L)  # f(0, y(0)): row ROW_TMP is y(0)
     n_rhs = 1
     # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7), the scale
     # atol + |y(0)| rtol; the group takes its chains' smallest h0 and smallest h1. From y(0) = 0
@@ -162,7 +165,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     _drive(w, stage0, stage0 + 1, kinds, N, L)
     _set_drive(w, stage0, N, L)
     stage1 = stage0 + 1  # K[1] as scratch (the first step writes it again)
-    _rhs(K, stage1, w, hertz, N, L)  # f(h0, y(0) + h0 f(0, y(0)))
+    _rhs(K2, stage1, w, hertz, N, L)  # f(h0, y(0) + h0 f(0, y(0)))
     n_rhs += 1
     h_abs = min(100 * h0, t_end, max_step)
     for l in range(L):
@@ -211,9 +214,11 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
                 stage_state(s, K, w, h, N, L)
-                _rhs_at(K, s, w, hertz, N, L)
+                _set_drive(w, s, N, L)
+                _rhs(K2, s, w, hertz, N, L)
             step_solution(K, w, h, N, L)
-            _rhs_at(K, stage0 + N_STAGES, w, hertz, N, L)  # c_12 = 1: at t + h
+            _set_drive(w, stage0 + N_STAGES, N, L)
+            _rhs(K2, stage0 + N_STAGES, w, hertz, N, L)  # c_12 = 1: at t + h
             n_rhs += N_STAGES
             # ---- error norm of each chain (SciPy DOP853._estimate_error_norm) ----
             error_estimates(K, w, N, L)
@@ -269,7 +274,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         if saved or (count_open and j_end > i_grid):
             for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
                 stage_state(s, K, w, h, N, L)
-                _rhs_at(K, s, w, hertz, N, L)
+                _set_drive(w, s, N, L)
+                _rhs(K2, s, w, hertz, N, L)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
             dense_coefficients(K, w, h, velocities_only, N, L)
             for jg in range(i_grid, j_end):
@@ -294,8 +300,18 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 j = jg if every == 1 else jg // every
                 for l in range(L):  # row copies, one chain's output row at a time
                     r0 = dest[l]
-                    _copy_row(out_u[r0, j], w[BUF + l:BUF + NL], rec_u, u_first, L)
-                    _copy_row(out_v[r0, j], w[BUF + NL + l:BUF + S], rec_v, v_first, L)
+                    if all_u:  # every particle: indices LLVM can prove non-negative, so the copy vectorises
+                        for k in range(N):
+                            out_u[r0, j, k] = w[BUF + l + k * L]
+                    else:
+                        for k in range(n_ru):
+                            out_u[r0, j, k] = w[BUF + l + rec_u[k] * L]
+                    if all_v:
+                        for k in range(N):
+                            out_v[r0, j, k] = w[BUF + NL + l + k * L]
+                    else:
+                        for k in range(n_rv):
+                            out_v[r0, j, k] = w[BUF + NL + l + rec_v[k] * L]
                     if wall:
                         out_w[r0, j] = w[BUF + NC + l]
                     if with_energy:

@@ -8,6 +8,16 @@ loops touch lives in the rows of one workspace matrix (the stages, the state, th
 drive values), so LLVM vectorises them without run-time alias checks or remainder loops where N
 and L are compile-time constants. Rows 0 .. N_ROWS - 1 are those of the generated stage sums
 (``_dop853_stages``); the rows below follow them.
+
+Views and reference counts. A numba array view made inside the step loop (a slice, a row of a
+matrix) takes and drops a reference on its array's memory: two atomic operations, called out of
+line, and a compiled helper that receives arrays does the same for each argument unless numba's
+reference-count pruning removes the pair, which it does not do reliably (it did not for a
+helper with two loops, nor for a wrapper around a call). The loops run per right-hand side and
+per grid point therefore index the workspace arrays directly, with the stages as a (16, width)
+matrix made once per kernel call (``K[s, q]``: an index LLVM can prove non-negative for the
+vectoriser, which ``s * width + q`` is not); the row copies of a grid point are written out in
+the kernel.
 """
 from __future__ import annotations
 
@@ -66,16 +76,14 @@ assert 2 * N_POINTS <= LANE_WIDTH_MIN and N_SCALARS <= LANE_WIDTH_MIN and 6 <= L
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _rhs(K, s, w, hertz, N, L):
     """K[s] = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b), the drive u0 of
-    lane l at w[R_ACC row + 3L + l]. The arithmetic of ``compiled.rhs`` component by component,
-    in its order (the end-spring forces rounded before they enter the velocity equations, as
-    there; the series / exact switch of the Hertz force is taken per group of lanes; tested bit
-    for bit)."""
+    lane l at w[R_ACC row + 3L + l] (:func:`_set_drive`); K is the stages as a (16, width) matrix. The
+    arithmetic of ``compiled.rhs`` component by component, in its order (the end-spring forces
+    rounded before they enter the velocity equations, as there; the series / exact switch of the
+    Hertz force is taken per group of lanes; tested bit for bit)."""
     width = row_width(N, L)
     NL = N * L
     NC = (N - 1) * L
     y = ROW_TMP * width
-    dy = K[s * width:(s + 1) * width]  # a view: offsets a loop can prove >= 0 (numba's negative-index
-    #                                    wrap-around code would otherwise stop the vectorisation)
     INVD = R_INVD * width
     KLIN = R_KLIN * width
     F0C = R_F0C * width
@@ -112,14 +120,14 @@ def _rhs(K, s, w, hertz, N, L):
             w[FA + l] = w[LANE + P_KAM * L + l] * (w[U0 + l] - w[y + l])
             w[FE + l] = w[LANE + P_KEM * L + l] * w[y + NC + l]
     for q in range(NL):
-        dy[q] = w[y + NL + q]
+        K[s, q] = w[y + NL + q]
     for l in range(L):
-        dy[NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
+        K[s, NL + l] = w[FA + l] - w[FORCE + l] - w[DAMP + l] * w[y + NL + l]
     for q in range(L, NC):
-        dy[NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
+        K[s, NL + q] = w[FORCE + q - L] - w[FORCE + q] - w[DAMP + q] * w[y + NL + q]
     for l in range(L):
         q = NC + l
-        dy[NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
+        K[s, NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -128,17 +136,8 @@ def _set_drive(w, s, N, L):
     sine rounded on its own, as ``drive.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
     the product out of the FMA that u0 - u_1 would otherwise fuse it into)."""
     width = row_width(N, L)
-    amp = w[R_AMP * width + s * L:R_AMP * width + (s + 1) * L]
-    sine = w[R_SIN * width + s * L:R_SIN * width + (s + 1) * L]
     for l in range(L):
-        w[R_ACC * width + 3 * L + l] = amp[l] * sine[l] + 0.0
-
-
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _rhs_at(K, s, w, hertz, N, L):
-    """K[s] = F(t + c_s h, row ROW_TMP): the right-hand side with the drive of stage s."""
-    _set_drive(w, s, N, L)
-    _rhs(K, s, w, hertz, N, L)
+        w[R_ACC * width + 3 * L + l] = w[R_AMP * width + s * L + l] * w[R_SIN * width + s * L + l] + 0.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -203,20 +202,6 @@ def _open_contacts(w, N, L):
         for q in range(NC):
             n_open += (w[BUF + q] - w[BUF + q + L]) / w[R_DELTA * width + q] <= -1.0
     return n_open
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def _copy_row(out, lanes, rec, first, L):
-    """out[k] = lanes[rec[k] * L]: one lane's particles of the interpolated u or v (``lanes``
-    starts at the lane's particle 0) into its output row; a plain (strided) copy when rec is a
-    range starting at ``first`` >= 0."""
-    if first >= 0:
-        src = lanes[first * L:]
-        for k in range(rec.size):
-            out[k] = src[k * L]
-    else:
-        for k in range(rec.size):
-            out[k] = lanes[rec[k] * L]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
