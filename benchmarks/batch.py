@@ -64,6 +64,11 @@ def first_touch_s(nbytes: int) -> float:
     return timed(touch)[1].wall_s
 
 
+def label(case: tuple[int, int, bool]) -> str:
+    lanes, nth, into = case
+    return f"lanes={lanes:2d} threads={nth}" + (" into out=" if into else "")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--chains", type=int, default=M, help=f"M, chains of the sweep (default {M})")
@@ -84,7 +89,12 @@ def main() -> None:
     threads = numba.get_num_threads()
     print(f"numba threads: {threads}; load average {os.getloadavg()[0]:.1f} "
           f"(on a shared machine other work takes cores: see the effective parallelism)")
-    configs = [(16, threads), (16, 1), (1, threads)] if threads > 1 else [(16, 1), (1, 1)]
+    # (lanes, threads, into): into = the velocities into one out= buffer reused by every round (a
+    # sweep of many batches; the loop of simulate() reuses its output memory by default)
+    configs = ([(16, threads, False), (16, 1, False), (16, 1, True), (1, threads, False)] if threads > 1
+               else [(16, 1, False), (16, 1, True), (1, 1, False)])
+    buffer = np.empty((M_, n_t, chains[0].n_particles))
+    buffer[:] = 0.0  # touched once, before the rounds
     for lanes in (16, 1):
         integrate.simulate_batch(chains[:2], excs[:2], model, solver, 1e-3, lanes=lanes)  # load/compile
     runs = {c: [] for c in configs}
@@ -105,16 +115,17 @@ def main() -> None:
                 print(f"  round {rep + 1} loop of simulate(), one thread: {t.wall_s / M_ * 1e3:.2f} ms per chain, "
                       f"CPU {t.cpu_s / M_ * 1e3:.2f} ms per chain")
                 continue
-            lanes, nth = case
+            lanes, nth, into = case
             numba.set_num_threads(nth)
             res = None  # free the previous output first, so every run reuses the same memory
-            res, t = timed(integrate.simulate_batch, chains, excs, model, solver, DURATION, lanes=lanes)
+            res, t = timed(integrate.simulate_batch, chains, excs, model, solver, DURATION, lanes=lanes,
+                           out=buffer if into else None)
             wall, cpu = t.wall_s, t.cpu_s
-            runs[(lanes, nth)].append((wall / M_, res.wall_time_s / M_, cpu / M_))
-            print(f"  round {rep + 1} lanes={lanes:2d} threads={nth}: whole call {wall / M_ * 1e3:.2f} ms per chain "
+            runs[case].append((wall / M_, res.wall_time_s / M_, cpu / M_))
+            print(f"  round {rep + 1} {label(case)}: whole call {wall / M_ * 1e3:.2f} ms per chain "
                   f"(kernel {res.wall_time_s / M_ * 1e3:.2f}), CPU {cpu / M_ * 1e3:.2f} ms per chain, "
                   f"parallelism {cpu / wall:.2f}; steps {res.n_steps.min()}-{res.n_steps.max()}")
-            if rep == rounds - 1 and nth == threads:
+            if rep == rounds - 1 and nth == threads and not into:
                 worst = int(np.argmax(np.abs(res.v).max(axis=(1, 2))))
                 ref = integrate.simulate(chains[worst], excs[worst], model,
                                         integrate.Solver("dop853-numba", 1e-12, 1e-12, max_rel_error=None), DURATION)
@@ -127,18 +138,18 @@ def main() -> None:
         return f"{statistics.median(xs) * 1e3:.2f} [{min(xs) * 1e3:.2f}-{max(xs) * 1e3:.2f}]"
 
     print(f"per chain, median [min-max] of {rounds} rounds (ms):")
-    for (lanes, nth), r in runs.items():
-        print(f"  lanes={lanes:2d} threads={nth}: whole call wall {span([x[0] for x in r])}, kernel wall "
+    for case, r in runs.items():
+        print(f"  {label(case)}: whole call wall {span([x[0] for x in r])}, kernel wall "
               f"{span([x[1] for x in r])}, CPU {span([x[2] for x in r])}, parallelism "
               f"{statistics.median(x[2] / x[0] for x in r):.2f}")
     print(f"  loop of simulate(), one thread: wall {span([x[0] for x in loop])}, CPU {span([x[1] for x in loop])}")
     # Absolute times on a shared VM follow the host (3-4x between hours here); the ratio to the
     # single-chain path timed in the same rounds is what a rerun reproduces.
     print("CPU per chain, loop of simulate() / batch, median [min-max] of the rounds' ratios:")
-    for (lanes, nth), r in runs.items():
+    for case, r in runs.items():
         ratios = [lp[1] / x[2] for lp, x in zip(loop, r)]
         walls = [lp[0] / x[0] for lp, x in zip(loop, r)]
-        print(f"  lanes={lanes:2d} threads={nth}: CPU {statistics.median(ratios):.2f}x "
+        print(f"  {label(case)}: CPU {statistics.median(ratios):.2f}x "
               f"[{min(ratios):.2f}-{max(ratios):.2f}], wall {statistics.median(walls):.2f}x "
               f"[{min(walls):.2f}-{max(walls):.2f}]")
     print(f"threads: Python threads over the lock-step groups (the kernel releases the GIL); "

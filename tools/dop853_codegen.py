@@ -179,23 +179,28 @@ def _dense_source() -> str:
     names = [f"k{k}" for k in range(N_STAGES_EXTENDED)]
     body = [f"        k{k} = {_k(k)}" for k in used]
     rows = [f"        w[F + {3 + r} * width + q] = h * {_sum_expr(D[r], names, 12)}" for r in range(D.shape[0])]
+    loop = [*body,
+            "        dy = w[YNEW + q] - w[Y + q]",
+            "        w[F + q] = dy",
+            "        w[F + width + q] = h * k0 - dy",
+            f"        w[F + 2 * width + q] = 2 * dy - h * (k{N_STAGES} + k0)",
+            *rows]
     return "\n".join([
         _JIT,
         "def dense_coefficients(K, w, h, velocities_only, N, L):",
         '    """Coefficients rows ROW_F + 0..6 of Hairer\'s 7th-order interpolant (SciPy _dense_output_impl),',
         '    of the whole state or of the velocities only; K[12] = f(t + h, y_new), K[13..15] the extra stages."""',
         *_SIZES,
-        "    q0 = N * L if velocities_only else 0",
         "    Y = ROW_Y * width",
         "    YNEW = ROW_YNEW * width",
         "    F = ROW_F * width",
-        "    for q in range(q0, n):",
-        *body,
-        "        dy = w[YNEW + q] - w[Y + q]",
-        "        w[F + q] = dy",
-        "        w[F + width + q] = h * k0 - dy",
-        f"        w[F + 2 * width + q] = 2 * dy - h * (k{N_STAGES} + k0)",
-        *rows,
+        "    # two loops, each from a start known at compile time: one from a start chosen at run time",
+        "    # (the velocities' or 0) is not vectorised for L > 1",
+        "    for q in range(N * L, n):  # the velocities",
+        *loop,
+        "    if not velocities_only:",
+        "        for q in range(N * L):  # the displacements",
+        *("\n".join("    " + part for part in line.split("\n")) for line in loop),
     ]) + "\n"
 
 

@@ -113,7 +113,6 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     count_open = count_open and hertz
     # the output needs the velocities; the displacements too for u, the wall, the energy, the gaps
     velocities_only = not (n_ru > 0 or wall or with_energy or count_open)
-    q0 = NL if velocities_only else 0
     for q in range(S):  # the grid point t = 0: y(0)
         w[BUF + q] = w[Y + q]
     for l in range(L):
@@ -284,10 +283,15 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 x1 = 1.0 - x
                 if keep:  # the state (or its velocities), checked finite, then the components asked for
                     n_bad = 0
-                    for q in range(q0, S):
+                    for q in range(NL, S):  # loops from starts known at compile time vectorise (dense_coefficients)
                         b = interpolant(w, q, x, x1, F, Y, width)
                         w[BUF + q] = b
                         n_bad += not math.isfinite(b)
+                    if not velocities_only:
+                        for q in range(NL):
+                            b = interpolant(w, q, x, x1, F, Y, width)
+                            w[BUF + q] = b
+                            n_bad += not math.isfinite(b)
                     if n_bad > 0:
                         return NON_FINITE, n_steps, n_rej, n_rhs, t, n_open
                 else:  # a point only the count of open contacts needs: u alone

@@ -229,11 +229,12 @@ def dense_coefficients(K, w, h, velocities_only, N, L):
     of the whole state or of the velocities only; K[12] = f(t + h, y_new), K[13..15] the extra stages."""
     n = 2 * N * L
     width = row_width(N, L)
-    q0 = N * L if velocities_only else 0
     Y = ROW_Y * width
     YNEW = ROW_YNEW * width
     F = ROW_F * width
-    for q in range(q0, n):
+    # two loops, each from a start known at compile time: one from a start chosen at run time
+    # (the velocities' or 0) is not vectorised for L > 1
+    for q in range(N * L, n):  # the velocities
         k0 = K[q]
         k5 = K[5 * width + q]
         k6 = K[6 * width + q]
@@ -298,3 +299,69 @@ def dense_coefficients(K, w, h, velocities_only, N, L):
             + 96.32455395918828 * k13
             - 39.17726167561544 * k14
             - 149.72683625798564 * k15)
+    if not velocities_only:
+        for q in range(N * L):  # the displacements
+            k0 = K[q]
+            k5 = K[5 * width + q]
+            k6 = K[6 * width + q]
+            k7 = K[7 * width + q]
+            k8 = K[8 * width + q]
+            k9 = K[9 * width + q]
+            k10 = K[10 * width + q]
+            k11 = K[11 * width + q]
+            k12 = K[12 * width + q]
+            k13 = K[13 * width + q]
+            k14 = K[14 * width + q]
+            k15 = K[15 * width + q]
+            dy = w[YNEW + q] - w[Y + q]
+            w[F + q] = dy
+            w[F + width + q] = h * k0 - dy
+            w[F + 2 * width + q] = 2 * dy - h * (k12 + k0)
+            w[F + 3 * width + q] = h * (-8.428938276109013 * k0
+                + 0.5667149535193777 * k5
+                - 3.0689499459498917 * k6
+                + 2.38466765651207 * k7
+                + 2.117034582445028 * k8
+                - 0.871391583777973 * k9
+                + 2.2404374302607883 * k10
+                + 0.6315787787694688 * k11
+                - 0.08899033645133331 * k12
+                + 18.148505520854727 * k13
+                - 9.194632392478356 * k14
+                - 4.436036387594894 * k15)
+            w[F + 4 * width + q] = h * (10.427508642579134 * k0
+                + 242.28349177525817 * k5
+                + 165.20045171727028 * k6
+                - 374.5467547226902 * k7
+                - 22.113666853125306 * k8
+                + 7.733432668472264 * k9
+                - 30.674084731089398 * k10
+                - 9.332130526430229 * k11
+                + 15.697238121770845 * k12
+                - 31.139403219565178 * k13
+                - 9.35292435884448 * k14
+                + 35.81684148639408 * k15)
+            w[F + 5 * width + q] = h * (19.985053242002433 * k0
+                - 387.0373087493518 * k5
+                - 189.17813819516758 * k6
+                + 527.8081592054236 * k7
+                - 11.57390253995963 * k8
+                + 6.8812326946963 * k9
+                - 1.0006050966910838 * k10
+                + 0.7777137798053443 * k11
+                - 2.778205752353508 * k12
+                - 60.19669523126412 * k13
+                + 84.32040550667716 * k14
+                + 11.99229113618279 * k15)
+            w[F + 6 * width + q] = h * (-25.69393346270375 * k0
+                - 154.18974869023643 * k5
+                - 231.5293791760455 * k6
+                + 357.6391179106141 * k7
+                + 93.40532418362432 * k8
+                - 37.45832313645163 * k9
+                + 104.0996495089623 * k10
+                + 29.8402934266605 * k11
+                - 43.53345659001114 * k12
+                + 96.32455395918828 * k13
+                - 39.17726167561544 * k14
+                - 149.72683625798564 * k15)
