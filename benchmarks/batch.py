@@ -8,8 +8,9 @@ here on the strongest-driven chain against rtol = 1e-12). Every run times the WH
 wall time, the compiled kernel's wall time and the process CPU time (all threads), and the
 effective parallelism CPU / wall (about the thread count when every thread had a core of its
 own; about 1 when other work held the other core). Configurations: lock-step groups (lanes=16,
-the default) on all numba threads and on one thread, and independent steps (lanes=1) on all
-threads, and the single-chain path (one ``integrate.simulate`` call per chain, one thread), in
+the default) on all numba threads and on one thread, the latter also into one ``out=`` buffer
+reused by every round (as a sweep of many batches; the single-chain loop reuses its output memory
+by default), and independent steps (lanes=1) on all threads, and the single-chain path (one ``integrate.simulate`` call per chain, one thread), in
 REPEATS interleaved rounds (benchmarks/harness.py: forward in odd rounds, reversed in even ones;
 the host line before and after); medians [min-max] are printed, and each configuration's ratio to
 the single-chain loop of the same round. The per-chain CPU time
