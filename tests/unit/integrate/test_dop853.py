@@ -222,12 +222,20 @@ def test_generated_stage_code_is_current():
 
 def test_generated_stage_sums_equal_the_tableau():
     # the fused loops against a plain evaluation of the Butcher tableau (independent of codegen),
-    # on the rows of the arrays of L = 3 lanes of N = 7 particles (the stage sums do not care)
-    from granular_wsl.integrate import _dop853_stages as st
+    # on the rows of the arrays of L = 3 lanes of N = 7 particles (the stage sums do not care);
+    # the generated Python itself (py_func: what the code says, not a compilation for a length no
+    # kernel uses; the compiled kernels are checked step by step against SciPy's DOP853)
+    from types import SimpleNamespace
+
+    from granular_wsl.integrate import _dop853_stages as compiled_st
+
+    st = SimpleNamespace(**{name: getattr(compiled_st, name) for name in dir(compiled_st) if name.isupper()},
+                         **{name: getattr(compiled_st, name).py_func for name in
+                            ("row_width", "stage_state", "step_solution", "error_estimates", "dense_coefficients")})
 
     N, L = 7, 3
     n = 2 * N * L
-    width = st.row_width.py_func(N, L)
+    width = st.row_width(N, L)
     rng = np.random.default_rng(4)
     K = rng.standard_normal((16, n))
     y, y_new = rng.standard_normal(n), rng.standard_normal(n)
