@@ -132,7 +132,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     t = 0.0
     for l in range(L):
         w[TS + l] = t
-    _drive(w, stage0, stage0 + 1, kinds, N, L)
+    _drive(w, kinds, N, L)
     if moving:
         for q in range(S):
             w[TMP + q] = w[Y + q]
@@ -161,7 +161,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         w[TMP + q] = w[Y + q] + h0 * K[q] if moving else h0 * K[q]
     for l in range(L):
         w[TS + l] = t + h0
-    _drive(w, stage0, stage0 + 1, kinds, N, L)
+    _drive(w, kinds, N, L)
     _set_drive(w, stage0, N, L)
     stage1 = stage0 + 1  # K[1] as scratch (the first step writes it again)
     _rhs(K2, stage1, w, hertz, N, L)  # f(h0, y(0) + h0 f(0, y(0)))
@@ -209,7 +209,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
                 ts = t + STAGE_C[s] * h
                 for l in range(L):
                     w[TS + s * L + l] = ts
-            _drive(w, stage0 + 1, stage0 + N_STAGES_EXTENDED, kinds, N, L)
+            _drive(w, kinds, N, L)
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
                 stage_state(s, K, w, h, N, L)

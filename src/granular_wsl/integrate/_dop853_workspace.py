@@ -141,15 +141,14 @@ def _set_drive(w, s, N, L):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _drive(w, s0, s1, kinds, N, L):
-    """The drive of every lane at the drive points s0 <= s < s1 (times in row R_TS): amplitudes into
-    row R_AMP, sines of the phase into row R_SIN (``kinds``: the group's, ``drive.drive_kinds``)."""
+def _drive(w, kinds, N, L):
+    """The drive of every lane at all N_POINTS drive points (times in row R_TS): amplitudes into
+    row R_AMP, sines of the phase into row R_SIN (``kinds``: the group's, ``drive.drive_kinds``).
+    All points every time, so that every offset is known at compile time: the step needs points
+    1..15, the start point 0 (whose time then stays), and a point's value depends on its time only."""
     width = row_width(N, L)
-
-    def row(r, k=0):  # the points' entries of row r (+ k rows) as a view (see _rhs)
-        return w[(r + k) * width + s0 * L:(r + k) * width + s1 * L]
-    drive_points(row(R_TS), row(R_AMP), row(R_SIN), row(R_EXC), row(R_EXC, 1), row(R_EXC, 2), row(R_EXC, 3),
-                 row(R_EXC, 4), row(R_EXC, 5), kinds, w[R_SCR * width:(R_SCR + 1) * width])
+    drive_points(w, R_TS * width, R_AMP * width, R_SIN * width, R_EXC * width, R_SCR * width, width,
+                 N_POINTS * L, kinds)
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})

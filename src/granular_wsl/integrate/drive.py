@@ -150,50 +150,57 @@ def excitation_kinds_known(ex: NDArray[np.float64]) -> bool:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def drive_points(ts, amp, sine, kind, A, p2, p3, p4, p5, kinds, scratch):
-    """The drive at the points ts (one excitation vector per point, its entries in kind, A,
-    p2 .. p5: ``excitation_params``): u0(ts[p]) = amp[p] * sine[p], ``drive_parts``' amplitude
-    and the sine of its phase bit for bit, in loops that vectorise (a kernel multiplies the two
-    where it uses u0, as ``drive_u0`` does). Chirps: every point's phase and sine at once, then
-    the points inside a taper again with their window (libm's sine, as ``drive_parts``). Pulses:
-    the exponents and phases at once, libm's exp point by point, then the sines at once.
-    ``kinds``: the kinds some point has (bits of :func:`drive_kinds`); ``scratch`` holds 2 ts.size
-    values."""
-    m = ts.size
+def drive_points(w, TS, AMP, SIN, EXC, SCR, width, m, kinds):
+    """The drive at m points held in rows of one array w (row r at w[r * width:]; point p at index
+    p of each): times w[TS + p], entry k of its excitation vector (kind, A, p2 .. p5:
+    ``excitation_params``) at w[EXC + k * width + p]; u0 = amp * sine with the amplitude into
+    w[AMP + p] and the sine of the phase into w[SIN + p], ``drive_parts``' amplitude and the sine of
+    its phase bit for bit, in loops that vectorise (a kernel multiplies the two where it uses u0, as
+    ``drive_u0`` does). Chirps: every point's phase and sine at once, then the points inside a
+    taper again with their window (libm's sine, as ``drive_parts``). Pulses: the exponents and
+    phases at once, libm's exp point by point, then the sines at once. ``kinds``: the kinds some
+    point has (bits of :func:`drive_kinds`); 2 m values of scratch from w[SCR]. Offsets, not
+    views: a view made per step costs two atomic reference counts (``integrate._dop853_workspace``)."""
+    KIND = EXC
+    A = EXC + width
+    P2 = EXC + 2 * width
+    P3 = EXC + 3 * width
+    P4 = EXC + 4 * width
+    P5 = EXC + 5 * width
     if kinds & HAS_CHIRP:
         taper = False
         for p in range(m):
-            t = ts[p]
-            inside = (t >= 0.0) & (t <= p4[p])
-            s = sin_reduced(chirp_phase(t, p2[p], p3[p], p4[p]))
-            amp[p] = A[p] if inside else 0.0
-            sine[p] = s if inside else 0.0
-            taper |= inside & ((t < p5[p]) | (t > p4[p] - p5[p]))
+            t = w[TS + p]
+            inside = (t >= 0.0) & (t <= w[P4 + p])
+            s = sin_reduced(chirp_phase(t, w[P2 + p], w[P3 + p], w[P4 + p]))
+            w[AMP + p] = w[A + p] if inside else 0.0
+            w[SIN + p] = s if inside else 0.0
+            taper |= inside & ((t < w[P5 + p]) | (t > w[P4 + p] - w[P5 + p]))
         if taper:
             for p in range(m):
-                t = ts[p]
-                T = p4[p]
-                r = p5[p]
-                if kind[p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
-                    amp[p] = A[p] * chirp_window(t, T, r)
+                t = w[TS + p]
+                T = w[P4 + p]
+                r = w[P5 + p]
+                if w[KIND + p] == KIND_CHIRP and r > 0.0 and t >= 0.0 and t <= T and (t < r or t > T - r):
+                    w[AMP + p] = w[A + p] * chirp_window(t, T, r)
     if kinds & HAS_GMSP:
         for p in range(m):
-            s = ts[p] - p4[p]
-            scratch[p] = gmsp_exponent(s, p3[p])
-            scratch[m + p] = gmsp_phase(s, p2[p])
+            s = w[TS + p] - w[P4 + p]
+            w[SCR + p] = gmsp_exponent(s, w[P3 + p])
+            w[SCR + m + p] = gmsp_phase(s, w[P2 + p])
         for p in range(m):
-            scratch[p] = np.exp(scratch[p])
+            w[SCR + p] = np.exp(w[SCR + p])
         for p in range(m):
-            gmsp = kind[p] == KIND_GMSP
-            a = A[p] * scratch[p]
-            s = sin_reduced(scratch[m + p])
-            amp[p] = a if gmsp else amp[p]
-            sine[p] = s if gmsp else sine[p]
+            gmsp = w[KIND + p] == KIND_GMSP
+            a = w[A + p] * w[SCR + p]
+            s = sin_reduced(w[SCR + m + p])
+            w[AMP + p] = a if gmsp else w[AMP + p]
+            w[SIN + p] = s if gmsp else w[SIN + p]
     if kinds & HAS_STILL:  # kinds whose actuator stays at rest: u0 = 0 (after the loops above wrote every point)
         for p in range(m):
-            still = kind[p] == KIND_IMPACT
-            amp[p] = 0.0 if still else amp[p]
-            sine[p] = 0.0 if still else sine[p]
+            still = w[KIND + p] == KIND_IMPACT
+            w[AMP + p] = 0.0 if still else w[AMP + p]
+            w[SIN + p] = 0.0 if still else w[SIN + p]
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
