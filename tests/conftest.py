@@ -33,13 +33,9 @@ def pipeline_run():
     return wait_for_pipeline_run()
 
 
-_PENDING: list = []  # [warm-up, {fixture: items}] until the early runs start
-
-
 def pytest_collection_finish(session: pytest.Session) -> None:
-    """Start compiling the kernels the selected tests' early runs share (``wfcopy.warm_kernels``);
-    the runs (``wfcopy.EARLY``) start when it is done (:func:`pytest_runtest_setup`), so that they
-    run while the tests before them run."""
+    """Start the runs the selected tests will read (``wfcopy.EARLY``), so that they run while the
+    tests before them run; first compile the kernels they share (``wfcopy.warm_kernels``)."""
     if session.config.option.collectonly:
         return
     import shared_runs  # noqa: F401 (registers pipeline_run)
@@ -49,23 +45,9 @@ def pytest_collection_finish(session: pytest.Session) -> None:
                 for fixture in EARLY}
     selected = {fixture: items for fixture, items in selected.items() if items}
     if selected:  # once, before the runs that would each compile the same kernels side by side
-        _PENDING[:] = [warm_kernels(), selected]
-
-
-def pytest_runtest_setup(item: pytest.Item) -> None:
-    """The early runs start once the kernel warm-up is done: checked before every test, and waited
-    for before the first test that reads one of them."""
-    if not _PENDING:
-        return
-    warm, selected = _PENDING
-    needs = any(fixture in getattr(item, "fixturenames", ()) for fixture in selected)
-    if needs or warm.done():
-        from wfcopy import EARLY
-
-        _PENDING.clear()
-        warm.wait()
-        for fixture, items in selected.items():
-            EARLY[fixture](items)
+        warm_kernels()
+    for fixture, items in selected.items():
+        EARLY[fixture](items)
 
 
 def pytest_terminal_summary(terminalreporter) -> None:

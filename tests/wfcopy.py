@@ -278,49 +278,29 @@ WARM_BATCH_LANES = (16, 4)
 WARM_WALL_S: list[float] = []
 
 
-class Warm:
-    """The kernel warm-up of :func:`warm_kernels`, running: :meth:`done` polls, :meth:`wait` blocks
-    and raises if a group failed (its output in the message)."""
-
-    def __init__(self, jobs: list[tuple[int, tuple[str, ...]]], procs: list[subprocess.Popen], timeout: float):
-        self.jobs, self.procs, self.timeout = jobs, procs, timeout
-        self.t0 = time.monotonic()
-        self._waited = False
-
-    def done(self) -> bool:
-        return all(proc.poll() is not None for proc in self.procs)
-
-    def wait(self) -> None:
-        if self._waited:
-            return
-        self._waited = True
-        failed = []
-        for (lanes, group), proc in zip(self.jobs, self.procs):
-            out, _ = proc.communicate(timeout=max(1.0, self.timeout - (time.monotonic() - self.t0)))
-            if proc.returncode != 0:
-                failed.append(f"{group} (lanes {lanes}): exit {proc.returncode}\n{out[-3000:]}")
-        if failed:
-            raise RuntimeError("compiling the kernels before the early runs failed:\n" + "\n".join(failed))
-        WARM_WALL_S.append(time.monotonic() - self.t0)
-
-
-def warm_kernels(timeout: float = 600) -> Warm:
-    """Start compiling the kernels the runs and tests share into numba's cache (a load if they are
-    there), a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (the batch group
-    once per lane count of :data:`WARM_BATCH_LANES`), to finish before the early runs start: else
-    every run's compile_kernels job, started side by side, compiles the same kernels, each paying
-    the full compilation (~15 s of CPU per kernel and run). Tests run meanwhile (a test's first
-    call of a DOP853 kernel the warm-up is compiling waits for it: ``integrate.compiled.compile_lock``).
-    The kernels are the generic ones (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the
-    ones the runs and most tests use."""
+def warm_kernels(timeout: float = 600) -> None:
+    """Compile the kernels the runs and tests share into numba's cache (a load if they are there),
+    a process per group of ``integrate.warm.KERNEL_GROUPS`` side by side (the batch group once
+    per lane count of :data:`WARM_BATCH_LANES`), before the early runs start: else every run's
+    compile_kernels job, started side by side, compiles the same kernels, each paying the full
+    compilation (~15 s of CPU per kernel and run). The kernels are the generic ones
+    (``GRANULAR_WSL_SPECIALISE_N=none``, tests/conftest.py), the ones the runs and most tests use."""
     from granular_wsl.integrate.warm import KERNEL_GROUPS
 
+    t0 = time.monotonic()
     jobs = [(16, KERNEL_GROUPS["explicit"]), *((lanes, KERNEL_GROUPS["batch"]) for lanes in WARM_BATCH_LANES),
             (16, KERNEL_GROUPS["implicit"])]
     script = _WARM_SCRIPT.format(tests=str(ROOT / "tests"))
     procs = [subprocess.Popen([sys.executable, "-c", script, str(lanes), *group], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True) for lanes, group in jobs]
-    return Warm(jobs, procs, timeout)
+    failed = []
+    for (lanes, group), proc in zip(jobs, procs):
+        out, _ = proc.communicate(timeout=timeout)
+        if proc.returncode != 0:
+            failed.append(f"{group} (lanes {lanes}): exit {proc.returncode}\n{out[-3000:]}")
+    if failed:
+        raise RuntimeError("compiling the kernels before the early runs failed:\n" + "\n".join(failed))
+    WARM_WALL_S.append(time.monotonic() - t0)
 
 
 def background(wd: Path, args: Sequence[str], timeout: float, **kw: Any) -> Background:
