@@ -58,7 +58,7 @@ import numba as nb
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from batch import sweep  # noqa: E402  (the chain family of benchmarks/batch.py)
+from batch import first_touch_s, sweep  # noqa: E402  (the chain family of benchmarks/batch.py)
 from harness import host_line, interleaved, timed  # noqa: E402
 from paper import paper_problem  # noqa: E402
 from peers_common import DURATION, LADDER, N_ERR, TARGET, Method, choose_tol  # noqa: E402
@@ -251,6 +251,13 @@ def run_batch(model, dfns, n_chains, rounds, n_threads, single):
 
     methods.append((odeint_loop_method(chains, excs, model, single["scipy odeint LSODA"]), 1, "mtn"))
 
+    # On a VM whose memory the host backs lazily, the first touch of never-used guest memory costs
+    # seconds (benchmarks/batch.py): touch the output size once, so that the first timed round (the
+    # only one of the peers that run once) does not charge it to whichever method runs first.
+    n_t = int(round(DURATION / integrate.Solver("dop853-numba").dt_sample_s)) + 1
+    out_bytes = M * n_t * chains[0].n_particles * 8
+    print(f"first touch of {out_bytes / 1e6:.0f} MB (the batch's output size): {first_touch_s(out_bytes):.3f} s; "
+          f"again: {first_touch_s(out_bytes):.3f} s")
     for m, _, layout in methods:  # error of the full batch at the chosen tolerance (also a timed run)
         if m.tol is None:
             continue
