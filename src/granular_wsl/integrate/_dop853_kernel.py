@@ -45,7 +45,6 @@ from ._dop853_workspace import (
     _first_of_range,
     _open_contacts,
     _rhs,
-    _set_drive,
     interpolant,
 )
 from .compiled import BAD_EXCITATION, MAX_STEPS, NON_FINITE, OK, P_HERTZ, TOO_SMALL_STEP
@@ -136,8 +135,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     if moving:
         for q in range(S):
             w[TMP + q] = w[Y + q]
-    _set_drive(w, stage0, N, L)
-    _rhs(K2, stage0, w, hertz, N, L)  # f(0, y(0)): row ROW_TMP is y(0)
+    _rhs(K2, stage0, w, hertz, N, L, stage0)  # f(0, y(0)): row ROW_TMP is y(0)
     n_rhs = 1
     # Initial step: SciPy's select_initial_step (Hairer-Norsett-Wanner II.4, order 7), the scale
     # atol + |y(0)| rtol; the group takes its chains' smallest h0 and smallest h1. From y(0) = 0
@@ -162,9 +160,8 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
     for l in range(L):
         w[TS + l] = t + h0
     _drive(w, kinds, N, L)
-    _set_drive(w, stage0, N, L)
     stage1 = stage0 + 1  # K[1] as scratch (the first step writes it again)
-    _rhs(K2, stage1, w, hertz, N, L)  # f(h0, y(0) + h0 f(0, y(0)))
+    _rhs(K2, stage1, w, hertz, N, L, stage0)  # f(h0, y(0) + h0 f(0, y(0))): drive point 0, now at h0
     n_rhs += 1
     h_abs = min(100 * h0, t_end, max_step)
     for l in range(L):
@@ -213,11 +210,9 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
             # ---- one RK step (SciPy rk_step) ----
             for s in range(1, N_STAGES):
                 stage_state(s, K, w, h, N, L)
-                _set_drive(w, s, N, L)
-                _rhs(K2, s, w, hertz, N, L)
+                _rhs(K2, s, w, hertz, N, L, s)
             step_solution(K, w, h, N, L)
-            _set_drive(w, stage0 + N_STAGES, N, L)
-            _rhs(K2, stage0 + N_STAGES, w, hertz, N, L)  # c_12 = 1: at t + h
+            _rhs(K2, stage0 + N_STAGES, w, hertz, N, L, stage0 + N_STAGES)  # c_12 = 1: at t + h
             n_rhs += N_STAGES
             # ---- error norm of each chain (SciPy DOP853._estimate_error_norm) ----
             error_estimates(K, w, N, L)
@@ -273,8 +268,7 @@ def _dop853(par, ex, t_end, dt_sample, n_t, every, rtol, max_step, max_steps, re
         if saved or (count_open and j_end > i_grid):
             for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
                 stage_state(s, K, w, h, N, L)
-                _set_drive(w, s, N, L)
-                _rhs(K2, s, w, hertz, N, L)
+                _rhs(K2, s, w, hertz, N, L, s)
             n_rhs += N_STAGES_EXTENDED - N_STAGES - 1
             dense_coefficients(K, w, h, velocities_only, N, L)
             for jg in range(i_grid, j_end):

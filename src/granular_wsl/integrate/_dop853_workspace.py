@@ -74,12 +74,12 @@ assert 2 * N_POINTS <= LANE_WIDTH_MIN and N_SCALARS <= LANE_WIDTH_MIN and 6 <= L
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _rhs(K, s, w, hertz, N, L):
-    """K[s] = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b), the drive u0 of
-    lane l at w[R_ACC row + 3L + l] (:func:`_set_drive`); K is the stages as a (16, width) matrix. The
-    arithmetic of ``compiled.rhs`` component by component, in its order (the end-spring forces
-    rounded before they enter the velocity equations, as there; the series / exact switch of the
-    Hertz force is taken per group of lanes; tested bit for bit)."""
+def _rhs(K, s, w, hertz, N, L, p):
+    """K[s] = F(t, row ROW_TMP) for L chains of N particles (Eq. 4 with 6a/6b) with the drive of
+    drive point p (stage p's time); K is the stages as a (16, width) matrix. The arithmetic of
+    ``compiled.rhs`` component by component, in its order (the end-spring forces rounded before
+    they enter the velocity equations, as there; the series / exact switch of the Hertz force is
+    taken per group of lanes; tested bit for bit)."""
     width = row_width(N, L)
     NL = N * L
     NC = (N - 1) * L
@@ -93,6 +93,9 @@ def _rhs(K, s, w, hertz, N, L):
     U0 = R_ACC * width + 3 * L
     FA = U0 + L  # the end-spring forces of each lane
     FE = U0 + 2 * L
+    for l in range(L):  # u0 = amplitude times sine, rounded on its own as ``drive.drive_u0`` gives it to
+        #                 ``compiled.rhs`` (the + 0.0 keeps the product out of the FMA with - u_1)
+        w[U0 + l] = w[R_AMP * width + p * L + l] * w[R_SIN * width + p * L + l] + 0.0
     if hertz:
         # series form unless some contact is far from the static state (then the exact form for
         # the whole group), in one pass: the count of far contacts vectorises, a max does not
@@ -128,16 +131,6 @@ def _rhs(K, s, w, hertz, N, L):
     for l in range(L):
         q = NC + l
         K[s, NL + q] = w[FORCE + q - L] - w[FE + l] - w[DAMP + q] * w[y + NL + q]
-
-
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _set_drive(w, s, N, L):
-    """u0 of drive point s (stage s) as the right-hand side's drive: amplitude times
-    sine rounded on its own, as ``drive.drive_u0`` gives it to ``compiled.rhs`` (the + 0.0 keeps
-    the product out of the FMA that u0 - u_1 would otherwise fuse it into)."""
-    width = row_width(N, L)
-    for l in range(L):
-        w[R_ACC * width + 3 * L + l] = w[R_AMP * width + s * L + l] * w[R_SIN * width + s * L + l] + 0.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
