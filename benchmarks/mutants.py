@@ -254,7 +254,7 @@ def run_tests(src: Path, invocations: tuple[tuple[str, ...], ...], timeout_s: fl
     out = Outcome(set(), set(), [], [], 0.0)
     t0 = time.perf_counter()
     for args in invocations:
-        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rfE", "--no-header", *FAST, *args]
+        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rfE", "--no-header", "-n", "0", *FAST, *args]
         try:
             res = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout_s)
         except subprocess.TimeoutExpired:

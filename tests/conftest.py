@@ -33,33 +33,90 @@ def pipeline_run():
     return wait_for_pipeline_run()
 
 
+#: the early runs the selected tests need, by fixture, with those tests; started once
+_SELECTED: dict[str, list[pytest.Item]] = {}
+#: the xdist group of the tests that read an early run: one worker runs them all and starts the runs
+EARLY_GROUP = "early-runs"
+
+
+def _xdist_worker() -> bool:
+    return "PYTEST_XDIST_WORKER" in os.environ
+
+
+def _early_fixtures(item: pytest.Item) -> set[str]:
+    from wfcopy import EARLY
+
+    return set(EARLY) & set(getattr(item, "fixturenames", ()))
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``-n``), the tests that read an early run form one ``xdist_group``
+    (``--dist loadgroup``): the runs exist in the process that started them, so one worker runs
+    those tests, starting the runs before its first one, while the other workers run the rest."""
+    if not _xdist_worker():
+        return
+    import shared_runs  # noqa: F401 (registers pipeline_run)
+
+    for item in items:
+        if _early_fixtures(item):
+            item.add_marker(pytest.mark.xdist_group(EARLY_GROUP))
+
+
 def pytest_collection_finish(session: pytest.Session) -> None:
     """Start the runs the selected tests will read (``wfcopy.EARLY``), so that they run while the
-    tests before them run; first compile the kernels they share (``wfcopy.warm_kernels``)."""
+    tests before them run; first compile the kernels they share (``wfcopy.warm_kernels``). Under
+    pytest-xdist the worker given the tests that read them starts them (pytest_runtest_setup)."""
     if session.config.option.collectonly:
         return
     import shared_runs  # noqa: F401 (registers pipeline_run)
-    from wfcopy import EARLY, warm_kernels
+    from wfcopy import EARLY
 
     selected = {fixture: [item for item in session.items if fixture in getattr(item, "fixturenames", ())]
                 for fixture in EARLY}
-    selected = {fixture: items for fixture, items in selected.items() if items}
-    if selected:  # once, before the runs that would each compile the same kernels side by side
+    _SELECTED.update({fixture: items for fixture, items in selected.items() if items})
+    if not _xdist_worker():
+        _start_early_runs()
+
+
+def _start_early_runs() -> None:
+    from wfcopy import EARLY, warm_kernels
+
+    if _SELECTED:  # once, before the runs that would each compile the same kernels side by side
         warm_kernels()
-    for fixture, items in selected.items():
+    for fixture, items in _SELECTED.items():
         EARLY[fixture](items)
+    _SELECTED.clear()
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    if _SELECTED and _early_fixtures(item):  # an xdist worker's first test that reads an early run
+        _start_early_runs()
+
+
+def _early_run_lines() -> list[str]:
+    import sys
+
+    wf = sys.modules.get("wfcopy")
+    lines = [f"kernels compiled before the early runs: {wall:6.1f} s" for wall in getattr(wf, "WARM_WALL_S", [])]
+    return lines + [f"early run {run.label}: {run.wall_s:6.1f} s, exit {run.proc.returncode}"
+                    for run in getattr(wf, "STARTED", []) if run.wall_s]
+
+
+_WORKER_LINES: list[str] = []
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error) -> None:
+    """pytest-xdist: collect a worker's early-run lines for the summary."""
+    _WORKER_LINES.extend(getattr(node, "workeroutput", {}).get("early_runs", []))
 
 
 def pytest_terminal_summary(terminalreporter) -> None:
     """The wall time of each run started early: what the session spent beside the tests."""
-    import sys
-
-    wf = sys.modules.get("wfcopy")
-    for wall in getattr(wf, "WARM_WALL_S", []):
-        terminalreporter.write_line(f"kernels compiled before the early runs: {wall:6.1f} s")
-    for run in getattr(wf, "STARTED", []):
-        if run.wall_s:
-            terminalreporter.write_line(f"early run {run.label}: {run.wall_s:6.1f} s, exit {run.proc.returncode}")
+    for line in _WORKER_LINES + _early_run_lines():
+        terminalreporter.write_line(line)
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
@@ -71,6 +128,8 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
         return
     for run in wf.STARTED:
         run.stop()
+    if hasattr(session.config, "workeroutput"):  # an xdist worker: its lines go to the controller
+        session.config.workeroutput["early_runs"] = _early_run_lines()
     if session.testsfailed == 0:
         for d in wf.TEMP_DIRS:
             shutil.rmtree(d, ignore_errors=True)
