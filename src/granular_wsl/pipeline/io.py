@@ -21,14 +21,16 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
 
-import h5py
 import numpy as np
 import pandas as pd
 
 from ..analysis.spectra import PSD
 from ..integrate.base import Simulation
+
+if TYPE_CHECKING:
+    import h5py
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -66,6 +68,8 @@ def _attr(v: Any) -> Any:
 def write_h5(path: str | os.PathLike[str], datasets: Mapping[str, np.ndarray],
              attrs: Mapping[str, Any], units: Mapping[str, str] | None = None) -> None:
     """Write datasets + attributes atomically; ``units`` become per-dataset ``units`` attrs."""
+    import h5py  # here, not at the top: a job that writes no HDF5 does not pay its import (0.15 s)
+
     units = units or {}
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w", track_order=True) as h:
@@ -79,6 +83,8 @@ def write_h5(path: str | os.PathLike[str], datasets: Mapping[str, np.ndarray],
 
 
 def _open_complete(path: str | os.PathLike[str]) -> h5py.File:
+    import h5py
+
     h = h5py.File(path, "r")
     if int(h.attrs.get("complete", 0)) != 1:
         h.close()
