@@ -49,6 +49,13 @@ def _early_fixtures(item: pytest.Item) -> set[str]:
     return set(EARLY) & set(getattr(item, "fixturenames", ()))
 
 
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto``: a worker per usable core, at least two: the worker given the tests that read the
+    early runs mostly waits for them, and on one core a lone worker would wait with nothing beside."""
+    return max(2, len(os.sched_getaffinity(0)))
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Under pytest-xdist (``-n``), the tests that read an early run form one ``xdist_group``
