@@ -7,12 +7,20 @@ spends ~1.4 s of its ~2.1 s importing; a forked child starts from the imported s
 Reads one JSON list from standard input: ``[{"wd": ..., "args": [...], "log": ...}, ...]`` and
 the number of runs at a time as ``argv[1]``; writes one exit code per run, in order, as a JSON
 list to standard output.
+
+``--serve`` (``wfcopy.snakemake``): a server for one test process, one run at a time. Reads one
+JSON request per line, ``{"wd", "args", "out", "err", "env", "timeout"}``: the forked child runs
+in ``wd`` with exactly the environment ``env``, its standard output and error going to the files
+``out`` and ``err``, in a process group of its own (a run past ``timeout`` s is killed with its
+jobs); answers one JSON line ``{"code": exit code, "timed_out": bool}``.
 """
 from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
+import time
 
 import snakemake.cli
 
@@ -42,6 +50,56 @@ def _child(run: dict) -> None:
         os._exit(code)
 
 
+def _served_child(req: dict) -> None:
+    """In the forked child of ``--serve``: the run as ``python -m snakemake ARGS`` in ``wd`` with
+    the environment ``env`` (never returns)."""
+    code = 1
+    try:
+        os.setpgid(0, 0)
+        null = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(null, 0)
+        for fd, path in ((1, req["out"]), (2, req["err"])):
+            os.dup2(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644), fd)
+        os.chdir(req["wd"])
+        os.environ.clear()
+        os.environ.update(req["env"])
+        sys.path[0] = req["wd"]  # as ``python -m`` puts the working directory first
+        sys.argv = ["snakemake", *req["args"]]
+        snakemake.cli.main(req["args"])
+        code = 0
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    except BaseException as e:  # noqa: BLE001 (reported in the run's error file, exit 1)
+        print(f"snakefork: {type(e).__name__}: {e}", file=sys.stderr)
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def serve() -> None:
+    """``--serve``: one request per line of standard input, one answer per line of standard output."""
+    for line in sys.stdin:
+        req = json.loads(line)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:
+            _served_child(req)
+        deadline = time.monotonic() + float(req["timeout"])
+        timed_out = False
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline and not timed_out:
+                timed_out = True
+                os.killpg(pid, signal.SIGKILL)
+            time.sleep(0.02)
+        sys.stdout.write(json.dumps({"code": os.waitstatus_to_exitcode(status), "timed_out": timed_out}) + "\n")
+        sys.stdout.flush()
+
+
 def main() -> None:
     runs = json.load(sys.stdin)
     width = max(1, int(sys.argv[1]))
@@ -62,4 +120,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    serve() if sys.argv[1:] == ["--serve"] else main()
