@@ -16,6 +16,7 @@ jobs); answers one JSON line ``{"code": exit code, "timed_out": bool}``.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -77,8 +78,23 @@ def _served_child(req: dict) -> None:
         os._exit(code)
 
 
+def _collect_plugins() -> None:
+    """Import the installed Snakemake plugins once (the registries the CLI builds on every start:
+    ~0.4 s, the SLURM plugin's ``scontrol show config`` included), so that the children share them."""
+    from snakemake_interface_executor_plugins.registry import ExecutorPluginRegistry
+    from snakemake_interface_logger_plugins.registry import LoggerPluginRegistry
+    from snakemake_interface_report_plugins.registry import ReportPluginRegistry
+    from snakemake_interface_scheduler_plugins.registry import SchedulerPluginRegistry
+    from snakemake_interface_storage_plugins.registry import StoragePluginRegistry
+
+    for registry in (ExecutorPluginRegistry, StoragePluginRegistry, ReportPluginRegistry, LoggerPluginRegistry,
+                     SchedulerPluginRegistry):
+        registry()
+
+
 def serve() -> None:
     """``--serve``: one request per line of standard input, one answer per line of standard output."""
+    _collect_plugins()
     for line in sys.stdin:
         req = json.loads(line)
         sys.stdout.flush()
@@ -88,19 +104,26 @@ def serve() -> None:
             _served_child(req)
         deadline = time.monotonic() + float(req["timeout"])
         timed_out = False
-        while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            if time.monotonic() > deadline and not timed_out:
-                timed_out = True
+        try:
+            while True:
+                done, status = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    break
+                if time.monotonic() > deadline and not timed_out:
+                    timed_out = True
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(pid, signal.SIGKILL)
+                time.sleep(0.02)
+        except BaseException:  # interrupted (the session ends): the run and its jobs go too
+            with contextlib.suppress(ProcessLookupError):
                 os.killpg(pid, signal.SIGKILL)
-            time.sleep(0.02)
+            raise
         sys.stdout.write(json.dumps({"code": os.waitstatus_to_exitcode(status), "timed_out": timed_out}) + "\n")
         sys.stdout.flush()
 
 
 def main() -> None:
+    _collect_plugins()
     runs = json.load(sys.stdin)
     width = max(1, int(sys.argv[1]))
     codes: list[int | None] = [None] * len(runs)

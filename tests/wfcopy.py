@@ -10,6 +10,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -148,44 +149,48 @@ def workflow_copy(dst: Path, config: dict[str, Any] | str | None = None) -> Path
 
 class _Server:
     """The test process's ``tests/snakefork.py --serve``: Snakemake imported once, each run a
-    forked child (started on first use, restarted if it died)."""
+    forked child (started on first use, restarted if it died). One run at a time: calls from
+    several threads wait for each other."""
 
     proc: subprocess.Popen[str] | None = None
+    lock = threading.Lock()
 
     @classmethod
-    def run(cls, wd: Path, args: Sequence[str], env: dict[str, str], timeout: float) -> tuple[int, bool]:
-        if cls.proc is None or cls.proc.poll() is not None:
-            cls.proc = subprocess.Popen([sys.executable, str(ROOT / "tests" / "snakefork.py"), "--serve"],
-                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                                        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
-        assert cls.proc.stdin is not None and cls.proc.stdout is not None
-        out, err = wd / ".snakefork.out", wd / ".snakefork.err"
-        req = {"wd": str(wd), "args": [*args], "out": str(out), "err": str(err), "env": env, "timeout": timeout}
-        cls.proc.stdin.write(json.dumps(req) + "\n")
-        cls.proc.stdin.flush()
-        line = cls.proc.stdout.readline()
-        assert line, f"tests/snakefork.py --serve died (exit {cls.proc.poll()})"
-        reply = json.loads(line)
-        return reply["code"], reply["timed_out"]
+    def run(cls, wd: Path, args: Sequence[str], env: dict[str, str], timeout: float) -> tuple[int, bool, str, str]:
+        """(exit code, timed out, stdout, stderr) of one run."""
+        with cls.lock:
+            if cls.proc is None or cls.proc.poll() is not None:
+                cls.proc = subprocess.Popen([sys.executable, str(ROOT / "tests" / "snakefork.py"), "--serve"],
+                                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                                            env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+            assert cls.proc.stdin is not None and cls.proc.stdout is not None
+            out, err = wd / ".snakefork.out", wd / ".snakefork.err"
+            req = {"wd": str(wd), "args": [*args], "out": str(out), "err": str(err), "env": env, "timeout": timeout}
+            cls.proc.stdin.write(json.dumps(req) + "\n")
+            cls.proc.stdin.flush()
+            line = cls.proc.stdout.readline()
+            assert line, f"tests/snakefork.py --serve died (exit {cls.proc.poll()})"
+            reply = json.loads(line)
+            texts = [f.read_text(errors="replace") for f in (out, err)]
+            out.unlink()
+            err.unlink()
+        return reply["code"], reply["timed_out"], texts[0], texts[1]
 
 
 def snakemake(wd: Path, *args: str, timeout: float = 300, env: dict[str, str] | None = None,
               **kw: Any) -> subprocess.CompletedProcess[str]:
     """Run the Snakemake CLI in ``wd`` (the venv's snakemake, same interpreter as pytest), with
     ``env`` (default this process's environment) and PYTHONDONTWRITEBYTECODE=1: as a forked child
-    of this process's :class:`_Server` (tests/snakefork.py), which has imported Snakemake and the
-    Snakefile's first import, so a run skips their ~1.2 s of CPU; its own process where the
-    package imported could differ (another PYTHONPATH) or other ``subprocess.run`` arguments are
-    given. Raises ``subprocess.TimeoutExpired`` past ``timeout`` s (the run and its jobs killed)."""
+    of this process's :class:`_Server` (tests/snakefork.py), which has imported Snakemake, its
+    plugins and the Snakefile's first import, so a run skips their ~1.6 s of CPU; its own process
+    where the package imported could differ (another PYTHONPATH) or other ``subprocess.run``
+    arguments are given. Raises ``subprocess.TimeoutExpired`` past ``timeout`` s (the run and its
+    jobs killed)."""
     env = {**(os.environ if env is None else env), "PYTHONDONTWRITEBYTECODE": "1"}
     cmd = [*SNAKEMAKE, *args]
     if kw or env.get("PYTHONPATH") != os.environ.get("PYTHONPATH"):
-        return subprocess.run(cmd, cwd=wd, capture_output=True, text=True, timeout=timeout, env=env, **kw)
-    code, timed_out = _Server.run(Path(wd).resolve(), args, env, timeout)
-    out, err = (Path(wd) / name for name in (".snakefork.out", ".snakefork.err"))
-    stdout, stderr = (f.read_text(errors="replace") for f in (out, err))
-    out.unlink()
-    err.unlink()
+        return subprocess.run(cmd, cwd=wd, capture_output=True, text=True, timeout=timeout, env=env, check=False, **kw)
+    code, timed_out, stdout, stderr = _Server.run(Path(wd).resolve(), args, env, timeout)
     if timed_out:
         raise subprocess.TimeoutExpired(cmd, timeout, stdout, stderr)
     return subprocess.CompletedProcess(cmd, code, stdout, stderr)

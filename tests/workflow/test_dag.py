@@ -29,11 +29,11 @@ import pytest
 import yaml
 from wfcopy import (
     ROOT,
-    SNAKEMAKE,
     Background,
     background,
     planned_jobs,
     scratch,
+    snakemake,
     snakemake_many,
     start_early,
     tiny_config,
@@ -53,10 +53,12 @@ STEEL = {"density": 7850.0, "youngs_modulus": 2.0e11, "poisson_ratio": 0.3}
 
 
 def run(wd: Path, *args: str, pythonpath: Path | None = None, timeout: float = 900) -> subprocess.CompletedProcess[str]:
+    """The Snakemake CLI in ``wd`` (``wfcopy.snakemake``), importing the package copy ``pythonpath``
+    if given (then in an interpreter of its own)."""
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     if pythonpath is not None:
         env["PYTHONPATH"] = str(pythonpath)
-    return subprocess.run([*SNAKEMAKE, *args], cwd=wd, capture_output=True, text=True, timeout=timeout, env=env)
+    return snakemake(wd, *args, timeout=timeout, env=env)
 
 
 def dry(wd: Path, targets: list[str], overlay: dict | None = None, pythonpath: Path | None = None) -> set:
@@ -134,8 +136,7 @@ def shipped(tmp_path_factory):
 
 @pytest.mark.slow
 def test_targets_plan_only_their_own_jobs(shipped):
-    with ThreadPoolExecutor(2) as pool:
-        planned = dict(zip(FRESH_CASES, pool.map(lambda c: dry(shipped, c[0], c[1]), FRESH_CASES.values())))
+    planned = {name: dry(shipped, targets, overlay) for name, (targets, overlay, _) in FRESH_CASES.items()}
     wrong = {name: (sorted(planned[name] - want), sorted(want - planned[name]))
              for name, (_, _, want) in FRESH_CASES.items() if planned[name] != want}
     assert not wrong, f"(extra, missing) jobs per target: {wrong}"

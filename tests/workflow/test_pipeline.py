@@ -4,16 +4,13 @@ from __future__ import annotations
 import functools
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import h5py
 import pandas as pd
 import pytest
 import yaml
-from wfcopy import ROOT, Background, background, scratch, start_early
-
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+from wfcopy import ROOT, Background, background, scratch, snakemake, start_early
 
 # The shipped config plus two small scenes on a user-defined chain; the paper's scenes stay
 # defined (other sections refer to them) but produce nothing, so only the small ones run.
@@ -43,8 +40,7 @@ def _workdir(tmp: Path, cfg: dict) -> Path:
 
 
 def _run(wd: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([*SNAKEMAKE, "--cores", "2", *args], cwd=wd, capture_output=True, text=True,
-                          timeout=600)
+    return snakemake(wd, "--cores", "2", *args, timeout=600)
 
 
 @functools.lru_cache(maxsize=1)
