@@ -239,9 +239,12 @@ def loop(chain: str, cores: int, keep: bool) -> None:
         clean, _ = _run(["--cores", str(cores), "--quiet"], work)
         noop, _ = _run(["--cores", str(cores), "--quiet"], work)
         noop2, _ = _run(["--cores", str(cores), "--quiet"], work)
+        # the first contact below 90 degrees and every contact of the same angle, 0.5 degrees more:
+        # one contact of a graded chain, the cell's soft contact of a dimer (which stays the uniform
+        # dimer Fig. 2a needs: config check figures.dimer_chain)
         angles = list(cfg["chains"][chain]["angles_deg"])
         i = next(k for k, a in enumerate(angles) if a < 90.0)
-        angles[i] = float(angles[i]) + 0.5
+        angles = [float(a) + 0.5 if a == angles[i] else a for a in angles]
         overlay = work / "one_angle.yaml"
         overlay.write_text(yaml.safe_dump({"chains": {chain: {"angles_deg": angles}}}))
         _, dry = _run(["--cores", str(cores), "-n", "--configfile", "config.yaml", str(overlay.name)], work)
@@ -252,7 +255,8 @@ def loop(chain: str, cores: int, keep: bool) -> None:
         print(f"host probe: {probe0:.3f} s before, {probe1:.3f} s after (fixed workload; compare runs by it)")
         print(f"clean run: {clean:.1f} s wall on {cores} cores")
         print(f"no-op rerun: {noop:.2f} s, again {noop2:.2f} s (Snakemake on a one-rule Snakefile: {floor:.2f} s)")
-        print(f"chain {chain!r}, contact {i + 1}: {cfg['chains'][chain]['angles_deg'][i]} -> {angles[i]} deg: "
+        print(f"chain {chain!r}, contact {i + 1} (and those of its angle): "
+              f"{cfg['chains'][chain]['angles_deg'][i]} -> {angles[i]} deg: "
               f"{sum(v for k, v in plan.items() if k != 'all')} jobs rerun in {changed:.1f} s: "
               + ", ".join(f"{k} x{v}" for k, v in plan.items() if k != "all"))
         report(work, cores)
