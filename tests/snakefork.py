@@ -1,10 +1,10 @@
 """Many Snakemake CLI runs from one interpreter (``wfcopy.snakemake_many``): Snakemake and the
 package are imported once, then each run is a forked child that calls ``snakemake.cli.main``
 with its arguments in its working directory, as ``python -m snakemake ARGS`` would, and exits
-with its exit code; its standard output and error go to a file. A run of ``python -m snakemake``
+with its exit code; its standard output and error go to a file (``out``). A run of ``python -m snakemake``
 spends ~1.4 s of its ~2.1 s importing; a forked child starts from the imported state.
 
-Reads one JSON list from standard input: ``[{"wd": ..., "args": [...], "log": ...}, ...]`` and
+Reads one JSON list from standard input: ``[{"wd": ..., "args": [...], "out": ...}, ...]`` and
 the number of runs at a time as ``argv[1]``; writes one exit code per run, in order, as a JSON
 list to standard output.
 
@@ -29,48 +29,28 @@ import granular_wsl.pipeline.config  # noqa: F401 (the Snakefile's first import)
 
 
 def _child(run: dict) -> None:
-    """In the forked child: the run, then ``os._exit`` with its code (never returns)."""
+    """In a forked child: the run as ``python -m snakemake ARGS`` in ``wd``, in a process group of
+    its own, standard output to the file ``out`` and standard error to ``err`` (default: ``out``),
+    with exactly the environment ``env`` if given; then ``os._exit`` with its code (never returns)."""
     code = 1
     try:
-        fd = os.open(run["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.dup2(fd, 1)
-        os.dup2(fd, 2)
+        os.setpgid(0, 0)
+        os.dup2(os.open(os.devnull, os.O_RDONLY), 0)
+        out = os.open(run["out"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        err = os.open(run["err"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644) if "err" in run else out
+        os.dup2(out, 1)
+        os.dup2(err, 2)
         os.chdir(run["wd"])
+        if "env" in run:
+            os.environ.clear()
+            os.environ.update(run["env"])
+        sys.path[0] = run["wd"]  # as ``python -m`` puts the working directory first
         sys.argv = ["snakemake", *run["args"]]
         snakemake.cli.main(run["args"])
         code = 0
     except SystemExit as e:
         code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
-    except BaseException as e:  # noqa: BLE001 (reported in the run's log, exit 1)
-        print(f"snakefork: {type(e).__name__}: {e}", file=sys.stderr)
-    finally:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-
-
-def _served_child(req: dict) -> None:
-    """In the forked child of ``--serve``: the run as ``python -m snakemake ARGS`` in ``wd`` with
-    the environment ``env`` (never returns)."""
-    code = 1
-    try:
-        os.setpgid(0, 0)
-        null = os.open(os.devnull, os.O_RDONLY)
-        os.dup2(null, 0)
-        for fd, path in ((1, req["out"]), (2, req["err"])):
-            os.dup2(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644), fd)
-        os.chdir(req["wd"])
-        os.environ.clear()
-        os.environ.update(req["env"])
-        sys.path[0] = req["wd"]  # as ``python -m`` puts the working directory first
-        sys.argv = ["snakemake", *req["args"]]
-        snakemake.cli.main(req["args"])
-        code = 0
-    except SystemExit as e:
-        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
-    except BaseException as e:  # noqa: BLE001 (reported in the run's error file, exit 1)
+    except BaseException as e:  # noqa: BLE001 (reported in the run's error output, exit 1)
         print(f"snakefork: {type(e).__name__}: {e}", file=sys.stderr)
     finally:
         sys.stdout.flush()
@@ -101,7 +81,7 @@ def serve() -> None:
         sys.stderr.flush()
         pid = os.fork()
         if pid == 0:
-            _served_child(req)
+            _child(req)
         deadline = time.monotonic() + float(req["timeout"])
         timed_out = False
         try:

@@ -204,7 +204,7 @@ def snakemake_many(runs: Sequence[tuple[Path, Sequence[str]]], width: int = 2, t
     paying the ~1.4 s import per run. ``pythonpath``: the package to import (a private copy).
     Runs side by side in one working directory must not write to it (dry runs)."""
     logs = [wd / f".snakefork-{i}.log" for i, (wd, _) in enumerate(runs)]
-    payload = [{"wd": str(wd), "args": [*args], "log": str(log)} for (wd, args), log in zip(runs, logs)]
+    payload = [{"wd": str(wd), "args": [*args], "out": str(log)} for (wd, args), log in zip(runs, logs)]
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", **({"PYTHONPATH": str(pythonpath)} if pythonpath else {})}
     proc = subprocess.run([sys.executable, str(ROOT / "tests" / "snakefork.py"), str(width)], input=json.dumps(payload),
                           capture_output=True, text=True, timeout=timeout, env=env)
